@@ -1,0 +1,1 @@
+"""`epuck-mas`: the whole system from one command (sim, lab, flash, report)."""

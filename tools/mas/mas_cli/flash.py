@@ -1,0 +1,135 @@
+"""Upload an Intel HEX to e-pucks over their Bluetooth serial links with the stock Tiny
+bootloader protocol: reset, 0xC1 handshake answered by 'q' 'K', 101-byte row packets each
+acknowledged 'K' (or 'N' on a checksum error), then the end packet."""
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import serial
+
+from .hexfile import Row, end_packet
+
+HANDSHAKE = 0xC1
+ACK, NACK = b"K", b"N"
+
+
+class FlashError(RuntimeError):
+    pass
+
+
+@dataclass
+class FlashOptions:
+    reset_command: bool = True        # send "R\r" so a running sercom firmware resets itself
+    reset_wait_s: float = 30.0        # how long to keep knocking with 0xC1 (press reset by hand meanwhile)
+    knock_interval_s: float = 0.05    # epuckupload: not more often than every 50 ms
+    ack_timeout_s: float = 1.0        # the bootloader's own per-byte timeout is ~1.1 s
+    packet_retries: int = 3           # re-sends of one packet answered 'N'
+    attempts: int = 3                 # whole sessions (reset + handshake + rows)
+    success_light_s: float = 2.0
+
+
+def _read_exact(port: serial.Serial, n: int, timeout: float) -> bytes:
+    deadline = time.monotonic() + timeout
+    buf = b""
+    while len(buf) < n and time.monotonic() < deadline:
+        port.timeout = max(0.0, min(0.05, deadline - time.monotonic()))
+        buf += port.read(n - len(buf))
+    return buf
+
+
+def handshake(port: serial.Serial, opts: FlashOptions, log: Callable[[str], None]) -> None:
+    """Knock with 0xC1 until the bootloader answers 'q' then 'K'."""
+    port.reset_input_buffer()
+    if opts.reset_command:
+        port.write(b"\r")
+        port.write(b"R\r")
+        port.flush()
+    start = time.monotonic()
+    deadline = start + opts.reset_wait_s
+    seen = b""
+    told = False
+    while time.monotonic() < deadline:
+        port.write(bytes([HANDSHAKE]))
+        port.flush()
+        seen = (seen + _read_exact(port, 1, opts.knock_interval_s))[-64:]
+        if b"qK" in seen:
+            return
+        if seen.endswith(b"q"):
+            seen += _read_exact(port, 1, 0.2)
+            if seen.endswith(b"qK"):
+                return
+        if not told and time.monotonic() - start > 2.0:
+            log("waiting for the bootloader: press the robot's reset button if it does not restart")
+            told = True
+    raise FlashError(f"no bootloader answer within {opts.reset_wait_s:.0f} s (expected 'qK' after 0xC1)")
+
+
+def send_rows(port: serial.Serial, rows: list[Row], opts: FlashOptions,
+              progress: Callable[[int], None]) -> None:
+    for row in rows:
+        pkt = row.packet()
+        for attempt in range(opts.packet_retries + 1):
+            port.write(pkt)
+            port.flush()
+            ans = _read_exact(port, 1, opts.ack_timeout_s)
+            if ans == ACK:
+                break
+            if ans == NACK and attempt < opts.packet_retries:
+                continue
+            what = "no answer" if not ans else f"answer {ans!r}"
+            raise FlashError(f"row 0x{row.pc:05X}: {what} from the bootloader")
+        progress(1)
+
+
+def flash_device(device: str | serial.Serial, rows: list[Row], opts: FlashOptions | None = None,
+                 progress: Callable[[int], None] = lambda n: None,
+                 log: Callable[[str], None] = print) -> int:
+    """Flash one robot; returns the number of rows written. Retries whole sessions."""
+    opts = opts or FlashOptions()
+    port = device if isinstance(device, serial.Serial) else serial.serial_for_url(device, baudrate=115200, timeout=0.05)
+    last: Exception | None = None
+    try:
+        for attempt in range(1, opts.attempts + 1):
+            try:
+                handshake(port, opts, log)
+                send_rows(port, rows, opts, progress)
+                port.write(end_packet(opts.success_light_s))
+                port.flush()
+                return len(rows)
+            except FlashError as e:
+                last = e
+                log(f"attempt {attempt}/{opts.attempts} failed: {e}")
+                time.sleep(1.2)       # let the bootloader time out and start the old program
+        raise FlashError(f"{last}")
+    finally:
+        if not isinstance(device, serial.Serial):
+            port.close()
+
+
+def flash_many(devices: list[str], rows: list[Row], opts: FlashOptions | None = None,
+               show_progress: bool = True) -> dict[str, str]:
+    """Flash several robots in parallel; returns device -> 'ok' or the error message."""
+    from tqdm import tqdm
+
+    results: dict[str, str] = {}
+    bars = {d: tqdm(total=len(rows), desc=d, unit="row", position=i, disable=not show_progress, leave=True)
+            for i, d in enumerate(devices)}
+
+    def one(dev: str) -> None:
+        try:
+            flash_device(dev, rows, opts, progress=bars[dev].update, log=lambda m: bars[dev].write(f"{dev}: {m}"))
+            results[dev] = "ok"
+        except (FlashError, serial.SerialException, OSError) as e:
+            results[dev] = str(e)
+
+    threads = [threading.Thread(target=one, args=(d,), daemon=True) for d in devices]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for b in bars.values():
+        b.close()
+    return results
