@@ -6,6 +6,8 @@ if(MAS_PROTOCOL_SRC)
   target_include_directories(mas_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   find_package(ZLIB REQUIRED)
   target_link_libraries(mas_protocol PUBLIC ZLIB::ZLIB)
+  # Default for mas::vectors::vectors_dir() (the source tree); $MAS_VECTORS_DIR overrides it.
+  target_compile_definitions(mas_protocol PRIVATE MAS_VECTORS_DIR_DEFAULT="${MAS_VECTORS_DIR}")
   file(GLOB MAS_PROTOCOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cpp)
   if(MAS_PROTOCOL_TESTS)
     add_executable(mas_protocol_tests ${MAS_PROTOCOL_TESTS})
