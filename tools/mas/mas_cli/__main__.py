@@ -1,0 +1,77 @@
+"""`epuck-mas` command line: sim, lab, flash, report."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def _cmd_flash(args: argparse.Namespace) -> int:
+    from .flash import FlashOptions, flash_many
+    from .hexfile import HexError, build_rows, parse_hex
+
+    try:
+        with open(args.hex, encoding="ascii", errors="strict") as f:
+            img = parse_hex(f.read())
+        rows = build_rows(img, robot_id=args.robot_id)
+    except (OSError, UnicodeDecodeError, HexError) as e:
+        print(f"epuck-mas flash: {args.hex}: {e}", file=sys.stderr)
+        return 2
+    lo, hi = img.used_pcs()
+    print(f"{args.hex}: program 0x{lo:05X}..0x{hi:05X}, {len(rows)} rows"
+          + (f", {img.dropped_bytes} config/EEPROM bytes not flashed" if img.dropped_bytes else ""))
+    opts = FlashOptions(reset_command=not args.no_reset, reset_wait_s=args.reset_wait,
+                        attempts=args.attempts, success_light_s=args.success_light)
+    results = flash_many(args.device, rows, opts, show_progress=not args.quiet)
+    bad = {d: r for d, r in results.items() if r != "ok"}
+    for d, r in results.items():
+        print(f"{d}: {'flashed' if r == 'ok' else 'FAILED: ' + r}")
+    return 1 if bad else 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    try:
+        from state_server.report import regenerate
+    except ImportError as e:
+        print(f"epuck-mas report: the state server's report module is not available: {e}", file=sys.stderr)
+        return 2
+    return regenerate(args.run_dir)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="epuck-mas", description=(
+        "The e-puck multi-agent exploration system: run a simulated mission (sim), run real robots "
+        "(lab), flash firmware (flash), regenerate a run's report (report)."))
+    sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
+
+    from . import mission
+    mission.add_sim_parser(sub)
+    mission.add_lab_parser(sub)
+
+    f = sub.add_parser("flash", help="upload an Intel HEX to e-pucks over their serial links",
+                       description="Upload an Intel HEX to one or more e-pucks with the stock Tiny "
+                       "bootloader protocol. Refuses images that would overwrite the bootloader.")
+    f.add_argument("hex", help="Intel HEX file (INHX32) built for the dsPIC30F6014A")
+    f.add_argument("device", nargs="+", help="serial device of each robot (RFCOMM tty such as /dev/rfcomm0, or a pty)")
+    f.add_argument("--robot-id", type=int, default=0, help="robot id stored in the bootloader slot (default 0)")
+    f.add_argument("--no-reset", action="store_true",
+                   help="do not send R to the running firmware; reset the robot by hand instead")
+    f.add_argument("--reset-wait", type=float, default=30.0, help="seconds to wait for the bootloader (default 30)")
+    f.add_argument("--attempts", type=int, default=3, help="whole upload attempts per robot (default 3)")
+    f.add_argument("--success-light", type=float, default=2.0, help="seconds the LED shows success (default 2)")
+    f.add_argument("--quiet", action="store_true", help="no progress bars")
+    f.set_defaults(func=_cmd_flash)
+
+    r = sub.add_parser("report", help="regenerate the report of a run folder",
+                       description="Regenerate the plots and summary of a run folder written by sim or lab.")
+    r.add_argument("run_dir", help="run folder")
+    r.set_defaults(func=_cmd_report)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

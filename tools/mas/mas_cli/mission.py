@@ -1,0 +1,252 @@
+"""`epuck-mas sim` and `epuck-mas lab`: run a mission with every component as its own process
+(state server, HIL stub or real robots, tracking bridge, one agent host per robot), show live
+progress, stop cleanly, and leave a complete run folder with its report."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import sys
+import threading
+import time
+
+from . import components as C
+from .supervisor import Component, ComponentError, Supervisor
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--completion", type=float, default=0.75,
+                   help="explored fraction that completes the run (thesis: 0.75, 0.80, 0.85, 0.90)")
+    p.add_argument("--time-limit", type=float, default=1800.0,
+                   help="abort after this many mission seconds (default 1800)")
+    p.add_argument("--run-dir", default=None, help="run folder (default runs/<date-time>)")
+    p.add_argument("--prefix", default="mas", help="Zenoh key prefix (default mas)")
+    p.add_argument("--agent-config", default=None, help="agent host TOML file applied to every robot")
+    p.add_argument("--cell-charge", type=float, default=None, help="maximum cell charge q_max (thesis sweep 0.01..10)")
+    p.add_argument("--agent-charge", type=float, default=None, help="agent charge Q (thesis: 100)")
+    p.add_argument("--exponent", type=float, default=None, help="distance exponent of the potential field (default 2)")
+    p.add_argument("--no-camera", action="store_true", help="agents do not use their cameras")
+    p.add_argument("--quiet", action="store_true", help="no live progress line")
+
+
+def add_sim_parser(sub) -> None:
+    s = sub.add_parser("sim", help="run a complete simulated mission (HIL stub, all host processes)",
+                       description="Run the full stack in simulation: the HIL stub world with N virtual "
+                       "e-pucks running the real firmware behind ptys, the tracking bridge on the stub's "
+                       "VRPN stream, the state server, and one agent host per robot, over real Zenoh.")
+    s.add_argument("--robots", type=int, default=3, help="number of robots (1..6 on the thesis arena; default 3)")
+    s.add_argument("--world", default=None, help="world file (default: the thesis arena)")
+    s.add_argument("--random-world", action="store_true", help="generate a random valid layout from --seed")
+    s.add_argument("--time-scale", type=float, default=10.0, help="simulated seconds per wall second (default 10)")
+    s.add_argument("--seed", type=int, default=1, help="random seed of the world and sensor noise (default 1)")
+    _common(s)
+    s.set_defaults(func=run_sim)
+
+
+def add_lab_parser(sub) -> None:
+    s = sub.add_parser("lab", help="run a mission on real robots from a lab file",
+                       description="Launch the host processes for real e-pucks: checks every robot's serial "
+                       "link and the mocap stream first, then runs the mission like sim.")
+    s.add_argument("lab_file", help="lab TOML file: robots (id, device, rigid body), mocap source URL, Zenoh config")
+    _common(s)
+    s.set_defaults(func=run_lab)
+
+
+class Progress:
+    """Watches the bus: map coverage, run events, telemetry of each robot."""
+
+    def __init__(self, endpoint: str, prefix: str):
+        from mas_protocol import bus, zsession
+        self.bus = bus
+        self.session = zsession.open_client(endpoint)
+        self.explored = 0.0
+        self.map_step = 0
+        self.event = None
+        self.telemetry: dict[int, object] = {}
+        self.completed = threading.Event()
+        self._subs = [
+            self.session.declare_subscriber(f"{prefix}/map", self._on_map),
+            self.session.declare_subscriber(f"{prefix}/event", self._on_event),
+            self.session.declare_subscriber(f"{prefix}/telemetry/*", self._on_tel),
+        ]
+
+    def _decode(self, sample, kind):
+        try:
+            return self.bus.decode(bytes(sample.payload.to_bytes()), expect=kind)
+        except Exception:
+            return None
+
+    def _on_map(self, sample) -> None:
+        m = self._decode(sample, "M")
+        if m is not None:
+            self.explored, self.map_step = m.explored_fraction, m.step
+
+    def _on_event(self, sample) -> None:
+        e = self._decode(sample, "E")
+        if e is not None:
+            self.event = e
+            if e.event in (self.bus.EVENT_COMPLETE, self.bus.EVENT_ABORT):
+                self.completed.set()
+
+    def _on_tel(self, sample) -> None:
+        t = self._decode(sample, "T")
+        if t is not None:
+            self.telemetry[t.robot_id] = t
+
+    def publish_event(self, prefix: str, event: int, reason: str, robot_id: int = 0xFFFF, mission_time: float = 0.0):
+        from mas_protocol.clock import MissionClock
+        msg = self.bus.Event(robot_id, 0, MissionClock().now(), mission_time, self.explored, event, reason)
+        self.session.put(f"{prefix}/event", msg.encode())
+
+    def close(self) -> None:
+        for s in self._subs:
+            s.undeclare()
+        self.session.close()
+
+
+def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[int, Component],
+         endpoint: str, clock) -> int:
+    """Common mission loop once every component is up."""
+    prog = Progress(endpoint, args.prefix)
+    interrupted = threading.Event()
+    old = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
+    signal.signal(signal.SIGTERM, lambda *_: interrupted.set())
+    dropped: dict[int, str] = {}
+    wall0 = time.monotonic()
+    reason = "completed"
+    try:
+        while True:
+            if prog.completed.wait(0.5):
+                reason = "completed" if prog.event.event == prog.bus.EVENT_COMPLETE else f"aborted: {prog.event.reason}"
+                break
+            if interrupted.is_set():
+                reason = "interrupted (Ctrl-C)"
+                prog.publish_event(args.prefix, prog.bus.EVENT_ABORT, "interrupted by the operator")
+                break
+            for rid, comp in agents.items():
+                if rid not in dropped and not comp.alive():
+                    dropped[rid] = f"agent host exited with status {comp.returncode()}"
+                    print(f"\nrobot {rid} dropped out: {dropped[rid]} (log: {comp.log_path})")
+                    prog.publish_event(args.prefix, prog.bus.EVENT_ROBOT_DROPPED, dropped[rid], robot_id=rid)
+            if len(dropped) == len(agents):
+                reason = "aborted: every agent host died"
+                prog.publish_event(args.prefix, prog.bus.EVENT_ABORT, "every agent host died")
+                break
+            core = [c for c in sup.components if c.name in ("state_server", "hil_stub", "tracking_bridge")]
+            dead = [c for c in core if not c.alive()]
+            if dead:
+                reason = f"aborted: {dead[0].name} exited with status {dead[0].returncode()}"
+                break
+            sim_t = (clock.now() - clock.origin)
+            if sim_t > args.time_limit + 5:
+                reason = "aborted: time limit"
+                prog.publish_event(args.prefix, prog.bus.EVENT_ABORT, "time limit")
+                break
+            if not args.quiet:
+                wall = time.monotonic() - wall0
+                line = (f"\rcoverage {prog.explored * 100:5.1f} % of {args.completion * 100:.0f} %  "
+                        f"mission {sim_t:7.1f} s  wall {wall:6.1f} s  robots {len(agents) - len(dropped)}/{len(agents)}")
+                sys.stdout.write(line)
+                sys.stdout.flush()
+    finally:
+        signal.signal(signal.SIGINT, old)
+        if not args.quiet:
+            print()
+        prog.close()
+        order = list(agents.values()) + [c for c in reversed(sup.components) if c not in agents.values()]
+        sup.stop_all(order)
+    wall = time.monotonic() - wall0
+    return _summary(run_dir, reason, wall, dropped, robots)
+
+
+def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], robots: list[int]) -> int:
+    metrics_path = os.path.join(run_dir, "metrics.json")
+    metrics = {}
+    if os.path.exists(metrics_path):
+        with open(metrics_path, encoding="utf-8") as f:
+            metrics = json.load(f)
+    summary = {"result": reason, "wall_time_s": round(wall, 2), "robots": robots,
+               "dropped": {str(k): v for k, v in dropped.items()}}
+    with open(os.path.join(run_dir, "summary.json"), "w", encoding="utf-8") as f:
+        json.dump({**summary, "metrics": metrics}, f, indent=2)
+    print(f"mission {reason}; wall time {wall:.1f} s; run folder {run_dir}")
+    for key in ("time_to_complete_s", "explored_fraction", "total_distance_cm",
+                "proximity_detections", "image_detections", "wheel_distance_ratio"):
+        if key in metrics:
+            print(f"  {key}: {metrics[key]}")
+    for rid, why in dropped.items():
+        print(f"  robot {rid} dropped out: {why}")
+    return 0 if reason == "completed" else 1
+
+
+def _new_run_dir(args) -> str:
+    run_dir = args.run_dir or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
+    os.makedirs(run_dir, exist_ok=True)
+    return os.path.abspath(run_dir)
+
+
+def run_sim(args) -> int:
+    from mas_protocol.clock import MissionClock
+
+    if not 1 <= args.robots <= 20:
+        print("epuck-mas sim: --robots must be 1..20", file=sys.stderr)
+        return 2
+    run_dir = _new_run_dir(args)
+    clock = MissionClock(scale=args.time_scale, origin=time.time())
+    env = clock.env()
+    robots = list(range(1, args.robots + 1))
+    endpoint = f"tcp/127.0.0.1:{C.free_port()}"
+    sup = Supervisor()
+    agents: dict[int, Component] = {}
+    try:
+        sup.start(C.state_server(args, run_dir, endpoint, robots, env))
+        m = sup.start(C.hil_stub(args, run_dir, env), ready_timeout=60)
+        hil = sup.components[-1]
+        ptys, vrpn = C.parse_hil_ready(hil.lines)
+        sup.start(C.tracking_bridge(args, run_dir, endpoint, vrpn, robots, env))
+        for rid in robots:
+            comp = C.agent_host(args, run_dir, endpoint, rid, ptys[rid], env)
+            sup.start(comp, ready_timeout=30)
+            agents[rid] = comp
+    except (ComponentError, KeyError, OSError) as e:
+        print(f"epuck-mas sim: {e}", file=sys.stderr)
+        sup.stop_all()
+        return 1
+    print(f"mission started: {len(robots)} robots, time scale x{args.time_scale:g}, run folder {run_dir}")
+    return _run(args, sup, run_dir, robots, agents, endpoint, clock)
+
+
+def run_lab(args) -> int:
+    from mas_protocol.clock import MissionClock
+
+    try:
+        lab = C.load_lab_file(args.lab_file)
+    except (OSError, ValueError) as e:
+        print(f"epuck-mas lab: {args.lab_file}: {e}", file=sys.stderr)
+        return 2
+    problems = C.check_lab(lab)
+    if problems:
+        for p in problems:
+            print(f"epuck-mas lab: {p}", file=sys.stderr)
+        print("epuck-mas lab: not starting: fix the problems above", file=sys.stderr)
+        return 1
+    run_dir = _new_run_dir(args)
+    clock = MissionClock(scale=1.0, origin=time.time())
+    env = clock.env()
+    endpoint = lab["zenoh"].get("endpoint", f"tcp/127.0.0.1:{C.free_port()}")
+    robots = [r["id"] for r in lab["robots"]]
+    sup = Supervisor()
+    agents: dict[int, Component] = {}
+    try:
+        sup.start(C.state_server(args, run_dir, endpoint, robots, env, zenoh_config=lab["zenoh"].get("config")))
+        sup.start(C.tracking_bridge_lab(args, run_dir, endpoint, lab, env))
+        for r in lab["robots"]:
+            comp = C.agent_host(args, run_dir, endpoint, r["id"], r["device"], env)
+            sup.start(comp, ready_timeout=30)
+            agents[r["id"]] = comp
+    except (ComponentError, OSError) as e:
+        print(f"epuck-mas lab: {e}", file=sys.stderr)
+        sup.stop_all()
+        return 1
+    return _run(args, sup, run_dir, robots, agents, endpoint, clock)
