@@ -1,0 +1,204 @@
+"""Command lines of the system's components, as the mission launcher starts them, and the lab
+file. One function per component so the launcher reads like the architecture diagram."""
+from __future__ import annotations
+
+import os
+import re
+import socket
+import sys
+
+from .supervisor import Component
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def agent_binary() -> str:
+    build = os.environ.get("MAS_BUILD", os.path.join(REPO, "build"))
+    return os.path.join(build, "host", "agent_host", "app", "agent_host")
+
+
+def _log(run_dir: str, name: str) -> str:
+    return os.path.join(run_dir, "logs", f"{name}.log")
+
+
+def state_server(args, run_dir: str, endpoint: str, robots: list[int], env: dict[str, str],
+                 zenoh_config: str | None = None) -> Component:
+    argv = [sys.executable, "-u", "-m", "state_server", "--run-dir", run_dir,
+            "--robots", ",".join(map(str, robots)), "--prefix", args.prefix,
+            "--completion", str(args.completion), "--time-limit", str(args.time_limit),
+            "--exit-on-complete"]
+    argv += ["--zenoh-config", zenoh_config] if zenoh_config else ["--listen", endpoint]
+    return Component("state_server", argv, _log(run_dir, "state_server"), env, ready=r"state_server ready")
+
+
+def hil_stub(args, run_dir: str, env: dict[str, str]) -> Component:
+    argv = [sys.executable, "-u", "-m", "hil_stub", "--robots", str(args.robots),
+            "--time-scale", str(args.time_scale), "--seed", str(args.seed),
+            "--run-dir", os.path.join(run_dir, "hil"), "--vrpn-port", "0"]
+    if args.world:
+        argv += ["--world", args.world]
+    elif getattr(args, "random_world", False):
+        argv += ["--random-world"]
+    return Component("hil_stub", argv, _log(run_dir, "hil_stub"), env, ready=r"hil_stub ready")
+
+
+_PTY = re.compile(r"robot\s+(\d+)\D.*?(/\S+)")
+_VRPN = re.compile(r"vrpn\S*\s+(?:tcp://)?([\d.]+):(\d+)", re.I)
+
+
+def parse_hil_ready(lines: list[str]) -> tuple[dict[int, str], tuple[str, int]]:
+    """Robot pty paths and the VRPN endpoint from the HIL stub's start-up lines."""
+    ptys: dict[int, str] = {}
+    vrpn = None
+    for line in lines:
+        m = _VRPN.search(line)
+        if m:
+            vrpn = (m.group(1), int(m.group(2)))
+            continue
+        m = _PTY.search(line)
+        if m:
+            ptys[int(m.group(1))] = m.group(2)
+    if vrpn is None:
+        raise KeyError("the HIL stub printed no VRPN endpoint")
+    return ptys, vrpn
+
+
+def tracking_bridge(args, run_dir: str, endpoint: str, vrpn: tuple[str, int], robots: list[int],
+                    env: dict[str, str]) -> Component:
+    host, port = vrpn
+    argv = [sys.executable, "-u", "-m", "tracking_bridge", "--connect", endpoint, "--prefix", args.prefix,
+            "--preset", "sim"]
+    for rid in robots:
+        argv += ["--source", f"vrpn://epuck{rid}@{host}:{port}", "--body", f"epuck{rid}={rid}"]
+    return Component("tracking_bridge", argv, _log(run_dir, "tracking_bridge"), env, ready=r"tracking_bridge ready")
+
+
+def tracking_bridge_lab(args, run_dir: str, endpoint: str, lab: dict, env: dict[str, str]) -> Component:
+    mocap = lab["mocap"]
+    argv = [sys.executable, "-u", "-m", "tracking_bridge", "--connect", endpoint, "--prefix", args.prefix,
+            "--preset", mocap.get("preset", "motive-yup")]
+    sources = mocap["source"] if isinstance(mocap["source"], list) else [mocap["source"]]
+    for s in sources:
+        argv += ["--source", s]
+    for r in lab["robots"]:
+        argv += ["--body", f"{r.get('body', 'epuck%d' % r['id'])}={r['id']}"]
+    return Component("tracking_bridge", argv, _log(run_dir, "tracking_bridge"), env, ready=r"tracking_bridge ready")
+
+
+def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, env: dict[str, str]) -> Component:
+    argv = [agent_binary(), "--robot-id", str(robot_id), "--device", device, "--connect", endpoint,
+            "--prefix", args.prefix]
+    if args.agent_config:
+        argv += ["--config", args.agent_config]
+    if args.cell_charge is not None:
+        argv += ["--cell-charge", str(args.cell_charge)]
+    if args.agent_charge is not None:
+        argv += ["--agent-charge", str(args.agent_charge)]
+    if args.exponent is not None:
+        argv += ["--exponent", str(args.exponent)]
+    if args.no_camera:
+        argv += ["--no-camera"]
+    return Component(f"agent_host_{robot_id}", argv, _log(run_dir, f"agent_host_{robot_id}"), env,
+                     ready=r"agent_host .*ready")
+
+
+_LAB_KEYS = {"mocap": {"source", "preset", "origin_cm", "rotation_deg"},
+             "zenoh": {"endpoint", "config"},
+             "robots": {"id", "device", "body"}}
+
+
+def load_lab_file(path: str) -> dict:
+    """Load and validate a lab TOML file; unknown keys are errors naming the key."""
+    import tomllib
+    with open(path, "rb") as f:
+        try:
+            lab = tomllib.load(f)
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"not valid TOML: {e}") from None
+    for k in lab:
+        if k not in _LAB_KEYS:
+            raise ValueError(f"unknown section or key '{k}' (known: {', '.join(sorted(_LAB_KEYS))})")
+    if "mocap" not in lab or "source" not in lab["mocap"]:
+        raise ValueError("missing [mocap] source")
+    if not lab.get("robots"):
+        raise ValueError("no [[robots]] entries")
+    lab.setdefault("zenoh", {})
+    for sec in ("mocap", "zenoh"):
+        for k in lab[sec]:
+            if k not in _LAB_KEYS[sec]:
+                raise ValueError(f"unknown key '{sec}.{k}'")
+    ids = set()
+    for i, r in enumerate(lab["robots"]):
+        for k in r:
+            if k not in _LAB_KEYS["robots"]:
+                raise ValueError(f"unknown key 'robots[{i}].{k}'")
+        if not isinstance(r.get("id"), int) or not 0 <= r["id"] < 0xFFFF:
+            raise ValueError(f"robots[{i}].id must be an integer 0..65534")
+        if not isinstance(r.get("device"), str):
+            raise ValueError(f"robots[{i}].device must be a path")
+        if r["id"] in ids:
+            raise ValueError(f"robot id {r['id']} appears twice")
+        ids.add(r["id"])
+    return lab
+
+
+def check_lab(lab: dict) -> list[str]:
+    """Everything that must be there before a lab mission starts: each robot's serial link answers
+    `V`, the agent host is built, and the mocap source is reachable."""
+    problems = []
+    if not os.access(agent_binary(), os.X_OK):
+        problems.append(f"agent host not built: {agent_binary()} (run scripts/setup)")
+    for r in lab["robots"]:
+        dev = r["device"]
+        if not os.path.exists(dev):
+            problems.append(f"robot {r['id']}: serial device {dev} does not exist")
+            continue
+        err = probe_robot(dev)
+        if err:
+            problems.append(f"robot {r['id']}: {dev}: {err}")
+    sources = lab["mocap"]["source"] if isinstance(lab["mocap"]["source"], list) else [lab["mocap"]["source"]]
+    for s in sources:
+        err = probe_mocap(s)
+        if err:
+            problems.append(f"mocap {s}: {err}")
+    return problems
+
+
+def probe_robot(device: str, timeout: float = 3.0) -> str | None:
+    """None when the robot answers `V` with a `v,` line."""
+    import time
+
+    import serial
+    try:
+        with serial.serial_for_url(device, baudrate=115200, timeout=0.1) as port:
+            port.write(b"\x00\r")          # leave binary mode, end any partial line
+            time.sleep(0.2)
+            port.reset_input_buffer()
+            port.write(b"V\r")
+            deadline = time.monotonic() + timeout
+            buf = b""
+            while time.monotonic() < deadline:
+                buf += port.read(64)
+                if b"v," in buf and b"\n" in buf.split(b"v,", 1)[1]:
+                    return None
+            return "no answer to V (is the robot on, paired, and running sercom-compatible firmware?)"
+    except (serial.SerialException, OSError) as e:
+        return f"cannot open: {e}"
+
+
+def probe_mocap(url: str, timeout: float = 2.0) -> str | None:
+    """None when the mocap server accepts a connection (VRPN: TCP; NatNet is UDP: not probed)."""
+    m = re.match(r"vrpn://[^@]+@([^:/]+)(?::(\d+))?", url)
+    if not m:
+        return None if url.startswith(("natnet://", "replay://")) else "unsupported source URL"
+    try:
+        with socket.create_connection((m.group(1), int(m.group(2) or 3883)), timeout=timeout):
+            return None
+    except OSError as e:
+        return f"VRPN server not reachable: {e}"
