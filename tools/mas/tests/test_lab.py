@@ -1,0 +1,55 @@
+"""`epuck-mas lab`: the lab file is validated and nothing starts when a robot's device is missing."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+from mas_cli import components
+
+LAB = """
+[mocap]
+source = "vrpn://epuck1@127.0.0.1:{port}"
+preset = "motive-yup"
+
+[[robots]]
+id = 1
+device = "{device}"
+"""
+
+
+def _run(tmp_path, text):
+    lab = tmp_path / "lab.toml"
+    lab.write_text(text)
+    env = dict(os.environ)
+    pkg = os.path.dirname(os.path.dirname(components.__file__))
+    env["PYTHONPATH"] = os.pathsep.join([pkg, env.get("PYTHONPATH", "")])
+    return subprocess.run([sys.executable, "-m", "mas_cli", "lab", str(lab), "--run-dir", str(tmp_path / "run")],
+                          capture_output=True, text=True, env=env, timeout=60)
+
+
+def test_lab_refuses_to_start_when_a_device_is_missing(tmp_path):
+    missing = tmp_path / "no-such-rfcomm"
+    r = _run(tmp_path, LAB.format(port=components.free_port(), device=missing))
+    assert r.returncode != 0
+    assert f"serial device {missing} does not exist" in r.stderr
+    assert "not starting" in r.stderr
+    assert not (tmp_path / "run").exists()
+
+
+def test_lab_file_unknown_key_is_named(tmp_path):
+    lab = tmp_path / "lab.toml"
+    lab.write_text(LAB.format(port=1, device="/dev/null") + "speed = 3\n")
+    with pytest.raises(ValueError, match="robots\\[0\\].speed"):
+        components.load_lab_file(str(lab))
+
+
+def test_lab_file_duplicate_robot_ids(tmp_path):
+    lab = tmp_path / "lab.toml"
+    lab.write_text(LAB.format(port=1, device="/dev/null") + '\n[[robots]]\nid = 1\ndevice = "/dev/null"\n')
+    with pytest.raises(ValueError, match="appears twice"):
+        components.load_lab_file(str(lab))
+
+
+def test_unreachable_vrpn_server_is_reported():
+    assert "not reachable" in components.probe_mocap(f"vrpn://epuck1@127.0.0.1:{components.free_port()}")
