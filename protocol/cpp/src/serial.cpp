@@ -1,0 +1,395 @@
+// e-puck serial codec, client side: byte layouts of protocol/serial.md (binary batches with
+// little-endian integers, big-endian RGB565 images, ASCII lines, firmware identification).
+#include "mas_protocol/serial.hpp"
+
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+
+namespace mas::serial {
+namespace {
+
+Error err(const char* reason, std::string detail) { return Error{reason, std::move(detail)}; }
+
+void put16(Bytes& out, int16_t v) {
+  const auto u = static_cast<uint16_t>(v);
+  out.push_back(static_cast<uint8_t>(u & 0xff));
+  out.push_back(static_cast<uint8_t>(u >> 8));
+}
+
+int16_t get16(const uint8_t* p) {
+  return static_cast<int16_t>(static_cast<uint16_t>(p[0] | (p[1] << 8)));
+}
+
+template <std::size_t N>
+std::array<int16_t, N> get16s(const uint8_t* p) {
+  std::array<int16_t, N> a{};
+  for (std::size_t i = 0; i < N; ++i) a[i] = get16(p + 2 * i);
+  return a;
+}
+
+template <std::size_t N>
+void put16s(Bytes& out, const std::array<int16_t, N>& a) {
+  for (auto v : a) put16(out, v);
+}
+
+std::string hex(uint8_t b) {
+  static const char* d = "0123456789abcdef";
+  return std::string("0x") + d[b >> 4] + d[b & 15];
+}
+
+// Strict decimal integer (optional leading '-'), whole string.
+bool parse_int(std::string_view s, int32_t& out) {
+  if (s.empty() || s.size() > 11) return false;
+  std::size_t i = (s[0] == '-' || s[0] == '+') ? 1 : 0;
+  if (i == s.size()) return false;
+  int64_t v = 0;
+  for (std::size_t k = i; k < s.size(); ++k) {
+    if (s[k] < '0' || s[k] > '9') return false;
+    v = v * 10 + (s[k] - '0');
+  }
+  if (s[0] == '-') v = -v;
+  if (v < INT32_MIN || v > INT32_MAX) return false;
+  out = static_cast<int32_t>(v);
+  return true;
+}
+
+std::vector<std::string_view> split(std::string_view s, char sep) {
+  std::vector<std::string_view> parts;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i <= s.size(); ++i) {
+    if (i == s.size() || s[i] == sep) {
+      parts.push_back(s.substr(start, i - start));
+      start = i + 1;
+    }
+  }
+  return parts;
+}
+
+}  // namespace
+
+// --- binary commands ---------------------------------------------------------------------------
+
+int bin_arg_count(char letter) {
+  switch (letter) {
+    case 'D': case 'P': return 4;  // two int16
+    case 'L': return 2;            // led index, state
+    case 'a': case 'A': case 'E': case 'M': case 'N': case 'O': case 'Q': case 'u': case 'I':
+      return 0;
+    default: return -1;
+  }
+}
+
+std::size_t bin_reply_bytes(char letter, const ReplyShape& shape) {
+  switch (letter) {
+    case 'a': return 6;
+    case 'A': return 12;
+    case 'E': return 4;
+    case 'M': return shape.floor_bytes;
+    case 'N': return 16;
+    case 'O': return 16;
+    case 'Q': return 4;
+    case 'u': return 6;
+    case 'I': return shape.image_bytes;
+    default: return 0;
+  }
+}
+
+BinRequest& BinRequest::set_speeds(int16_t left, int16_t right) {
+  BinCommand c{'D', {}};
+  put16(c.args, left);
+  put16(c.args, right);
+  commands.push_back(std::move(c));
+  return *this;
+}
+
+BinRequest& BinRequest::set_steps(int16_t left, int16_t right) {
+  BinCommand c{'P', {}};
+  put16(c.args, left);
+  put16(c.args, right);
+  commands.push_back(std::move(c));
+  return *this;
+}
+
+BinRequest& BinRequest::set_led(uint8_t index, uint8_t state) {
+  commands.push_back(BinCommand{'L', {index, state}});
+  return *this;
+}
+
+BinRequest& BinRequest::get(char letter) {
+  commands.push_back(BinCommand{letter, {}});
+  return *this;
+}
+
+bool BinRequest::has(char letter) const {
+  for (const auto& c : commands)
+    if (c.letter == letter) return true;
+  return false;
+}
+
+std::size_t BinRequest::reply_bytes(const ReplyShape& shape) const {
+  std::size_t n = 0;
+  for (const auto& c : commands) n += bin_reply_bytes(c.letter, shape);
+  return n;
+}
+
+Bytes encode(const BinRequest& req) {
+  Bytes out;
+  for (const auto& c : req.commands) {
+    out.push_back(bin_code(c.letter));
+    out.insert(out.end(), c.args.begin(), c.args.end());
+  }
+  out.push_back(0x00);
+  return out;
+}
+
+Result<BinRequest> decode_bin_request(const uint8_t* data, std::size_t n) {
+  BinRequest req;
+  std::size_t i = 0;
+  while (i < n) {
+    const uint8_t code = data[i];
+    if (code == 0x00) {
+      if (i + 1 != n) return err("bad_terminator", "bytes after the 0x00 terminator at " + std::to_string(i));
+      if (req.commands.empty()) return err("bad_size", "empty batch");
+      return req;
+    }
+    if (code < 0x80) return err("bad_command", "positive byte " + hex(code) + " where a command was expected");
+    const char letter = bin_letter(code);
+    const int nargs = bin_arg_count(letter);
+    if (nargs < 0) return err("bad_command", "unknown binary command " + hex(code));
+    if (i + 1 + static_cast<std::size_t>(nargs) > n)
+      return err("bad_size", std::string("truncated arguments of -'") + letter + "'");
+    req.commands.push_back(BinCommand{letter, Bytes(data + i + 1, data + i + 1 + nargs)});
+    i += 1 + static_cast<std::size_t>(nargs);
+  }
+  return err("no_terminator", "batch not ended by 0x00");
+}
+
+// --- images ------------------------------------------------------------------------------------
+
+std::size_t Image::pixel_bytes(uint8_t mode, unsigned width, unsigned height) {
+  return static_cast<std::size_t>(width) * height * (mode == 1 ? 2 : 1);
+}
+
+Image::Rgb Image::rgb(unsigned x, unsigned y) const {
+  const std::size_t i = static_cast<std::size_t>(y) * width + x;
+  if (mode != 1) {
+    const uint8_t v = pixels[i];
+    return {v, v, v};
+  }
+  const uint8_t hi = pixels[2 * i], lo = pixels[2 * i + 1];
+  return {static_cast<uint8_t>(hi & 0xF8),
+          static_cast<uint8_t>(((hi & 0x07) << 5) | ((lo & 0xE0) >> 3)),
+          static_cast<uint8_t>((lo & 0x1F) << 3)};
+}
+
+uint8_t Image::grey(unsigned x, unsigned y) const {
+  if (mode != 1) return pixels[static_cast<std::size_t>(y) * width + x];
+  const Rgb c = rgb(x, y);
+  // ITU-R BT.601 luma, integer weights summing to 1024.
+  return static_cast<uint8_t>((306 * c.r + 601 * c.g + 117 * c.b + 512) >> 10);
+}
+
+Bytes encode(const Image& img) {
+  Bytes out;
+  out.reserve(3 + img.pixels.size());
+  out.push_back(img.mode);
+  out.push_back(img.width);
+  out.push_back(img.height);
+  out.insert(out.end(), img.pixels.begin(), img.pixels.end());
+  return out;
+}
+
+Result<Image> decode_image(const uint8_t* data, std::size_t n) {
+  if (n < 3) return err("bad_size", "image shorter than its 3-byte header");
+  Image img;
+  img.mode = data[0];
+  img.width = data[1];
+  img.height = data[2];
+  if (img.mode > 1) return err("bad_header", "image mode " + std::to_string(img.mode) + " (0 grey, 1 RGB565)");
+  if (img.width == 0 || img.height == 0) return err("bad_header", "image of zero size");
+  const std::size_t want = Image::pixel_bytes(img.mode, img.width, img.height);
+  if (n - 3 != want)
+    return err("bad_size", "image header says " + std::to_string(want) + " pixel bytes, got " +
+                               std::to_string(n - 3));
+  img.pixels.assign(data + 3, data + n);
+  return img;
+}
+
+// --- binary replies ----------------------------------------------------------------------------
+
+Result<BinReply> decode_bin_reply(const BinRequest& req, const uint8_t* data, std::size_t n,
+                                  const ReplyShape& shape) {
+  const std::size_t want = req.reply_bytes(shape);
+  if (n != want)
+    return err("bad_size", "reply of " + std::to_string(n) + " bytes, expected " + std::to_string(want));
+  BinReply rep;
+  std::size_t off = 0;
+  for (const auto& c : req.commands) {
+    const std::size_t len = bin_reply_bytes(c.letter, shape);
+    const uint8_t* p = data + off;
+    switch (c.letter) {
+      case 'N': rep.prox = get16s<8>(p); break;
+      case 'O': rep.ambient = get16s<8>(p); break;
+      case 'Q': rep.steps = get16s<2>(p); break;
+      case 'E': rep.speeds = get16s<2>(p); break;
+      case 'a': rep.acc = get16s<3>(p); break;
+      case 'u': rep.mic = get16s<3>(p); break;
+      case 'A': {
+        std::array<float, 3> f{};
+        std::memcpy(f.data(), p, 12);  // IEEE-754 little-endian, as on the dsPIC and on x86/ARM
+        rep.acc_spheric = f;
+        break;
+      }
+      case 'M': {
+        std::vector<int16_t> v(len / 2);
+        for (std::size_t k = 0; k < v.size(); ++k) v[k] = get16(p + 2 * k);
+        rep.floor = std::move(v);
+        break;
+      }
+      case 'I': {
+        auto img = decode_image(p, len);
+        if (!img) return img.error();
+        rep.image = std::move(img.value());
+        break;
+      }
+      default: break;  // set commands have no reply bytes
+    }
+    off += len;
+  }
+  return rep;
+}
+
+Result<Bytes> encode_bin_reply(const BinRequest& req, const BinReply& rep) {
+  Bytes out;
+  auto missing = [](char l) { return err("bad_value", std::string("reply lacks the field of -'") + l + "'"); };
+  for (const auto& c : req.commands) {
+    switch (c.letter) {
+      case 'N': if (!rep.prox) return missing('N'); put16s(out, *rep.prox); break;
+      case 'O': if (!rep.ambient) return missing('O'); put16s(out, *rep.ambient); break;
+      case 'Q': if (!rep.steps) return missing('Q'); put16s(out, *rep.steps); break;
+      case 'E': if (!rep.speeds) return missing('E'); put16s(out, *rep.speeds); break;
+      case 'a': if (!rep.acc) return missing('a'); put16s(out, *rep.acc); break;
+      case 'u': if (!rep.mic) return missing('u'); put16s(out, *rep.mic); break;
+      case 'A': {
+        if (!rep.acc_spheric) return missing('A');
+        const std::size_t at = out.size();
+        out.resize(at + 12);
+        std::memcpy(out.data() + at, rep.acc_spheric->data(), 12);
+        break;
+      }
+      case 'M': if (!rep.floor) return missing('M'); for (auto v : *rep.floor) put16(out, v); break;
+      case 'I': {
+        if (!rep.image) return missing('I');
+        const Bytes b = encode(*rep.image);
+        out.insert(out.end(), b.begin(), b.end());
+        break;
+      }
+      default: break;
+    }
+  }
+  return out;
+}
+
+// --- ASCII -------------------------------------------------------------------------------------
+
+Bytes encode(const AsciiCommand& cmd) {
+  std::string s(1, cmd.letter);
+  for (auto a : cmd.args) s += "," + std::to_string(a);
+  s += '\r';
+  return Bytes(s.begin(), s.end());
+}
+
+Result<AsciiCommand> decode_ascii_request(std::string_view line) {
+  if (!line.empty() && line.back() == '\n') line.remove_suffix(1);
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  if (line.empty()) return err("bad_size", "empty command line");
+  for (char ch : line)
+    if (!std::isprint(static_cast<unsigned char>(ch))) return err("bad_value", "non-printable byte in command");
+  AsciiCommand cmd;
+  const char c = line[0];
+  if (!std::isalpha(static_cast<unsigned char>(c))) return err("bad_command", "command does not start with a letter");
+  cmd.letter = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if (line.size() == 1) return cmd;
+  if (line[1] != ',') return err("bad_value", "expected ',' after the command letter");
+  for (auto part : split(line.substr(2), ',')) {
+    int32_t v;
+    if (!parse_int(part, v)) return err("bad_value", "argument '" + std::string(part) + "' is not an integer");
+    cmd.args.push_back(v);
+  }
+  return cmd;
+}
+
+Result<AsciiReply> parse_ascii_reply(std::string_view line) {
+  if (line.empty()) return err("bad_size", "empty reply line");
+  for (char ch : line)
+    if (!std::isprint(static_cast<unsigned char>(ch))) return err("bad_value", "non-printable byte in reply");
+  AsciiReply r;
+  r.letter = line[0];
+  if (!std::islower(static_cast<unsigned char>(r.letter))) return err("bad_header", "reply does not start with a lower-case letter");
+  if (line.size() == 1) return r;
+  if (line[1] != ',') return err("bad_header", "expected ',' after the echo letter");
+  r.text = std::string(line.substr(2));
+  std::vector<int32_t> vals;
+  for (auto part : split(line.substr(2), ',')) {
+    int32_t v;
+    if (!parse_int(part, v)) return r;  // textual reply (v, k, z): values stay empty
+    vals.push_back(v);
+  }
+  r.values = std::move(vals);
+  return r;
+}
+
+Result<std::vector<int32_t>> parse_values(std::string_view line, char letter, std::size_t count) {
+  auto r = parse_ascii_reply(line);
+  if (!r) return r.error();
+  if (r->letter != letter) return err("bad_header", std::string("expected reply '") + letter + "', got '" + r->letter + "'");
+  if (r->values.size() != count)
+    return err("bad_size", "expected " + std::to_string(count) + " values, got " + std::to_string(r->values.size()));
+  return r->values;
+}
+
+AsciiCommand CameraConfig::command(bool with_origin) const {
+  AsciiCommand c{'J', {mode, width, height, zoom}};
+  if (with_origin) {
+    c.args.push_back(x0);
+    c.args.push_back(y0);
+  }
+  return c;
+}
+
+// --- identification ----------------------------------------------------------------------------
+
+const char* to_string(FirmwareKind k) {
+  switch (k) {
+    case FirmwareKind::Ours: return "epuck-mas";
+    case FirmwareKind::GCtronic: return "gctronic";
+    case FirmwareKind::Webots: return "webots";
+    case FirmwareKind::BTcom: return "btcom";
+    default: return "unknown";
+  }
+}
+
+Result<FirmwareInfo> identify(std::string_view v_line, std::string_view hw_line) {
+  if (v_line.size() < 2 || v_line[0] != 'v' || v_line[1] != ',')
+    return err("bad_header", "version reply does not start with \"v,\"");
+  FirmwareInfo info;
+  info.version = std::string(v_line.substr(2));
+  const std::string& v = info.version;
+  if (v.find("epuck-mas") != std::string::npos) info.kind = FirmwareKind::Ours;
+  else if (v.find("(Webots)") != std::string::npos) info.kind = FirmwareKind::Webots;
+  else if (v.find("GCtronic") != std::string::npos) info.kind = FirmwareKind::GCtronic;
+  else if (v.rfind("Version ", 0) == 0) info.kind = FirmwareKind::BTcom;
+  constexpr std::string_view hw_tag = "HW version: ";
+  if (hw_line.substr(0, hw_tag.size()) == hw_tag) {
+    const std::string digits(hw_line.substr(hw_tag.size()));
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long w = std::strtoul(digits.c_str(), &end, 16);
+    if (errno == 0 && end != digits.c_str() && *end == '\0' && w <= 0xFFFF) info.hw = static_cast<uint16_t>(w);
+  }
+  return info;
+}
+
+}  // namespace mas::serial
