@@ -1,0 +1,45 @@
+"""Coverage: explored cells, completion thresholds (75 to 90 %), coverage count n."""
+import numpy as np
+import pytest
+
+from state_server import coverage, config
+
+
+@pytest.mark.parametrize("fraction,cells", [(0.75, 21600), (0.8, 23040), (0.85, 24480), (0.9, 25920)])
+def test_completion_thresholds_match_appendix_b(fraction, cells):
+    assert coverage.completion_cells(28800, fraction) == cells
+    assert not coverage.is_complete(cells, 28800, fraction)      # Appendix B uses '>'
+    assert coverage.is_complete(cells + 1, 28800, fraction)
+
+
+def test_explored_means_below_04_or_above_06(cfg):
+    p = np.array([[0.39, 0.4, 0.5, 0.6, 0.61, 0.0, 1.0]])
+    assert coverage.explored_mask(p, cfg.coverage).tolist() == [[True, False, False, False, True, True, True]]
+
+
+def test_coverage_count_n():
+    v = np.zeros((10, 10), np.uint32)
+    assert coverage.coverage_count(v, 0.75) == 0
+    v.flat[:74] = 1
+    assert coverage.coverage_count(v, 0.75) == 0                  # 74 % sampled once
+    v.flat[:75] = 1
+    assert coverage.coverage_count(v, 0.75) == 1
+    v.flat[:75] = 3
+    v.flat[:10] = 9
+    assert coverage.coverage_count(v, 0.75) == 3
+
+
+def test_coverage_count_matches_brute_force():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        v = rng.integers(0, 12, size=(7, 13)).astype(np.uint32)
+        f = rng.uniform(0.05, 1.0)
+        brute = max(k for k in range(0, 13) if k == 0 or np.mean(v >= k) >= f - 1e-12)
+        assert coverage.coverage_count(v, f) == brute
+
+
+def test_charge_is_a_tent_with_visit_gating():
+    p = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+    assert coverage.cell_charge(p).tolist() == [0.0, 0.5, 1.0, 0.5, 0.0]
+    q = coverage.gated_charge(p, np.array([0, 1, 2, 3, 4]), n=2)
+    assert q.tolist() == [0.0, 0.5, 1.0, 0.0, 0.0]
