@@ -1,0 +1,220 @@
+"""Native VRPN tracker client (no C++ library): one connection per server carrying any number
+of trackers, TCP-only or UDP ("lob" + TCP callback, data over UDP), names resolved from the
+server's descriptions, automatic reconnect with the id tables cleared."""
+from __future__ import annotations
+
+import collections
+import logging
+import select
+import socket
+import time
+
+from . import vrpn_wire as w
+from .base import RawPose, Source
+
+log = logging.getLogger("tracking_bridge.vrpn")
+TRANSPORTS = ("tcp", "udp")
+
+
+class VrpnSource(Source):
+    """Trackers `names` (None = every tracker the server describes) from host:port.
+
+    transport "tcp": plain TCP connect, everything arrives on TCP (works through NAT).
+    transport "udp": the stock client's way: a UDP lob datagram makes the server connect back to
+    our TCP listener; we then describe a UDP port and low-latency reports arrive there.
+    Reports whose sender or type id is not described yet wait (at most `pending_max`, for at
+    most `pending_age` s) and are dropped and counted ("undescribed") after that.
+    """
+
+    def __init__(self, url: str, rejects, host: str, port: int = 3883, names=None,
+                 transport: str = "tcp", retry: float = 1.0, pending_max: int = 256,
+                 pending_age: float = 1.0):
+        super().__init__(url, rejects)
+        if transport not in TRANSPORTS:
+            raise ValueError(f"vrpn transport must be one of {TRANSPORTS}, got {transport!r}")
+        self.host, self.port, self.transport = host, port, transport
+        self.names = set(names) if names else None
+        self.retry = retry
+        self.pending_max, self.pending_age = pending_max, pending_age
+        self.server_version = ""
+        self._socks: list[socket.socket] = []
+        self._reset_tables()
+
+    def _reset_tables(self) -> None:
+        # Ids are per connection: a restarted server may number its senders and types anew.
+        self.senders: dict[int, str] = {}
+        self.types: dict[int, str] = {}
+        self._pending: collections.deque = collections.deque()
+
+    # ---- connection loop -------------------------------------------------------------------
+    def run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self._session()
+            except w.WireError as e:
+                self.rejects.reject(e.reason, f"{self.host}:{self.port}: {e.detail}")
+            except OSError as e:
+                if self.connected.is_set() and not self._stop.is_set():
+                    log.warning("VRPN %s:%d lost: %s; reconnecting", self.host, self.port, e)
+            finally:
+                if self.connected.is_set() and not self._stop.is_set():
+                    log.info("VRPN %s:%d disconnected", self.host, self.port)
+                self.connected.clear()
+                self._close_all()
+                self._reset_tables()
+            self._stop.wait(self.retry)
+
+    def _wake(self) -> None:
+        self._close_all()
+
+    def _close_all(self) -> None:
+        socks, self._socks = self._socks, []
+        for s in socks:
+            try:
+                s.close()
+            except OSError:
+                pass
+
+    def _session(self) -> None:
+        udp = None
+        if self.transport == "tcp":
+            tcp = socket.create_connection((self.host, self.port), timeout=2.0)
+            self._socks.append(tcp)
+        else:
+            tcp, udp = self._lob_connect()
+            if tcp is None:
+                return
+        tcp.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        tcp.sendall(w.make_cookie())
+        cookie = _recv_exact(tcp, w.COOKIE_SIZE, 2.0)
+        self.server_version = w.check_cookie(cookie)
+        if self.server_version != w.OUR_VERSION and self.connects == 0:
+            log.info("VRPN server version %s (ours %s): minor versions differ, not a problem",
+                     self.server_version, w.OUR_VERSION)
+        if udp is not None:
+            ip, port = udp.getsockname()
+            tcp.sendall(w.frame(port, w.UDP_DESCRIPTION, ip.encode() + b"\0", time.time()))
+        tcp.settimeout(None)
+        self.connects += 1
+        self.connected.set()
+        log.info("VRPN connected to %s:%d (server %s, %s)", self.host, self.port,
+                 self.server_version, self.transport)
+        self._stream(tcp, udp)
+
+    def _lob_connect(self):
+        """UDP lob "<ip> <port>\\0" to the server, re-sent every 2 s, until it connects back."""
+        probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._socks.append(probe)
+        probe.connect((self.host, self.port))
+        local_ip = probe.getsockname()[0]
+        listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self._socks.append(listener)
+        listener.bind((local_ip, 0))
+        listener.listen(1)
+        udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._socks.append(udp)
+        udp.bind((local_ip, 0))
+        udp.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        lob = f"{local_ip} {listener.getsockname()[1]}".encode() + b"\0"
+        deadline = 0.0
+        while not self._stop.is_set():
+            if time.monotonic() >= deadline:
+                try:
+                    probe.send(lob)
+                except OSError:
+                    pass  # server not up yet (ICMP refused): keep lobbing
+                deadline = time.monotonic() + 2.0
+            ready, _, _ = select.select([listener], [], [], 0.1)
+            if ready:
+                tcp, _ = listener.accept()
+                self._socks.append(tcp)
+                tcp.settimeout(2.0)
+                return tcp, udp
+        return None, None
+
+    def _stream(self, tcp: socket.socket, udp: socket.socket | None) -> None:
+        buf = bytearray()
+        watch = [tcp] + ([udp] if udp is not None else [])
+        while not self._stop.is_set():
+            ready, _, _ = select.select(watch, [], [], 0.1)
+            for s in ready:
+                if s is tcp:
+                    data = tcp.recv(65536)
+                    now = time.monotonic()
+                    if not data:
+                        raise ConnectionResetError("server closed the connection")
+                    buf += data
+                    msgs, used = w.split_messages(buf)  # bad_header propagates: reconnect
+                    del buf[:used]
+                    for m in msgs:
+                        self._handle(*m, now)
+                else:
+                    self._datagram(udp.recv(65536), time.monotonic())
+            self._expire_pending(time.monotonic())
+
+    def _datagram(self, data: bytes, now: float) -> None:
+        """Several framed messages per datagram; garbage or a truncated tail drops the rest of
+        that datagram only."""
+        try:
+            msgs, used = w.split_messages(data)
+        except w.WireError as e:
+            self.rejects.reject(e.reason, "UDP datagram")
+            return
+        if used != len(data):
+            self.rejects.reject("truncated", f"{len(data) - used} stray bytes in a UDP datagram")
+        for m in msgs:
+            self._handle(*m, now)
+
+    # ---- messages --------------------------------------------------------------------------
+    def _handle(self, sender: int, mtype: int, t: float, payload: bytes, now: float) -> None:
+        if mtype < 0:
+            if mtype in (w.SENDER_DESCRIPTION, w.TYPE_DESCRIPTION):
+                try:
+                    name = w.decode_name(payload)
+                except w.WireError as e:
+                    self.rejects.reject(e.reason, f"description of id {sender}")
+                    return
+                (self.senders if mtype == w.SENDER_DESCRIPTION else self.types)[sender] = name
+                if self._pending:
+                    self._retry_pending(now)
+            return  # UDP/log descriptions and other system messages need no action here
+        if sender not in self.senders or mtype not in self.types:
+            self._pending.append((sender, mtype, t, payload, now))
+            if len(self._pending) > self.pending_max:
+                self._pending.popleft()
+                self.rejects.reject("undescribed", "report before its sender/type description")
+            return
+        if self.types[mtype] != w.POS_QUAT_NAME:
+            return  # velocity, acceleration, pings: not used
+        name = self.senders[sender]
+        if name == w.CONTROL_SENDER or (self.names is not None and name not in self.names):
+            return
+        try:
+            sensor, pos, quat = w.decode_pos_quat(payload)
+        except w.WireError as e:
+            self.rejects.reject(e.reason, f"tracker {name!r}")
+            return
+        if sensor:
+            name = f"{name}/{sensor}"
+        self._sink(RawPose(name, None, pos, quat, True, t, now))
+
+    def _retry_pending(self, now: float) -> None:
+        waiting, self._pending = self._pending, collections.deque()
+        for sender, mtype, t, payload, recv in waiting:
+            self._handle(sender, mtype, t, payload, recv)
+
+    def _expire_pending(self, now: float) -> None:
+        while self._pending and now - self._pending[0][4] > self.pending_age:
+            self._pending.popleft()
+            self.rejects.reject("undescribed", "no description arrived for a report")
+
+
+def _recv_exact(sock: socket.socket, n: int, timeout: float) -> bytes:
+    sock.settimeout(timeout)
+    out = b""
+    while len(out) < n:
+        chunk = sock.recv(n - len(out))
+        if not chunk:
+            raise ConnectionResetError("closed during the cookie exchange")
+        out += chunk
+    return out

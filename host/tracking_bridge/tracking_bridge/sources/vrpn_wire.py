@@ -1,0 +1,83 @@
+"""VRPN connection-layer wire format (vrpn_Connection 07.xx): cookie, message framing, name
+descriptions and the `vrpn_Tracker Pos_Quat` body. All fields big-endian."""
+from __future__ import annotations
+
+import struct
+
+MAGIC = b"vrpn: ver. "
+MAJOR = b"07."              # peers must match up to the last '.'; the minor may differ
+COOKIE_SIZE = 24            # 16-char magic, two spaces, log-mode digit, NUL padding
+OUR_VERSION = "07.38"
+HEADER = struct.Struct("!iiiiii")   # length, tv_sec, tv_usec, sender, type, sequence (padding)
+HEADER_SIZE = 24
+MAX_MESSAGE = 64000         # vrpn_CONNECTION_TCP_BUFLEN
+POS_QUAT = struct.Struct("!ii3d4d")  # sensor, sensor again (alignment), pos[3] m, quat x,y,z,w
+POS_QUAT_NAME = "vrpn_Tracker Pos_Quat"
+CONTROL_SENDER = "VRPN Control"
+SENDER_DESCRIPTION, TYPE_DESCRIPTION, UDP_DESCRIPTION = -1, -2, -3
+MAX_NAME = 100              # vrpn_CNAME_LENGTH
+
+
+class WireError(ValueError):
+    """Malformed VRPN input; `reason` is the rejection counter's key."""
+
+    def __init__(self, reason: str, detail: str = ""):
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason = reason
+        self.detail = detail
+
+
+def make_cookie(version: str = OUR_VERSION) -> bytes:
+    return f"vrpn: ver. {version}  0".encode().ljust(COOKIE_SIZE, b"\0")
+
+
+def check_cookie(cookie: bytes) -> str:
+    """Returns the peer's version text ("07.35"); raises WireError on another major version or
+    a malformed cookie. Padding bytes are not checked (old servers sent garbage there)."""
+    if len(cookie) < COOKIE_SIZE or not cookie.startswith(MAGIC + MAJOR):
+        raise WireError("bad_cookie", repr(bytes(cookie[:COOKIE_SIZE])))
+    return cookie[len(MAGIC):len(MAGIC) + 5].decode("ascii", "replace")
+
+
+def frame(sender: int, mtype: int, payload: bytes, t: float = 0.0, seq: int = 0) -> bytes:
+    """Length counts the 24-byte header and the unpadded payload; payload padded to 8."""
+    sec = int(t)
+    usec = min(int((t - sec) * 1e6), 999_999)
+    pad = (-len(payload)) % 8
+    return HEADER.pack(HEADER_SIZE + len(payload), sec, usec, sender, mtype, seq) + payload + b"\0" * pad
+
+
+def split_messages(buf) -> tuple[list[tuple[int, int, float, bytes]], int]:
+    """-> ([(sender, type, time s, payload)], bytes consumed) for the complete messages in buf;
+    an incomplete tail is left unconsumed. A length field outside [24, 64000] raises
+    WireError("bad_header"): the stream can no longer be framed."""
+    out, pos, end = [], 0, len(buf)
+    while end - pos >= HEADER_SIZE:
+        length, sec, usec, sender, mtype, _seq = HEADER.unpack_from(buf, pos)
+        if length < HEADER_SIZE or length > MAX_MESSAGE:
+            raise WireError("bad_header", f"length field {length}")
+        total = HEADER_SIZE + ((length - HEADER_SIZE + 7) & ~7)
+        if end - pos < total:
+            break
+        out.append((sender, mtype, sec + usec * 1e-6, bytes(buf[pos + HEADER_SIZE:pos + length])))
+        pos += total
+    return out, pos
+
+
+def decode_name(payload: bytes) -> str:
+    """Sender/type description: int32 length (with NUL) then the name and its NUL."""
+    if len(payload) < 5:
+        raise WireError("bad_description", f"{len(payload)} bytes")
+    (n,) = struct.unpack_from("!i", payload)
+    if n < 1 or n > MAX_NAME + 1 or 4 + n > len(payload):
+        raise WireError("bad_description", f"name length {n} in {len(payload)} bytes")
+    return payload[4:4 + n].split(b"\0", 1)[0].decode("utf-8", "replace")
+
+
+def decode_pos_quat(payload: bytes) -> tuple[int, tuple, tuple]:
+    """-> (sensor, (x, y, z) m, (qx, qy, qz, qw)). The second int is alignment padding that
+    stock servers fill with the sensor number again; it is not checked."""
+    if len(payload) != POS_QUAT.size:
+        raise WireError("bad_pos_quat_length", f"{len(payload)} bytes, expected 64")
+    sensor, _pad, x, y, z, qx, qy, qz, qw = POS_QUAT.unpack(payload)
+    return sensor, (x, y, z), (qx, qy, qz, qw)

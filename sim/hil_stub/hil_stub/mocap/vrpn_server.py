@@ -1,0 +1,319 @@
+"""A native VRPN tracker server (wire format of vrpn_Connection 07.xx) for the HIL stub.
+
+Speaks what a stock vrpn_server speaks: a TCP listener and a UDP socket on one port, the UDP
+"lob" datagram answered by a TCP connect back, plain TCP clients, the 24-byte cookie, sender and
+type descriptions (also mid-stream), the client's UDP description, and `vrpn_Tracker Pos_Quat`
+reports (64-byte big-endian bodies) over TCP or, once the client described a UDP port, over UDP
+with several messages per datagram.
+"""
+from __future__ import annotations
+
+import select
+import socket
+import struct
+import threading
+import time
+
+MAGIC_PREFIX = b"vrpn: ver. 07."  # peers must agree up to the last '.'; minor may differ
+COOKIE_SIZE = 24
+HEADER = struct.Struct("!iiiiii")  # length, tv_sec, tv_usec, sender, type, sequence (padding)
+POS_QUAT = struct.Struct("!ii3d4d")  # sensor, sensor again (alignment), pos[3] m, quat x,y,z,w
+VELOCITY = struct.Struct("!ii3d4dd")  # sensor, pad, vel[3], vel_quat[4], vel_quat_dt
+SENDER_DESCRIPTION, TYPE_DESCRIPTION, UDP_DESCRIPTION = -1, -2, -3
+UDP_BUFLEN = 1472  # vrpn_CONNECTION_UDP_BUFLEN
+# Types a stock tracker server registers, in its order; ids are positions in this list.
+TYPE_NAMES = ["vrpn_Base ping_message", "vrpn_Base pong_message", "vrpn_Tracker Pos_Quat",
+              "vrpn_Tracker Velocity", "vrpn_Tracker Acceleration", "vrpn_Tracker To_Room"]
+
+
+def frame(sender: int, mtype: int, payload: bytes, t: float, seq: int = 0) -> bytes:
+    """One framed message: length counts the header and the unpadded payload; the payload is
+    zero-padded to a multiple of 8."""
+    sec = int(t)
+    usec = int(round((t - sec) * 1e6))
+    if usec >= 1_000_000:
+        sec, usec = sec + 1, usec - 1_000_000
+    pad = (-len(payload)) % 8
+    return HEADER.pack(COOKIE_SIZE + len(payload), sec, usec, sender, mtype, seq) + payload + b"\0" * pad
+
+
+def name_payload(name: str) -> bytes:
+    raw = name.encode() + b"\0"
+    return struct.pack("!i", len(raw)) + raw
+
+
+class _Client:
+    """One connected endpoint. Sends are serialised by a lock (report() runs on the caller's
+    thread, descriptions on the server thread)."""
+
+    def __init__(self, sock: socket.socket, peer: tuple, tcp_only: bool):
+        self.sock = sock
+        self.peer = peer
+        self.tcp_only = tcp_only
+        self.buf = b""
+        self.connected = False  # cookie received and checked
+        self.udp_addr: tuple | None = None
+        self.lock = threading.Lock()
+        self.seq = 0
+
+
+class VrpnServer:
+    """Serves trackers by name. Positions in metres, quaternions (x, y, z, w), times in seconds
+    of the server clock (epoch by default). `version` is the cookie's XX.YY."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 3883, version: str = "07.38",
+                 send_velocity: bool = False, id_base: int = 0):
+        self.host = host
+        self.id_base = id_base  # shifts tracker and type ids, as another server build would
+        self._want_port = port
+        self.version = version
+        self.send_velocity = send_velocity
+        self.port = 0
+        self.rejected = {"bad_cookie": 0, "bad_lob": 0, "bad_frame": 0}
+        self._senders: dict[str, int] = {"VRPN Control": 0}
+        self._clients: list[_Client] = []
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._tcp: socket.socket | None = None
+        self._udp: socket.socket | None = None
+
+    # ---- lifecycle -------------------------------------------------------------------------
+    def start(self) -> "VrpnServer":
+        for _ in range(20):  # an ephemeral TCP port may be taken on UDP: pick another
+            tcp = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            tcp.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            tcp.bind((self.host, self._want_port))
+            port = tcp.getsockname()[1]
+            udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            udp.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            try:
+                udp.bind((self.host, port))
+            except OSError:
+                tcp.close()
+                udp.close()
+                if self._want_port:
+                    raise
+                continue
+            break
+        else:
+            raise OSError("no port free on both TCP and UDP")
+        tcp.listen(8)
+        self._tcp, self._udp, self.port = tcp, udp, port
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._serve, name=f"vrpn-server-{port}", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        with self._lock:
+            clients, self._clients = self._clients, []
+        for c in clients:
+            _close(c.sock)
+        for s in (self._tcp, self._udp):
+            if s:
+                _close(s)
+        self._tcp = self._udp = None
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+
+    @property
+    def client_count(self) -> int:
+        with self._lock:
+            return sum(1 for c in self._clients if c.connected)
+
+    @property
+    def udp_client_count(self) -> int:
+        """Connected clients that described a UDP port (their reports go over UDP)."""
+        with self._lock:
+            return sum(1 for c in self._clients if c.connected and c.udp_addr)
+
+    # ---- trackers and reports --------------------------------------------------------------
+    def add_tracker(self, name: str) -> int:
+        """Registers a tracker (sender); connected clients get its description at once."""
+        with self._lock:
+            if name in self._senders:
+                return self._senders[name]
+            sid = len(self._senders) + self.id_base
+            self._senders[name] = sid
+            clients = [c for c in self._clients if c.connected]
+        msg = frame(sid, SENDER_DESCRIPTION, name_payload(name), time.time())
+        for c in clients:
+            self._send_tcp(c, msg)
+        return sid
+
+    def report(self, name: str, pos, quat, t: float | None = None, sensor: int = 0) -> None:
+        self.report_many([(name, pos, quat, t, sensor)])
+
+    def report_many(self, items) -> None:
+        """Sends several reports at once, as a server main loop does: UDP clients get them packed
+        into as few datagrams as fit in 1472 bytes. items: (name, pos, quat, t|None, sensor)."""
+        msgs = []
+        for name, pos, quat, t, sensor in items:
+            sid = self._senders.get(name)
+            if sid is None:
+                sid = self.add_tracker(name)
+            t = time.time() if t is None else t
+            msgs.append((sid, self.id_base + 2, POS_QUAT.pack(sensor, sensor, *pos, *quat), t))
+            if self.send_velocity:
+                msgs.append((sid, self.id_base + 3, VELOCITY.pack(sensor, sensor, 0, 0, 0, 0, 0, 0, 1, 0.0), t))
+        with self._lock:
+            clients = [c for c in self._clients if c.connected]
+        for c in clients:
+            with c.lock:
+                framed = []
+                for sid, mtype, payload, t in msgs:
+                    c.seq += 1
+                    framed.append(frame(sid, mtype, payload, t, c.seq))
+            if c.udp_addr is None:
+                self._send_tcp(c, b"".join(framed))
+            else:
+                self._send_udp(c, framed)
+
+    # ---- internals -------------------------------------------------------------------------
+    def _send_tcp(self, c: _Client, data: bytes) -> None:
+        try:
+            with c.lock:
+                c.sock.sendall(data)
+        except OSError:
+            self._drop(c)
+
+    def _send_udp(self, c: _Client, framed: list[bytes]) -> None:
+        batch = b""
+        try:
+            for m in framed:
+                if batch and len(batch) + len(m) > UDP_BUFLEN:
+                    self._udp.sendto(batch, c.udp_addr)
+                    batch = b""
+                batch += m
+            if batch:
+                self._udp.sendto(batch, c.udp_addr)
+        except (OSError, AttributeError):
+            pass  # UDP is best effort; a vanished client is found by its TCP link
+
+    def _drop(self, c: _Client) -> None:
+        with self._lock:
+            if c in self._clients:
+                self._clients.remove(c)
+        _close(c.sock)
+
+    def _cookie(self) -> bytes:
+        return f"vrpn: ver. {self.version}  0".encode().ljust(COOKIE_SIZE, b"\0")
+
+    def _add_client(self, sock: socket.socket, peer: tuple, tcp_only: bool) -> None:
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        sock.settimeout(2.0)  # a client that stops reading must not wedge report() forever
+        c = _Client(sock, peer, tcp_only)
+        try:
+            sock.sendall(self._cookie())
+        except OSError:
+            _close(sock)
+            return
+        with self._lock:
+            self._clients.append(c)
+
+    def _serve(self) -> None:
+        while not self._stop.is_set():
+            with self._lock:
+                clients = list(self._clients)
+            socks = [self._tcp, self._udp] + [c.sock for c in clients]
+            try:
+                ready, _, _ = select.select(socks, [], [], 0.05)
+            except (OSError, ValueError):
+                continue  # a client socket closed under us: rebuild the list
+            for s in ready:
+                try:
+                    if s is self._tcp:
+                        sock, peer = self._tcp.accept()
+                        self._add_client(sock, peer, tcp_only=True)
+                    elif s is self._udp:
+                        self._handle_lob(*self._udp.recvfrom(2048))
+                    else:
+                        c = next(c for c in clients if c.sock is s)
+                        self._handle_client_data(c)
+                except OSError:
+                    continue
+
+    def _handle_lob(self, data: bytes, addr: tuple) -> None:
+        """A lob datagram "<ip> <port>\\0": connect back to the client's TCP listener on the
+        datagram's source address (the IP in the text is ignored, as stock VRPN does)."""
+        try:
+            _ip, port_text = data.split(b"\0", 1)[0].decode("ascii").split()
+            port = int(port_text)
+        except (UnicodeDecodeError, ValueError):
+            self.rejected["bad_lob"] += 1
+            return
+        if port < 1024 or port > 65535:
+            self.rejected["bad_lob"] += 1
+            return
+        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        sock.settimeout(1.0)
+        try:
+            sock.connect((addr[0], port))
+        except OSError:
+            _close(sock)
+            return
+        sock.settimeout(None)
+        self._add_client(sock, (addr[0], port), tcp_only=False)
+
+    def _handle_client_data(self, c: _Client) -> None:
+        try:
+            data = c.sock.recv(65536)
+        except OSError:
+            data = b""
+        if not data:
+            self._drop(c)
+            return
+        c.buf += data
+        if not c.connected:
+            if len(c.buf) < COOKIE_SIZE:
+                return
+            cookie, c.buf = c.buf[:COOKIE_SIZE], c.buf[COOKIE_SIZE:]
+            mode = cookie[len(MAGIC_PREFIX) + 4:len(MAGIC_PREFIX) + 5]
+            if not cookie.startswith(MAGIC_PREFIX) or mode not in (b"0", b"1", b"2", b"3"):
+                self.rejected["bad_cookie"] += 1
+                self._drop(c)
+                return
+            c.connected = True
+            self._send_descriptions(c)
+        while len(c.buf) >= HEADER.size:
+            length, _s, _u, sender, mtype, _q = HEADER.unpack_from(c.buf)
+            if length < HEADER.size or length > 64000:
+                self.rejected["bad_frame"] += 1
+                self._drop(c)
+                return
+            total = HEADER.size + ((length - HEADER.size + 7) & ~7)
+            if len(c.buf) < total:
+                return
+            payload, c.buf = c.buf[HEADER.size:length], c.buf[total:]
+            if mtype == UDP_DESCRIPTION:
+                ip = payload.split(b"\0", 1)[0].decode("ascii", "replace") or c.peer[0]
+                if 0 < sender < 65536:
+                    c.udp_addr = (ip, sender)
+
+    def _send_descriptions(self, c: _Client) -> None:
+        now = time.time()
+        msgs = []
+        if not c.tcp_only:
+            msgs.append(frame(self.port, UDP_DESCRIPTION, self.host.encode() + b"\0", now))
+        with self._lock:
+            senders = sorted(self._senders.items(), key=lambda kv: kv[1])
+        msgs += [frame(sid, SENDER_DESCRIPTION, name_payload(n), now) for n, sid in senders]
+        msgs += [frame(self.id_base + i, TYPE_DESCRIPTION, name_payload(n), now)
+                 for i, n in enumerate(TYPE_NAMES)]
+        self._send_tcp(c, b"".join(msgs))
+
+
+def _close(s: socket.socket) -> None:
+    try:
+        s.close()
+    except OSError:
+        pass
