@@ -89,8 +89,8 @@ def pose(robot, seq, src, stamp, x, z, h, flags, version=1, kind="P"):
 
 def poses():
     section("pose (P, 40 bytes)")
-    b = pose(3, 7, 12345.678, 1700000000.25, 60.5, 120.25, F32_PI_2, 1)
-    vec("pose_basic", "pose", b, robot_id=3, seq=7, source_time=12345.678,
+    b = pose(3, 7, 1024.5, 1700000000.25, 60.5, 120.25, F32_PI_2, 1)
+    vec("pose_basic", "pose", b, robot_id=3, seq=7, source_time=1024.5,
         stamp=1700000000.25, x=60.5, z=120.25, heading=F32_PI_2, tracking_valid=1)
     b = pose(0, 0xFFFFFFFF, -2.5, 0.0, -0.125, 239.875, F32_MINUS_PI, 0)
     vec("pose_lost_wrapped_seq", "pose", b, robot_id=0, seq=4294967295, source_time=-2.5,
