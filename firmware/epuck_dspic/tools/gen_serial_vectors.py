@@ -1,0 +1,469 @@
+#!/usr/bin/env python3
+"""Writes protocol/vectors/serial.vec from the readable exchange list below (protocol/serial.md).
+An independent Python encoding of the protocol: the firmware test then checks the C core against it."""
+import math
+import struct
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+OUT = HERE.parents[2] / "protocol" / "vectors" / "serial.vec"
+
+TOK = {"cr": b"\r", "lf": b"\n", "nul": b"\0"}
+GETTER = {"a": 6, "A": 12, "E": 4, "M": 6, "N": 16, "O": 16, "Q": 4, "u": 6, "y": 6}
+SETTER = {"D": 4, "L": 2, "P": 4, "W": 3, "x": 2}
+NUMERIC = {"a": 3, "c": 1, "e": 2, "i": 5, "m": 3, "n": 8, "o": 8, "q": 2, "u": 3,
+           "#w": 2, "#e": 4}
+
+HELP = [
+    "A               Accelerometer",
+    "B,#             Body led 0=off 1=on 2=inverse",
+    "C               Selector position",
+    "D,#,#           Set motor speed left,right (steps/s)",
+    "E               Get motor speed left,right",
+    "F,#             Front led 0=off 1=on 2=inverse",
+    "H               Help",
+    "I               Get camera parameter",
+    "J,#,#,#,#[,#,#] Camera mode,width,height,zoom[,x,y]",
+    "K               Calibrate proximity sensors",
+    "L,#,#           Led 0-7 (other=all),0=off 1=on 2=inverse",
+    "M               Floor sensors",
+    "N               Proximity",
+    "O               Ambient light",
+    "P,#,#           Set step counters left,right",
+    "Q               Get step counters left,right",
+    "R               Reset e-puck",
+    "S               Stop e-puck and turn off leds",
+    "T,#             Sound (none fitted)",
+    "U               Microphone amplitudes",
+    "V               Version",
+    "#W[,#]          Command watchdog timeout ms (0=off), trips",
+    "#E              Error counters",
+]
+VERSION = ["v,Version 1.0.0 epuck-mas sercom", "HW version: FFFF"]
+K_LINES = ["k, Starting calibration - Remove any object in sensors range",
+           "k, Calibration finished"]
+
+# IR test state: (ambient, reflected) per sensor; prox = min(amb, refl), ambient = amb.
+IR = [(500, 100), (600, 0), (1000, 900), (50, 200), (4095, 4095), (0, 0), (300, 10), (2000, 1000)]
+IR_CAL = [(1000, 100)] * 8
+IR_AFTER = [(1000, 150), (1000, 50), (1000, 100), (1000, 1000), (1000, 0), (1000, 101), (1000, 99),
+            (1000, 400)]
+
+
+def prox(ir):
+    return [min(a, r) for a, r in ir]
+
+
+def amb(ir):
+    return [a for a, _ in ir]
+
+
+def irlist(ir):
+    return [v for p in ir for v in p]
+
+
+lines = []
+
+
+def fmt_bytes(data):
+    toks, i = [], 0
+    while i < len(data):
+        j = i
+        while j < len(data) and data[j] == data[i]:
+            j += 1
+        if j - i >= 4:
+            toks.append(f"{data[i]:02x}*{j - i}")
+        else:
+            toks += [f"{data[i]:02x}"] * (j - i)
+        i = j
+    return " ".join(toks)
+
+
+def fmt_val(v):
+    if isinstance(v, bool):
+        return str(int(v))
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return ",".join(str(int(x)) for x in v) if len(v) > 1 else str(int(v[0]))
+    return '"' + str(v).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+names = set()
+
+
+def vec(name, msg, data, **fields):
+    assert name not in names, name
+    names.add(name)
+    f = " ".join(f"{k}={fmt_val(v)}" for k, v in fields.items())
+    lines.append(f"{name} | {msg} | {fmt_bytes(data)} | {f}".rstrip())
+
+
+def comment(text):
+    lines.append("")
+    lines.append("# " + text)
+
+
+def toks(s):
+    out = b""
+    while s:
+        for t, b in TOK.items():
+            if s.startswith(t):
+                out += b
+                s = s[len(t):]
+                break
+        else:
+            raise ValueError(s)
+    return out
+
+
+def ascii_fields_reply(text_lines):
+    f = {"lines": len(text_lines)}
+    for i, t in enumerate(text_lines, 1):
+        f[f"line{i}"] = t
+    first = text_lines[0]
+    letter = first.split(",", 1)[0]
+    f["letter"] = letter
+    if letter in NUMERIC:
+        vals = [int(v) for v in first.split(",")[1:]]
+        assert len(vals) == NUMERIC[letter], first
+        f["values"] = vals
+    return f
+
+
+def ascii_args(text):
+    """Decoded arguments per serial.md §3 (all well-formed in our vectors)."""
+    parts = text.split(",")[1:]
+    out = []
+    for p in parts:
+        v = int(p.strip())
+        out.append(max(-32768, min(32767, v)))
+    return out
+
+
+def ascii(name, text, reply, term="cr", lead="", meta=None, reject=None, cmd=None):
+    """One ASCII exchange: request `name`, reply `name`_r (list of lines, or None for none)."""
+    meta = meta or {}
+    data = toks(lead) + text.encode() + toks(term)
+    if reject:
+        f = {"reject": reject}
+    else:
+        c = text[0].upper()
+        if c == "#":
+            c = "#" + text[1].upper()
+        f = {"text": text, "term": term}
+        if lead:
+            f["lead"] = lead
+        f["cmd"] = cmd or c
+        a = ascii_args(text)
+        if a:
+            f["args"] = a
+    f.update(meta)
+    vec(name, "serial.ascii.req", data, **f)
+    if reply is None:
+        vec(name + "_r", "serial.raw.reply", b"", x_req=name)
+    else:
+        data = b"".join(t.encode() + b"\r\n" for t in reply)
+        vec(name + "_r", "serial.ascii.reply", data, **ascii_fields_reply(reply), x_req=name)
+
+
+def i16(*v):
+    return b"".join(struct.pack("<h", x) for x in v)
+
+
+def bin_req(cmds, args, terminated=True):
+    out = b""
+    used = {k: list(v) for k, v in args.items()}
+    for c in cmds:
+        out += bytes([256 - ord(c)])
+        if c in SETTER:
+            n = SETTER[c]
+            a = used[c][:{"D": 2, "P": 2, "L": 2, "W": 3, "x": 1}[c]]
+            del used[c][:len(a)]
+            if c in "DP":
+                out += i16(*a)
+            elif c == "x":
+                out += struct.pack("<H", a[0])
+            else:
+                out += bytes(a)
+            assert len(out) >= n
+    assert all(not v for v in used.values())
+    return out + (b"\0" if terminated else b"")
+
+
+def binary(name, cmds, args=None, reply=b"", rfields=None, meta=None, terminated=True):
+    args = args or {}
+    data = bin_req(cmds, args, terminated)
+    f = {"cmds": ",".join(cmds)}
+    for k, v in args.items():
+        f["args_" + k.lower()] = v
+    f["terminated"] = int(terminated)
+    f.update(meta or {})
+    vec(name, "serial.bin.req", data, **f)
+    getters = [c for c in cmds if c not in SETTER]
+    rf = {"cmds": ",".join(getters)}
+    rf.update(rfields or {})
+    vec(name + "_r", "serial.bin.reply", reply, **rf, x_req=name)
+
+
+def f32(*v):
+    return b"".join(struct.pack("<f", x) for x in v)
+
+
+def image(mode, w, h, pix):
+    return bytes([mode, w & 0xff, h & 0xff]) + pix
+
+
+def ramp(n):
+    return bytes(k & 0xff for k in range(n))
+
+
+def main():
+    acc = [2048, 2049, 2848]
+    comment("ASCII mode: every command")
+    ascii("ascii_a", "A", [f"a,{acc[0]},{acc[1]},{acc[2]}"], meta={"x_acc": acc})
+    ascii("ascii_b_on", "B,1", ["b"])
+    ascii("ascii_b_toggle", "B,2", ["b"])
+    ascii("ascii_c", "C", ["c,11"], meta={"x_sel": 11})
+    ascii("ascii_d_neg", "D,-200,1500", ["d"])
+    ascii("ascii_e_after_d", "E", ["e,-200,1500"], meta={"x_setup": "ascii_d_neg"})
+    ascii("ascii_e_boot", "E", ["e,0,0"])
+    ascii("ascii_f", "F,2", ["f"])
+    ascii("ascii_h", "H", HELP)
+    ascii("ascii_i_default", "I", ["i,1,40,40,8,3200"])
+    ascii("ascii_j_grey", "J,0,80,40,4", ["j"])
+    ascii("ascii_i_grey", "I", ["i,0,80,40,4,3200"], meta={"x_setup": "ascii_j_grey"})
+    ascii("ascii_j_origin", "J,1,32,24,2,100,50", ["j"])
+    ascii("ascii_i_origin", "I", ["i,1,32,24,2,1536"], meta={"x_setup": "ascii_j_origin"})
+    ascii("ascii_j_webots", "J,1,40,30,4,-1,-1", ["j"], term="lf")
+    ascii("ascii_i_webots", "I", ["i,1,40,30,4,2400"], meta={"x_setup": "ascii_j_webots"})
+    ascii("ascii_j_too_big", "J,1,60,40,1", ["j"])
+    ascii("ascii_i_too_big", "I", ["i,1,40,40,8,3200"],
+          meta={"x_setup": "ascii_j_grey,ascii_j_too_big"})
+    ascii("ascii_j_limit", "J,1,48,36,8", ["j"])
+    ascii("ascii_i_limit", "I", ["i,1,48,36,8,3456"], meta={"x_setup": "ascii_j_limit"})
+    ascii("ascii_j_bad_zoom", "J,0,40,40,3", ["j"])
+    ascii("ascii_i_bad_zoom", "I", ["i,1,40,40,8,3200"],
+          meta={"x_setup": "ascii_j_grey,ascii_j_bad_zoom"})
+    ascii("ascii_j_outside", "J,0,40,40,8,400,0", ["j"])
+    ascii("ascii_i_outside", "I", ["i,1,40,40,8,3200"],
+          meta={"x_setup": "ascii_j_grey,ascii_j_outside"})
+    ascii("ascii_k", "K", K_LINES, meta={"x_ir": irlist(IR_CAL), "x_wait_ms": 1500})
+    ascii("ascii_l_one", "L,3,1", ["l"])
+    ascii("ascii_l_all", "L,9,1", ["l"])
+    ascii("ascii_m", "M", ["m,0,0,0"])
+    ascii("ascii_n", "N", ["n," + ",".join(map(str, prox(IR)))], meta={"x_ir": irlist(IR)})
+    cal = [max(0, p - 100) for p in prox(IR_AFTER)]
+    ascii("ascii_n_calibrated", "N", ["n," + ",".join(map(str, cal))],
+          meta={"x_ir": irlist(IR_CAL), "x_setup": "ascii_k", "x_ir2": irlist(IR_AFTER),
+                "x_run_ms": 100})
+    ascii("ascii_o", "O", ["o," + ",".join(map(str, amb(IR)))], meta={"x_ir": irlist(IR)})
+    ascii("ascii_p_wrap", "P,32767,-32768", ["p"])
+    ascii("ascii_q_wrap", "Q", ["q,32767,-32768"], meta={"x_setup": "ascii_p_wrap"})
+    ascii("ascii_d_400", "D,400,-400", ["d"])
+    ascii("ascii_q_motion_wrap", "Q", ["q,-32759,32758"],
+          meta={"x_setup": "ascii_p_wrap,ascii_d_400", "x_run_ms": 6})
+    ascii("ascii_r", "R", ["r"])
+    ascii("ascii_s", "S", ["s"])
+    ascii("ascii_e_after_s", "E", ["e,0,0"], meta={"x_setup": "ascii_d_neg,ascii_s"})
+    ascii("ascii_t", "T,3", ["t"])
+    ascii("ascii_u", "U", ["u,0,0,0"])
+    ascii("ascii_v", "V", VERSION)
+
+    comment("ASCII mode: extensions (command watchdog, error counters)")
+    ascii("ascii_wd_read", "#W", ["#w,2000,0"])
+    ascii("ascii_wd_set", "#W,500", ["#w,500,0"])
+    ascii("ascii_wd_off", "#w,0", ["#w,0,0"])
+    ascii("ascii_wd_trip", "#W", ["#w,2000,1"],
+          meta={"x_setup": "ascii_d_neg", "x_run_ms": 2100})
+    ascii("ascii_e_after_trip", "E", ["e,0,0"], meta={"x_setup": "ascii_d_neg", "x_run_ms": 2100})
+    ascii("ascii_wd_off_no_trip", "#W", ["#w,0,0"],
+          meta={"x_setup": "ascii_wd_off,ascii_d_neg", "x_run_ms": 2500})
+    ascii("ascii_e_poll", "E", ["e,0,0"], meta={"x_wait_ms": 400})
+    ascii("ascii_wd_poll_no_trip", "#W", ["#w,500,0"],
+          meta={"x_setup": "ascii_wd_set,ascii_d_neg" + ",ascii_e_poll" * 10})
+    ascii("ascii_err_boot", "#E", ["#e,0,0,0,0"])
+    ascii("ascii_err_counted", "#E", ["#e,0,1,2,0"],
+          meta={"x_setup": "ascii_too_long,ascii_unknown,bin_unknown_code"})
+
+    comment("ASCII mode: edge cases")
+    ascii("ascii_lower_lf", "d,100,100", ["d"], term="lf")
+    ascii("ascii_crlf", "Q", ["q,0,0"], term="crlf")
+    ascii("ascii_leading_crlf", "C", ["c,0"], lead="crlfcrlf")
+    ascii("ascii_webots_nul", "V", VERSION, term="lfnul")
+    ascii("ascii_spaces", "D, 50 , -50", ["d"])
+    ascii("ascii_e_spaces", "E", ["e,50,-50"], meta={"x_setup": "ascii_spaces"})
+    ascii("ascii_plus", "D,+100,100", ["d"])
+    ascii("ascii_missing_arg", "D,300", ["d"])
+    ascii("ascii_e_missing", "E", ["e,300,0"], meta={"x_setup": "ascii_missing_arg"})
+    ascii("ascii_saturate", "D,40000,-40000", ["d"])
+    ascii("ascii_e_saturate", "E", ["e,32767,-32768"], meta={"x_setup": "ascii_saturate"})
+    ascii("ascii_max_line", "T," + "0" * 61, ["t"])
+    ascii("ascii_too_long", "N" + "1" * 63, ["z,Line too long"], reject="too_long")
+    ascii("ascii_unknown", "G", ["z,Command not found"], reject="bad_command")
+    ascii("ascii_unknown_x", "X,5", ["z,Command not found"], reject="bad_command")
+    ascii("ascii_unknown_sharp", "#Q", ["z,Command not found"], reject="bad_command")
+    ascii("ascii_no_term", "V", None, term="", reject="no_terminator")
+    ascii("ascii_recover_after_long", "C", ["c,0"], meta={"x_setup": "ascii_too_long"})
+
+    n_ir = {"x_ir": irlist(IR)}
+    comment("Binary mode: every command")
+    binary("bin_a", ["a"], reply=i16(*acc), rfields={"acc": acc}, meta={"x_acc": acc})
+    binary("bin_acc_sph", ["A"], reply=f32(800.0, 180.0, 90.0),
+           rfields={"acceleration": 800.0, "orientation": 180.0, "inclination": 90.0},
+           meta={"x_acc": [2048, 2848, 2048]})
+    binary("bin_acc_sph_zero", ["A"], reply=f32(0.0, 0.0, 0.0),
+           rfields={"acceleration": 0.0, "orientation": 0.0, "inclination": 0.0},
+           meta={"x_acc": [2048, 2048, 2048]})
+    binary("bin_d_neg", ["D"], {"D": [-200, 1500]})
+    binary("bin_e", ["E"], reply=i16(-200, 1500), rfields={"speeds": [-200, 1500]},
+           meta={"x_setup": "bin_d_neg"})
+    binary("bin_d_zero_args", ["D"], {"D": [0, 0]})
+    binary("bin_i_rgb", ["I"], reply=image(1, 40, 40, b"\xf8" * 3200),
+           rfields={"mode": 1, "width": 40, "height": 40, "size": 3200, "pixel0": 0xf8f8},
+           meta={"x_cam": "fill:f8"})
+    binary("bin_i_grey_default_cam", ["I"], reply=image(0, 40, 40, b"\x80" * 1600),
+           rfields={"mode": 0, "width": 40, "height": 40, "size": 1600, "pixel0": 0x80},
+           meta={"x_setup": "ascii_j_grey40"})
+    binary("bin_i_rgb_ramp", ["I"], reply=image(1, 4, 2, ramp(16)),
+           rfields={"mode": 1, "width": 4, "height": 2, "size": 16, "pixel0": 0x0001,
+                    "pixel1": 0x0203},
+           meta={"x_setup": "ascii_j_tiny_rgb", "x_cam": "ramp"})
+    binary("bin_i_grey_ramp", ["I"], reply=image(0, 16, 8, ramp(128)),
+           rfields={"mode": 0, "width": 16, "height": 8, "size": 128, "pixel0": 0, "pixel1": 1},
+           meta={"x_setup": "ascii_j_tiny_grey", "x_cam": "ramp"})
+    binary("bin_l_body", ["L"], {"L": [8, 1]})
+    binary("bin_l_ring", ["L"], {"L": [3, 2]})
+    binary("bin_m", ["M"], reply=i16(0, 0, 0), rfields={"floor": [0, 0, 0]})
+    binary("bin_n", ["N"], reply=i16(*prox(IR)), rfields={"prox": prox(IR)}, meta=n_ir)
+    binary("bin_o", ["O"], reply=i16(*amb(IR)), rfields={"ambient": amb(IR)}, meta=n_ir)
+    binary("bin_p_wrap", ["P"], {"P": [32767, -32768]})
+    binary("bin_q_wrap", ["Q"], reply=i16(32767, -32768), rfields={"steps": [32767, -32768]},
+           meta={"x_setup": "bin_p_wrap"})
+    binary("bin_d_400", ["D"], {"D": [400, -400]})
+    binary("bin_q_motion_wrap", ["Q"], reply=i16(-32759, 32758),
+           rfields={"steps": [-32759, 32758]},
+           meta={"x_setup": "bin_p_wrap,bin_d_400", "x_run_ms": 6})
+    binary("bin_u", ["u"], reply=i16(0, 0, 0), rfields={"mic": [0, 0, 0]})
+    binary("bin_w_consumed", ["W", "Q"], {"W": [0, 0, 0]}, reply=i16(0, 0),
+           rfields={"steps": [0, 0]})
+
+    comment("Binary mode: extensions (-'x' set watchdog, -'y' read it)")
+    binary("bin_wd_set", ["x"], {"x": [500]})
+    binary("bin_wd_read_boot", ["y"], reply=struct.pack("<HI", 2000, 0),
+           rfields={"watchdog": [2000, 0]})
+    binary("bin_wd_read_set", ["y"], reply=struct.pack("<HI", 500, 0),
+           rfields={"watchdog": [500, 0]}, meta={"x_setup": "bin_wd_set"})
+    binary("bin_wd_trip", ["y", "E"], reply=struct.pack("<HI", 500, 1) + i16(0, 0),
+           rfields={"watchdog": [500, 1], "speeds": [0, 0]},
+           meta={"x_setup": "bin_wd_set,bin_d_neg", "x_run_ms": 600})
+
+    comment("Binary mode: chained batches, the stock quirks, malformed input")
+    binary("bin_chain", ["D", "N", "Q"], {"D": [100, -100]},
+           reply=i16(*prox(IR)) + i16(0, 0), rfields={"prox": prox(IR), "steps": [0, 0]},
+           meta=n_ir)
+    binary("bin_chain_monitor", ["N", "A"], reply=i16(*prox(IR)) + f32(0.0, 0.0, 0.0),
+           rfields={"prox": prox(IR), "acceleration": 0.0},
+           meta={**n_ir, "x_acc": [2048, 2048, 2048]})
+    binary("bin_chain_roscpp", ["a", "E", "M", "N", "Q", "u"],
+           reply=i16(*acc) + i16(0, 0) + i16(0, 0, 0) + i16(*prox(IR)) + i16(0, 0) + i16(0, 0, 0),
+           rfields={"acc": acc, "speeds": [0, 0], "floor": [0, 0, 0], "prox": prox(IR),
+                    "steps": [0, 0], "mic": [0, 0, 0]},
+           meta={**n_ir, "x_acc": acc})
+    binary("bin_chain_webots", ["D", "L", "L", "a", "M", "N", "O", "Q", "I"],
+           {"D": [50, 60], "L": [0, 1, 9, 1]},
+           reply=i16(*acc) + i16(0, 0, 0) + i16(*prox(IR)) + i16(*amb(IR)) + i16(0, 0) +
+           image(1, 40, 40, b"\x1f" * 3200),
+           rfields={"acc": acc, "prox": prox(IR), "ambient": amb(IR), "mode": 1,
+                    "width": 40, "height": 40, "size": 3200, "pixel0": 0x1f1f},
+           meta={**n_ir, "x_acc": acc, "x_cam": "fill:1f"})
+    binary("bin_chain_leds", ["L"] * 10, {"L": [i for k in range(10) for i in (k, 1)]})
+    binary("bin_l_no_term", ["L"], {"L": [3, 1]}, terminated=False)
+    binary("bin_rospy_close", ["N"], reply=i16(*prox(IR)), rfields={"prox": prox(IR)},
+           meta={**n_ir, "x_setup": "bin_l_no_term"})
+    ascii("ascii_swallowed_in_binary", "V", None, meta={"x_setup": "bin_l_no_term"})
+    vec("bin_unknown_code", "serial.bin.req", bytes([0xe0, 0xb2, 0]), reject="bad_command",
+        **n_ir)
+    vec("bin_unknown_code_r", "serial.bin.reply", i16(*prox(IR)), cmds="N", prox=prox(IR),
+        x_req="bin_unknown_code")
+    vec("bin_positive_skipped", "serial.bin.req", bytes([0xb2, 0x41, 0x0d, 0xaf, 0]),
+        reject="bad_command", **n_ir)
+    vec("bin_positive_skipped_r", "serial.bin.reply", i16(*prox(IR)) + i16(0, 0), cmds="N,Q",
+        prox=prox(IR), steps=[0, 0], x_req="bin_positive_skipped")
+    vec("bin_truncated", "serial.bin.req", bytes([0xbc, 0x64]), reject="truncated")
+    vec("bin_truncated_r", "serial.raw.reply", b"", x_req="bin_truncated")
+    vec("raw_resync", "serial.raw.req", b"\0" * 5 + b"\r", x_setup="bin_truncated")
+    vec("raw_resync_r", "serial.raw.reply", b"", x_req="raw_resync")
+    vec("raw_resync_then_c", "serial.raw.req", b"\0" * 5 + b"\rC\r", x_setup="bin_truncated")
+    vec("raw_resync_then_c_r", "serial.raw.reply", b"c,0\r\n", x_req="raw_resync_then_c")
+    vec("raw_garbage", "serial.raw.req", bytes([0x13, 0x37, 0xfe, 0x00, 0x7f, 0x0d, 0x51, 0x0d]))
+    vec("raw_garbage_r", "serial.raw.reply", b"z,Command not found\r\nq,0,0\r\n",
+        x_req="raw_garbage")
+    vec("raw_idle_nul_cr", "serial.raw.req", b"\0\0\r\n\r\0C\n")
+    vec("raw_idle_nul_cr_r", "serial.raw.reply", b"c,0\r\n", x_req="raw_idle_nul_cr")
+    # Set-up lines used above.
+    ascii("ascii_j_grey40", "J,0,40,40,8", ["j"])
+    ascii("ascii_j_tiny_rgb", "J,1,4,2,8", ["j"])
+    ascii("ascii_j_tiny_grey", "J,0,16,8,4", ["j"])
+
+    comment("Malformed replies (codecs must reject them; no firmware exchange)")
+    vec("bad_bin_reply_short", "serial.bin.reply", b"\0" * 15, cmds="N", reject="bad_size")
+    vec("bad_bin_reply_long", "serial.bin.reply", b"\0" * 5, cmds="Q", reject="bad_size")
+    vec("bad_bin_reply_image_short", "serial.bin.reply", image(1, 40, 40, b"\xf8" * 3199),
+        cmds="I", reject="bad_size")
+    vec("bad_bin_reply_empty", "serial.bin.reply", b"", cmds="E", reject="bad_size")
+    vec("bad_ascii_reply_no_crlf", "serial.ascii.reply", b"d", reject="bad_format")
+    vec("bad_ascii_reply_value", "serial.ascii.reply", b"q,12x,3\r\n", reject="bad_format")
+    vec("bad_ascii_reply_count", "serial.ascii.reply", b"n,1,2,3\r\n", reject="bad_format")
+    vec("bad_ascii_reply_empty", "serial.ascii.reply", b"", reject="bad_format")
+
+    OUT.write_text(HEADER + "\n".join(lines) + "\n")
+    print(f"wrote {len(names)} vectors to {OUT}", file=sys.stderr)
+
+
+HEADER = """\
+# Golden vectors of the e-puck serial protocol (protocol/serial.md), both modes.
+# Generated by firmware/epuck_dspic/tools/gen_serial_vectors.py (change it, rerun it).
+#
+# Message types and their fields:
+#   serial.ascii.req    one ASCII request: text="D,100,-100" (line content as sent), term (the
+#                       terminator as tokens cr/lf/nul, e.g. "crlf"; "" = none), lead (tokens
+#                       sent before the line, absent = none), cmd="D" (decoded command: first
+#                       byte upper-cased; "#W"/"#E" for the extensions), args=100,-100 (decoded
+#                       integer arguments, absent when none). Encoding = lead + text + term.
+#   serial.ascii.reply  one reply: lines=N, line1..lineN (each line's content, every line ends
+#                       \\r\\n on the wire), letter (line1 up to its first comma), values (the
+#                       integers of line1 for the numeric replies a c e i m n o q u #w #e,
+#                       which have 3 1 2 5 3 8 8 2 3 2 4 values).
+#   serial.bin.req      one binary batch: cmds="D,N,Q" (command letters in order; byte = 256 -
+#                       letter), args_d, args_l, args_p, args_w, args_x (the arguments of all
+#                       -'D' / -'L' / -'P' / -'W' / -'x' of the batch, concatenated in order:
+#                       D,P 2 x i16; L 2 x u8; W 3 x u8; x 1 x u16), terminated=1 (0: no 0x00).
+#   serial.bin.reply    the reply to a batch: cmds="N,Q" (the getters of the batch, in order;
+#                       reply bytes a 6, A 12, E 4, I 3+size, M 6, N 16, O 16, Q 4, u 6, y 6)
+#                       and the decoded values: acc (a), acceleration orientation inclination
+#                       (A, f32), speeds (E), mode width height size pixel0 pixel1 (I; pixels
+#                       as big-endian u16 in RGB565, u8 in grey), floor (M), prox (N),
+#                       ambient (O), steps (Q), mic (u), watchdog=timeout_ms,trips (y).
+#   serial.raw.req/.reply  bytes with no decoded fields (garbage, resync); codecs skip them.
+# reject=<reason>: the codec must refuse the bytes: bad_command (unknown command letter or
+#   code), truncated (bytes end inside arguments), too_long (line over 63 bytes),
+#   no_terminator, bad_size (reply length does not match cmds), bad_format (bad reply text).
+#
+# Keys starting with x_ drive the firmware test (firmware/epuck_dspic/tests) and are not
+# decoded by codecs. Each request is one exchange on a freshly booted robot (banner drained):
+#   1. apply x_sel (selector), x_acc (raw x,y,z; default 2048,2048,2848), x_ir (ambient,
+#      reflected for sensors 0..7; default all 0), x_cam ("fill:hh" every pixel byte hh,
+#      "ramp" byte k = k mod 256; default the host port's mid-grey pattern), run 100 ms;
+#   2. for each name in x_setup: send that request, run its x_wait_ms (default 20 ms), drop
+#      the output;
+#   3. apply x_ir2 if given, run x_run_ms (default 0);
+#   4. send this request, run x_wait_ms (default 20 ms); all output must equal the bytes of
+#      the reply vector whose x_req names this request (one per request).
+"""
+
+if __name__ == "__main__":
+    main()
