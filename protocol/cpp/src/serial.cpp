@@ -75,7 +75,10 @@ int bin_arg_count(char letter) {
   switch (letter) {
     case 'D': case 'P': return 4;  // two int16
     case 'L': return 2;            // led index, state
+    case 'W': return 3;            // I2C module, register, value (consumed, no effect on ours)
+    case 'x': return 2;            // watchdog timeout, u16 ms (extension)
     case 'a': case 'A': case 'E': case 'M': case 'N': case 'O': case 'Q': case 'u': case 'I':
+    case 'y':
       return 0;
     default: return -1;
   }
@@ -92,6 +95,7 @@ std::size_t bin_reply_bytes(char letter, const ReplyShape& shape) {
     case 'Q': return 4;
     case 'u': return 6;
     case 'I': return shape.image_bytes;
+    case 'y': return 6;
     default: return 0;
   }
 }
@@ -114,6 +118,11 @@ BinRequest& BinRequest::set_steps(int16_t left, int16_t right) {
 
 BinRequest& BinRequest::set_led(uint8_t index, uint8_t state) {
   commands.push_back(BinCommand{'L', {index, state}});
+  return *this;
+}
+
+BinRequest& BinRequest::set_watchdog(uint16_t timeout_ms) {
+  commands.push_back(BinCommand{'x', {static_cast<uint8_t>(timeout_ms & 0xff), static_cast<uint8_t>(timeout_ms >> 8)}});
   return *this;
 }
 
@@ -248,6 +257,11 @@ Result<BinReply> decode_bin_reply(const BinRequest& req, const uint8_t* data, st
         rep.floor = std::move(v);
         break;
       }
+      case 'y':
+        rep.watchdog = BinReply::Watchdog{
+            static_cast<uint16_t>(p[0] | (p[1] << 8)),
+            static_cast<uint32_t>(p[2] | (p[3] << 8) | (p[4] << 16) | (static_cast<uint32_t>(p[5]) << 24))};
+        break;
       case 'I': {
         auto img = decode_image(p, len);
         if (!img) return img.error();
@@ -280,6 +294,14 @@ Result<Bytes> encode_bin_reply(const BinRequest& req, const BinReply& rep) {
         break;
       }
       case 'M': if (!rep.floor) return missing('M'); for (auto v : *rep.floor) put16(out, v); break;
+      case 'y': {
+        if (!rep.watchdog) return missing('y');
+        const uint16_t t = rep.watchdog->timeout_ms;
+        const uint32_t k = rep.watchdog->trips;
+        for (uint8_t b : {uint8_t(t), uint8_t(t >> 8), uint8_t(k), uint8_t(k >> 8), uint8_t(k >> 16), uint8_t(k >> 24)})
+          out.push_back(b);
+        break;
+      }
       case 'I': {
         if (!rep.image) return missing('I');
         const Bytes b = encode(*rep.image);
@@ -295,7 +317,8 @@ Result<Bytes> encode_bin_reply(const BinRequest& req, const BinReply& rep) {
 // --- ASCII -------------------------------------------------------------------------------------
 
 Bytes encode(const AsciiCommand& cmd) {
-  std::string s(1, cmd.letter);
+  std::string s = cmd.extension ? "#" : "";
+  s += cmd.letter;
   for (auto a : cmd.args) s += "," + std::to_string(a);
   s += '\r';
   return Bytes(s.begin(), s.end());
@@ -308,6 +331,11 @@ Result<AsciiCommand> decode_ascii_request(std::string_view line) {
   for (char ch : line)
     if (!std::isprint(static_cast<unsigned char>(ch))) return err("bad_value", "non-printable byte in command");
   AsciiCommand cmd;
+  if (line[0] == '#') {
+    cmd.extension = true;
+    line.remove_prefix(1);
+    if (line.empty()) return err("bad_command", "'#' without an extension letter");
+  }
   const char c = line[0];
   if (!std::isalpha(static_cast<unsigned char>(c))) return err("bad_command", "command does not start with a letter");
   cmd.letter = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
@@ -326,6 +354,11 @@ Result<AsciiReply> parse_ascii_reply(std::string_view line) {
   for (char ch : line)
     if (!std::isprint(static_cast<unsigned char>(ch))) return err("bad_value", "non-printable byte in reply");
   AsciiReply r;
+  if (line[0] == '#') {
+    r.extension = true;
+    line.remove_prefix(1);
+    if (line.empty()) return err("bad_header", "'#' without an echo letter");
+  }
   r.letter = line[0];
   if (!std::islower(static_cast<unsigned char>(r.letter))) return err("bad_header", "reply does not start with a lower-case letter");
   if (line.size() == 1) return r;
@@ -341,13 +374,24 @@ Result<AsciiReply> parse_ascii_reply(std::string_view line) {
   return r;
 }
 
-Result<std::vector<int32_t>> parse_values(std::string_view line, char letter, std::size_t count) {
+Result<std::vector<int32_t>> parse_values(std::string_view line, char letter, std::size_t count,
+                                          bool extension) {
   auto r = parse_ascii_reply(line);
   if (!r) return r.error();
-  if (r->letter != letter) return err("bad_header", std::string("expected reply '") + letter + "', got '" + r->letter + "'");
+  if (r->letter != letter || r->extension != extension)
+    return err("bad_header", std::string("expected reply '") + (extension ? "#" : "") + letter + "', got '" +
+                                 std::string(line.substr(0, 2)) + "'");
   if (r->values.size() != count)
     return err("bad_size", "expected " + std::to_string(count) + " values, got " + std::to_string(r->values.size()));
   return r->values;
+}
+
+AsciiCommand watchdog_command(uint16_t timeout_ms) { return AsciiCommand{'W', {timeout_ms}, true}; }
+
+std::string reply_prefix(const AsciiCommand& cmd) {
+  std::string p = cmd.extension ? "#" : "";
+  p += static_cast<char>(std::tolower(static_cast<unsigned char>(cmd.letter)));
+  return p;
 }
 
 AsciiCommand CameraConfig::command(bool with_origin) const {

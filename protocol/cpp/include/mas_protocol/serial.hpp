@@ -82,7 +82,8 @@ struct BinRequest {
   BinRequest& set_speeds(int16_t left, int16_t right);      // D: steps/s
   BinRequest& set_steps(int16_t left, int16_t right);       // P: overwrite the step counters
   BinRequest& set_led(uint8_t index, uint8_t state);        // L: 0..7 ring, 8 body, 9 front; 0/1/2
-  BinRequest& get(char letter);                              // N, Q, E, a, A, O, M, u, I
+  BinRequest& set_watchdog(uint16_t timeout_ms);            // x (extension): 0 disables
+  BinRequest& get(char letter);                              // N, Q, E, a, A, O, M, u, I, y
   bool has(char letter) const;
   std::size_t reply_bytes(const ReplyShape& shape) const;   // total over the get commands
 };
@@ -122,6 +123,8 @@ struct BinReply {
   std::optional<std::array<int16_t, 3>> mic;               // u: amplitudes
   std::optional<std::vector<int16_t>> floor;               // M: 3 or 5 values
   std::optional<Image> image;                              // I
+  struct Watchdog { uint16_t timeout_ms; uint32_t trips; };
+  std::optional<Watchdog> watchdog;                        // y (extension)
 };
 // The reply must be exactly req.reply_bytes(shape) long (the caller reads that many bytes).
 Result<BinReply> decode_bin_reply(const BinRequest& req, const uint8_t* data, std::size_t n,
@@ -135,22 +138,33 @@ Result<Bytes> encode_bin_reply(const BinRequest& req, const BinReply& rep);
 struct AsciiCommand {
   char letter = 0;            // upper-case command letter
   std::vector<int32_t> args;  // decimal integers
-  bool operator==(const AsciiCommand& o) const { return letter == o.letter && args == o.args; }
+  bool extension = false;     // '#'-prefixed extension command (#W, #E)
+  bool operator==(const AsciiCommand& o) const {
+    return letter == o.letter && args == o.args && extension == o.extension;
+  }
 };
-Bytes encode(const AsciiCommand& cmd);  // "X,a,b\r"
+Bytes encode(const AsciiCommand& cmd);  // "X,a,b\r" or "#X,a\r"
 // Accepts a trailing '\r', '\n' or "\r\n"; the letter is upper-cased as the firmware does.
 Result<AsciiCommand> decode_ascii_request(std::string_view line);
 
 // One reply line with its terminator stripped: the echo letter, then either integers or text.
 struct AsciiReply {
   char letter = 0;              // lower-case echo letter
+  bool extension = false;       // the reply started with '#' (#w, #e)
   std::vector<int32_t> values;  // comma-separated integers after the letter (if all numeric)
   std::string text;             // everything after "x," verbatim (for v, k, z)
 };
 // `line` without its "\r\n". Rejects non-printable bytes and a missing echo letter.
 Result<AsciiReply> parse_ascii_reply(std::string_view line);
-// A reply to `letter` with exactly `count` integers (e.g. 'n' with 8 values).
-Result<std::vector<int32_t>> parse_values(std::string_view line, char letter, std::size_t count);
+// A reply to `letter` with exactly `count` integers (e.g. 'n' with 8 values). `extension`
+// expects the '#' prefix (#w).
+Result<std::vector<int32_t>> parse_values(std::string_view line, char letter, std::size_t count,
+                                          bool extension = false);
+
+// Our firmware's command watchdog (protocol/serial.md 5.3): "#W,t" answered "#w,t,trips".
+AsciiCommand watchdog_command(uint16_t timeout_ms);
+// The prefix of a reply line that answers `cmd`: "v," ... "#w,"; "d" for a bare reply.
+std::string reply_prefix(const AsciiCommand& cmd);
 
 // Camera setting for J: mode 0 grey / 1 RGB565, width and height in pixels, zoom 1/2/4/8, window
 // origin on the 640x480 sensor (-1 = centred).
@@ -173,7 +187,11 @@ struct FirmwareInfo {
   // Capabilities derived from the kind (protocol/serial.md "Extensions").
   bool has_watchdog() const { return kind == FirmwareKind::Ours; }
   bool has_set_steps() const { return kind != FirmwareKind::BTcom; }
-  bool j_takes_origin() const { return kind == FirmwareKind::Ours || kind == FirmwareKind::GCtronic; }
+  // J,m,w,h,z,x1,y1: ours, GCtronic 1.2.2, Webots 1.5; BTcom and Webots 1.4 parse 4 values.
+  bool j_takes_origin() const {
+    return kind == FirmwareKind::Ours || kind == FirmwareKind::GCtronic ||
+           (kind == FirmwareKind::Webots && version.rfind("Version 1.4", 0) != 0);
+  }
   std::size_t floor_bytes() const { return kind == FirmwareKind::GCtronic ? 10 : 6; }
 };
 const char* to_string(FirmwareKind k);

@@ -1,0 +1,42 @@
+# e-puck link (serial port, client, supervision) and its tests. The hardware-in-the-loop tests
+# run the firmware core (firmware/epuck_dspic host port) behind a pty.
+add_library(agent_link STATIC
+  src/serial_port.cpp
+  src/epuck_client.cpp
+  src/link.cpp)
+target_include_directories(agent_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(agent_link PUBLIC mas_protocol)
+
+find_library(UTIL_LIB util REQUIRED)  # openpty()
+
+add_executable(agent_link_tests
+  tests/test_step_counter.cpp
+  tests/test_serial_port.cpp)
+target_link_libraries(agent_link_tests PRIVATE agent_link ${UTIL_LIB} GTest::gtest_main)
+gtest_discover_tests(agent_link_tests)
+
+# The firmware host port, as a static library built by the firmware's own Makefile.
+get_filename_component(MAS_FW_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../../../firmware/epuck_dspic ABSOLUTE)
+set(MAS_FW_HOSTLIB ${MAS_FW_DIR}/build/host/libepuck_fw_host.a)
+if(EXISTS ${MAS_FW_DIR}/Makefile AND EXISTS ${MAS_FW_DIR}/hal/host/epuck_host.h)
+  add_custom_target(epuck_fw_hostlib
+    COMMAND make -s -C ${MAS_FW_DIR} hostlib
+    BYPRODUCTS ${MAS_FW_HOSTLIB}
+    COMMENT "firmware host port (make -C firmware/epuck_dspic hostlib)")
+  add_library(epuck_fw_host STATIC IMPORTED)
+  set_target_properties(epuck_fw_host PROPERTIES
+    IMPORTED_LOCATION ${MAS_FW_HOSTLIB}
+    INTERFACE_INCLUDE_DIRECTORIES ${MAS_FW_DIR}/hal/host)
+  add_dependencies(epuck_fw_host epuck_fw_hostlib)
+
+  find_package(Threads REQUIRED)
+  file(GLOB AGENT_LINK_HIL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_hil_*.cpp)
+  add_executable(agent_link_hil_tests ${AGENT_LINK_HIL_TESTS} tests/pty_robot.cpp)
+  target_include_directories(agent_link_hil_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_link_libraries(agent_link_hil_tests PRIVATE agent_link epuck_fw_host ${UTIL_LIB}
+    Threads::Threads GTest::gtest_main)
+  gtest_discover_tests(agent_link_hil_tests DISCOVERY_TIMEOUT 30)
+else()
+  message(STATUS "agent_link: firmware host port not found in firmware/epuck_dspic "
+                 "(Makefile, hal/host/epuck_host.h): the link tests against the firmware core are skipped")
+endif()

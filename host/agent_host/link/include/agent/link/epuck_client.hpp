@@ -1,0 +1,112 @@
+// e-puck client over one serial port: identification, per-step sensor poll with wheel speeds
+// in one binary batch, camera set-up and image fetch in strips, resynchronisation, stop.
+// Works with our firmware and with stock GCtronic / Webots / BTcom firmware.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "agent/link/serial_port.hpp"
+#include "agent/link/step_counter.hpp"
+#include "mas_protocol/serial.hpp"
+
+namespace agent::link {
+
+struct WheelSpeeds {
+  int16_t left = 0, right = 0;  // steps/s, clamped to [-1000, 1000] before sending
+};
+
+// One sensor sample: proximity and the step counters, unwrapped to 64 bits.
+struct Sample {
+  std::array<int16_t, 8> prox{};      // calibrated IR, ps0..ps7 (0..4095 on our firmware)
+  int64_t steps_left = 0;             // steps since the link first connected, signed
+  int64_t steps_right = 0;
+  Clock::time_point time;             // when the reply arrived
+};
+
+// Link error counters (monotone; reported in telemetry as their sum).
+struct LinkCounters {
+  uint64_t polls = 0;         // good sensor replies
+  uint64_t timeouts = 0;      // a reply did not arrive in time
+  uint64_t garbage = 0;       // unexpected or implausible bytes (each event, not each byte)
+  uint64_t garbage_bytes = 0; // bytes discarded while resynchronising
+  uint64_t resyncs = 0;       // drain + leave-binary sequences sent
+  uint64_t hangups = 0;       // the device went away
+  uint64_t reconnects = 0;    // successful connects after the first
+  uint64_t images = 0;        // complete images received
+  uint64_t bad_images = 0;    // strips rejected (size/header), image dropped
+  uint64_t errors() const { return timeouts + garbage + hangups + reconnects; }
+};
+
+struct ClientOptions {
+  std::string device;
+  // Wall-clock limits. A poll reply is 20 bytes (~2 ms at 115200) plus RFCOMM latency.
+  Clock::duration reply_timeout = std::chrono::milliseconds(150);
+  Clock::duration line_timeout = std::chrono::milliseconds(400);   // ASCII replies (V, J, I, S)
+  Clock::duration drain_quiet = std::chrono::milliseconds(120);    // silence that ends a drain
+  Clock::duration drain_limit = std::chrono::seconds(2);
+  bool camera = true;
+  mas::serial::CameraConfig camera_config{};  // 40x40 RGB565 zoom 8, centred
+  unsigned strip_rows = 0;                    // rows per strip; 0 = whole image if the firmware cannot window
+  // Our firmware's command watchdog (stops the motors if no command arrives): period in ms, 0 off.
+  uint16_t watchdog_ms = 500;
+};
+
+class EpuckClient {
+ public:
+  explicit EpuckClient(ClientOptions opt);
+
+  // Opens the device, resynchronises, identifies the firmware from V, arms our watchdog when
+  // available, configures the camera with J. False on failure (see last_error()).
+  bool connect();
+  void close();
+  bool is_open() const { return port_.is_open(); }
+
+  // One binary batch: D(speeds) N Q 0x00, reply 20 bytes. On a timeout or garbage the sample is
+  // dropped, counted, and the link resynchronised; a hang-up closes the port.
+  std::optional<Sample> poll(WheelSpeeds cmd);
+  // Fetches the next strip of the current image; returns the image once its last strip is in.
+  std::optional<mas::serial::Image> fetch_strip();
+  // Expected wall time of the next strip (measured, initially from the byte count).
+  Clock::duration predicted_strip() const { return strip_time_; }
+  Clock::duration predicted_poll() const { return poll_time_; }
+  unsigned strips_per_image() const { return strips_; }
+  // Zero speeds (binary D then ASCII S). Best effort: false if the robot did not confirm.
+  bool stop();
+
+  // Sends the resynchronisation sequence: drain, 0x00 x5 (ends any binary batch, covers a
+  // pending argument), '\r' (ends any ASCII line), drain again.
+  void resync();
+
+  const mas::serial::FirmwareInfo& firmware() const { return fw_; }
+  const LinkCounters& counters() const { return counters_; }
+  const std::string& last_error() const { return error_; }
+  std::optional<Sample> last_sample() const { return last_; }
+
+ private:
+  bool identify();
+  bool configure_camera();
+  bool ascii(const mas::serial::AsciiCommand& cmd, std::string* reply);
+  bool transact(const mas::serial::Bytes& req, uint8_t* reply, std::size_t n);
+  bool window_strip(unsigned strip);
+  void on_hangup(Io st);
+  bool plausible(const mas::serial::BinReply& r, Clock::time_point t) const;
+
+  ClientOptions opt_;
+  SerialPort port_;
+  mas::serial::FirmwareInfo fw_;
+  LinkCounters counters_;
+  std::string error_;
+  bool connected_once_ = false;
+  StepCounter left_, right_;
+  std::optional<Sample> last_;
+  // Image assembly.
+  unsigned strips_ = 1, next_strip_ = 0, rows_ = 0;
+  mas::serial::Image partial_;
+  mas::serial::CameraConfig window_{};  // the J setting currently active on the robot
+  Clock::duration strip_time_{}, poll_time_{};
+};
+
+}  // namespace agent::link

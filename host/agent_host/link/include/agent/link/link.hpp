@@ -1,0 +1,77 @@
+// The robot link as the control loop sees it: one call per control step polls the sensors,
+// sends the speeds, fills the rest of the step with image strips (with extra polls so the
+// proximity is never older than max_prox_gap), and reconnects with back-off when the robot is
+// lost.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "agent/link/epuck_client.hpp"
+
+namespace agent::link {
+
+// Same codes as the telemetry `link` field (protocol/bus.md).
+enum class LinkState : uint8_t { Down = 0, Up = 1, Reconnecting = 2 };
+const char* to_string(LinkState s);
+
+struct LinkOptions {
+  ClientOptions client;
+  Clock::duration backoff_min = std::chrono::milliseconds(250);  // first retry after a loss
+  Clock::duration backoff_max = std::chrono::seconds(8);         // doubling stops here
+  unsigned failures_to_reconnect = 3;   // consecutive failed polls that declare the link lost
+  // Wall-clock bound on the time between two proximity samples while images stream.
+  Clock::duration max_prox_gap = std::chrono::milliseconds(90);
+  Clock::duration margin = std::chrono::milliseconds(3);  // slack kept before the next step
+};
+
+struct StepResult {
+  std::optional<Sample> sample;             // fresh sample of this step (none if the poll failed)
+  std::optional<mas::serial::Image> image;  // an image completed during this step
+  LinkState state = LinkState::Down;
+  unsigned polls = 0, strips = 0;           // transactions done in this step
+};
+
+class Link {
+ public:
+  explicit Link(LinkOptions opt);
+  ~Link();
+
+  // First connection. False when the device cannot be opened or does not answer; the reason is
+  // in last_error() (the executable exits non-zero then).
+  bool start();
+  // One control step: poll with `cmd`, then image strips until `next_step` (wall clock). While
+  // the link is down this only retries the connection when its back-off has expired.
+  StepResult step(WheelSpeeds cmd, Clock::time_point next_step);
+  // Zero speeds and close. Reopens the device once if the link was down (stock firmware has
+  // no watchdog). Idempotent.
+  bool shutdown();
+
+  LinkState state() const { return state_; }
+  const LinkCounters& counters() const { return client_.counters(); }
+  const mas::serial::FirmwareInfo& firmware() const { return client_.firmware(); }
+  const std::string& last_error() const { return error_; }
+  // Largest gap between consecutive good polls seen so far (wall clock).
+  Clock::duration worst_prox_gap() const { return worst_gap_; }
+  Clock::duration backoff() const { return backoff_; }
+  const EpuckClient& client() const { return client_; }
+
+ private:
+  bool poll_into(WheelSpeeds cmd, StepResult& out);
+  void lost(const std::string& why);
+  void note_poll(Clock::time_point t);
+
+  LinkOptions opt_;
+  EpuckClient client_;
+  LinkState state_ = LinkState::Down;
+  std::string error_;
+  unsigned failures_ = 0;
+  Clock::duration backoff_;
+  Clock::time_point retry_at_{};
+  std::optional<Clock::time_point> last_poll_;
+  Clock::duration worst_gap_{};
+  bool stopped_ = false;
+};
+
+}  // namespace agent::link

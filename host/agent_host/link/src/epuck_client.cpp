@@ -1,0 +1,292 @@
+// e-puck client: the request/reply sequences of protocol/serial.md over a SerialPort, with
+// garbage detection (stray or surplus bytes, implausible values) and resynchronisation.
+#include "agent/link/epuck_client.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+
+namespace agent::link {
+
+namespace ser = mas::serial;
+using std::chrono::duration_cast;
+using std::chrono::microseconds;
+using std::chrono::milliseconds;
+
+namespace {
+
+Clock::duration wire_time(std::size_t bytes) {
+  return microseconds(static_cast<int64_t>(bytes * ser::kSecondsPerByte * 1e6));
+}
+
+Clock::duration ewma(Clock::duration old, Clock::duration sample) {
+  if (old == Clock::duration::zero()) return sample;
+  return old - old / 4 + sample / 4;
+}
+
+int16_t clamp_speed(int16_t v) {
+  return static_cast<int16_t>(std::clamp<int>(v, -ser::kMaxSpeed, ser::kMaxSpeed));
+}
+
+}  // namespace
+
+EpuckClient::EpuckClient(ClientOptions opt) : opt_(std::move(opt)) {}
+
+bool EpuckClient::connect() {
+  if (!port_.open(opt_.device)) {
+    error_ = port_.last_error();
+    return false;
+  }
+  resync();
+  if (!identify()) {
+    port_.close();
+    return false;
+  }
+  left_.rebase();
+  right_.rebase();
+  if (fw_.has_watchdog() && opt_.watchdog_ms > 0) {
+    std::string reply;
+    if (!ascii(ser::watchdog_command(opt_.watchdog_ms), &reply)) {
+      error_ = "firmware did not accept the watchdog command: " + error_;
+      port_.close();
+      return false;
+    }
+  }
+  if (opt_.camera && !configure_camera()) {
+    port_.close();
+    return false;
+  }
+  if (connected_once_) ++counters_.reconnects;
+  connected_once_ = true;
+  return true;
+}
+
+void EpuckClient::close() { port_.close(); }
+
+void EpuckClient::on_hangup(Io st) {
+  if (st != Io::HangUp && st != Io::Error) return;
+  ++counters_.hangups;
+  error_ = port_.last_error().empty() ? "device hung up" : port_.last_error();
+  port_.close();
+}
+
+void EpuckClient::resync() {
+  ++counters_.resyncs;
+  counters_.garbage_bytes += port_.drain(opt_.drain_quiet, opt_.drain_limit);
+  // Five zeros: up to four can be swallowed as the arguments of a pending D/P, the fifth ends
+  // the batch; in ASCII mode a leading 0x00 is ignored. '\r' then ends any partial line.
+  static const uint8_t seq[] = {0, 0, 0, 0, 0, '\r'};
+  const Io st = port_.write_all(seq, sizeof seq, Clock::now() + opt_.reply_timeout);
+  if (st != Io::Ok) {
+    on_hangup(st);
+    return;
+  }
+  counters_.garbage_bytes += port_.drain(opt_.drain_quiet, opt_.drain_limit);
+}
+
+bool EpuckClient::ascii(const ser::AsciiCommand& cmd, std::string* reply) {
+  const std::string expect = ser::reply_prefix(cmd);
+  const Io w = port_.write_all(ser::encode(cmd), Clock::now() + opt_.reply_timeout);
+  if (w != Io::Ok) {
+    error_ = std::string("cannot send ") + cmd.letter + ": " + to_string(w);
+    on_hangup(w);
+    return false;
+  }
+  const auto deadline = Clock::now() + opt_.line_timeout;
+  std::string line;
+  for (;;) {
+    const Io st = port_.read_line(line, deadline);
+    if (st != Io::Ok) {
+      error_ = "no '" + expect + "' reply (" + to_string(st) + ")";
+      if (st == Io::Timeout) ++counters_.timeouts;
+      on_hangup(st);
+      return false;
+    }
+    if (line.compare(0, expect.size(), expect) == 0 && (line.size() == expect.size() || line[expect.size()] == ',')) {
+      if (reply) *reply = line;
+      return true;
+    }
+    if (!line.empty()) ++counters_.garbage;  // banner text or noise before the answer
+  }
+}
+
+bool EpuckClient::identify() {
+  // The banner of a freshly booted robot and anything else pending was drained by resync().
+  std::string vline;
+  if (!ascii(ser::AsciiCommand{'V', {}}, &vline)) {
+    error_ = "no reply to V on " + opt_.device + " (is the sercom firmware running?): " + error_;
+    return false;
+  }
+  // Stock GCtronic and Webots send a second line "HW version: %X"; BTcom sends none.
+  std::string hw;
+  const Io st = port_.read_line(hw, Clock::now() + opt_.drain_quiet);
+  if (st != Io::Ok) hw.clear();
+  auto info = ser::identify(vline, hw);
+  if (!info) {
+    error_ = "unexpected version reply '" + vline + "': " + info.error().detail;
+    return false;
+  }
+  fw_ = info.value();
+  return true;
+}
+
+bool EpuckClient::configure_camera() {
+  const auto& cam = opt_.camera_config;
+  const bool windowed = opt_.strip_rows > 0 && opt_.strip_rows < cam.height && fw_.j_takes_origin();
+  rows_ = windowed ? opt_.strip_rows : cam.height;
+  strips_ = (cam.height + rows_ - 1) / rows_;
+  next_strip_ = 0;
+  window_ = cam;
+  if (!ascii(cam.command(fw_.j_takes_origin()), nullptr)) {
+    error_ = "camera set-up (J) failed: " + error_;
+    return false;
+  }
+  // Stock firmware silently reverts a too-large setting: check what is in effect with I.
+  std::string iline;
+  if (!ascii(ser::AsciiCommand{'I', {}}, &iline)) {
+    error_ = "camera query (I) failed: " + error_;
+    return false;
+  }
+  auto v = ser::parse_values(iline, 'i', 5);
+  if (!v || v.value()[0] != cam.mode || v.value()[1] != cam.width || v.value()[2] != cam.height ||
+      static_cast<std::size_t>(v.value()[4]) != ser::Image::pixel_bytes(cam.mode, cam.width, cam.height)) {
+    error_ = "the robot did not accept the camera setting (I replied '" + iline + "')";
+    return false;
+  }
+  strip_time_ = wire_time(3 + ser::Image::pixel_bytes(cam.mode, cam.width, rows_) + (windowed ? 24 : 2)) +
+                milliseconds(4);
+  return true;
+}
+
+bool EpuckClient::transact(const ser::Bytes& req, uint8_t* reply, std::size_t n) {
+  if (!port_.is_open()) return false;
+  if (port_.available() > 0) {  // nothing is owed to us between transactions: noise
+    ++counters_.garbage;
+    resync();
+    if (!port_.is_open()) return false;
+  }
+  const Io w = port_.write_all(req, Clock::now() + opt_.reply_timeout);
+  if (w != Io::Ok) {
+    if (w == Io::Timeout) ++counters_.timeouts;
+    on_hangup(w);
+    return false;
+  }
+  const auto deadline = Clock::now() + opt_.reply_timeout + wire_time(n) * 3 / 2;
+  std::size_t got = 0;
+  const Io r = port_.read_exact(reply, n, deadline, &got);
+  if (r == Io::Timeout) {
+    ++counters_.timeouts;
+    error_ = "reply timed out after " + std::to_string(got) + " of " + std::to_string(n) + " bytes";
+    resync();
+    return false;
+  }
+  if (r != Io::Ok) {
+    on_hangup(r);
+    return false;
+  }
+  if (port_.available() > 0) {  // surplus bytes: the reply we read is misaligned
+    ++counters_.garbage;
+    error_ = "surplus bytes after a reply";
+    resync();
+    return false;
+  }
+  return true;
+}
+
+bool EpuckClient::plausible(const ser::BinReply& r, Clock::time_point t) const {
+  for (auto p : *r.prox)
+    if (p < -4096 || p > 4096) return false;
+  if (!last_) return true;
+  // The firmware clamps speeds to 1000 steps/s: a bigger jump is misaligned bytes.
+  const double dt = std::chrono::duration<double>(t - last_->time).count();
+  const double limit = 1000.0 * dt * 1.25 + 40.0;
+  return std::abs(left_.peek_delta((*r.steps)[0])) <= limit && std::abs(right_.peek_delta((*r.steps)[1])) <= limit;
+}
+
+std::optional<Sample> EpuckClient::poll(WheelSpeeds cmd) {
+  ser::BinRequest req;
+  req.set_speeds(clamp_speed(cmd.left), clamp_speed(cmd.right)).get('N').get('Q');
+  const ser::ReplyShape shape{};
+  uint8_t buf[20];
+  const auto t0 = Clock::now();
+  if (!transact(ser::encode(req), buf, sizeof buf)) return std::nullopt;
+  const auto t = Clock::now();
+  auto rep = ser::decode_bin_reply(req, buf, sizeof buf, shape);
+  if (!rep || !plausible(rep.value(), t)) {
+    ++counters_.garbage;
+    error_ = "implausible sensor reply";
+    resync();
+    left_.rebase();
+    right_.rebase();
+    return std::nullopt;
+  }
+  poll_time_ = ewma(poll_time_, t - t0);
+  Sample s;
+  s.prox = *rep->prox;
+  s.steps_left = left_.update((*rep->steps)[0]);
+  s.steps_right = right_.update((*rep->steps)[1]);
+  s.time = t;
+  ++counters_.polls;
+  last_ = s;
+  return s;
+}
+
+bool EpuckClient::window_strip(unsigned strip) {
+  ser::CameraConfig w = opt_.camera_config;
+  if (strips_ > 1) {
+    // Centred window of the whole image on the 640x480 sensor, then this strip's rows of it.
+    const int x0 = w.x0 >= 0 ? w.x0 : (640 - w.width * w.zoom) / 2;
+    const int y0 = w.y0 >= 0 ? w.y0 : (480 - w.height * w.zoom) / 2;
+    const unsigned rows = std::min(rows_, w.height - strip * rows_);
+    w.x0 = static_cast<int16_t>(x0);
+    w.y0 = static_cast<int16_t>(y0 + static_cast<int>(strip * rows_ * w.zoom));
+    w.height = static_cast<uint16_t>(rows);
+  }
+  if (w.height == window_.height && w.x0 == window_.x0 && w.y0 == window_.y0 && w.mode == window_.mode)
+    return true;
+  if (!ascii(w.command(true), nullptr)) return false;
+  window_ = w;
+  return true;
+}
+
+std::optional<ser::Image> EpuckClient::fetch_strip() {
+  if (!port_.is_open() || !opt_.camera) return std::nullopt;
+  const auto t0 = Clock::now();
+  if (!window_strip(next_strip_)) return std::nullopt;
+  const std::size_t n = window_.image_bytes();
+  ser::Bytes buf(n);
+  ser::BinRequest req;
+  req.get('I');
+  if (!transact(ser::encode(req), buf.data(), n)) return std::nullopt;
+  strip_time_ = ewma(strip_time_, Clock::now() - t0);
+  auto img = ser::decode_image(buf.data(), n);
+  const auto& cam = opt_.camera_config;
+  if (!img || img->mode != cam.mode || img->width != cam.width || img->height != window_.height) {
+    ++counters_.bad_images;
+    error_ = img ? "image strip of unexpected shape" : "bad image strip: " + img.error().detail;
+    next_strip_ = 0;
+    return std::nullopt;
+  }
+  if (next_strip_ == 0) {
+    partial_ = ser::Image{cam.mode, static_cast<uint8_t>(cam.width), static_cast<uint8_t>(cam.height), {}};
+    partial_.pixels.reserve(ser::Image::pixel_bytes(cam.mode, cam.width, cam.height));
+  }
+  partial_.pixels.insert(partial_.pixels.end(), img->pixels.begin(), img->pixels.end());
+  if (++next_strip_ < strips_) return std::nullopt;
+  next_strip_ = 0;
+  ++counters_.images;
+  return std::move(partial_);
+}
+
+bool EpuckClient::stop() {
+  if (!port_.is_open()) return false;
+  ser::BinRequest req;
+  req.set_speeds(0, 0);
+  const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
+  if (w != Io::Ok) {
+    on_hangup(w);
+    return false;
+  }
+  return ascii(ser::AsciiCommand{'S', {}}, nullptr);
+}
+
+}  // namespace agent::link
