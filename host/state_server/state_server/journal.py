@@ -168,6 +168,11 @@ class Journal:
         self._dirty = False
         self._last_sync = time.monotonic()
 
+    def maybe_sync(self) -> None:
+        """Honour the interval policy when no record arrives to trigger it."""
+        if self.fsync == "interval" and time.monotonic() - self._last_sync >= self.fsync_interval:
+            self.sync()
+
     def checkpoint(self, engine: MapEngine, meta: dict) -> None:
         """Write the engine state as generation G+1 and start log-(G+1). Call between steps
         with no observation pending (the service does it right after a step, under its lock)."""

@@ -1,4 +1,5 @@
-"""Shared fixtures for the state-server tests: import paths, free loopback ports, configs."""
+"""Shared fixtures for the state-server tests: import paths, free loopback ports, configs, an
+in-process server on a real Zenoh session."""
 from __future__ import annotations
 
 import socket
@@ -8,7 +9,7 @@ from pathlib import Path
 import pytest
 
 _here = Path(__file__).resolve()
-for _p in (_here.parents[1], _here.parents[3] / "protocol" / "python"):
+for _p in (_here.parent, _here.parents[1], _here.parents[3] / "protocol" / "python"):
     if str(_p) not in sys.path:
         sys.path.insert(0, str(_p))
 
@@ -29,3 +30,19 @@ def endpoint() -> str:
 @pytest.fixture
 def cfg() -> _config.Config:
     return _config.Config().validate()
+
+
+@pytest.fixture
+def live_server(tmp_path, endpoint):
+    """Start a StateServer in a thread on a free port; yields a factory taking options."""
+    from zbus import InProcessServer
+    servers = []
+
+    def start(**kw):
+        s = InProcessServer(endpoint, tmp_path / f"run{len(servers)}", **kw)
+        servers.append(s)
+        return s
+
+    yield start
+    for s in servers:
+        s.stop()

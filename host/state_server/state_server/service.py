@@ -1,0 +1,411 @@
+"""The state-server process around the map engine: Zenoh rendezvous session, input validation
+(reject, count, log once per reason per interval), the step loop on the mission clock, map and
+event publication, the queryables for late joiners, journal, run records, MCAP and reports.
+
+Threads: Zenoh callbacks only validate, journal and queue under `_lock`; the step loop (the
+caller of run()) is the only writer of the grid, and readers from callbacks take `_lock`.
+"""
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import zenoh
+from mas_protocol import bus, zsession
+from mas_protocol.clock import MissionClock
+from mas_protocol.rejects import RejectCounter
+
+from . import __version__, report
+from .config import Config
+from .engine import StepResult
+from .journal import Journal
+from .mcap_log import McapRecorder
+from .records import RunRecords, build_metrics
+
+log = logging.getLogger("state_server")
+SEQ_RESTART_GAP = 1000   # a backward seq jump larger than this is a restarted publisher
+
+
+@dataclass
+class ServerOptions:
+    endpoint: str = zsession.DEFAULT_ENDPOINT
+    zenoh_config: str | None = None
+    run_dir: Path = Path("runs/latest")
+    robots: set[int] | None = None     # known robot ids; None accepts any id
+    prefix: str = zsession.DEFAULT_PREFIX
+    exit_on_complete: bool = False
+    argv: list[str] = field(default_factory=list)
+
+
+def _key_id(key: str) -> int | None:
+    try:
+        return int(key.rsplit("/", 1)[1])
+    except (IndexError, ValueError):
+        return None
+
+
+class StateServer:
+    def __init__(self, cfg: Config, opts: ServerOptions, clock: MissionClock | None = None):
+        self.cfg = cfg
+        self.opts = opts
+        self.clock = clock or MissionClock()
+        self.rejects = RejectCounter(log, cfg.server.reject_log_interval_s)
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self.records = RunRecords(opts.run_dir)
+        self.journal = Journal(self.records.journal_dir, cfg.records.fsync, cfg.records.fsync_interval_s)
+        rec = self.journal.recover(cfg)
+        self.engine = rec.engine
+        self.meta: dict = rec.meta
+        self.recovered = rec
+        self.telemetry: dict[int, bus.Telemetry] = {}
+        self.heartbeats: dict[str, float] = {}
+        self._obs_seq: dict[int, int] = {}
+        self.obs_gaps = 0
+        self._map_seq = int(self.meta.get("map_seq", 0))
+        self._event_seq = int(self.meta.get("event_seq", 0))
+        self._hb_seq = 0
+        self._last_event: bytes | None = bytes.fromhex(self.meta["last_event"]) if "last_event" in self.meta else None
+        self._report_thread: threading.Thread | None = None
+        self._own_events: set[bytes] = set()
+        self.mcap = McapRecorder(self.records.next_mcap_path()) if cfg.records.mcap else None
+        self.session: zenoh.Session | None = None
+        self._started_wall = time.monotonic()
+        self.exit_reason = ""
+        if rec.steps_replayed or rec.observations_replayed:
+            log.info("resumed run at step %d (%d steps, %d observations replayed, %d cut bytes)",
+                     self.engine.step_count, rec.steps_replayed, rec.observations_replayed,
+                     rec.truncated_bytes)
+
+    # --- properties -------------------------------------------------------------------------
+    @property
+    def start_stamp(self) -> float | None:
+        return self.meta.get("start_stamp")
+
+    @property
+    def complete_stamp(self) -> float | None:
+        return self.meta.get("complete_stamp")
+
+    def _set_meta(self, **items) -> None:
+        """Caller holds _lock: the journal and the meta change together."""
+        self.meta.update(items)
+        self.journal.log_meta(items)
+
+    # --- bus set-up -------------------------------------------------------------------------
+    def open(self) -> None:
+        p = self.opts.prefix
+        self.session = zsession.open_rendezvous(self.opts.endpoint, self.opts.zenoh_config)
+        s = self.session
+        self._map_pub = s.declare_publisher(bus.key_map(p), congestion_control=zenoh.CongestionControl.DROP,
+                                            priority=zenoh.Priority.DATA_HIGH,
+                                            reliability=zenoh.Reliability.RELIABLE)
+        self._event_pub = s.declare_publisher(bus.key_event(p), congestion_control=zenoh.CongestionControl.BLOCK,
+                                              priority=zenoh.Priority.INTERACTIVE_HIGH,
+                                              reliability=zenoh.Reliability.RELIABLE)
+        self._hb_pub = s.declare_publisher(bus.key_heartbeat(p, "server", 0),
+                                           congestion_control=zenoh.CongestionControl.DROP)
+        self._decls = [
+            s.declare_subscriber(f"{p}/pose/*", self._guard(self._on_pose)),
+            s.declare_subscriber(f"{p}/obs/*", self._guard(self._on_obs)),
+            s.declare_subscriber(f"{p}/telemetry/*", self._guard(self._on_telemetry)),
+            s.declare_subscriber(f"{p}/heartbeat/**", self._guard(self._on_heartbeat)),
+            s.declare_subscriber(bus.key_event(p), self._guard(self._on_event)),
+            s.declare_queryable(bus.key_map_current(p), self._guard(self._on_map_query)),
+            s.declare_queryable(bus.key_event_last(p), self._guard(self._on_event_query)),
+        ]
+        self.records.write_config(self.cfg, {
+            "version": __version__, "endpoint": self.opts.endpoint, "prefix": p,
+            "zenoh_config": self.opts.zenoh_config, "argv": self.opts.argv,
+            "robots": sorted(self.opts.robots) if self.opts.robots is not None else None,
+            "time_scale": self.clock.scale, "time_origin": self.clock.origin})
+        if self.cfg.server.start_on == "ready" and self.start_stamp is None:
+            self._start(self.clock.now(), "server ready")
+
+    def _guard(self, fn):
+        def handler(arg):
+            try:
+                fn(arg)
+            except Exception:  # a bad sample must never take the server down
+                log.exception("error handling %s", getattr(arg, "key_expr", "query"))
+        return handler
+
+    # --- inputs -----------------------------------------------------------------------------
+    def _decode(self, payload: bytes, expect: str, key: str):
+        try:
+            msg = bus.decode(payload, expect)
+        except bus.DecodeError as e:
+            self.rejects.reject(e.reason, f"{key}: {e}")
+            return None
+        kid = _key_id(key)
+        if kid is None or kid != msg.robot_id:
+            self.rejects.reject("bad_value", f"{key}: robot_id {msg.robot_id} does not match the key")
+            return None
+        if self.opts.robots is not None and msg.robot_id not in self.opts.robots:
+            self.rejects.reject("unknown_robot", f"{key}: robot {msg.robot_id}")
+            return None
+        return msg
+
+    def _record(self, key: str, payload: bytes) -> None:
+        if self.mcap is not None:
+            self.mcap.raw(key, payload, self.clock.now())
+
+    def _on_pose(self, sample: zenoh.Sample) -> None:
+        key, payload = str(sample.key_expr), sample.payload.to_bytes()
+        self._record(key, payload)
+        msg = self._decode(payload, "pose", key)
+        if msg is None:
+            return
+        if msg.tracking_valid and not self.engine.grid.in_arena(msg.x, msg.z):
+            self.rejects.reject("out_of_arena", f"{key}: pose ({msg.x:.1f}, {msg.z:.1f})")
+            return
+        with self._lock:
+            # The server's own receive time: bridge stamps may come from another host clock.
+            self.engine.set_pose(msg.robot_id, msg.x, msg.z, msg.heading, msg.tracking_valid,
+                                 self.clock.now())
+            if msg.tracking_valid and self.start_stamp is None:
+                self._start(self.clock.now(), f"first pose from robot {msg.robot_id}")
+
+    def _on_obs(self, sample: zenoh.Sample) -> None:
+        key, payload = str(sample.key_expr), sample.payload.to_bytes()
+        self._record(key, payload)
+        msg = self._decode(payload, "obs", key)
+        if msg is None:
+            return
+        with self._lock:
+            last = self._obs_seq.get(msg.robot_id)
+            if last is not None:
+                ahead = (msg.seq - last) % (1 << 32)
+                if ahead == 0 or (1 << 32) - ahead <= SEQ_RESTART_GAP:
+                    self.rejects.reject("duplicate", f"{key}: seq {msg.seq} after {last}")
+                    return
+                if 1 < ahead < (1 << 31):
+                    self.obs_gaps += ahead - 1
+            self._obs_seq[msg.robot_id] = msg.seq
+            for reason in self.engine.queue_observation(msg.robot_id, msg.entries):
+                self.rejects.reject(reason, f"{key}: entry outside the arena or bad sensor")
+            self.journal.log_observation(payload)
+
+    def _on_telemetry(self, sample: zenoh.Sample) -> None:
+        key, payload = str(sample.key_expr), sample.payload.to_bytes()
+        self._record(key, payload)
+        msg = self._decode(payload, "telemetry", key)
+        if msg is not None:
+            with self._lock:
+                self.telemetry[msg.robot_id] = msg
+
+    def _on_heartbeat(self, sample: zenoh.Sample) -> None:
+        key, payload = str(sample.key_expr), sample.payload.to_bytes()
+        if key == bus.key_heartbeat(self.opts.prefix, "server", 0):
+            return
+        self._record(key, payload)
+        try:
+            bus.decode(payload, "heartbeat")
+        except bus.DecodeError as e:
+            self.rejects.reject(e.reason, f"{key}: {e}")
+            return
+        self.heartbeats[key] = self.clock.now()
+
+    def _on_event(self, sample: zenoh.Sample) -> None:
+        """Events from the tool (abort, robot dropped) go into the event log."""
+        payload = sample.payload.to_bytes()
+        try:
+            ev = bus.decode(payload, "event")
+        except bus.DecodeError as e:
+            self.rejects.reject(e.reason, f"event: {e}")
+            return
+        if payload in self._own_events:
+            return
+        self._record(str(sample.key_expr), payload)
+        self.records.event({"source": "bus", "event": ev.event, "robot_id": ev.robot_id,
+                            "stamp": ev.stamp, "reason": ev.reason})
+        if ev.event == bus.EVENT_ABORT:
+            log.warning("abort event from the bus: %s", ev.reason)
+
+    def _on_map_query(self, query: zenoh.Query) -> None:
+        visits = self.cfg.server.map_visits
+        if query.payload is not None and len(query.payload.to_bytes()) > 0:
+            try:
+                req = bus.decode(query.payload.to_bytes(), "map_request")
+                visits = bool(req.planes & bus.PLANE_VISITS)
+            except bus.DecodeError as e:
+                self.rejects.reject(e.reason, f"map request: {e}")
+        query.reply(bus.key_map_current(self.opts.prefix), self._map_msg(visits, advance=False).encode())
+
+    def _on_event_query(self, query: zenoh.Query) -> None:
+        last = self._last_event
+        if last is not None:
+            query.reply(bus.key_event_last(self.opts.prefix), last)
+
+    # --- outputs ----------------------------------------------------------------------------
+    def _map_msg(self, visits: bool, advance: bool) -> bus.MapMsg:
+        with self._lock:
+            if advance:
+                self._map_seq += 1
+            g = self.engine.grid
+            return bus.MapMsg(self._map_seq, self.clock.now(), g.rows, g.cols, g.cell, 0.0, 0.0,
+                              min(self.engine.coverage_n, 0xFFFF), self.engine.explored_fraction,
+                              self.engine.step_count, g.quantised(),
+                              g.visits_u8() if visits else None, bus.ENCODING_ZLIB)
+
+    def publish_map(self) -> bytes:
+        msg = self._map_msg(self.cfg.server.map_visits, advance=True)
+        payload = msg.encode()
+        self._map_pub.put(payload)
+        self._record(bus.key_map(self.opts.prefix), payload)
+        return payload
+
+    def _event(self, event: int, reason: str, now: float) -> None:
+        """Caller holds _lock."""
+        self._event_seq += 1
+        start = self.start_stamp if self.start_stamp is not None else now
+        ev = bus.Event(bus.NO_ROBOT, self._event_seq, now, now - start,
+                       self.engine.explored_fraction, event, reason[:200])
+        payload = ev.encode()
+        self._last_event = payload
+        self._own_events.add(payload)
+        self._set_meta(event_seq=self._event_seq, last_event=payload.hex())
+        self.records.event({"source": "server", "event": event, "stamp": now,
+                            "mission_time": now - start, "step": self.engine.step_count,
+                            "explored_fraction": self.engine.explored_fraction, "reason": reason})
+        if self.session is not None:
+            self._event_pub.put(payload)
+        self._record(bus.key_event(self.opts.prefix), payload)
+        log.info("event %d at mission time %.2f s: %s", event, now - start, reason)
+
+    def _start(self, now: float, reason: str) -> None:
+        """Caller holds _lock."""
+        self._set_meta(start_stamp=now)
+        self._event(bus.EVENT_START, reason, now)
+
+    def _heartbeat(self, now: float) -> None:
+        self._hb_seq += 1
+        state = bus.STATE_STOPPING if self._stop.is_set() else bus.STATE_RUNNING
+        hb = bus.Heartbeat(bus.NO_ROBOT, self._hb_seq, now, bus.ROLE_SERVER, state,
+                           int((time.monotonic() - self._started_wall) * 1000) & 0xFFFFFFFF)
+        self._hb_pub.put(hb.encode())
+
+    # --- the step ---------------------------------------------------------------------------
+    def do_step(self, now: float) -> StepResult:
+        rc = self.cfg.records
+        with self._lock:
+            poses = self.engine.footprint_poses(now)
+            self.journal.log_step(self.engine.step_count + 1, now, poses)
+            r = self.engine.step(poses=poses, now=now)
+            headings = [(rid, x, z, self.engine.poses[rid].heading) for rid, x, z in poses]
+            if r.completed_now and self.complete_stamp is None:
+                self._set_meta(complete_stamp=now)
+                self._event(bus.EVENT_COMPLETE, f"explored {r.explored_fraction:.1%} at step "
+                            f"{r.step}", now)
+            if rc.checkpoint_every_steps and r.step % rc.checkpoint_every_steps == 0:
+                self.journal.checkpoint(self.engine, self._checkpoint_meta())
+            else:
+                self.journal.maybe_sync()
+        start = self.start_stamp if self.start_stamp is not None else now
+        self.records.step(r, now, now - start, headings)
+        if self.mcap is not None:
+            for rid, x, z, h in headings:
+                self.mcap.pose(rid, x, z, h, now)
+        if rc.snapshot_every_steps and r.step % rc.snapshot_every_steps == 0:
+            self.records.snapshot(self.engine, now)
+        if rc.report_every_steps and r.step % rc.report_every_steps == 0:
+            self._report_async(f"metrics-step-{r.step:06d}")
+        return r
+
+    def _checkpoint_meta(self) -> dict:
+        return dict(self.meta, map_seq=self._map_seq)
+
+    def _report_async(self, name: str) -> None:
+        if self._report_thread is not None and self._report_thread.is_alive():
+            return   # never queue reports behind a slow one
+        self._report_thread = threading.Thread(target=self._report, args=(name,), daemon=True)
+        self._report_thread.start()
+
+    def _report(self, name: str) -> None:
+        try:
+            report.regenerate(self.records.dir, name)
+        except Exception:
+            log.exception("report %s failed", name)
+
+    # --- main loop --------------------------------------------------------------------------
+    def stop(self, reason: str = "") -> None:
+        self.exit_reason = self.exit_reason or reason
+        self._stop.set()
+
+    def run(self) -> str:
+        """Step until stopped, completed (with exit_on_complete) or the time limit; returns the
+        reason. Times are mission seconds."""
+        sc = self.cfg.server
+        now = self.clock.now()
+        next_step, next_map, next_hb, next_grid = now, now, now, now
+        while not self._stop.is_set():
+            now = self.clock.now()
+            if self.start_stamp is not None and now >= next_step:
+                r = self.do_step(now)
+                next_step = max(next_step + 1.0 / sc.step_hz, now - 0.5)
+                if r.completed_now and self.opts.exit_on_complete:
+                    self.stop("complete")
+                if (sc.time_limit_s > 0 and self.complete_stamp is None
+                        and now - self.start_stamp >= sc.time_limit_s):
+                    with self._lock:
+                        self._event(bus.EVENT_ABORT, f"time limit {sc.time_limit_s:g} s", now)
+                    self.stop("time_limit")
+            if now >= next_map:
+                self.publish_map()
+                next_map = max(next_map + 1.0 / sc.map_rate_hz, now - 0.5)
+            if self.mcap is not None and now >= next_grid:
+                with self._lock:
+                    occ = self.engine.grid.quantised()
+                self.mcap.grid(occ, self.engine.grid.cell, now)
+                next_grid = max(next_grid + 1.0 / self.cfg.records.mcap_grid_hz, now - 0.5)
+            if now >= next_hb:
+                self._heartbeat(now)
+                next_hb = max(next_hb + 1.0 / sc.heartbeat_hz, now - 0.5)
+            wake = min(next_map, next_hb, next_step if self.start_stamp is not None else next_hb)
+            self._stop.wait(max(0.0, min(self.clock.to_wall_interval(wake - self.clock.now()), 0.1)))
+        return self.exit_reason
+
+    def close(self) -> None:
+        """Final records: abort event if the run did not complete, final snapshot, metrics,
+        report, a clean checkpoint, then the bus."""
+        now = self.clock.now()
+        with self._lock:
+            if self.start_stamp is not None and self.complete_stamp is None and \
+                    self.exit_reason not in ("time_limit",):
+                self._event(bus.EVENT_ABORT, f"server stopped ({self.exit_reason or 'stop'})", now)
+            if self.engine.pending:
+                self.journal.sync()   # keep the pending observations in the log
+            else:
+                self.journal.checkpoint(self.engine, self._checkpoint_meta())
+        self.records.snapshot(self.engine, now)
+        self.write_metrics(now)
+        if self._report_thread is not None:
+            self._report_thread.join(timeout=30)
+        self._report("final")
+        if self.session is not None:
+            try:
+                self._heartbeat(now)
+                for d in self._decls:
+                    d.undeclare()
+                self.session.close()
+            except Exception:
+                log.exception("closing the Zenoh session")
+            self.session = None
+        if self.mcap is not None:
+            self.mcap.close()
+        self.journal.close()
+        self.records.close()
+
+    def write_metrics(self, now: float) -> dict:
+        with self._lock:
+            m = build_metrics(engine=self.engine, telemetry=dict(self.telemetry),
+                              start_stamp=self.start_stamp, complete_stamp=self.complete_stamp,
+                              end_stamp=now, rejects=self.rejects.snapshot(),
+                              extra={"observation_seq_gaps": self.obs_gaps,
+                                     "exit_reason": self.exit_reason,
+                                     "completion_fraction": self.cfg.coverage.completion,
+                                     "update_model": self.cfg.update.model})
+        self.records.write_metrics(m)
+        return m
