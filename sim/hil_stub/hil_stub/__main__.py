@@ -1,0 +1,100 @@
+"""Command line: start a world and print its endpoints; stop cleanly on SIGINT/SIGTERM.
+
+    python -m hil_stub --robots 3 --time-scale 10 --run-dir run/
+
+Output lines (stdout, one per line, then flushed):
+    robot <id> <name> <pty device> <run_dir>/robot<id>.tty
+    vrpn <host>:<port>            (and `natnet <host>:<command port>` with --natnet-port)
+    control <run_dir>/control.sock
+    clock <time scale> <origin>   (MAS_TIME_SCALE / MAS_TIME_ORIGIN for the other processes)
+    hil_stub ready
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import threading
+
+from mas_protocol.clock import MissionClock
+
+from .stub import Stub
+from .world.generator import random_world
+from .world.loader import WorldError, default_world, load_world
+
+
+def parse_fault(spec: str) -> tuple[int, dict]:
+    """'2:corrupt_rate=0.01,latency_ms=50' -> (2, {...})"""
+    rid, _, rest = spec.partition(":")
+    kv = dict(p.split("=", 1) for p in rest.split(",") if p)
+    return int(rid), kv
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="hil_stub", description=__doc__.split("\n")[0])
+    ap.add_argument("--robots", type=int, help="number of robots (default: those in the world file)")
+    ap.add_argument("--world", help="world file (.toml or .json); default: the thesis arena")
+    ap.add_argument("--random-world", type=int, metavar="SEED", help="generate a random layout instead")
+    ap.add_argument("--time-scale", type=float, help="sim seconds per wall second (default MAS_TIME_SCALE or 1)")
+    ap.add_argument("--seed", type=int, default=0, help="noise and placement seed")
+    ap.add_argument("--host", default="127.0.0.1", help="address the mocap servers bind")
+    ap.add_argument("--vrpn-port", type=int, default=3883, help="VRPN TCP+UDP port (0 = any free port)")
+    ap.add_argument("--no-vrpn", action="store_true")
+    ap.add_argument("--natnet-port", type=int, help="also serve NatNet (unicast) on this command port")
+    ap.add_argument("--mocap-rate", type=float, help="mocap rate, sim Hz (default from the world, 100)")
+    ap.add_argument("--run-dir", default="hil_run", help="where the tty symlinks, control socket and flash dumps go")
+    ap.add_argument("--boot-window", type=float, help="bootloader listening time after power-on/reset, sim s (1.1)")
+    ap.add_argument("--fault", action="append", default=[], metavar="ID:K=V[,K=V]",
+                    help="start-up fault for a robot, e.g. 2:corrupt_rate=0.01,latency_ms=50")
+    ap.add_argument("--firmware-lib", help="host-port shared library (default MAS_FIRMWARE_LIB)")
+    a = ap.parse_args(argv)
+    try:
+        if a.random_world is not None:
+            world = random_world(a.random_world, robots=a.robots or 6)
+        else:
+            world = load_world(a.world) if a.world else default_world()
+    except (WorldError, ValueError) as e:
+        print(f"hil_stub: {e}", file=sys.stderr)
+        return 2
+    if a.mocap_rate:
+        world.mocap.rate_hz = a.mocap_rate
+    clock = MissionClock(scale=a.time_scale)
+    stub = Stub(world, robots=a.robots, seed=a.seed, run_dir=a.run_dir, clock=clock,
+                vrpn_port=None if a.no_vrpn else a.vrpn_port, natnet_port=a.natnet_port, host=a.host,
+                boot_window=a.boot_window, firmware_lib=a.firmware_lib,
+                log=lambda m: print(m, file=sys.stderr, flush=True))
+    try:
+        faults = [parse_fault(f) for f in a.fault]
+    except ValueError:
+        print("hil_stub: --fault expects ID:key=value[,key=value]", file=sys.stderr)
+        return 2
+    done = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: done.set())
+    signal.signal(signal.SIGTERM, lambda *_: done.set())
+    try:
+        stub.start()
+        for rid, kv in faults:
+            stub.set_faults(rid, **kv)
+    except Exception as e:      # firmware missing, port taken, bad fault: one clear line
+        print(f"hil_stub: cannot start: {e}", file=sys.stderr)
+        stub.stop()
+        return 1
+    for r in stub.robots:
+        print(f"robot {r.id} {r.name} {r.pty.device} {r.pty.link_path}")
+    if stub.vrpn:
+        print(f"vrpn {stub.vrpn_endpoint()}")
+    if stub.natnet:
+        print(f"natnet {stub.natnet_endpoint()}")
+    print(f"control {stub.control.path}")
+    print(f"clock {clock.scale!r} {clock.origin!r}")
+    print("hil_stub ready", flush=True)
+    while not done.wait(0.2):
+        if stub.error:
+            break
+    stub.stop()
+    return 1 if stub.error else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,167 @@
+"""One virtual e-puck: the real firmware core (host port) wired to its body in the world, its
+paced and faulted serial link behind a pty, and the Tiny bootloader it passes through on every
+power-on and reset. step() is called once per physics step by the stub's sim thread."""
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import numpy as np
+
+from ..physics.drive import Body, Drive
+from ..world import model as m
+from .bootloader import FlashLog, TinyBootloader
+from .firmware import TICK_S, Firmware
+from .link import Link
+from .pty_port import PtyPort
+
+ACC_REST = (2048, 2048, 2848)   # raw 12-bit, flat on the floor: 0 g on x, y; ~800 counts = 1 g on z
+
+
+class VirtualEpuck:
+    def __init__(self, spec: m.Robot, world: m.World, run_dir: Path | None, seed: int,
+                 renderer, lib_path=None):
+        self.spec = spec
+        self.id = spec.id
+        self.name = spec.name
+        self.rng = random.Random(seed)
+        self.nprng = np.random.default_rng(seed)
+        self.body = Body(*spec.start)
+        self.drive = Drive(spec.odometry or world.odometry, self.rng)
+        self.faults = m.Faults(**vars(spec.faults or world.faults))
+        self.link = Link(world.link.baud, world.link.bits_per_byte, self.faults, self.rng)
+        self.flash = FlashLog()
+        self.boot = TinyBootloader(world.link.boot_window, world.link.byte_timeout, self.flash)
+        self._renderer = renderer     # (robot, request dict) -> wire bytes
+        self.fw = Firmware(render=self._render, lib_path=lib_path)
+        self.fw.set_selector(spec.selector)
+        self.fw.set_acc(*ACC_REST)
+        self.pty = PtyPort(run_dir / f"robot{spec.id}.tty" if run_dir else None)
+        self.run_dir = run_dir
+        self.boot_tx = bytearray()    # bootloader replies waiting for the UART
+        self._last_steps = (0, 0)
+        self.reopen_at: float | None = None
+        self.boots = 0
+        self.resets = 0
+        self.render_errors = 0
+        self.frames = 0
+
+    # --- life cycle ---------------------------------------------------------------------
+    def start(self, t: float) -> str:
+        """Power-on: pty up, bootloader window, then the firmware boots."""
+        dev = self.pty.open()
+        self.boot.start(t)
+        return dev
+
+    def close(self) -> None:
+        self.pty.close()
+        self.fw.close()
+
+    def _boot_firmware(self) -> None:
+        self.fw.power_on()
+        self.fw.set_selector(self.spec.selector)
+        self.fw.set_acc(*ACC_REST)
+        self._last_steps = self.fw.steps()
+        self.boots += 1
+
+    def _render(self, req: dict) -> bytes:
+        try:
+            data = self._renderer(self, req)
+            self.frames += 1
+            return data
+        except Exception:           # a renderer bug must not take the firmware down
+            self.render_errors += 1
+            bpp = 2 if req["mode"] == 1 else 1
+            return b"\x80" * (req["width"] * req["height"] * bpp)
+
+    # --- per physics step ---------------------------------------------------------------
+    def step(self, t: float, dt: float, ticks: int) -> None:
+        if self.faults.frozen:
+            self.link.to_robot(t, dt)       # bytes arrive and are lost
+            self.link.tx_budget(dt)
+            self.link.from_robot(b"", t, 1)
+            return
+        rx = self.link.to_robot(t, dt)
+        if self.boot.active:
+            for b in rx:
+                reply, boot_now = self.boot.feed(b, t)
+                self.boot_tx += reply
+                if boot_now:
+                    break
+            else:
+                boot_now = self.boot.poll(t)
+            if boot_now:
+                self._boot_firmware()
+        else:
+            if rx:
+                self.fw.uart_in(rx)
+            self.fw.run(ticks)
+            if self.fw.reset_requested():
+                self.resets += 1
+                self.boot_tx += self.fw.uart_out(4096)   # what the firmware queued before RESET()
+                self.boot.start(t)
+            else:
+                steps = self.fw.steps()
+                dl, dr = steps[0] - self._last_steps[0], steps[1] - self._last_steps[1]
+                self._last_steps = steps
+                if dl or dr:
+                    self.drive.advance(self.body, dl, dr)
+        budget = self.link.tx_budget(dt)
+        out = b""
+        if budget:
+            if self.boot_tx:
+                out = bytes(self.boot_tx[:budget])
+                del self.boot_tx[:budget]
+            if len(out) < budget and not self.boot.active:
+                out += self.fw.uart_out(budget - len(out))
+        self.link.from_robot(out, t, budget)
+
+    def set_ir(self, readings: list[tuple[int, int]]) -> None:
+        for i, (amb, refl) in enumerate(readings):
+            self.fw.set_ir(i, amb, refl)
+
+    def io(self, t: float) -> None:
+        """Exchange bytes with the pty; reopen it after a hang-up when due."""
+        if not self.pty.up:
+            if self.reopen_at is not None and t >= self.reopen_at:
+                self.reopen_at = None
+                self.pty.open()
+            else:
+                self.link.to_host(t)   # nobody connected: what the robot sends is lost
+                return
+        data = self.pty.read()
+        if data:
+            self.link.from_host(data, t)
+        out = self.link.to_host(t)
+        if out:
+            self.pty.write(out)
+
+    def hang_up(self, t: float, duration: float | None) -> None:
+        """Close the pty now; reopen (new device, same symlink) after `duration` sim s, or
+        never if None."""
+        self.pty.close()
+        self.link.clear()
+        self.reopen_at = None if duration is None else t + duration
+
+    def write_flash_dump(self) -> Path | None:
+        if self.run_dir is None:
+            return None
+        p = self.run_dir / f"robot{self.id}.flash.json"
+        tmp = p.with_suffix(".tmp")
+        tmp.write_text(json.dumps(self.flash.to_json(), indent=1))
+        tmp.replace(p)
+        return p
+
+    def status(self) -> dict:
+        s = self.link.stats
+        return {"id": self.id, "name": self.name, "device": self.pty.device if self.pty.up else None,
+                "x": self.body.x, "z": self.body.z, "heading": self.body.phi,
+                "bootloader": self.boot.state, "boots": self.boots, "resets": self.resets,
+                "frames": self.frames, "faults": vars(self.faults),
+                "link": {"to_robot": s.to_robot, "to_host": s.to_host, "corrupted": s.corrupted,
+                         "dropped": s.dropped, "pty_overflow": self.pty.overflow}}
+
+    @staticmethod
+    def ticks_for(dt: float) -> int:
+        return max(1, round(dt / TICK_S))
