@@ -28,7 +28,10 @@ def test_several_trackers_on_one_connection(transport, rejects):
         try:
             assert src.connected.wait(5)
             assert wait_for(lambda: server.client_count == 1)
-            assert server.udp_client_count == (1 if transport == "udp" else 0)
+            if transport == "udp":  # the UDP description follows the cookie
+                assert wait_for(lambda: server.udp_client_count == 1)
+            else:
+                assert server.udp_client_count == 0
             assert src.server_version == "07.35"  # another minor version is accepted
             _stream(server)
             assert wait_for(lambda: len(got) >= 60)

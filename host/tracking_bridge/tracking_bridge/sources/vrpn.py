@@ -42,6 +42,8 @@ class VrpnSource(Source):
 
     def _reset_tables(self) -> None:
         # Ids are per connection: a restarted server may number its senders and types anew.
+        for _ in getattr(self, "_pending", ()):
+            self.rejects.reject("undescribed", "connection lost before the description came")
         self.senders: dict[int, str] = {}
         self.types: dict[int, str] = {}
         self._pending: collections.deque = collections.deque()
