@@ -2,6 +2,7 @@
 // little-endian integers, big-endian RGB565 images, ASCII lines, firmware identification).
 #include "mas_protocol/serial.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstdlib>
@@ -149,7 +150,7 @@ Bytes encode(const BinRequest& req) {
     out.push_back(bin_code(c.letter));
     out.insert(out.end(), c.args.begin(), c.args.end());
   }
-  out.push_back(0x00);
+  if (req.terminated) out.push_back(0x00);
   return out;
 }
 
@@ -159,7 +160,7 @@ Result<BinRequest> decode_bin_request(const uint8_t* data, std::size_t n) {
   while (i < n) {
     const uint8_t code = data[i];
     if (code == 0x00) {
-      if (i + 1 != n) return err("bad_terminator", "bytes after the 0x00 terminator at " + std::to_string(i));
+      if (i + 1 != n) return err("bad_format", "bytes after the 0x00 terminator at " + std::to_string(i));
       if (req.commands.empty()) return err("bad_size", "empty batch");
       return req;
     }
@@ -168,11 +169,13 @@ Result<BinRequest> decode_bin_request(const uint8_t* data, std::size_t n) {
     const int nargs = bin_arg_count(letter);
     if (nargs < 0) return err("bad_command", "unknown binary command " + hex(code));
     if (i + 1 + static_cast<std::size_t>(nargs) > n)
-      return err("bad_size", std::string("truncated arguments of -'") + letter + "'");
+      return err("truncated", std::string("bytes end inside the arguments of -'") + letter + "'");
     req.commands.push_back(BinCommand{letter, Bytes(data + i + 1, data + i + 1 + nargs)});
     i += 1 + static_cast<std::size_t>(nargs);
   }
-  return err("no_terminator", "batch not ended by 0x00");
+  if (req.commands.empty()) return err("bad_size", "empty batch");
+  req.terminated = false;
+  return req;
 }
 
 // --- images ------------------------------------------------------------------------------------
@@ -230,13 +233,17 @@ Result<Image> decode_image(const uint8_t* data, std::size_t n) {
 
 Result<BinReply> decode_bin_reply(const BinRequest& req, const uint8_t* data, std::size_t n,
                                   const ReplyShape& shape) {
-  const std::size_t want = req.reply_bytes(shape);
-  if (n != want)
-    return err("bad_size", "reply of " + std::to_string(n) + " bytes, expected " + std::to_string(want));
   BinReply rep;
   std::size_t off = 0;
   for (const auto& c : req.commands) {
-    const std::size_t len = bin_reply_bytes(c.letter, shape);
+    std::size_t len = bin_reply_bytes(c.letter, shape);
+    if (c.letter == 'I' && len == 0) {  // size from the header that precedes the pixels
+      if (off + 3 > n) return err("bad_size", "reply ends inside the image header");
+      len = 3 + Image::pixel_bytes(data[off], data[off + 1], data[off + 2]);
+    }
+    if (off + len > n)
+      return err("bad_size", "reply of " + std::to_string(n) + " bytes ends inside the answer of -'" +
+                                 std::string(1, c.letter) + "'");
     const uint8_t* p = data + off;
     switch (c.letter) {
       case 'N': rep.prox = get16s<8>(p); break;
@@ -272,6 +279,8 @@ Result<BinReply> decode_bin_reply(const BinRequest& req, const uint8_t* data, st
     }
     off += len;
   }
+  if (off != n)
+    return err("bad_size", "reply of " + std::to_string(n) + " bytes, expected " + std::to_string(off));
   return rep;
 }
 
@@ -324,66 +333,137 @@ Bytes encode(const AsciiCommand& cmd) {
   return Bytes(s.begin(), s.end());
 }
 
-Result<AsciiCommand> decode_ascii_request(std::string_view line) {
-  if (!line.empty() && line.back() == '\n') line.remove_suffix(1);
-  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-  if (line.empty()) return err("bad_size", "empty command line");
-  for (char ch : line)
-    if (!std::isprint(static_cast<unsigned char>(ch))) return err("bad_value", "non-printable byte in command");
-  AsciiCommand cmd;
-  if (line[0] == '#') {
-    cmd.extension = true;
-    line.remove_prefix(1);
-    if (line.empty()) return err("bad_command", "'#' without an extension letter");
-  }
-  const char c = line[0];
-  if (!std::isalpha(static_cast<unsigned char>(c))) return err("bad_command", "command does not start with a letter");
-  cmd.letter = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  if (line.size() == 1) return cmd;
-  if (line[1] != ',') return err("bad_value", "expected ',' after the command letter");
-  for (auto part : split(line.substr(2), ',')) {
-    int32_t v;
-    if (!parse_int(part, v)) return err("bad_value", "argument '" + std::string(part) + "' is not an integer");
-    cmd.args.push_back(v);
-  }
-  return cmd;
+Bytes encode(const AsciiRequest& req) {
+  Bytes out = req.lead;
+  out.insert(out.end(), req.text.begin(), req.text.end());
+  out.insert(out.end(), req.term.begin(), req.term.end());
+  return out;
 }
 
-Result<AsciiReply> parse_ascii_reply(std::string_view line) {
-  if (line.empty()) return err("bad_size", "empty reply line");
-  for (char ch : line)
-    if (!std::isprint(static_cast<unsigned char>(ch))) return err("bad_value", "non-printable byte in reply");
+namespace {
+
+bool is_known_ascii(const AsciiCommand& c) {
+  if (c.extension) return c.letter == 'W' || c.letter == 'E';
+  return std::string_view("ABCDEFHIJKLMNOPQRSTUV").find(c.letter) != std::string_view::npos;
+}
+
+// One argument field as the firmware reads it: spaces, sign, digits, spaces; saturated.
+bool parse_field(std::string_view f, int32_t& out) {
+  std::size_t i = 0;
+  while (i < f.size() && f[i] == ' ') ++i;
+  bool neg = false;
+  if (i < f.size() && (f[i] == '+' || f[i] == '-')) neg = f[i++] == '-';
+  const std::size_t digits = i;
+  int64_t v = 0;
+  while (i < f.size() && f[i] >= '0' && f[i] <= '9') {
+    v = std::min<int64_t>(v * 10 + (f[i] - '0'), 1 << 20);
+    ++i;
+  }
+  if (i == digits) return false;
+  while (i < f.size() && f[i] == ' ') ++i;
+  if (i != f.size()) return false;
+  if (neg) v = -v;
+  out = static_cast<int32_t>(std::clamp<int64_t>(v, INT16_MIN, INT16_MAX));
+  return true;
+}
+
+}  // namespace
+
+Result<AsciiRequest> decode_ascii_request(const uint8_t* data, std::size_t n) {
+  AsciiRequest req;
+  std::size_t i = 0;
+  while (i < n && (data[i] == '\r' || data[i] == '\n' || data[i] == 0)) req.lead.push_back(data[i++]);
+  const std::size_t start = i;
+  while (i < n && data[i] != '\r' && data[i] != '\n') ++i;
+  if (i == start) return err("no_terminator", "no request line");
+  if (i == n) return err("no_terminator", "line not ended by CR or LF");
+  req.text.assign(reinterpret_cast<const char*>(data + start), i - start);
+  for (; i < n; ++i) {
+    if (data[i] != '\r' && data[i] != '\n' && data[i] != 0) return err("bad_format", "bytes after the line terminator");
+    req.term.push_back(data[i]);
+  }
+  if (req.text.size() > kMaxLine)
+    return err("too_long", "line of " + std::to_string(req.text.size()) + " bytes (at most 63)");
+  std::string_view content(req.text);
+  content = content.substr(0, content.find('\0'));  // a NUL ends the content, as in C
+  if (!content.empty() && content[0] == '#') {
+    req.cmd.extension = true;
+    content.remove_prefix(1);
+  }
+  if (content.empty()) return err("bad_command", "empty command");
+  req.cmd.letter = static_cast<char>(std::toupper(static_cast<unsigned char>(content[0])));
+  if (!is_known_ascii(req.cmd)) return err("bad_command", "unknown command '" + req.cmd.name() + "'");
+  if (content.size() > 1 && content[1] == ',') {
+    for (auto field : split(content.substr(2), ',')) {
+      int32_t v;
+      if (!parse_field(field, v)) break;  // this field and the rest take their defaults
+      req.cmd.args.push_back(v);
+    }
+  }
+  return req;
+}
+
+int reply_value_count(std::string_view letter) {
+  static const std::pair<std::string_view, int> table[] = {
+      {"a", 3}, {"c", 1}, {"e", 2}, {"i", 5}, {"m", 3}, {"n", 8},
+      {"o", 8}, {"q", 2}, {"u", 3}, {"#w", 2}, {"#e", 4}};
+  for (const auto& [l, c] : table)
+    if (l == letter) return c;
+  return -1;
+}
+
+Result<AsciiReply> parse_reply_line(std::string_view line) {
   AsciiReply r;
-  if (line[0] == '#') {
-    r.extension = true;
-    line.remove_prefix(1);
-    if (line.empty()) return err("bad_header", "'#' without an echo letter");
-  }
-  r.letter = line[0];
-  if (!std::islower(static_cast<unsigned char>(r.letter))) return err("bad_header", "reply does not start with a lower-case letter");
-  if (line.size() == 1) return r;
-  if (line[1] != ',') return err("bad_header", "expected ',' after the echo letter");
-  r.text = std::string(line.substr(2));
-  std::vector<int32_t> vals;
-  for (auto part : split(line.substr(2), ',')) {
+  for (char ch : line)
+    if (!std::isprint(static_cast<unsigned char>(ch))) return err("bad_format", "non-printable byte in reply");
+  if (line.empty()) return err("bad_format", "empty reply line");
+  const std::size_t comma = line.find(',');
+  r.letter = std::string(line.substr(0, comma));
+  r.lines.emplace_back(line);
+  const int count = reply_value_count(r.letter);
+  if (count < 0) return r;
+  if (comma == std::string_view::npos) return err("bad_format", "'" + r.letter + "' reply without values");
+  for (auto part : split(line.substr(comma + 1), ',')) {
     int32_t v;
-    if (!parse_int(part, v)) return r;  // textual reply (v, k, z): values stay empty
-    vals.push_back(v);
+    if (!parse_int(part, v)) return err("bad_format", "value '" + std::string(part) + "' is not an integer");
+    r.values.push_back(v);
   }
-  r.values = std::move(vals);
+  if (r.values.size() != static_cast<std::size_t>(count))
+    return err("bad_format", "'" + r.letter + "' reply with " + std::to_string(r.values.size()) +
+                                 " values, expected " + std::to_string(count));
   return r;
 }
 
-Result<std::vector<int32_t>> parse_values(std::string_view line, char letter, std::size_t count,
-                                          bool extension) {
-  auto r = parse_ascii_reply(line);
-  if (!r) return r.error();
-  if (r->letter != letter || r->extension != extension)
-    return err("bad_header", std::string("expected reply '") + (extension ? "#" : "") + letter + "', got '" +
-                                 std::string(line.substr(0, 2)) + "'");
-  if (r->values.size() != count)
-    return err("bad_size", "expected " + std::to_string(count) + " values, got " + std::to_string(r->values.size()));
-  return r->values;
+Result<AsciiReply> decode_ascii_reply(const uint8_t* data, std::size_t n) {
+  if (n == 0) return err("bad_format", "empty reply");
+  std::string_view all(reinterpret_cast<const char*>(data), n);
+  AsciiReply rep;
+  while (!all.empty()) {
+    const std::size_t end = all.find("\r\n");
+    if (end == std::string_view::npos) return err("bad_format", "reply line not ended by CR LF");
+    const std::string_view line = all.substr(0, end);
+    all.remove_prefix(end + 2);
+    if (rep.lines.empty()) {
+      auto first = parse_reply_line(line);
+      if (!first) return first.error();
+      rep = std::move(first.value());
+      continue;
+    }
+    for (char ch : line)
+      if (!std::isprint(static_cast<unsigned char>(ch))) return err("bad_format", "non-printable byte in reply");
+    rep.lines.emplace_back(line);
+  }
+  return rep;
+}
+
+Bytes encode(const AsciiReply& rep) {
+  Bytes out;
+  for (const auto& l : rep.lines) {
+    out.insert(out.end(), l.begin(), l.end());
+    out.push_back('\r');
+    out.push_back('\n');
+  }
+  return out;
 }
 
 AsciiCommand watchdog_command(uint16_t timeout_ms) { return AsciiCommand{'W', {timeout_ms}, true}; }

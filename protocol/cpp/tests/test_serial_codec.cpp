@@ -54,29 +54,48 @@ TEST(SerialCodec, Rgb565IsBigEndian) {
 
 TEST(SerialCodec, RejectsMalformedBatches) {
   const Bytes no_term{0xB2, 0xAF};
-  EXPECT_EQ(decode_bin_request(no_term).error().reason, "no_terminator");
+  EXPECT_FALSE(decode_bin_request(no_term)->terminated);  // accepted: stock clients do this
   const Bytes truncated{0xBC, 0x01, 0x00};  // D with one argument byte then 0x00 eaten as arg
-  EXPECT_EQ(decode_bin_request(truncated).error().reason, "bad_size");
+  EXPECT_EQ(decode_bin_request(truncated).error().reason, "truncated");
   const Bytes unknown{0xC5, 0x00};
   EXPECT_EQ(decode_bin_request(unknown).error().reason, "bad_command");
   const Bytes trailing{0xB2, 0x00, 0xB2};
-  EXPECT_EQ(decode_bin_request(trailing).error().reason, "bad_terminator");
+  EXPECT_EQ(decode_bin_request(trailing).error().reason, "bad_format");
+  const Bytes empty{0x00};
+  EXPECT_EQ(decode_bin_request(empty).error().reason, "bad_size");
 }
+
+namespace {
+Result<AsciiRequest> req_of(const std::string& s) {
+  return decode_ascii_request(reinterpret_cast<const uint8_t*>(s.data()), s.size());
+}
+Result<AsciiReply> rep_of(const std::string& s) {
+  return decode_ascii_reply(reinterpret_cast<const uint8_t*>(s.data()), s.size());
+}
+}  // namespace
 
 TEST(SerialCodec, AsciiCommandsAndReplies) {
   const Bytes j = encode(CameraConfig{}.command(true));
   EXPECT_EQ(std::string(j.begin(), j.end()), "J,1,40,40,8,-1,-1\r");
-  auto d = decode_ascii_request("d,100,-100\r\n");
-  ASSERT_TRUE(d);
-  EXPECT_EQ(d->letter, 'D');
-  EXPECT_EQ(d->args, (std::vector<int32_t>{100, -100}));
-  EXPECT_FALSE(decode_ascii_request("D,1x,2\r"));
-  auto n = parse_values("n,1,2,3,4,5,6,7,-8", 'n', 8);
+  auto d = req_of("d,100,-100\r\n");
+  ASSERT_TRUE(d) << d.error().detail;
+  EXPECT_EQ(d->cmd.letter, 'D');
+  EXPECT_EQ(d->cmd.args, (std::vector<int32_t>{100, -100}));
+  EXPECT_EQ(req_of("D,1x,2\r")->cmd.args.size(), 0u);  // a malformed field ends the arguments
+  EXPECT_EQ(req_of("#w,0\r")->cmd.name(), "#W");
+  EXPECT_EQ(req_of("G\r").error().reason, "bad_command");
+  EXPECT_EQ(req_of("N").error().reason, "no_terminator");
+  EXPECT_EQ(req_of("N" + std::string(63, '1') + "\r").error().reason, "too_long");
+  auto n = rep_of("n,1,2,3,4,5,6,7,-8\r\n");
   ASSERT_TRUE(n);
-  EXPECT_EQ(n.value()[7], -8);
-  EXPECT_FALSE(parse_values("n,1,2,3", 'n', 8));
-  EXPECT_FALSE(parse_values("q,1,2", 'n', 2));
-  EXPECT_FALSE(parse_ascii_reply(std::string("n,1\x01", 4)));
+  EXPECT_EQ(n->values[7], -8);
+  EXPECT_EQ(rep_of("n,1,2,3\r\n").error().reason, "bad_format");
+  EXPECT_EQ(rep_of("q,1,2").error().reason, "bad_format");
+  EXPECT_EQ(rep_of(std::string("k,\x01\r\n")).error().reason, "bad_format");
+  auto v = rep_of("v,Version 1.0.0 epuck-mas sercom\r\nHW version: FFFF\r\n");
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->lines.size(), 2u);
+  EXPECT_EQ(v->letter, "v");
 }
 
 TEST(SerialCodec, IdentifiesStockFirmwares) {
@@ -87,5 +106,8 @@ TEST(SerialCodec, IdentifiesStockFirmwares) {
   EXPECT_FALSE(g->has_watchdog());
   EXPECT_EQ(identify("v,Version 1.5.3 November 2016 (Webots)")->kind, FirmwareKind::Webots);
   EXPECT_EQ(identify("v,Version 2.0.0 January 2008")->kind, FirmwareKind::BTcom);
+  EXPECT_FALSE(identify("v,Version 1.4.4 October 2013 (Webots)")->j_takes_origin());
+  EXPECT_TRUE(identify("v,Version 1.5.3 November 2016 (Webots)")->j_takes_origin());
+  EXPECT_EQ(identify("v,Version 1.0.0 epuck-mas sercom")->kind, FirmwareKind::Ours);
   EXPECT_FALSE(identify("z,Command not found"));
 }

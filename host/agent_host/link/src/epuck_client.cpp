@@ -146,9 +146,10 @@ bool EpuckClient::configure_camera() {
     error_ = "camera query (I) failed: " + error_;
     return false;
   }
-  auto v = ser::parse_values(iline, 'i', 5);
-  if (!v || v.value()[0] != cam.mode || v.value()[1] != cam.width || v.value()[2] != cam.height ||
-      static_cast<std::size_t>(v.value()[4]) != ser::Image::pixel_bytes(cam.mode, cam.width, cam.height)) {
+  auto r = ser::parse_reply_line(iline);
+  const auto* v = r ? &r->values : nullptr;
+  if (!v || v->size() != 5 || (*v)[0] != cam.mode || (*v)[1] != cam.width || (*v)[2] != cam.height ||
+      static_cast<std::size_t>((*v)[4]) != ser::Image::pixel_bytes(cam.mode, cam.width, cam.height)) {
     error_ = "the robot did not accept the camera setting (I replied '" + iline + "')";
     return false;
   }

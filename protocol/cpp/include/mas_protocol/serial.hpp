@@ -70,14 +70,18 @@ int bin_arg_count(char letter);
 // Reply bytes of a "get" command. The image and floor sizes depend on the camera setting and
 // the firmware, so they are passed in.
 struct ReplyShape {
-  std::size_t image_bytes = 3 + 40 * 40 * 2;  // 3 header bytes + pixels (default 40x40 RGB565)
+  // 3 header bytes + pixels (default 40x40 RGB565); 0: take the size from the image header.
+  std::size_t image_bytes = 3 + 40 * 40 * 2;
   std::size_t floor_bytes = 6;                // 6 (BTcom/Webots/ours) or 10 (GCtronic cliff)
 };
 std::size_t bin_reply_bytes(char letter, const ReplyShape& shape);
 
 struct BinRequest {
   std::vector<BinCommand> commands;
-  bool operator==(const BinRequest& o) const { return commands == o.commands; }
+  // False for a batch sent without its 0x00 (stock clients do this for setters): it acts, but
+  // leaves the firmware in binary mode.
+  bool terminated = true;
+  bool operator==(const BinRequest& o) const { return commands == o.commands && terminated == o.terminated; }
 
   BinRequest& set_speeds(int16_t left, int16_t right);      // D: steps/s
   BinRequest& set_steps(int16_t left, int16_t right);       // P: overwrite the step counters
@@ -88,8 +92,9 @@ struct BinRequest {
   std::size_t reply_bytes(const ReplyShape& shape) const;   // total over the get commands
 };
 
-Bytes encode(const BinRequest& req);  // commands then the 0x00 terminator
-// Strict: known commands only, complete arguments, exactly one terminator at the very end.
+Bytes encode(const BinRequest& req);  // commands then the 0x00 terminator (if terminated)
+// Strict: known commands only (bad_command), complete arguments (truncated), nothing after the
+// terminator (bad_format), at least one command (bad_size). No 0x00 at all: terminated = false.
 Result<BinRequest> decode_bin_request(const uint8_t* data, std::size_t n);
 inline Result<BinRequest> decode_bin_request(const Bytes& b) { return decode_bin_request(b.data(), b.size()); }
 
@@ -133,33 +138,49 @@ Result<BinReply> decode_bin_reply(const BinRequest& req, const uint8_t* data, st
 Result<Bytes> encode_bin_reply(const BinRequest& req, const BinReply& rep);
 
 // ---------------------------------------------------------------------------------------------
-// ASCII mode: "X,arg,arg\r"; the reply is one line "x,v,v\r\n" (lower-case letter).
+// ASCII mode: "X,arg,arg\r"; replies are lines "x,v,v\r\n" starting with the lower-case letter.
+
+constexpr std::size_t kMaxLine = 63;  // bytes of line content the firmware accepts
 
 struct AsciiCommand {
   char letter = 0;            // upper-case command letter
-  std::vector<int32_t> args;  // decimal integers
+  std::vector<int32_t> args;  // decimal integers (the firmware saturates them to int16)
   bool extension = false;     // '#'-prefixed extension command (#W, #E)
   bool operator==(const AsciiCommand& o) const {
     return letter == o.letter && args == o.args && extension == o.extension;
   }
+  std::string name() const { return (extension ? "#" : "") + std::string(1, letter); }  // "D", "#W"
 };
-Bytes encode(const AsciiCommand& cmd);  // "X,a,b\r" or "#X,a\r"
-// Accepts a trailing '\r', '\n' or "\r\n"; the letter is upper-cased as the firmware does.
-Result<AsciiCommand> decode_ascii_request(std::string_view line);
+Bytes encode(const AsciiCommand& cmd);  // canonical form "X,a,b\r" or "#X,a\r"
 
-// One reply line with its terminator stripped: the echo letter, then either integers or text.
-struct AsciiReply {
-  char letter = 0;              // lower-case echo letter
-  bool extension = false;       // the reply started with '#' (#w, #e)
-  std::vector<int32_t> values;  // comma-separated integers after the letter (if all numeric)
-  std::string text;             // everything after "x," verbatim (for v, k, z)
+// A whole ASCII request as it travels: bytes the idle parser ignores (CR, LF, NUL), the line
+// content, and its terminator (CR or LF, then any CR/LF/NUL).
+struct AsciiRequest {
+  Bytes lead;
+  std::string text;  // verbatim, e.g. "D, 50 , -50"
+  Bytes term;
+  AsciiCommand cmd;  // decoded as the firmware does (protocol/serial.md 3)
 };
-// `line` without its "\r\n". Rejects non-printable bytes and a missing echo letter.
-Result<AsciiReply> parse_ascii_reply(std::string_view line);
-// A reply to `letter` with exactly `count` integers (e.g. 'n' with 8 values). `extension`
-// expects the '#' prefix (#w).
-Result<std::vector<int32_t>> parse_values(std::string_view line, char letter, std::size_t count,
-                                          bool extension = false);
+Bytes encode(const AsciiRequest& req);  // lead + text + term
+// Rejects: no_terminator, too_long (content over kMaxLine), bad_command (not a command our
+// firmware implements), bad_format (bytes after the terminator). Arguments follow the firmware:
+// optional spaces and sign, digits, saturated to int16; parsing stops at a malformed field.
+Result<AsciiRequest> decode_ascii_request(const uint8_t* data, std::size_t n);
+
+// A reply of one or more lines, each "\r\n"-terminated on the wire.
+struct AsciiReply {
+  std::vector<std::string> lines;  // without terminators
+  std::string letter;              // line 1 up to its first comma ("n", "#w", "z")
+  std::vector<int32_t> values;     // integers of a numeric reply (see reply_value_count)
+};
+Bytes encode(const AsciiReply& rep);
+// Rejects bad_format: empty, a line not ended by "\r\n", a non-printable byte, a numeric
+// reply with a malformed value or the wrong number of values.
+Result<AsciiReply> decode_ascii_reply(const uint8_t* data, std::size_t n);
+// One reply line with its terminator already stripped; same checks.
+Result<AsciiReply> parse_reply_line(std::string_view line);
+// Values of a numeric reply (a c e i m n o q u #w #e: 3 1 2 5 3 8 8 2 3 2 4), else -1.
+int reply_value_count(std::string_view letter);
 
 // Our firmware's command watchdog (protocol/serial.md 5.3): "#W,t" answered "#w,t,trips".
 AsciiCommand watchdog_command(uint16_t timeout_ms);
