@@ -103,11 +103,15 @@ def spawn_server(endpoint: str, run_dir: Path, *args: str, extra_env=None) -> su
     """Start `python -m state_server` and wait for its ready line."""
     e = env()
     e.update(extra_env or {})
+    run_dir.mkdir(parents=True, exist_ok=True)
+    log = open(run_dir.parent / f"{run_dir.name}.stderr.log", "a")
     p = subprocess.Popen([sys.executable, "-m", "state_server", "--listen", endpoint,
                           "--run-dir", str(run_dir), *args], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, env=e)
+                         stderr=log, text=True, env=e)
+    log.close()
     line = p.stdout.readline()
     if not line.startswith("state_server ready"):
         p.kill()
-        raise RuntimeError(f"server did not start: {line!r} {p.stderr.read()}")
+        p.wait()
+        raise RuntimeError(f"server did not start: {line!r}")
     return p
