@@ -1,0 +1,108 @@
+// The hybrid controller of thesis section 4.3, one step at a time: safety checks, Braitenberg
+// avoidance while an IR reading is above threshold, otherwise the potential-field planner and
+// heading control; camera detections become target observations.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agent_host/control/braitenberg.hpp"
+#include "agent_host/control/heading_control.hpp"
+#include "agent_host/control/map_view.hpp"
+#include "agent_host/control/planner.hpp"
+#include "agent_host/control/target_detector.hpp"
+
+namespace agent_host::control {
+
+// Values as in protocol/bus.md telemetry.
+enum class Mode : std::uint8_t { kIdle = 0, kPlanner = 1, kAvoid = 2, kSafetyStop = 3, kDone = 4 };
+enum class LinkState : std::uint8_t { kDown = 0, kUp = 1, kReconnecting = 2 };
+enum StopReason : std::uint16_t {
+  kStopNone = 0,
+  kStopPoseStale = 1,
+  kStopLinkDown = 2,
+  kStopRunComplete = 4,
+  kStopNoMap = 8,
+};
+
+struct ControllerParams {
+  BraitenbergParams avoidance;
+  PlannerParams planner;
+  HeadingControlParams heading;
+  double max_pose_age_s = 0.3;  // own pose older than this stops the robot
+  // Mitigation of the wall oscillation the thesis reports (off by default = thesis behaviour):
+  // stay in avoidance until every reading is below release_ratio * threshold (hysteresis,
+  // 1 = none), then keep driving the avoidance base speeds for avoid_hold_steps more steps.
+  double release_ratio = 1.0;   // (0, 1]
+  int avoid_hold_steps = 0;     // >= 0
+  bool stop_without_map = true; // no map received yet: stop (true) or drive straight (false)
+  // Grid that names proximity hit cells until the first map arrives (then the map's own).
+  int grid_rows = 120;          // cells along x (arena width / cell)
+  int grid_cols = 240;          // cells along z (arena length / cell)
+  double grid_cell_cm = 1.0;
+};
+
+std::string validate(const ControllerParams& p);
+
+struct ControllerInputs {
+  IrReadings ir{};                   // ps0..ps7 this step
+  Pose2 pose;                        // own pose, arena frame
+  double pose_age_s = 0.0;           // seconds since the pose was measured (mission clock)
+  bool pose_valid = true;            // tracking_valid of the pose
+  std::vector<Peer> peers;           // other robots' poses and charges
+  const MapView* map = nullptr;      // a newly received map, or null to keep the last one
+  const std::vector<TargetDetection>* detections = nullptr;  // camera result, if any this step
+  std::vector<Vec2> payload_forces;  // P_j of eq. 4-9 (optional)
+  LinkState link = LinkState::kUp;
+  bool run_complete = false;         // the state server announced completion (sticky)
+};
+
+struct Observation {
+  std::uint8_t sensor = 0;  // bus.md: 1 proximity hit, 2 camera target
+  std::uint8_t index = 0;   // IR sensor 0..7, camera 0
+  double x = 0.0;           // cm, arena frame
+  double z = 0.0;
+};
+
+struct ControllerOutputs {
+  Mode mode = Mode::kIdle;
+  WheelSpeeds speeds;              // always within +-1000
+  double heading_cmd = 0.0;        // planner heading theta, rad (last valid one)
+  std::uint16_t stop_reason = 0;   // StopReason bits
+  unsigned obstacle_mask = 0;      // IR sensors above threshold this step
+  std::vector<ProximityHit> proximity_hits;
+  std::vector<Vec2> camera_targets;  // estimated target centres, arena frame
+  std::vector<Observation> observations;  // both of the above, in bus order
+  PlannerResult plan;              // valid when mode == kPlanner
+  std::string map_error;           // why a given map was refused, if it was
+};
+
+class HybridController {
+ public:
+  explicit HybridController(ControllerParams params = {});
+  const ControllerParams& params() const { return params_; }
+  std::string set_params(const ControllerParams& params);
+
+  ControllerOutputs step(const ControllerInputs& in);
+
+  const PotentialPlanner& planner() const { return planner_; }
+  PotentialPlanner& planner() { return planner_; }
+  std::uint64_t steps() const { return steps_; }
+  bool done() const { return done_; }
+  void reset();
+
+ private:
+  ControllerParams params_;
+  PotentialPlanner planner_;
+  MapView grid_;  // geometry only (no planes): last accepted map, or the configured default
+  std::uint64_t steps_ = 0;
+  bool done_ = false;
+  bool avoiding_ = false;
+  int hold_left_ = 0;
+  double last_heading_ = 0.0;
+  bool have_heading_ = false;
+};
+
+}  // namespace agent_host::control

@@ -1,0 +1,135 @@
+// AVX2+FMA cell-sum kernel (built with -mavx2 -mfma, called only after a CPUID check).
+// Far from the robot neither the clamp nor the |r|^2 floor can bind, so there the sum
+// factors per row: sum_j clamp(s_j dx) = dx * sum_j s_j. Only the small box around the robot
+// where they can bind runs the full clamped formula.
+#include <immintrin.h>
+
+#include <cmath>
+
+#include "planner_kernel.hpp"
+
+namespace agent_host::control::detail {
+
+namespace {
+
+inline double hsum(__m256 v) {
+  __m128 lo = _mm256_castps256_ps128(v);
+  __m128 hi = _mm256_extractf128_ps(v, 1);
+  lo = _mm_add_ps(lo, hi);
+  lo = _mm_add_ps(lo, _mm_movehl_ps(lo, lo));
+  lo = _mm_add_ss(lo, _mm_shuffle_ps(lo, lo, 1));
+  return _mm_cvtss_f32(lo);
+}
+
+// 1/|r|^(K+1) from r2: rsqrt estimate refined by one Newton step (~23 bit).
+template <int K>
+inline __m256 inv_pow(__m256 r2, int k_runtime) {
+  const __m256 y0 = _mm256_rsqrt_ps(r2);
+  const __m256 hr = _mm256_mul_ps(r2, _mm256_set1_ps(0.5f));
+  const __m256 e = _mm256_fnmadd_ps(hr, _mm256_mul_ps(y0, y0), _mm256_set1_ps(1.5f));
+  const __m256 y = _mm256_mul_ps(y0, e);
+  if constexpr (K == 0) return y;
+  if constexpr (K == 1) return _mm256_mul_ps(y, y);
+  if constexpr (K == 2) return _mm256_mul_ps(_mm256_mul_ps(y, y), y);
+  if constexpr (K == 3) {
+    const __m256 y2 = _mm256_mul_ps(y, y);
+    return _mm256_mul_ps(y2, y2);
+  }
+  if constexpr (K < 0) {  // any other integer exponent, chosen at run time
+    __m256 p = y;
+    for (int i = 0; i < k_runtime; ++i) p = _mm256_mul_ps(p, y);
+    return p;
+  }
+  return y;
+}
+
+inline float inv_pow_scalar(float r2, int k) {
+  const float y = 1.0f / std::sqrt(r2);
+  float p = y;
+  for (int e = 0; e < k; ++e) p *= y;
+  return p;
+}
+
+template <int K>
+KernelSums run(const KernelInput& in) {
+  const int k = in.exponent;
+  const int cols8 = in.cols & ~7;
+  const __m256 vscale = _mm256_set1_ps(in.scale);
+  const __m256 vclamp = _mm256_set1_ps(in.clamp);
+  const __m256 vnclamp = _mm256_set1_ps(-in.clamp);
+  const __m256 vmin = _mm256_set1_ps(in.min_r2);
+  double fx = 0.0, fz = 0.0;
+  for (int i = 0; i < in.rows; ++i) {
+    const float dxs = in.dx[i];
+    const __m256 dx = _mm256_set1_ps(dxs);
+    const __m256 dx2 = _mm256_set1_ps(dxs * dxs);
+    const float* q = in.charge + static_cast<long>(i) * in.cols;
+    const bool near_row = i >= in.near_r0 && i < in.near_r1;
+    // near_c0/near_c1 are multiples of 8 (or cols8), see planner.cpp
+    const int c0 = near_row ? in.near_c0 : cols8;
+    const int c1 = near_row ? in.near_c1 : cols8;
+    __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_setzero_ps();  // far: sum q/|r|^(k+1)
+    __m256 s0 = _mm256_setzero_ps(), s1 = _mm256_setzero_ps();  // far: sum q dz/|r|^(k+1)
+    __m256 nx = _mm256_setzero_ps(), nz = _mm256_setzero_ps();  // near: clamped components
+    auto far = [&](int j0, int j1) {
+      int j = j0;
+      for (; j + 16 <= j1; j += 16) {  // two independent chains hide the latency
+        const __m256 dza = _mm256_loadu_ps(in.dz + j);
+        const __m256 dzb = _mm256_loadu_ps(in.dz + j + 8);
+        const __m256 wa = _mm256_mul_ps(_mm256_loadu_ps(q + j),
+                                        inv_pow<K>(_mm256_fmadd_ps(dza, dza, dx2), k));
+        const __m256 wb = _mm256_mul_ps(_mm256_loadu_ps(q + j + 8),
+                                        inv_pow<K>(_mm256_fmadd_ps(dzb, dzb, dx2), k));
+        t0 = _mm256_add_ps(t0, wa);
+        t1 = _mm256_add_ps(t1, wb);
+        s0 = _mm256_fmadd_ps(wa, dza, s0);
+        s1 = _mm256_fmadd_ps(wb, dzb, s1);
+      }
+      for (; j < j1; j += 8) {
+        const __m256 dza = _mm256_loadu_ps(in.dz + j);
+        const __m256 wa = _mm256_mul_ps(_mm256_loadu_ps(q + j),
+                                        inv_pow<K>(_mm256_fmadd_ps(dza, dza, dx2), k));
+        t0 = _mm256_add_ps(t0, wa);
+        s0 = _mm256_fmadd_ps(wa, dza, s0);
+      }
+    };
+    far(0, c0);
+    for (int j = c0; j < c1; j += 8) {
+      const __m256 dz = _mm256_loadu_ps(in.dz + j);
+      const __m256 r2 = _mm256_max_ps(_mm256_fmadd_ps(dz, dz, dx2), vmin);
+      const __m256 s = _mm256_mul_ps(_mm256_mul_ps(vscale, _mm256_loadu_ps(q + j)),
+                                     inv_pow<K>(r2, k));
+      nx = _mm256_add_ps(nx, _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(s, dx), vnclamp), vclamp));
+      nz = _mm256_add_ps(nz, _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(s, dz), vnclamp), vclamp));
+    }
+    far(c1, cols8);
+    double rx = hsum(nx), rz = hsum(nz);
+    // The far sums carry neither scale nor dx yet.
+    rx += static_cast<double>(in.scale) * dxs * hsum(_mm256_add_ps(t0, t1));
+    rz += static_cast<double>(in.scale) * hsum(_mm256_add_ps(s0, s1));
+    for (int j = cols8; j < in.cols; ++j) {  // ragged tail: exact scalar formula
+      const float dzs = in.dz[j];
+      const float r2 = std::fmax(dxs * dxs + dzs * dzs, in.min_r2);
+      const float s = in.scale * q[j] * inv_pow_scalar(r2, k);
+      rx += std::fmin(std::fmax(s * dxs, -in.clamp), in.clamp);
+      rz += std::fmin(std::fmax(s * dzs, -in.clamp), in.clamp);
+    }
+    fx += rx;
+    fz += rz;
+  }
+  return {fx, fz};
+}
+
+}  // namespace
+
+KernelSums cell_sum_avx2(const KernelInput& in) {
+  switch (in.exponent) {
+    case 0: return run<0>(in);
+    case 1: return run<1>(in);
+    case 2: return run<2>(in);
+    case 3: return run<3>(in);
+    default: return run<-1>(in);
+  }
+}
+
+}  // namespace agent_host::control::detail

@@ -1,0 +1,89 @@
+// Cell charge curves (Fig. 10), the quantised lookup table and visit gating (eq. 4-11).
+#include <gtest/gtest.h>
+
+#include "agent_host/control/charge.hpp"
+#include "agent_host/control/planner.hpp"
+
+using namespace agent_host::control;
+
+TEST(Charge, TentPeaksAtUnknownAndVanishesWhenKnown) {
+  ChargeParams p;  // tent, q_max 0.25
+  EXPECT_DOUBLE_EQ(cell_charge(0.5, p), 0.25);
+  EXPECT_DOUBLE_EQ(cell_charge(0.0, p), 0.0);
+  EXPECT_DOUBLE_EQ(cell_charge(1.0, p), 0.0);
+  EXPECT_DOUBLE_EQ(cell_charge(0.25, p), 0.125);
+  EXPECT_DOUBLE_EQ(cell_charge(0.75, p), 0.125);
+  const auto t = charge_table(p);
+  EXPECT_FLOAT_EQ(t[127], 0.25f);
+  EXPECT_FLOAT_EQ(t[0], 0.0f);
+  EXPECT_FLOAT_EQ(t[254], 0.0f);
+  EXPECT_FLOAT_EQ(t[255], 0.0f);  // invalid level carries no charge
+  for (int q = 0; q < 127; ++q) EXPECT_LT(t[q], t[q + 1]);
+}
+
+TEST(Charge, QuadraticIsSecondOrderAndAboveTent) {
+  ChargeParams tent, quad;
+  quad.curve = ChargeCurve::kQuadratic;
+  EXPECT_DOUBLE_EQ(cell_charge(0.5, quad), 0.25);
+  EXPECT_DOUBLE_EQ(cell_charge(0.25, quad), 0.25 * 0.75);
+  for (double pr = 0.05; pr < 1.0; pr += 0.05) EXPECT_GE(cell_charge(pr, quad), cell_charge(pr, tent) - 1e-15);
+}
+
+TEST(Charge, CustomTableValidated) {
+  ChargeParams p;
+  p.curve = ChargeCurve::kCustom;
+  EXPECT_NE(validate(p), "");
+  p.custom_table.assign(255, 1.0);
+  p.custom_table[10] = 3.0;
+  EXPECT_EQ(validate(p), "");
+  EXPECT_FLOAT_EQ(charge_table(p)[10], 3.0f);
+  p.custom_table[3] = -1;
+  EXPECT_NE(validate(p), "");
+}
+
+TEST(Charge, VisitGatingZeroesCellsVisitedMoreThanN) {
+  std::vector<std::uint8_t> occ(4 * 4, 127), vis(16, 0);
+  vis[1] = 2;
+  vis[2] = 3;
+  vis[3] = 255;
+  MapView m;
+  m.rows = m.cols = 4;
+  m.occupancy = occ.data();
+  m.visits = vis.data();
+  m.coverage_count = 2;
+  PotentialPlanner pl;
+  ASSERT_EQ(pl.set_map(m), "");
+  EXPECT_FLOAT_EQ(pl.charges()[0], 0.25f);  // V = 0 <= n
+  EXPECT_FLOAT_EQ(pl.charges()[1], 0.25f);  // V = n
+  EXPECT_FLOAT_EQ(pl.charges()[2], 0.0f);   // V > n
+  EXPECT_FLOAT_EQ(pl.charges()[3], 0.0f);
+  PlannerParams off;
+  off.charge.visit_gating = false;
+  PotentialPlanner ungated(off);
+  ungated.set_map(m);
+  EXPECT_FLOAT_EQ(ungated.charges()[3], 0.25f);
+}
+
+TEST(Charge, BadMapsAreRefusedAndThePreviousKept) {
+  std::vector<std::uint8_t> occ(6, 127);
+  MapView m;
+  m.rows = 2;
+  m.cols = 3;
+  m.occupancy = occ.data();
+  PotentialPlanner pl;
+  ASSERT_EQ(pl.set_map(m), "");
+  MapView bad = m;
+  bad.cell_size = 0;
+  EXPECT_NE(pl.set_map(bad), "");
+  bad = m;
+  bad.occupancy = nullptr;
+  EXPECT_NE(pl.set_map(bad), "");
+  bad = m;
+  bad.rows = 3000;
+  EXPECT_NE(pl.set_map(bad), "");
+  EXPECT_EQ(pl.rows(), 2);
+  PlannerParams p;
+  p.agent_charge = -1;
+  EXPECT_NE(pl.set_params(p), "");
+  EXPECT_EQ(pl.params().agent_charge, 100.0);
+}
