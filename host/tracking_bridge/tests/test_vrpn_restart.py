@@ -63,7 +63,8 @@ def test_server_restart_with_new_ids_keeps_names(rejects):
 def test_client_started_before_server(rejects):
     port = _both_free_port()
     got = []
-    src = VrpnSource("t", rejects, "127.0.0.1", port, transport="udp", retry=0.1)
+    src = VrpnSource("t", rejects, "127.0.0.1", port, transport="udp", retry=0.1,
+                     lob_interval=0.2)
     src.start(got.append)
     try:
         assert not src.connected.wait(0.3)

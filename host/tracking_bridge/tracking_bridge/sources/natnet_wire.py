@@ -147,10 +147,9 @@ def parse_frame(p: bytes, version: tuple[int, int]) -> Frame:
                 for _ in range(r.count(4)):
                     r.take(4 * r.count(4))
     _tc, _sub, fr.timestamp, _mid, _recv, _tx = r.unpack(HIRES)
-    # 4.1+ (and, in some SDK copies, 4.0) add a precision timestamp (8 bytes) before params;
-    # params (int16) and the end-of-data tag (int32) close the frame.
-    left = r.end - r.pos
-    if left in (10, 14):
+    # 4.1+ adds a precision timestamp (8 bytes) before params; for 4.0 the SDK copies disagree,
+    # so there the remaining length decides. params (int16) and end-of-data (int32) close it.
+    if v41 or (version[0] == 4 and r.end - r.pos in (10, 14)):
         r.take(8)
     (params,) = struct.unpack_from("<h", p, r.take(2))
     fr.models_changed = bool(params & SUFFIX_MODELS_CHANGED)

@@ -28,7 +28,7 @@ class VrpnSource(Source):
 
     def __init__(self, url: str, rejects, host: str, port: int = 3883, names=None,
                  transport: str = "tcp", retry: float = 1.0, pending_max: int = 256,
-                 pending_age: float = 1.0):
+                 pending_age: float = 1.0, lob_interval: float = 2.0):
         super().__init__(url, rejects)
         if transport not in TRANSPORTS:
             raise ValueError(f"vrpn transport must be one of {TRANSPORTS}, got {transport!r}")
@@ -36,6 +36,7 @@ class VrpnSource(Source):
         self.names = set(names) if names else None
         self.retry = retry
         self.pending_max, self.pending_age = pending_max, pending_age
+        self.lob_interval = lob_interval  # s between lob datagrams (stock client: 2 s)
         self.server_version = ""
         self._socks: list[socket.socket] = []
         self._reset_tables()
@@ -104,7 +105,8 @@ class VrpnSource(Source):
         self._stream(tcp, udp)
 
     def _lob_connect(self):
-        """UDP lob "<ip> <port>\\0" to the server, re-sent every 2 s, until it connects back."""
+        """UDP lob "<ip> <port>\\0" to the server, re-sent every lob_interval, until it connects
+        back to our TCP listener."""
         probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._socks.append(probe)
         probe.connect((self.host, self.port))
@@ -125,7 +127,7 @@ class VrpnSource(Source):
                     probe.send(lob)
                 except OSError:
                     pass  # server not up yet (ICMP refused): keep lobbing
-                deadline = time.monotonic() + 2.0
+                deadline = time.monotonic() + self.lob_interval
             ready, _, _ = select.select([listener], [], [], 0.1)
             if ready:
                 tcp, _ = listener.accept()
