@@ -1,6 +1,6 @@
 // e-puck client: the request/reply sequences of protocol/serial.md over a SerialPort, with
 // garbage detection (stray or surplus bytes, implausible values) and resynchronisation.
-#include "agent/link/epuck_client.hpp"
+#include "agent_host/link/epuck_client.hpp"
 
 #include <algorithm>
 #include <cstdlib>

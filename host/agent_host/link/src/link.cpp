@@ -1,6 +1,6 @@
 // Link supervision and per-step scheduling: polls first, image strips in the remaining time
 // only when they fit before the next step and within the proximity-gap bound.
-#include "agent/link/link.hpp"
+#include "agent_host/link/link.hpp"
 
 #include <algorithm>
 

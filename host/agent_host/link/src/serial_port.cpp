@@ -1,6 +1,6 @@
 // Raw serial port over termios and poll(2): deadlines instead of blocking calls, hang-ups
 // reported as such so the link can reconnect.
-#include "agent/link/serial_port.hpp"
+#include "agent_host/link/serial_port.hpp"
 
 #include <fcntl.h>
 #include <poll.h>

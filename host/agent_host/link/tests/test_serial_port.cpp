@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <string>
 
-#include "agent/link/serial_port.hpp"
+#include "agent_host/link/serial_port.hpp"
 
 using namespace agent::link;
 using namespace std::chrono_literals;

@@ -3,7 +3,7 @@
 
 #include <random>
 
-#include "agent/link/step_counter.hpp"
+#include "agent_host/link/step_counter.hpp"
 
 using agent::link::StepCounter;
 

@@ -8,8 +8,8 @@
 #include <optional>
 #include <string>
 
-#include "agent/link/serial_port.hpp"
-#include "agent/link/step_counter.hpp"
+#include "agent_host/link/serial_port.hpp"
+#include "agent_host/link/step_counter.hpp"
 #include "mas_protocol/serial.hpp"
 
 namespace agent::link {

@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-#include "agent/link/epuck_client.hpp"
+#include "agent_host/link/epuck_client.hpp"
 
 namespace agent::link {
 
