@@ -38,8 +38,19 @@ std::string validate(const ChargeParams& params) {
 
 std::array<float, 256> charge_table(const ChargeParams& params) {
   std::array<float, 256> t{};
-  for (int q = 0; q <= kOccupancyMax; ++q)
-    t[static_cast<std::size_t>(q)] = static_cast<float>(cell_charge(q / double(kOccupancyMax), params));
+  // The built-in curves are evaluated in float as c * (integer) so the planner's vectorised
+  // charge plane (planner_kernel_avx2.cpp) reproduces this table bit for bit.
+  const float tent_c = static_cast<float>(params.q_max * 2.0 / kOccupancyMax);
+  const float quad_c = static_cast<float>(params.q_max * 4.0 / (double(kOccupancyMax) * kOccupancyMax));
+  for (int q = 0; q <= kOccupancyMax; ++q) {
+    float v = 0.0f;
+    switch (params.curve) {
+      case ChargeCurve::kTent: v = tent_c * static_cast<float>(std::min(q, kOccupancyMax - q)); break;
+      case ChargeCurve::kQuadratic: v = quad_c * static_cast<float>(q * (kOccupancyMax - q)); break;
+      case ChargeCurve::kCustom: v = static_cast<float>(cell_charge(q / double(kOccupancyMax), params)); break;
+    }
+    t[static_cast<std::size_t>(q)] = v;
+  }
   t[255] = 0.0f;
   return t;
 }

@@ -49,16 +49,29 @@ std::string PotentialPlanner::set_map(const MapView& map) {
   const std::size_t n = map.cells();
   charge_.resize(n);
   const std::uint8_t* occ = map.occupancy;
+  const std::uint8_t* vis = params_.charge.visit_gating ? map.visits : nullptr;
+  const int cov = map.coverage_count;
   float* out = charge_.data();
-  for (std::size_t k = 0; k < n; ++k) out[k] = table_[occ[k]];
-  if (params_.charge.visit_gating && map.visits != nullptr) {
-    // eq. 4-11: no charge once V > n (visit counts saturate at 255 on the bus).
-    const int cov = map.coverage_count;
-    const std::uint8_t* v = map.visits;
-    for (std::size_t k = 0; k < n; ++k) out[k] = v[k] > cov ? 0.0f : out[k];
+  const ChargeCurve curve = params_.charge.curve;
+#if defined(AGENT_CONTROL_HAVE_AVX2_KERNEL)
+  if (curve != ChargeCurve::kCustom && kernel_ != PlannerKernel::kPortable && avx2_kernel_available()) {
+    const bool quad = curve == ChargeCurve::kQuadratic;
+    const double c = quad ? params_.charge.q_max * 4.0 / (double(kOccupancyMax) * kOccupancyMax)
+                          : params_.charge.q_max * 2.0 / kOccupancyMax;
+    max_charge_ = detail::charge_plane_avx2(occ, vis, cov, quad, static_cast<float>(c),
+                                            static_cast<long>(n), out);
+  } else
+#endif
+  {
+    // eq. 4-11 gating: no charge once V > n (visit counts saturate at 255 on the bus).
+    float m = 0.0f;
+    for (std::size_t k = 0; k < n; ++k) {
+      const float v = (vis != nullptr && vis[k] > cov) ? 0.0f : table_[occ[k]];
+      out[k] = v;
+      m = std::max(m, v);
+    }
+    max_charge_ = m;
   }
-  max_charge_ = 0.0f;
-  for (std::size_t k = 0; k < n; ++k) max_charge_ = std::max(max_charge_, out[k]);
   rows_ = map.rows;
   cols_ = map.cols;
   cell_size_ = map.cell_size;
@@ -81,11 +94,18 @@ Vec2 PotentialPlanner::cell_sum(const Pose2& self) const {
   const double scale = params_.agent_charge * params_.mu1;
   const double clamp = params_.cell_force_clamp > 0 ? params_.cell_force_clamp
                                                     : std::numeric_limits<double>::infinity();
-  scratch_.resize(static_cast<std::size_t>(rows_) + static_cast<std::size_t>(cols_));
+  scratch_.resize(static_cast<std::size_t>(rows_) + 3 * static_cast<std::size_t>(cols_));
   float* dx = scratch_.data();
   float* dz = dx + rows_;
+  float* dz2 = dz + cols_;
+  float* hdz2 = dz2 + cols_;
   for (int i = 0; i < rows_; ++i) dx[i] = static_cast<float>(origin_x_ + (i + 0.5) * cell_size_ - self.x);
-  for (int j = 0; j < cols_; ++j) dz[j] = static_cast<float>(origin_z_ + (j + 0.5) * cell_size_ - self.z);
+  const float kh = 0.5f * static_cast<float>((k == std::floor(k) ? k : 0.0) + 1.0);
+  for (int j = 0; j < cols_; ++j) {
+    dz[j] = static_cast<float>(origin_z_ + (j + 0.5) * cell_size_ - self.z);
+    dz2[j] = dz[j] * dz[j];
+    hdz2[j] = kh * dz2[j];
+  }
 
   detail::KernelInput in;
   in.charge = charge_.data();
@@ -93,6 +113,8 @@ Vec2 PotentialPlanner::cell_sum(const Pose2& self) const {
   in.cols = cols_;
   in.dx = dx;
   in.dz = dz;
+  in.dz2 = dz2;
+  in.hdz2 = hdz2;
   in.scale = static_cast<float>(scale);
   in.clamp = static_cast<float>(clamp);
   in.min_r2 = static_cast<float>(params_.min_r2);

@@ -9,6 +9,8 @@ struct KernelInput {
   int cols = 0;
   const float* dx = nullptr;      // rows: cell centre x minus robot x, cm
   const float* dz = nullptr;      // cols: cell centre z minus robot z, cm
+  const float* dz2 = nullptr;     // cols: dz^2 (AVX2 kernel)
+  const float* hdz2 = nullptr;    // cols: dz^2 (k+1)/2 (AVX2 kernel)
   float scale = 1.0f;             // Q_i * mu1
   float clamp = 0.0f;             // per-component clamp; +inf when disabled
   float min_r2 = 1.0f;            // floor of |r|^2
@@ -27,6 +29,12 @@ struct KernelSums {
 KernelSums cell_sum_portable(const KernelInput& in);
 #if defined(AGENT_CONTROL_HAVE_AVX2_KERNEL)
 KernelSums cell_sum_avx2(const KernelInput& in);
+
+// Charge plane for the built-in curves: c * min(q, 254 - q) (tent, quadratic = false) or
+// c * q (254 - q) (quadratic), level 255 -> 0, and 0 where visits[k] > coverage (visits may be
+// null). Returns the largest charge.
+float charge_plane_avx2(const unsigned char* occ, const unsigned char* visits, int coverage,
+                        bool quadratic, float c, long n, float* out);
 #endif
 
 }  // namespace agent_host::control::detail

@@ -21,26 +21,26 @@ inline double hsum(__m256 v) {
   return _mm_cvtss_f32(lo);
 }
 
-// 1/|r|^(K+1) from r2: rsqrt estimate refined by one Newton step (~23 bit).
+// 1/|r|^(K+1) from r2 and kr = r2 (K+1)/2. With y0 = rsqrt(r2) = (1 + eps)/|r|, the Newton
+// step folded into the power, y0^(K+1) (1 + (K+1)/2 - kr y0^2), is accurate to O(eps^2) (about
+// 1e-6 relative). It costs one multiply less than refining y0 first, and kr is formed with an
+// add in the far loop: the multiply/FMA ports are this loop's bottleneck.
 template <int K>
-inline __m256 inv_pow(__m256 r2, int k_runtime) {
+inline __m256 inv_pow(__m256 r2, __m256 kr, int k_runtime) {
   const __m256 y0 = _mm256_rsqrt_ps(r2);
-  const __m256 hr = _mm256_mul_ps(r2, _mm256_set1_ps(0.5f));
-  const __m256 e = _mm256_fnmadd_ps(hr, _mm256_mul_ps(y0, y0), _mm256_set1_ps(1.5f));
-  const __m256 y = _mm256_mul_ps(y0, e);
-  if constexpr (K == 0) return y;
-  if constexpr (K == 1) return _mm256_mul_ps(y, y);
-  if constexpr (K == 2) return _mm256_mul_ps(_mm256_mul_ps(y, y), y);
-  if constexpr (K == 3) {
-    const __m256 y2 = _mm256_mul_ps(y, y);
-    return _mm256_mul_ps(y2, y2);
-  }
+  const __m256 y2 = _mm256_mul_ps(y0, y0);
+  const float top = 1.0f + 0.5f * static_cast<float>((K < 0 ? k_runtime : K) + 1);
+  const __m256 f = _mm256_fnmadd_ps(kr, y2, _mm256_set1_ps(top));
+  if constexpr (K == 0) return _mm256_mul_ps(y0, f);
+  if constexpr (K == 1) return _mm256_mul_ps(y2, f);
+  if constexpr (K == 2) return _mm256_mul_ps(_mm256_mul_ps(y2, y0), f);
+  if constexpr (K == 3) return _mm256_mul_ps(_mm256_mul_ps(y2, y2), f);
   if constexpr (K < 0) {  // any other integer exponent, chosen at run time
-    __m256 p = y;
-    for (int i = 0; i < k_runtime; ++i) p = _mm256_mul_ps(p, y);
-    return p;
+    __m256 p = y0;
+    for (int i = 0; i < k_runtime; ++i) p = _mm256_mul_ps(p, y0);
+    return _mm256_mul_ps(p, f);
   }
-  return y;
+  return y0;
 }
 
 inline float inv_pow_scalar(float r2, int k) {
@@ -63,6 +63,9 @@ KernelSums run(const KernelInput& in) {
     const float dxs = in.dx[i];
     const __m256 dx = _mm256_set1_ps(dxs);
     const __m256 dx2 = _mm256_set1_ps(dxs * dxs);
+    const float kh = 0.5f * static_cast<float>((K < 0 ? k : K) + 1);
+    const __m256 hdx2 = _mm256_set1_ps(kh * dxs * dxs);
+    const __m256 vkh = _mm256_set1_ps(kh);
     const float* q = in.charge + static_cast<long>(i) * in.cols;
     const bool near_row = i >= in.near_r0 && i < in.near_r1;
     // near_c0/near_c1 are multiples of 8 (or cols8), see planner.cpp
@@ -76,10 +79,12 @@ KernelSums run(const KernelInput& in) {
       for (; j + 16 <= j1; j += 16) {  // two independent chains hide the latency
         const __m256 dza = _mm256_loadu_ps(in.dz + j);
         const __m256 dzb = _mm256_loadu_ps(in.dz + j + 8);
-        const __m256 wa = _mm256_mul_ps(_mm256_loadu_ps(q + j),
-                                        inv_pow<K>(_mm256_fmadd_ps(dza, dza, dx2), k));
-        const __m256 wb = _mm256_mul_ps(_mm256_loadu_ps(q + j + 8),
-                                        inv_pow<K>(_mm256_fmadd_ps(dzb, dzb, dx2), k));
+        const __m256 r2a = _mm256_add_ps(dx2, _mm256_loadu_ps(in.dz2 + j));
+        const __m256 r2b = _mm256_add_ps(dx2, _mm256_loadu_ps(in.dz2 + j + 8));
+        const __m256 hra = _mm256_add_ps(hdx2, _mm256_loadu_ps(in.hdz2 + j));
+        const __m256 hrb = _mm256_add_ps(hdx2, _mm256_loadu_ps(in.hdz2 + j + 8));
+        const __m256 wa = _mm256_mul_ps(_mm256_loadu_ps(q + j), inv_pow<K>(r2a, hra, k));
+        const __m256 wb = _mm256_mul_ps(_mm256_loadu_ps(q + j + 8), inv_pow<K>(r2b, hrb, k));
         t0 = _mm256_add_ps(t0, wa);
         t1 = _mm256_add_ps(t1, wb);
         s0 = _mm256_fmadd_ps(wa, dza, s0);
@@ -87,8 +92,9 @@ KernelSums run(const KernelInput& in) {
       }
       for (; j < j1; j += 8) {
         const __m256 dza = _mm256_loadu_ps(in.dz + j);
-        const __m256 wa = _mm256_mul_ps(_mm256_loadu_ps(q + j),
-                                        inv_pow<K>(_mm256_fmadd_ps(dza, dza, dx2), k));
+        const __m256 r2a = _mm256_add_ps(dx2, _mm256_loadu_ps(in.dz2 + j));
+        const __m256 hra = _mm256_add_ps(hdx2, _mm256_loadu_ps(in.hdz2 + j));
+        const __m256 wa = _mm256_mul_ps(_mm256_loadu_ps(q + j), inv_pow<K>(r2a, hra, k));
         t0 = _mm256_add_ps(t0, wa);
         s0 = _mm256_fmadd_ps(wa, dza, s0);
       }
@@ -98,7 +104,7 @@ KernelSums run(const KernelInput& in) {
       const __m256 dz = _mm256_loadu_ps(in.dz + j);
       const __m256 r2 = _mm256_max_ps(_mm256_fmadd_ps(dz, dz, dx2), vmin);
       const __m256 s = _mm256_mul_ps(_mm256_mul_ps(vscale, _mm256_loadu_ps(q + j)),
-                                     inv_pow<K>(r2, k));
+                                     inv_pow<K>(r2, _mm256_mul_ps(r2, vkh), k));
       nx = _mm256_add_ps(nx, _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(s, dx), vnclamp), vclamp));
       nz = _mm256_add_ps(nz, _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(s, dz), vnclamp), vclamp));
     }
@@ -121,6 +127,42 @@ KernelSums run(const KernelInput& in) {
 }
 
 }  // namespace
+
+float charge_plane_avx2(const unsigned char* occ, const unsigned char* visits, int coverage,
+                        bool quadratic, float c, long n, float* out) {
+  const __m256 vc = _mm256_set1_ps(c);
+  const __m256 v254 = _mm256_set1_ps(254.0f);
+  const __m256i v255 = _mm256_set1_epi32(255);
+  const __m256i vcov = _mm256_set1_epi32(coverage > 255 ? 255 : coverage);
+  __m256 vmax = _mm256_setzero_ps();
+  long k = 0;
+  for (; k + 8 <= n; k += 8) {
+    const __m256i qi = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(occ + k)));
+    const __m256 q = _mm256_cvtepi32_ps(qi);
+    const __m256 rest = _mm256_sub_ps(v254, q);
+    __m256 v = quadratic ? _mm256_mul_ps(vc, _mm256_mul_ps(q, rest)) : _mm256_mul_ps(vc, _mm256_min_ps(q, rest));
+    __m256i drop = _mm256_cmpeq_epi32(qi, v255);
+    if (visits != nullptr) {
+      const __m256i vi = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(visits + k)));
+      drop = _mm256_or_si256(drop, _mm256_cmpgt_epi32(vi, vcov));
+    }
+    v = _mm256_andnot_ps(_mm256_castsi256_ps(drop), v);
+    vmax = _mm256_max_ps(vmax, v);
+    _mm256_storeu_ps(out + k, v);
+  }
+  alignas(32) float lanes[8];
+  _mm256_store_ps(lanes, vmax);
+  float m = 0.0f;
+  for (float l : lanes) m = l > m ? l : m;
+  for (; k < n; ++k) {
+    const int q = occ[k];
+    float v = q == 255 ? 0.0f : c * static_cast<float>(quadratic ? q * (254 - q) : (q < 254 - q ? q : 254 - q));
+    if (visits != nullptr && visits[k] > coverage) v = 0.0f;
+    out[k] = v;
+    m = v > m ? v : m;
+  }
+  return m;
+}
 
 KernelSums cell_sum_avx2(const KernelInput& in) {
   switch (in.exponent) {

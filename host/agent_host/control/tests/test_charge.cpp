@@ -3,6 +3,7 @@
 
 #include "agent_host/control/charge.hpp"
 #include "agent_host/control/planner.hpp"
+#include "planner_testing.hpp"
 
 using namespace agent_host::control;
 
@@ -86,4 +87,27 @@ TEST(Charge, BadMapsAreRefusedAndThePreviousKept) {
   p.agent_charge = -1;
   EXPECT_NE(pl.set_params(p), "");
   EXPECT_EQ(pl.params().agent_charge, 100.0);
+}
+
+TEST(Charge, VectorisedPlaneEqualsLookupTable) {
+  std::mt19937 rng(21);
+  for (ChargeCurve curve : {ChargeCurve::kTent, ChargeCurve::kQuadratic}) {
+    for (int t = 0; t < 10; ++t) {
+      auto m = agent_host::control::testing::random_map(rng, 37, 61);  // ragged: not a multiple of 8 cells
+      m.occ[5] = 255;                              // invalid level: no charge
+      m.view.coverage_count = t % 4;
+      PlannerParams p;
+      p.charge.curve = curve;
+      p.charge.q_max = 0.1 + t;
+      PotentialPlanner fast(p), table(p);
+      table.set_kernel(PlannerKernel::kPortable);
+      ASSERT_EQ(fast.set_map(m.view), "");
+      ASSERT_EQ(table.set_map(m.view), "");
+      ASSERT_EQ(fast.charges(), table.charges());
+      EXPECT_EQ(table.charges()[5], 0.0f);
+      const auto lut = charge_table(p.charge);
+      for (std::size_t k = 0; k < m.occ.size(); ++k)
+        ASSERT_EQ(table.charges()[k], m.visits[k] > m.view.coverage_count ? 0.0f : lut[m.occ[k]]);
+    }
+  }
 }
