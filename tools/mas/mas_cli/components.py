@@ -27,13 +27,31 @@ def _log(run_dir: str, name: str) -> str:
     return os.path.join(run_dir, "logs", f"{name}.log")
 
 
+def world_arena(args) -> tuple[float, float]:
+    """Arena width and length (cm) of the world the HIL stub will load."""
+    from hil_stub.world.generator import random_world
+    from hil_stub.world.loader import default_world, load_world
+    if args.world:
+        w = load_world(args.world)
+    elif getattr(args, "random_world", False):
+        w = random_world(args.seed, robots=args.robots)
+    else:
+        w = default_world()
+    return w.arena.width, w.arena.length
+
+
 def state_server(args, run_dir: str, endpoint: str, robots: list[int], env: dict[str, str],
-                 zenoh_config: str | None = None) -> Component:
+                 zenoh_config: str | None = None, arena: tuple[float, float] | None = None) -> Component:
     argv = [sys.executable, "-u", "-m", "state_server", "--run-dir", run_dir,
             "--robots", ",".join(map(str, robots)), "--prefix", args.prefix,
             "--completion", str(args.completion), "--time-limit", str(args.time_limit),
             "--exit-on-complete"]
     argv += ["--zenoh-config", zenoh_config] if zenoh_config else ["--listen", endpoint]
+    if arena:
+        cfg = os.path.join(run_dir, "state_server.toml")
+        with open(cfg, "w", encoding="utf-8") as f:
+            f.write(f"[arena]\nwidth_cm = {arena[0]!r}\nlength_cm = {arena[1]!r}\n")
+        argv += ["--config", cfg]
     return Component("state_server", argv, _log(run_dir, "state_server"), env, ready=r"state_server ready")
 
 
@@ -44,17 +62,18 @@ def hil_stub(args, run_dir: str, env: dict[str, str]) -> Component:
     if args.world:
         argv += ["--world", args.world]
     elif getattr(args, "random_world", False):
-        argv += ["--random-world"]
+        argv += ["--random-world", str(args.seed)]
     return Component("hil_stub", argv, _log(run_dir, "hil_stub"), env, ready=r"hil_stub ready")
 
 
-_PTY = re.compile(r"robot\s+(\d+)\D.*?(/\S+)")
-_VRPN = re.compile(r"vrpn\S*\s+(?:tcp://)?([\d.]+):(\d+)", re.I)
+_PTY = re.compile(r"^robot (\d+) (\S+) (\S+) (\S+)$")       # robot <id> <name> <pty> <stable link>
+_VRPN = re.compile(r"^vrpn ([\d.]+):(\d+)$")
 
 
-def parse_hil_ready(lines: list[str]) -> tuple[dict[int, str], tuple[str, int]]:
-    """Robot pty paths and the VRPN endpoint from the HIL stub's start-up lines."""
-    ptys: dict[int, str] = {}
+def parse_hil_ready(lines: list[str]) -> tuple[dict[int, tuple[str, str]], tuple[str, int]]:
+    """Robot rigid-body names and stable pty paths ({id: (name, path)}) and the VRPN endpoint
+    from the HIL stub's start-up lines."""
+    ptys: dict[int, tuple[str, str]] = {}
     vrpn = None
     for line in lines:
         m = _VRPN.search(line)
@@ -63,26 +82,30 @@ def parse_hil_ready(lines: list[str]) -> tuple[dict[int, str], tuple[str, int]]:
             continue
         m = _PTY.search(line)
         if m:
-            ptys[int(m.group(1))] = m.group(2)
+            ptys[int(m.group(1))] = (m.group(2), m.group(4))
     if vrpn is None:
         raise KeyError("the HIL stub printed no VRPN endpoint")
     return ptys, vrpn
 
 
-def tracking_bridge(args, run_dir: str, endpoint: str, vrpn: tuple[str, int], robots: list[int],
-                    env: dict[str, str]) -> Component:
+def tracking_bridge(args, run_dir: str, endpoint: str, vrpn: tuple[str, int], bodies: dict[int, str],
+                    env: dict[str, str], arena: tuple[float, float]) -> Component:
     host, port = vrpn
-    argv = [sys.executable, "-u", "-m", "tracking_bridge", "--connect", endpoint, "--prefix", args.prefix,
-            "--preset", "sim"]
-    for rid in robots:
-        argv += ["--source", f"vrpn://epuck{rid}@{host}:{port}", "--body", f"epuck{rid}={rid}"]
+    argv = [sys.executable, "-u", "-m", "tracking_bridge", "--connect", endpoint, "--bus-prefix", args.prefix,
+            "--preset", "sim", "--arena", f"{arena[0]:g}x{arena[1]:g}"]
+    for rid, name in bodies.items():
+        argv += ["--source", f"vrpn://{name}@{host}:{port}", "--body", f"{name}={rid}"]
     return Component("tracking_bridge", argv, _log(run_dir, "tracking_bridge"), env, ready=r"tracking_bridge ready")
 
 
 def tracking_bridge_lab(args, run_dir: str, endpoint: str, lab: dict, env: dict[str, str]) -> Component:
     mocap = lab["mocap"]
-    argv = [sys.executable, "-u", "-m", "tracking_bridge", "--connect", endpoint, "--prefix", args.prefix,
+    argv = [sys.executable, "-u", "-m", "tracking_bridge", "--connect", endpoint, "--bus-prefix", args.prefix,
             "--preset", mocap.get("preset", "motive-yup")]
+    if "origin_cm" in mocap:
+        argv += ["--offset", ",".join(str(float(v)) for v in mocap["origin_cm"])]
+    if "rotation_deg" in mocap:
+        argv += ["--rotation-deg", str(float(mocap["rotation_deg"]))]
     sources = mocap["source"] if isinstance(mocap["source"], list) else [mocap["source"]]
     for s in sources:
         argv += ["--source", s]

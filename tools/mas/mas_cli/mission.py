@@ -200,16 +200,19 @@ def run_sim(args) -> int:
     sup = Supervisor()
     agents: dict[int, Component] = {}
     try:
-        sup.start(C.state_server(args, run_dir, endpoint, robots, env))
-        m = sup.start(C.hil_stub(args, run_dir, env), ready_timeout=60)
-        hil = sup.components[-1]
-        ptys, vrpn = C.parse_hil_ready(hil.lines)
-        sup.start(C.tracking_bridge(args, run_dir, endpoint, vrpn, robots, env))
+        arena = C.world_arena(args)
+        sup.start(C.state_server(args, run_dir, endpoint, robots, env, arena=arena))
+        sup.start(C.hil_stub(args, run_dir, env), ready_timeout=60)
+        ptys, vrpn = C.parse_hil_ready(sup.components[-1].lines)
+        missing = [r for r in robots if r not in ptys]
+        if missing:
+            raise KeyError(f"the world has no robot with id {missing[0]}")
+        sup.start(C.tracking_bridge(args, run_dir, endpoint, vrpn, {r: ptys[r][0] for r in robots}, env, arena))
         for rid in robots:
-            comp = C.agent_host(args, run_dir, endpoint, rid, ptys[rid], env)
+            comp = C.agent_host(args, run_dir, endpoint, rid, ptys[rid][1], env)
             sup.start(comp, ready_timeout=30)
             agents[rid] = comp
-    except (ComponentError, KeyError, OSError) as e:
+    except (ComponentError, KeyError, OSError, ValueError) as e:
         print(f"epuck-mas sim: {e}", file=sys.stderr)
         sup.stop_all()
         return 1
