@@ -171,13 +171,27 @@ def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], ro
     with open(os.path.join(run_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump({**summary, "metrics": metrics}, f, indent=2)
     print(f"mission {reason}; wall time {wall:.1f} s; run folder {run_dir}")
-    for key in ("time_to_complete_s", "explored_fraction", "total_distance_cm",
-                "proximity_detections", "image_detections", "wheel_distance_ratio"):
-        if key in metrics:
-            print(f"  {key}: {metrics[key]}")
+    if metrics:
+        ttc = metrics.get("time_to_complete_s")
+        tot = metrics.get("total", {})
+        print(f"  explored {metrics.get('explored_fraction', 0) * 100:.1f} % of the arena"
+              + (f", time to complete {ttc:.1f} s (mission time)" if ttc else ""))
+        print(f"  total distance {tot.get('distance_cm', 0):.0f} cm, proximity detections "
+              f"{tot.get('prox_detections', 0)}, image detections {tot.get('image_detections', 0)}")
+        for rid, r in sorted(metrics.get("robots", {}).items(), key=lambda kv: int(kv[0])):
+            ratio = r.get("wheel_ratio_lr")
+            print(f"  robot {rid}: distance {r.get('distance_cm', 0):.0f} cm, proximity {r.get('prox_detections', 0)}, "
+                  f"images {r.get('image_detections', 0)}" + (f", left/right wheel ratio {ratio:.3f}" if ratio else ""))
     for rid, why in dropped.items():
         print(f"  robot {rid} dropped out: {why}")
     return 0 if reason == "completed" else 1
+
+
+def _write_pids(run_dir: str, sup: Supervisor) -> None:
+    """Process ids of the components (for operators and fault-injection tests)."""
+    pids = {c.name: c.proc.pid for c in sup.components if c.proc}
+    with open(os.path.join(run_dir, "pids.json"), "w", encoding="utf-8") as f:
+        json.dump(pids, f, indent=2)
 
 
 def _new_run_dir(args) -> str:
@@ -216,7 +230,8 @@ def run_sim(args) -> int:
         print(f"epuck-mas sim: {e}", file=sys.stderr)
         sup.stop_all()
         return 1
-    print(f"mission started: {len(robots)} robots, time scale x{args.time_scale:g}, run folder {run_dir}")
+    _write_pids(run_dir, sup)
+    print(f"mission started: {len(robots)} robots, time scale x{args.time_scale:g}, run folder {run_dir}", flush=True)
     return _run(args, sup, run_dir, robots, agents, endpoint, clock)
 
 
@@ -252,4 +267,5 @@ def run_lab(args) -> int:
         print(f"epuck-mas lab: {e}", file=sys.stderr)
         sup.stop_all()
         return 1
+    _write_pids(run_dir, sup)
     return _run(args, sup, run_dir, robots, agents, endpoint, clock)
