@@ -27,6 +27,7 @@ from .world.generator import add_robots
 from .world.loader import default_world
 
 IO_WALL_S = 0.002     # the ptys are serviced every 2 ms of wall time (at least every physics step)
+IO_MAX_SIM_S = 0.02   # ... and at least every 20 ms of sim time, however fast the clock runs
 
 
 class Stub:
@@ -136,7 +137,7 @@ class Stub:
     def _run(self) -> None:
         try:
             while not self._stop.is_set():
-                chunk = max(self.dt, IO_WALL_S * self.scale)
+                chunk = max(self.dt, min(IO_WALL_S * self.scale, IO_MAX_SIM_S))
                 if self.pace:
                     target = (self.clock.now() - self.mission0)
                     ahead = self.t - target
@@ -170,7 +171,7 @@ class Stub:
             self._next_ir += 1.0 / self.world.ir.rate_hz
             for r in self.robots:
                 others = [(o.body.x, o.body.z) for o in self.robots if o is not r]
-                r.set_ir(self.ir.read(r.body.x, r.body.z, r.body.phi, others, r.nprng))
+                r.set_ir(self.ir.read(r.body.x, r.body.z, r.body.phi, others, r.nprng, key=r.id))
         if self.mocap.due(t):
             self.mocap.sample(t, [r.body for r in self.robots])
         for r in self.robots:

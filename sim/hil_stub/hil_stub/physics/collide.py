@@ -16,6 +16,7 @@ class Collider:
         self.s = scene
         self.r = radius
         self._near: dict[int, tuple[float, float, list[int], list[int]]] = {}
+        self._free: dict[int, tuple[float, float, float]] = {}   # x, z, radius of solid-free disc
 
     def _candidates(self, i: int, b: Body):
         """Broad phase, refreshed when the body has moved more than 2 cm."""
@@ -30,7 +31,22 @@ class Collider:
         self._near[i] = (b.x, b.z, boxes, circ)
         return boxes, circ
 
+    def _surely_clear(self, i: int, b: Body) -> bool:
+        """True when the body is inside a disc known to be free of static solids (the common
+        open-floor case), so the narrow phase can be skipped."""
+        f = self._free.get(i)
+        if f and math.hypot(b.x - f[0], b.z - f[1]) < f[2]:
+            return True
+        slack = self.s.clearance(b.x, b.z) - self.r - TOL
+        if slack > 0.5:
+            self._free[i] = (b.x, b.z, slack)
+            return True
+        self._free.pop(i, None)
+        return False
+
     def _push_static(self, i: int, b: Body) -> bool:
+        if self._surely_clear(i, b):
+            return False
         s, r = self.s, self.r
         moved = False
         boxes, circ = self._candidates(i, b)

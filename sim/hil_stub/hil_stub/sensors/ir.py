@@ -40,15 +40,22 @@ class IrSensors:
         self.weights = 1.0 - 0.3 * rel ** 2          # the cone is brightest on its axis
         self.ray_heading = (HEADINGS[:, None] + self.offsets[None, :]).ravel()
         self.ray_weight = np.tile(self.weights, 8)
+        self._free: dict[int, tuple[float, float, float]] = {}   # key -> x, z, solid-free radius
 
     def distances(self, x: float, z: float, phi: float, others: list[tuple[float, float]],
-                  radius: float = 3.5) -> tuple[np.ndarray, np.ndarray]:
+                  radius: float = 3.5, key=None) -> tuple[np.ndarray, np.ndarray]:
         """Per-ray distance (cm, from the sensor) to the nearest solid and that solid's IR gain.
         Only solids within reach are cast against: the common open-floor case costs almost nothing."""
         reach = SENSOR_RADIUS + self.p.fade_to + 0.5
-        bi, ci = self.scene.near(x, z, reach)
         others = [o for o in others if math.hypot(o[0] - x, o[1] - z) < reach + radius]
         nray = 8 * len(self.offsets)
+        f = self._free.get(key) if key is not None else None
+        if f and math.hypot(x - f[0], z - f[1]) < f[2] - reach:
+            bi = ci = np.zeros(0, int)        # still inside a disc known to hold no solid
+        else:
+            bi, ci = self.scene.near(x, z, reach)
+            if key is not None:
+                self._free[key] = (x, z, self.scene.clearance(x, z))
         if len(bi) == 0 and len(ci) == 0 and not others:
             return np.full(nray, np.inf), np.zeros(nray)
         sx = x + SENSOR_RADIUS * np.cos(phi + HEADINGS)
@@ -67,9 +74,14 @@ class IrSensors:
         return d, gain
 
     def read(self, x: float, z: float, phi: float, others: list[tuple[float, float]],
-             rng: np.random.Generator) -> list[tuple[int, int]]:
-        """(ambient, reflected) per sensor 0..7, integers 0..4095."""
-        d, gain = self.distances(x, z, phi, others)
+             rng: np.random.Generator, key=None) -> list[tuple[int, int]]:
+        """(ambient, reflected) per sensor 0..7, integers 0..4095. `key` (e.g. the robot id)
+        lets the model remember free space around a robot between calls."""
+        d, gain = self.distances(x, z, phi, others, key=key)
+        if not np.isfinite(d).any():
+            ambient = self.p.ambient + self.p.ambient_noise * rng.standard_normal(8)
+            amb = np.clip(np.rint(ambient), 0, 4095).astype(int).tolist()
+            return [(a, 0) for a in amb]
         per_ray = response(np.minimum(d, 1e6), self.p.fade_to) * gain * self.ray_weight
         per_ray = per_ray.reshape(8, -1)
         best = np.argmax(per_ray, axis=1)

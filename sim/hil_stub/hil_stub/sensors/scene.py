@@ -42,6 +42,16 @@ class Scene:
                     wl.height, wl.colour, wl.reflectivity)
         return box
 
+    def clearance(self, x: float, z: float) -> float:
+        """Distance (cm) from (x, z) to the nearest static solid's outline (0 inside one)."""
+        px, pz = x - self.bx, z - self.bz
+        eu = np.maximum(np.abs(self.bc * px + self.bs * pz) - self.bhx, 0.0)
+        ev = np.maximum(np.abs(-self.bs * px + self.bc * pz) - self.bhz, 0.0)
+        d = float(np.hypot(eu, ev).min()) if self.n_boxes else np.inf
+        if len(self.cx):
+            d = min(d, float((np.hypot(self.cx - x, self.cz - z) - self.cr).min()))
+        return max(d, 0.0)
+
     def near(self, x: float, z: float, reach: float) -> tuple[np.ndarray, np.ndarray]:
         """Indices of boxes and static circles whose outline may lie within `reach` cm of (x, z)."""
         px, pz = x - self.bx, z - self.bz
