@@ -8,7 +8,7 @@ import random
 
 import pytest
 
-from tracking_bridge.transform import DegeneratePose, FrameTransform, preset, wrap
+from tracking_bridge.transform import AXES, DegeneratePose, FrameTransform, forward, preset, wrap
 
 S, C = math.sin, math.cos
 
@@ -77,3 +77,21 @@ def test_degenerate_and_invalid_settings():
     with pytest.raises(ValueError, match="unknown frame preset"):
         preset("vicon-ish")
     assert wrap(math.pi) == -math.pi and wrap(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
+
+
+def test_forward_axis_matches_vector_rotation_for_any_quaternion():
+    """forward() (matrix columns of an unnormalised q) against q v q* computed directly."""
+    rnd = random.Random(3)
+
+    def qmul(a, b):
+        ax, ay, az, aw = a
+        bx, by, bz, bw = b
+        return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+
+    for _ in range(300):
+        q = tuple(rnd.uniform(-2, 2) for _ in range(4))
+        n2 = sum(v * v for v in q)
+        for axis in AXES.values():
+            rotated = qmul(qmul(q, (*axis, 0.0)), (-q[0], -q[1], -q[2], q[3]))[:3]
+            assert forward(q, axis) == pytest.approx(rotated, abs=1e-9 * n2)

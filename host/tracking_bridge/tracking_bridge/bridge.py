@@ -23,13 +23,17 @@ from .transform import DegeneratePose
 
 log = logging.getLogger("tracking_bridge")
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
+_finite = math.isfinite
 
 
 def gate(p: RawPose) -> str | None:
     """Why a sample cannot be a pose measurement, or None."""
     if not p.valid:
         return "untracked"
-    if not all(math.isfinite(v) for v in (*p.pos, *p.quat)):
+    x, y, z = p.pos
+    qx, qy, qz, qw = p.quat
+    if not (_finite(x) and _finite(y) and _finite(z) and _finite(qx) and _finite(qy)
+            and _finite(qz) and _finite(qw)):
         return "non_finite"
     if p.pos == (0.0, 0.0, 0.0) and (p.quat == IDENTITY or not any(p.quat)):
         return "all_zero"  # Motive's "Zero When Untracked" (and unset trackers)
@@ -64,6 +68,9 @@ class Bridge:
         self._stop = threading.Event()
         self._status_thread: threading.Thread | None = None
         self._t0 = now
+        # MissionClock is anchored on the monotonic clock: one affine map turns a receive time
+        # into mission time without a clock call per sample.
+        self._mission0, self._mono0 = self.clock.now(), time.monotonic()
 
     # ---- lifecycle -------------------------------------------------------------------------
     def start(self) -> "Bridge":
@@ -122,8 +129,7 @@ class Bridge:
         self._publish(robot, seq, p.source_time, p.recv_time, pose, valid)
 
     def _publish(self, robot, seq, source_time, recv_time, pose, valid) -> None:
-        now = time.monotonic()
-        stamp = self.clock.now() - (now - recv_time) * self.clock.scale
+        stamp = self._mission0 + (recv_time - self._mono0) * self.clock.scale
         try:
             payload = bus.Pose(robot, seq, source_time, stamp, *pose, valid).encode()
         except bus.EncodeError as e:

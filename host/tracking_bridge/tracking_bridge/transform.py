@@ -46,46 +46,50 @@ class FrameTransform:
         if not math.isfinite(self.rotation_deg):
             raise ValueError(f"rotation_deg must be finite, got {self.rotation_deg}")
         th = math.radians(self.rotation_deg)
+        object.__setattr__(self, "_theta", th)
         object.__setattr__(self, "_cos", math.cos(th))
         object.__setattr__(self, "_sin", math.sin(th))
         object.__setattr__(self, "_fwd", AXES[self.forward_axis])
 
-    def _floor(self, v) -> tuple[float, float]:
-        """Horizontal right-handed components (a, b) of a mocap-frame vector."""
-        return (v[0], -v[2]) if self.up_axis == "y" else (v[0], v[1])
-
     def apply(self, pos, quat) -> tuple[float, float, float]:
         """-> (x cm, z cm, heading rad in [-pi, pi)). Raises DegeneratePose."""
-        a, b = self._floor(pos)
+        f = forward(quat, self._fwd)
+        if self.up_axis == "y":  # floor pair (a, b) = (x, -z)
+            a, b, fa, fb = pos[0], -pos[2], f[0], -f[2]
+        else:                    # floor pair (a, b) = (x, y)
+            a, b, fa, fb = pos[0], pos[1], f[0], f[1]
+        if math.hypot(fa, fb) < MIN_FLOOR_PROJECTION * _norm2(quat):  # f is scaled by |q|^2
+            raise DegeneratePose("forward axis is vertical: heading undefined")
         if self.flip:
-            b = -b
+            b, fb = -b, -fb
         c, s, k = self._cos, self._sin, self.scale
         x = self.offset_cm[0] + k * (c * a - s * b)
         z = self.offset_cm[1] + k * (s * a + c * b)
-        fa, fb = self._floor(rotate(quat, self._fwd))
-        if math.hypot(fa, fb) < MIN_FLOOR_PROJECTION:
-            raise DegeneratePose("forward axis is vertical: heading undefined")
-        psi = math.atan2(fb, fa)
-        if self.flip:
-            psi = -psi
-        return x, z, wrap(psi + math.radians(self.rotation_deg))
+        return x, z, wrap(math.atan2(fb, fa) + self._theta)
 
 
-def rotate(q, v) -> tuple[float, float, float]:
-    """Rotates vector v by quaternion q = (x, y, z, w), normalising q first."""
-    qx, qy, qz, qw = q
-    n = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    if not n > 1e-9:
+def _norm2(q) -> float:
+    n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+    if not n2 > 1e-18:
         raise DegeneratePose("zero quaternion")
-    qx, qy, qz, qw = qx / n, qy / n, qz / n, qw / n
-    vx, vy, vz = v
-    # v' = v + 2w (u x v) + 2 u x (u x v), u the vector part
-    tx = 2 * (qy * vz - qz * vy)
-    ty = 2 * (qz * vx - qx * vz)
-    tz = 2 * (qx * vy - qy * vx)
-    return (vx + qw * tx + (qy * tz - qz * ty),
-            vy + qw * ty + (qz * tx - qx * tz),
-            vz + qw * tz + (qx * ty - qy * tx))
+    return n2
+
+
+def forward(q, axis) -> tuple[float, float, float]:
+    """The body axis `axis` (a signed unit axis) in the mocap frame, scaled by |q|^2: the
+    columns of the rotation matrix of an unnormalised quaternion (heading needs no sqrt)."""
+    x, y, z, w = q
+    ax, ay, az = axis
+    if ax:
+        col = (w * w + x * x - y * y - z * z, 2 * (x * y + w * z), 2 * (x * z - w * y))
+        s = ax
+    elif ay:
+        col = (2 * (x * y - w * z), w * w - x * x + y * y - z * z, 2 * (y * z + w * x))
+        s = ay
+    else:
+        col = (2 * (x * z + w * y), 2 * (y * z - w * x), w * w - x * x - y * y + z * z)
+        s = az
+    return (s * col[0], s * col[1], s * col[2])
 
 
 def wrap(a: float) -> float:

@@ -1,0 +1,164 @@
+"""Benchmark (prints figures, not a test): N bodies at R Hz through VRPN (TCP, UDP) and NatNet
+(multicast, unicast) into the bridge and out on a real Zenoh session; sustained rate and the
+bridge's added latency (socket receive -> Zenoh put returned), median and p99.
+
+    python host/tracking_bridge/bench/bench_throughput.py [--bodies 20] [--rate 360] [--seconds 5]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing as mp
+import socket
+import statistics
+import sys
+import time
+from pathlib import Path
+
+_repo = Path(__file__).resolve().parents[3]
+for _p in (_repo / "host" / "tracking_bridge", _repo / "protocol" / "python", _repo / "sim" / "hil_stub"):
+    sys.path.insert(0, str(_p))
+
+from hil_stub.mocap import NatNetServer, VrpnServer  # noqa: E402
+from hil_stub.mocap.natnet_server import multicast_loopback_works  # noqa: E402
+from mas_protocol import zsession  # noqa: E402
+
+from tracking_bridge.bridge import Bridge  # noqa: E402
+from tracking_bridge.config import BridgeConfig  # noqa: E402
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def body_pose(i: int, t: float):
+    a = 0.5 * t + i
+    return ((0.4 * math.cos(a), 0.02, 0.8 * math.sin(a)), (0.0, math.sin(a / 2), 0.0, math.cos(a / 2)))
+
+
+def feeder(send, rate: float, seconds: float) -> int:
+    """Calls send(t) at `rate` Hz on absolute deadlines; returns the ticks sent."""
+    start = time.monotonic()
+    ticks = 0
+    while True:
+        due = start + ticks / rate
+        if due - start >= seconds:
+            return ticks
+        wait = due - time.monotonic()
+        if wait > 0:
+            time.sleep(wait)
+        send(time.monotonic() - start)
+        ticks += 1
+
+
+def mocap_process(kind: str, bodies: int, rate: float, conn) -> None:
+    """The mocap system, in its own process as in the lab (another machine there)."""
+    names = [f"e-puck {i}" for i in range(bodies)]
+    if kind.startswith("vrpn"):
+        server = VrpnServer(port=0).start()
+        for n in names:
+            server.add_tracker(n)
+        conn.send(f"vrpn://{','.join(names)}@127.0.0.1:{server.port}?transport={kind.split('-')[1]}")
+
+        def send(t):
+            server.report_many([(n, *body_pose(i, t), None, 0) for i, n in enumerate(names)])
+    else:
+        group = "239.255.42.99" if kind == "natnet-multicast" else None
+        server = NatNetServer(command_port=0, data_port=0, version=(4, 1), multicast_group=group).start()
+        server.set_bodies([(i + 1, n) for i, n in enumerate(names)])
+        conn.send(f"natnet://127.0.0.1:{server.command_port}")
+        frame = [0]
+
+        def send(t):
+            frame[0] += 1
+            server.send_frame(frame[0], [(i + 1, *body_pose(i, t), True) for i in range(bodies)])
+    while True:
+        cmd = conn.recv()
+        if cmd is None:
+            break
+        conn.send(feeder(send, rate, cmd))
+    server.stop()
+
+
+def bus_process(endpoint: str, conn) -> None:
+    """The consumers of the poses (agents), in their own process: counts what arrives."""
+    session = zsession.open_rendezvous(endpoint)
+    count = [0]
+    sub = session.declare_subscriber("bench/pose/*", lambda s: count.__setitem__(0, count[0] + 1))
+    conn.send("ready")
+    while conn.recv() is not None:
+        conn.send(count[0])
+    sub.undeclare()
+    session.close()
+
+
+def run(kind: str, bodies: int, rate: float, seconds: float) -> dict:
+    ctx = mp.get_context("spawn")
+    mocap_end, mocap_conn = ctx.Pipe()
+    bus_end, bus_conn = ctx.Pipe()
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    procs = [ctx.Process(target=mocap_process, args=(kind, bodies, rate, mocap_conn)),
+             ctx.Process(target=bus_process, args=(endpoint, bus_conn))]
+    for p in procs:
+        p.start()
+    url = mocap_end.recv()
+    bus_end.recv()
+    session = zsession.open_client(endpoint)
+    names = [f"e-puck {i}" for i in range(bodies)]
+    cfg = BridgeConfig(sources=[url], bodies={n: i for i, n in enumerate(names)}, prefix="bench",
+                       frame={"preset": "sim"}).validate()
+    bridge = Bridge(cfg, session).start()
+    try:
+        bridge.sources[0].connected.wait(5)
+        time.sleep(0.5)  # descriptions / model definitions settle
+        mocap_end.send(0.5)  # warm-up
+        mocap_end.recv()
+        time.sleep(0.2)
+        bridge.latency.clear()
+        bus_end.send("count")
+        pub0, rec0 = bridge.published, bus_end.recv()
+        t0 = time.monotonic()
+        mocap_end.send(seconds)
+        ticks = mocap_end.recv()
+        elapsed = time.monotonic() - t0
+        time.sleep(0.2)
+        bus_end.send("count")
+        pub, rec = bridge.published - pub0, bus_end.recv() - rec0
+        lat = sorted(bridge.latency)
+    finally:
+        bridge.stop()
+        session.close()
+        mocap_end.send(None)
+        bus_end.send(None)
+        for p in procs:
+            p.join(timeout=5)
+    return {"kind": kind, "sent": ticks * bodies, "published": pub, "received": rec,
+            "rate_hz": pub / bodies / elapsed, "sent_hz": ticks / elapsed,
+            "p50_us": 1e6 * statistics.median(lat) if lat else math.nan,
+            "p99_us": 1e6 * lat[int(0.99 * (len(lat) - 1))] if lat else math.nan,
+            "max_us": 1e6 * lat[-1] if lat else math.nan}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--bodies", type=int, default=20)
+    ap.add_argument("--rate", type=float, default=360.0)
+    ap.add_argument("--seconds", type=float, default=5.0)
+    a = ap.parse_args()
+    kinds = ["vrpn-tcp", "vrpn-udp", "natnet-unicast"]
+    if multicast_loopback_works():
+        kinds.append("natnet-multicast")
+    print(f"{a.bodies} bodies at {a.rate:g} Hz for {a.seconds:g} s per source "
+          f"(bridge added latency = socket receive -> Zenoh put returned)")
+    print(f"{'source':18} {'sent':>7} {'published':>9} {'on bus':>7} {'per-body Hz':>11} "
+          f"{'p50 us':>7} {'p99 us':>7} {'max us':>8}")
+    for kind in kinds:
+        r = run(kind, a.bodies, a.rate, a.seconds)
+        print(f"{r['kind']:18} {r['sent']:7d} {r['published']:9d} {r['received']:7d} "
+              f"{r['rate_hz']:11.1f} {r['p50_us']:7.0f} {r['p99_us']:7.0f} {r['max_us']:8.0f}")
+
+
+if __name__ == "__main__":
+    main()
