@@ -15,19 +15,29 @@ add_executable(agent_link_tests
 target_link_libraries(agent_link_tests PRIVATE agent_link ${UTIL_LIB} GTest::gtest_main)
 gtest_discover_tests(agent_link_tests)
 
-# The firmware host port, as a static library built by the firmware's own Makefile.
+# The firmware host port, as a static library built by the firmware's own Makefile (or a
+# prebuilt one given with -DMAS_FW_HOSTLIB_PREBUILT=path).
 get_filename_component(MAS_FW_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../../../firmware/epuck_dspic ABSOLUTE)
-set(MAS_FW_HOSTLIB ${MAS_FW_DIR}/build/host/libepuck_fw_host.a)
-if(EXISTS ${MAS_FW_DIR}/Makefile AND EXISTS ${MAS_FW_DIR}/hal/host/epuck_host.h)
+set(MAS_FW_HOSTLIB_PREBUILT "" CACHE FILEPATH "prebuilt libepuck_fw_host.a for the link tests")
+set(_fw_header ${MAS_FW_DIR}/hal/host/epuck_host.h)
+set(_fw_lib "")
+if(MAS_FW_HOSTLIB_PREBUILT AND EXISTS ${_fw_header})
+  set(_fw_lib ${MAS_FW_HOSTLIB_PREBUILT})
+elseif(EXISTS ${MAS_FW_DIR}/Makefile AND EXISTS ${_fw_header})
+  set(_fw_lib ${MAS_FW_DIR}/build/host/libepuck_fw_host.a)
   add_custom_target(epuck_fw_hostlib
     COMMAND make -s -C ${MAS_FW_DIR} hostlib
-    BYPRODUCTS ${MAS_FW_HOSTLIB}
+    BYPRODUCTS ${_fw_lib}
     COMMENT "firmware host port (make -C firmware/epuck_dspic hostlib)")
+endif()
+if(_fw_lib)
   add_library(epuck_fw_host STATIC IMPORTED)
   set_target_properties(epuck_fw_host PROPERTIES
-    IMPORTED_LOCATION ${MAS_FW_HOSTLIB}
+    IMPORTED_LOCATION ${_fw_lib}
     INTERFACE_INCLUDE_DIRECTORIES ${MAS_FW_DIR}/hal/host)
-  add_dependencies(epuck_fw_host epuck_fw_hostlib)
+  if(TARGET epuck_fw_hostlib)
+    add_dependencies(epuck_fw_host epuck_fw_hostlib)
+  endif()
 
   find_package(Threads REQUIRED)
   file(GLOB AGENT_LINK_HIL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_hil_*.cpp)

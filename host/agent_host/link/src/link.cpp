@@ -59,7 +59,11 @@ void Link::lost(const std::string& why) {
 }
 
 void Link::note_poll(Clock::time_point t) {
-  if (last_poll_) worst_gap_ = std::max(worst_gap_, t - *last_poll_);
+  if (last_poll_) {
+    const auto gap = t - *last_poll_;
+    worst_gap_ = std::max(worst_gap_, gap);
+    if (gap > std::chrono::milliseconds(100)) ++late_polls_;
+  }
   last_poll_ = t;
 }
 
@@ -78,6 +82,36 @@ bool Link::poll_into(WheelSpeeds cmd, StepResult& out) {
   note_poll(s->time);
   if (!out.sample) out.sample = s;
   return true;
+}
+
+// Greedy schedule for the rest of the step: a strip is started only if it ends before the next
+// step's poll and leaves room for a poll within the proximity-gap bound; a mid-step poll is
+// inserted when stopping now would make the next step's poll too late.
+void Link::fill_with_strips(WheelSpeeds cmd, Clock::time_point next_step, StepResult& out) {
+  const auto gap = opt_.max_prox_gap;
+  while (state_ == LinkState::Up && last_poll_) {
+    const auto now = Clock::now();
+    const auto strip = client_.predicted_strip();
+    const auto poll = client_.predicted_poll();
+    const auto must_end = next_step - poll - opt_.margin;
+    const bool late_if_stop = next_step + poll - *last_poll_ > gap;
+    const auto end = now + strip;
+    const bool strip_ok = end <= must_end && end + poll - *last_poll_ <= gap &&
+                          (!late_if_stop || end + poll <= must_end);
+    if (strip_ok) {
+      ++out.strips;
+      auto img = client_.fetch_strip();
+      if (img) out.image = std::move(img);
+      if (!client_.is_open()) lost("device lost during an image: " + client_.last_error());
+      continue;
+    }
+    // Poll to reopen the budget, unless we just did (a strip that never fits must not spin).
+    if (late_if_stop && now - *last_poll_ > poll + opt_.margin && now + poll <= next_step) {
+      if (!poll_into(cmd, out)) break;
+      continue;
+    }
+    break;
+  }
 }
 
 StepResult Link::step(WheelSpeeds cmd, Clock::time_point next_step) {
@@ -103,28 +137,7 @@ StepResult Link::step(WheelSpeeds cmd, Clock::time_point next_step) {
     out.state = state_;
     return out;
   }
-  if (opt_.client.camera) {
-    for (;;) {
-      const auto now = Clock::now();
-      const auto strip = client_.predicted_strip();
-      const auto poll = client_.predicted_poll();
-      const auto must_end = next_step - poll - opt_.margin;
-      if (now + strip > must_end) break;
-      if (last_poll_ && now - *last_poll_ + strip > opt_.max_prox_gap) {
-        // A strip now would leave the proximity too old: poll first if both still fit.
-        if (now + poll + strip > must_end || poll + strip > opt_.max_prox_gap) break;
-        if (!poll_into(cmd, out)) break;
-        continue;
-      }
-      ++out.strips;
-      auto img = client_.fetch_strip();
-      if (img) out.image = std::move(img);
-      if (!client_.is_open()) {
-        lost("device lost during an image: " + client_.last_error());
-        break;
-      }
-    }
-  }
+  if (opt_.client.camera) fill_with_strips(cmd, next_step, out);
   out.state = state_;
   return out;
 }

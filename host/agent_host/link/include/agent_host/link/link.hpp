@@ -54,11 +54,14 @@ class Link {
   const std::string& last_error() const { return error_; }
   // Largest gap between consecutive good polls seen so far (wall clock).
   Clock::duration worst_prox_gap() const { return worst_gap_; }
+  // Polls that came more than 100 ms after the previous one (the proximity went stale).
+  uint64_t late_polls() const { return late_polls_; }
   Clock::duration backoff() const { return backoff_; }
   const EpuckClient& client() const { return client_; }
 
  private:
   bool poll_into(WheelSpeeds cmd, StepResult& out);
+  void fill_with_strips(WheelSpeeds cmd, Clock::time_point next_step, StepResult& out);
   void lost(const std::string& why);
   void note_poll(Clock::time_point t);
 
@@ -71,6 +74,7 @@ class Link {
   Clock::time_point retry_at_{};
   std::optional<Clock::time_point> last_poll_;
   Clock::duration worst_gap_{};
+  uint64_t late_polls_ = 0;
   bool stopped_ = false;
 };
 

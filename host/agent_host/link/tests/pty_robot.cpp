@@ -1,0 +1,133 @@
+// PtyRobot: the firmware host port fed from a pty master at the UART's byte rate, with the
+// firmware clock advanced in real time (10 ticks of 100 us per millisecond).
+#include "pty_robot.hpp"
+
+#include <fcntl.h>
+#include <pty.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+
+namespace agent::link::testing {
+
+using Clock = std::chrono::steady_clock;
+
+PtyRobot::PtyRobot() {
+  host_ = epuck_host_new();
+  if (!host_) throw std::runtime_error("epuck_host_new failed");
+  epuck_host_power_on(host_);
+  char tmpl[] = "/tmp/agent_link_pty_XXXXXX";
+  if (!mkdtemp(tmpl)) throw std::runtime_error("mkdtemp failed");
+  dir_ = tmpl;
+  link_ = dir_ + "/epuck";
+  open_pty();
+  thread_ = std::thread([this] { run(); });
+}
+
+PtyRobot::~PtyRobot() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+  if (master_ >= 0) ::close(master_);
+  ::unlink(link_.c_str());
+  ::rmdir(dir_.c_str());
+  epuck_host_free(host_);
+}
+
+void PtyRobot::open_pty() {
+  termios raw{};
+  cfmakeraw(&raw);
+  int m = -1, s = -1;
+  char name[128];
+  if (openpty(&m, &s, name, &raw, nullptr) != 0) throw std::runtime_error("openpty failed");
+  ::close(s);  // the client opens the slave by name
+  ::fcntl(m, F_SETFL, ::fcntl(m, F_GETFL) | O_NONBLOCK);
+  const std::string tmp = link_ + ".new";
+  ::unlink(tmp.c_str());
+  if (::symlink(name, tmp.c_str()) != 0 || ::rename(tmp.c_str(), link_.c_str()) != 0)
+    throw std::runtime_error("cannot link the pty");
+  master_ = m;
+}
+
+void PtyRobot::inject_to_host(const std::vector<uint8_t>& garbage) {
+  std::lock_guard<std::mutex> lock(mu_);
+  inject_.insert(inject_.end(), garbage.begin(), garbage.end());
+}
+
+void PtyRobot::hang_up() {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (master_ >= 0) ::close(master_);
+  master_ = -1;
+}
+
+void PtyRobot::reconnect() {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (master_ >= 0) ::close(master_);
+  master_ = -1;
+  open_pty();
+}
+
+std::vector<uint8_t> PtyRobot::take_received() {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<uint8_t> out;
+  out.swap(received_);
+  return out;
+}
+
+void PtyRobot::run() {
+  // Byte budgets at 115200 baud, 8N1: 11520 bytes/s each way.
+  constexpr double kBytesPerSecond = 11520.0;
+  auto last = Clock::now();
+  double in_budget = 0, out_budget = 0;
+  double tick_debt = 0;
+  std::vector<uint8_t> pending_in;  // read from the master, not yet clocked into the UART
+  uint8_t buf[512];
+  while (!stop_) {
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto now = Clock::now();
+    const double dt = std::chrono::duration<double>(now - last).count();
+    last = now;
+    // Budgets never bank more than a few ms, so a stalled thread cannot burst later.
+    in_budget = std::min(in_budget + dt * kBytesPerSecond, 64.0);
+    out_budget = std::min(out_budget + dt * kBytesPerSecond, 64.0);
+    if (master_ >= 0) {
+      const ssize_t r = ::read(master_, buf, sizeof buf);
+      if (r > 0) pending_in.insert(pending_in.end(), buf, buf + r);
+    }
+    std::size_t n_in = std::min<std::size_t>(pending_in.size(), static_cast<std::size_t>(in_budget));
+    if (n_in > 0) {
+      // Bytes beyond the 64-byte ring are dropped by the firmware (counted), as on the robot.
+      epuck_host_uart_in(host_, pending_in.data(), n_in);
+      received_.insert(received_.end(), pending_in.begin(), pending_in.begin() + n_in);
+      pending_in.erase(pending_in.begin(), pending_in.begin() + n_in);
+      in_budget -= static_cast<double>(n_in);
+    }
+    tick_debt += dt * 10000.0;
+    const auto ticks = static_cast<uint32_t>(tick_debt);
+    if (ticks > 0) {
+      epuck_host_run(host_, ticks);
+      tick_debt -= ticks;
+    }
+    if (epuck_host_reset_requested(host_)) epuck_host_power_on(host_);
+    const auto room = static_cast<std::size_t>(out_budget);
+    if (room == 0) continue;
+    std::size_t n_out = 0;
+    if (!inject_.empty()) {
+      n_out = std::min(room, inject_.size());
+      std::copy(inject_.begin(), inject_.begin() + static_cast<long>(n_out), buf);
+      inject_.erase(inject_.begin(), inject_.begin() + static_cast<long>(n_out));
+    } else {
+      n_out = epuck_host_uart_out(host_, buf, room);
+    }
+    out_budget -= static_cast<double>(n_out);
+    if (n_out > 0 && master_ >= 0) {
+      const ssize_t w = ::write(master_, buf, n_out);
+      (void)w;  // a full pty buffer drops bytes, like a radio link would
+    }
+  }
+}
+
+}  // namespace agent::link::testing

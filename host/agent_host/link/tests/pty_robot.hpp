@@ -1,0 +1,62 @@
+// Test fixture: one e-puck firmware core (host port) behind a real pty, run in a thread and
+// paced at 115200 baud both ways, reachable through a stable symlink so a hang-up and
+// reconnect can be staged (close the master, open a new pty, re-point the link).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern "C" {
+#include "epuck_host.h"
+}
+
+namespace agent::link::testing {
+
+class PtyRobot {
+ public:
+  PtyRobot();
+  ~PtyRobot();
+  PtyRobot(const PtyRobot&) = delete;
+  PtyRobot& operator=(const PtyRobot&) = delete;
+
+  // Path the client opens (a symlink to the current pty slave).
+  const std::string& device() const { return link_; }
+
+  // Runs `fn` on the robot with the robot thread paused (the firmware state is not thread-safe).
+  template <class F>
+  auto with(F&& fn) {
+    std::lock_guard<std::mutex> lock(mu_);
+    return fn(host_);
+  }
+  int16_t motor_speed(int side) { return with([&](epuck_host* h) { return epuck_host_motor_speed(h, side); }); }
+  int64_t motor_steps(int side) { return with([&](epuck_host* h) { return epuck_host_motor_steps(h, side); }); }
+
+  // Bytes inserted into the robot -> host stream at the next opportunity (line noise).
+  void inject_to_host(const std::vector<uint8_t>& garbage);
+  // Closes the pty master (the client sees a hang-up); the robot keeps running.
+  void hang_up();
+  // Opens a new pty and re-points device() at it.
+  void reconnect();
+  // Bytes the host sent since the last call (for checking what the client wrote).
+  std::vector<uint8_t> take_received();
+
+ private:
+  void open_pty();
+  void run();
+
+  epuck_host* host_ = nullptr;
+  std::mutex mu_;
+  int master_ = -1;  // guarded by mu_
+  std::string dir_, link_;
+  std::vector<uint8_t> inject_, received_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace agent::link::testing

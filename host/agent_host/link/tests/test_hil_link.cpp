@@ -1,0 +1,136 @@
+// Link against the firmware core behind a pty: images stream in strips while proximity stays
+// fresh, garbage is counted and survived, a hang-up reconnects, and shutdown stops the robot.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "agent_host/link/link.hpp"
+#include "pty_robot.hpp"
+
+using namespace agent::link;
+using agent::link::testing::PtyRobot;
+using namespace std::chrono_literals;
+
+namespace {
+
+LinkOptions opts(const std::string& dev, bool camera) {
+  LinkOptions o;
+  o.client.device = dev;
+  o.client.camera = camera;
+  o.backoff_min = 100ms;
+  return o;
+}
+
+// Camera pattern that encodes the sensor position of each pixel: byte 0 = sensor x / 8,
+// byte 1 = sensor y / 8, so stitched strips can be checked against the full window.
+void position_pattern(void*, const epuck_host_cam_req* req, uint8_t* dst, size_t) {
+  for (unsigned r = 0; r < req->height; ++r)
+    for (unsigned c = 0; c < req->width; ++c) {
+      uint8_t* px = dst + 2 * (r * req->width + c);
+      px[0] = static_cast<uint8_t>((req->x0 + c * req->zoom) / 8);
+      px[1] = static_cast<uint8_t>((req->y0 + r * req->zoom) / 8);
+    }
+}
+
+// Runs control steps at `period` for `duration`, like the executable's loop.
+template <class F>
+void run_steps(Link& link, Clock::duration period, Clock::duration duration, F&& each) {
+  auto next = Clock::now();
+  const auto end = next + duration;
+  while (Clock::now() < end) {
+    next += period;
+    each(link.step({100, 100}, next));
+    std::this_thread::sleep_until(next);
+  }
+}
+
+}  // namespace
+
+TEST(HilLink, ImagesStreamInStripsWithoutStarvingProximity) {
+  PtyRobot robot;
+  robot.with([](epuck_host* h) { epuck_host_set_camera(h, position_pattern, nullptr); return 0; });
+  Link link(opts(robot.device(), true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  unsigned images = 0, samples = 0, steps = 0, polls = 0;
+  std::optional<mas::serial::Image> last;
+  run_steps(link, 100ms, 3s, [&](const StepResult& r) {
+    ++steps;
+    samples += r.sample ? 1 : 0;
+    polls += r.polls;
+    if (r.image) { ++images; last = r.image; }
+  });
+  std::cout << "  " << steps << " steps, " << images << " images, strips of "
+            << link.client().strips_per_image() << " per image, worst proximity gap "
+            << std::chrono::duration<double, std::milli>(link.worst_prox_gap()).count() << " ms, "
+            << link.late_polls() << " of " << polls << " polls over 100 ms\n";
+  EXPECT_EQ(samples, steps);
+  EXPECT_GE(images, 5u);  // 40x40 RGB565 at about 2.5 images/s
+  EXPECT_GE(polls, 2 * steps - 2);  // a mid-step poll splits the strips of every step
+  // The schedule keeps every gap near 70 ms; on a loaded 2-core CI machine the robot thread
+  // can be descheduled for a moment, so one late poll is tolerated.
+  EXPECT_LE(link.late_polls(), 1u);
+  ASSERT_TRUE(last);
+  ASSERT_EQ(last->width, 40);
+  ASSERT_EQ(last->height, 40);
+  for (unsigned r = 0; r < 40; r += 7)
+    for (unsigned c = 0; c < 40; c += 9) {
+      const uint8_t* px = last->pixels.data() + 2 * (r * 40 + c);
+      ASSERT_EQ(px[0], 20 + c) << "col " << c;  // centred window: x0 = (640 - 320) / 2 = 160
+      ASSERT_EQ(px[1], 10 + r) << "row " << r;  // y0 = (480 - 320) / 2 = 80
+    }
+  EXPECT_EQ(link.counters().errors(), 0u);
+}
+
+TEST(HilLink, GarbageIsCountedAndTheLinkCarriesOn) {
+  PtyRobot robot;
+  Link link(opts(robot.device(), false));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  unsigned good = 0;
+  run_steps(link, 50ms, 1500ms, [&](const StepResult& r) {
+    good += r.sample ? 1 : 0;
+    if (good == 5) robot.inject_to_host({0x13, 0x37, 0xfe, 0x00, 0x7f, 0x0d, 0x51});
+  });
+  EXPECT_GE(link.counters().garbage, 1u);
+  EXPECT_GE(good, 20u);
+  EXPECT_EQ(link.state(), LinkState::Up);
+  EXPECT_EQ(robot.motor_speed(0), 100);
+}
+
+TEST(HilLink, HangUpThenReconnectWithBackoff) {
+  PtyRobot robot;
+  Link link(opts(robot.device(), false));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  bool hung = false, saw_reconnecting = false;
+  unsigned after = 0;
+  std::thread replug;
+  run_steps(link, 50ms, 3s, [&](const StepResult& r) {
+    if (link.counters().polls == 5 && !hung) {
+      hung = true;
+      robot.hang_up();
+    }
+    if (r.state == LinkState::Reconnecting && !saw_reconnecting) {
+      saw_reconnecting = true;  // the radio comes back 400 ms later
+      replug = std::thread([&robot] { std::this_thread::sleep_for(400ms); robot.reconnect(); });
+    }
+    if (saw_reconnecting && r.sample) ++after;
+  });
+  if (replug.joinable()) replug.join();
+  EXPECT_TRUE(saw_reconnecting);
+  EXPECT_GE(link.counters().hangups, 1u);
+  EXPECT_EQ(link.counters().reconnects, 1u);
+  EXPECT_GE(after, 5u);
+  EXPECT_EQ(link.state(), LinkState::Up) << link.last_error();
+}
+
+TEST(HilLink, ShutdownStopsTheRobot) {
+  PtyRobot robot;
+  Link link(opts(robot.device(), false));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  ASSERT_TRUE(link.step({500, 400}, Clock::now() + 100ms).sample);
+  EXPECT_EQ(robot.motor_speed(0), 500);
+  EXPECT_EQ(robot.motor_speed(1), 400);
+  EXPECT_TRUE(link.shutdown()) << link.last_error();
+  EXPECT_EQ(robot.motor_speed(0), 0);
+  EXPECT_EQ(robot.motor_speed(1), 0);
+  EXPECT_EQ(link.state(), LinkState::Down);
+}
