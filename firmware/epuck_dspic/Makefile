@@ -1,0 +1,97 @@
+# Build of the e-puck firmware: host library, tests, fuzzing, 16-bit footprint, dsPIC port.
+# Run from anywhere: make -C firmware/epuck_dspic <target>. Outputs go to build/ (gitignored).
+
+CC       ?= cc
+CLANG    ?= clang
+AVR_CC   ?= avr-gcc
+AVR_SIZE ?= avr-size
+XC16_DIR ?= /opt/microchip/xc16
+XC16_CC  ?= $(XC16_DIR)/bin/xc16-gcc
+XC16_BIN2HEX ?= $(XC16_DIR)/bin/xc16-bin2hex
+FUZZ_SECONDS ?= 60
+# Static RAM the 16-bit build may use: 8 KB minus 2 KB kept for the stack.
+RAM_LIMIT ?= 6144
+
+B := build
+CORE_SRC := $(wildcard core/*.c)
+CORE_HDR := $(wildcard core/*.h)
+HOST_SRC := hal/host/host_hal.c
+DSPIC_SRC := $(wildcard hal/dspic/*.c)
+TEST_SRC := $(wildcard tests/*.c)
+VECTORS := $(abspath ../../protocol/vectors/serial.vec)
+
+WARN   := -std=c99 -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes
+CFLAGS ?= -O2 -g
+HOST_CFLAGS := $(WARN) $(CFLAGS) -fPIC -Icore -Ihal/host
+
+.PHONY: all hostlib test dspic-check hex footprint fuzz clean
+all: hostlib
+
+# ---- host port library (tests, fuzzer, HIL stub) ----
+HOST_OBJ := $(patsubst %.c,$(B)/host/obj/%.o,$(CORE_SRC) $(HOST_SRC))
+$(B)/host/obj/%.o: %.c $(CORE_HDR) hal/host/epuck_host.h
+	@mkdir -p $(dir $@)
+	$(CC) $(HOST_CFLAGS) -c $< -o $@
+$(B)/host/libepuck_fw_host.a: $(HOST_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+$(B)/host/libepuck_fw_host.so: $(HOST_OBJ)
+	$(CC) -shared -o $@ $^ -lm
+hostlib: $(B)/host/libepuck_fw_host.so $(B)/host/libepuck_fw_host.a
+
+# ---- unit tests + golden vectors ----
+$(B)/tests/run_tests: $(TEST_SRC) $(wildcard tests/*.h) $(B)/host/libepuck_fw_host.a
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(CFLAGS) -Icore -Ihal/host -Itests -DEPK_VECTORS='"$(VECTORS)"' \
+	    $(TEST_SRC) $(B)/host/libepuck_fw_host.a -lm -o $@
+test: $(B)/tests/run_tests
+	@$(B)/tests/run_tests
+
+# ---- dsPIC port: compile check with the host compiler against our register header ----
+dspic-check: $(CORE_SRC) $(DSPIC_SRC) $(wildcard hal/dspic/*.h) $(CORE_HDR)
+	@mkdir -p $(B)/dspic-check
+	@for f in $(DSPIC_SRC) $(CORE_SRC); do \
+	    echo "  check $$f"; \
+	    $(CC) $(WARN) -O2 -DEPK_DSPIC_CHECK -Icore -Ihal/dspic -c $$f \
+	        -o $(B)/dspic-check/$$(basename $$f .c).o || exit 1; \
+	done
+	@echo "dspic-check: $(words $(DSPIC_SRC)) port sources + $(words $(CORE_SRC)) core sources compile cleanly"
+
+# ---- dsPIC port: the real build with Microchip XC16 ----
+XC16_FLAGS := -mcpu=30F6014A -std=c99 -Wall -Wextra -Werror -O1 -Icore -Ihal/dspic
+hex:
+	@if [ ! -x "$(XC16_CC)" ]; then \
+	    echo "XC16 not found at $(XC16_CC): install Microchip XC16 or pass XC16_DIR=<install dir>"; \
+	    echo "(make dspic-check compiles the port with the host compiler meanwhile)"; exit 2; fi
+	@mkdir -p $(B)/dspic
+	$(XC16_CC) $(XC16_FLAGS) $(CORE_SRC) $(DSPIC_SRC) -lm \
+	    -Wl,--script=p30F6014A.gld,--heap=0,-Map=$(B)/dspic/epuck_fw.map -o $(B)/dspic/epuck_fw.elf
+	$(XC16_BIN2HEX) $(B)/dspic/epuck_fw.elf
+	@echo "hex: $(B)/dspic/epuck_fw.hex"
+
+# ---- 16-bit build of the core (int is 16 bits as on the dsPIC) and its static RAM ----
+AVR_FLAGS := -mmcu=atmega2560 -std=c99 -Wall -Wextra -Werror -Os -Icore -DEPK_16BIT_CHECK
+footprint: $(CORE_SRC) $(CORE_HDR) footprint/footprint_main.c
+	@mkdir -p $(B)/footprint
+	$(AVR_CC) $(AVR_FLAGS) $(CORE_SRC) footprint/footprint_main.c -lm -o $(B)/footprint/core.elf
+	@$(AVR_SIZE) $(B)/footprint/core.elf
+	@set -- $$($(AVR_SIZE) $(B)/footprint/core.elf | tail -1); \
+	    ram=$$(($$2 + $$3)); \
+	    echo "footprint: code $$1 bytes, static RAM $$ram bytes (data $$2 + bss $$3) of 8192;" \
+	         "stack left $$((8192 - ram)) bytes (limit: RAM <= $(RAM_LIMIT))"; \
+	    if [ $$ram -gt $(RAM_LIMIT) ]; then echo "footprint: FAIL: less than 2 KB left for the stack"; exit 1; fi
+
+# ---- libFuzzer over the parser through the host port ----
+FUZZ_FLAGS := -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+              -Icore -Ihal/host
+$(B)/fuzz/fuzz_parser: fuzz/fuzz_parser.c $(CORE_SRC) $(HOST_SRC) $(CORE_HDR)
+	@mkdir -p $(dir $@)
+	$(CLANG) $(FUZZ_FLAGS) fuzz/fuzz_parser.c $(CORE_SRC) $(HOST_SRC) -lm -o $@
+fuzz: $(B)/fuzz/fuzz_parser
+	@mkdir -p $(B)/fuzz/corpus $(B)/fuzz/artifacts
+	$(B)/fuzz/fuzz_parser -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=1024 \
+	    -print_final_stats=1 -artifact_prefix=$(B)/fuzz/artifacts/ \
+	    $(B)/fuzz/corpus fuzz/corpus
+
+clean:
+	rm -rf $(B)

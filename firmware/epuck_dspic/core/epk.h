@@ -1,0 +1,106 @@
+/* epk.h: the portable e-puck firmware core (protocol/serial.md): its one context struct and
+ * the entry points a port calls. C99, fixed-width types, no chip headers. */
+#ifndef EPK_H
+#define EPK_H
+
+#include <stdint.h>
+#include "hal.h"
+
+#define EPK_RX_SIZE 64u        /* UART receive ring, bytes (as the stock firmware); power of 2 */
+#define EPK_LINE_MAX 63u       /* ASCII line content, bytes */
+#define EPK_IMG_MAX 3456u      /* largest image, bytes (48 x 36 x 2, the stock buffer) */
+#define EPK_OUT_SIZE 3600u     /* reply buffer: one full image + every other getter once */
+#define EPK_CAL_SAMPLES 64u    /* readings per sensor averaged by K */
+#define EPK_SPEED_MAX 1000     /* steps/s */
+#define EPK_WD_DEFAULT_MS 2000u
+
+/* Parser states (serial.md §2-4). */
+enum { EPK_P_IDLE, EPK_P_LINE, EPK_P_DISCARD, EPK_P_BIN_CMD, EPK_P_BIN_ARGS };
+
+typedef struct {
+    volatile int16_t speed;    /* in effect, steps/s, -1000..1000 (read by the ISR) */
+    int16_t commanded;         /* as last sent by the client, unclamped (E reports it) */
+    uint16_t acc;              /* ISR: step phase accumulator, 0..9999 (units of 1/10000 step) */
+    uint8_t phase;             /* ISR: index into EPK_PHASE_SEQ, 0..3 */
+    uint8_t energized;         /* ISR: coils currently driven */
+    volatile uint16_t steps;   /* ISR: step counter, i16 on the wire, wraps */
+} epk_motor;
+
+typedef struct {
+    uint32_t rx_overflow;      /* bytes dropped: receive ring full */
+    uint32_t line_too_long;    /* ASCII lines discarded */
+    uint32_t unknown;          /* unknown ASCII commands + skipped binary command bytes */
+    uint32_t reply_overflow;   /* getters dropped: reply buffer full */
+} epk_counters;
+
+typedef struct epk_ctx {
+    epk_port *port;
+
+    /* UART receive ring: written by the ISR (head), read by the command loop (tail). */
+    uint8_t rx[EPK_RX_SIZE];
+    volatile uint8_t rx_head, rx_tail;
+
+    /* Parser (command loop only). */
+    uint8_t pstate;
+    uint8_t line_len;
+    char line[EPK_LINE_MAX + 1];
+    uint8_t bin_code;          /* command letter of the binary command being read */
+    uint8_t bin_need, bin_have;
+    uint8_t bin_args[4];
+
+    /* Replies: filled by commands, drained into the UART by epk_poll. */
+    uint8_t out[EPK_OUT_SIZE];
+    uint16_t out_len, out_pos;
+    uint8_t out_sending;       /* a committed reply is being transmitted */
+
+    /* Motors. */
+    epk_motor motor[2];
+
+    /* IR + accelerometer sampling (ISR writes, command loop reads). */
+    uint16_t ir_slot_acc;      /* ISR: 256 Hz slot accumulator, units of 1/10000 slot */
+    uint8_t ir_pair;           /* ISR: pair sampled in the current slot, 0..3 */
+    uint8_t ir_countdown;      /* ISR: ticks until the lit reading, 0 = none pending */
+    volatile uint16_t ambient[8];   /* ADC 0..4095, IR LED off */
+    volatile int16_t prox_raw[8];   /* ambient - lit */
+    volatile uint8_t ir_seq[4];     /* incremented per completed pair sample */
+    volatile uint16_t acc_raw[3];   /* ADC 0..4095 */
+    int16_t cal_mean[8];       /* subtracted by N */
+    uint8_t cal_active;
+    uint8_t cal_count[8];
+    uint8_t cal_seen[4];
+    int32_t cal_sum[8];
+
+    /* Camera. */
+    epk_cam_window cam;
+    uint8_t cam_busy;
+
+    /* LEDs: bit i = LED i (0..7 ring, 8 body, 9 front). */
+    uint16_t leds;
+
+    /* Command watchdog (serial.md §5.3). */
+    uint16_t wd_timeout_ms;    /* 0 = off */
+    uint32_t wd_limit;         /* ticks; written with interrupts masked */
+    uint32_t wd_ticks;         /* ISR */
+    volatile uint8_t wd_kick;  /* loop -> ISR: a valid command arrived */
+    volatile uint8_t wd_fire;  /* ISR -> loop: timeout elapsed */
+    uint32_t wd_trips;
+
+    epk_counters err;
+    uint8_t reset_pending;
+    uint8_t halted;            /* after R until the next epk_power_on */
+} epk_ctx;
+
+/* Bind a context to its port (once). */
+void epk_init(epk_ctx *c, epk_port *p);
+/* (Re)boot: all state to power-on defaults, camera configured, banner queued. */
+void epk_power_on(epk_ctx *c);
+/* ISR context: one received byte; returns 0 if the ring was full (byte dropped, counted). */
+uint8_t epk_isr_uart_rx(epk_ctx *c, uint8_t byte);
+/* Free bytes in the receive ring. */
+uint8_t epk_rx_space(const epk_ctx *c);
+/* ISR context, every 100 us: motor agenda, IR/accelerometer sampling, watchdog timer. */
+void epk_isr_tick(epk_ctx *c);
+/* Command loop, as often as possible: parse received bytes, run commands, send replies. */
+void epk_poll(epk_ctx *c);
+
+#endif

@@ -1,0 +1,64 @@
+/* test_watchdog.c: the command watchdog extension: trips after the timeout with motors
+ * running, never for a client polling faster, configurable and off at 0. */
+#include "t.h"
+#include "harness.h"
+
+TEST(watchdog_trips_after_default_timeout)
+{
+    epuck_host *h = r_boot();
+    CHECK_ASCII(h, "D,300,300\r", "d\r\n");
+    epuck_host_run(h, 1970 * MS);                  /* 20 ms already ran in the exchange */
+    CHECK_INT(epuck_host_motor_speed(h, 0), 300);
+    epuck_host_run(h, 20 * MS);
+    CHECK_INT(epuck_host_motor_speed(h, 0), 0);
+    CHECK_INT(epuck_host_watchdog_trips(h), 1);
+    CHECK_ASCII(h, "E\r", "e,0,0\r\n");
+    epuck_host_run(h, 5000 * MS);                  /* stopped: no further trips */
+    CHECK_ASCII(h, "#W\r", "#w,2000,1\r\n");
+    epuck_host_free(h);
+}
+
+TEST(watchdog_polling_client_never_trips)
+{
+    epuck_host *h = r_boot();
+    int i;
+    CHECK_ASCII(h, "D,300,300\r", "d\r\n");
+    for (i = 0; i < 20; i++) {                     /* 1 Hz polling, binary getter */
+        static const uint8_t e[2] = { 0xbb, 0 }, want[4] = { 0x2c, 1, 0x2c, 1 };
+        size_t n;
+        const uint8_t *got;
+        r_send(h, e, 2);
+        got = r_run_read(h, 1000 * MS, &n);
+        CHECK(r_bytes_equal(got, n, want, 4, "E"));
+    }
+    CHECK_INT(epuck_host_watchdog_trips(h), 0);
+    CHECK_INT(epuck_host_motor_speed(h, 0), 300);
+    epuck_host_free(h);
+}
+
+TEST(watchdog_configurable_and_off)
+{
+    epuck_host *h = r_boot();
+    CHECK_ASCII(h, "#W,100\r", "#w,100,0\r\n");
+    CHECK_ASCII(h, "D,300,300\r", "d\r\n");
+    epuck_host_run(h, 90 * MS);
+    CHECK_INT(epuck_host_motor_speed(h, 0), 0);
+    CHECK_ASCII(h, "#w,0\r", "#w,0,1\r\n");
+    CHECK_ASCII(h, "D,300,300\r", "d\r\n");
+    epuck_host_run(h, 10000 * MS);
+    CHECK_INT(epuck_host_motor_speed(h, 0), 300);
+    CHECK_ASCII(h, "#W,70000\r", "#w,65535,1\r\n");  /* saturated */
+    epuck_host_free(h);
+}
+
+TEST(watchdog_unknown_commands_do_not_feed_it)
+{
+    epuck_host *h = r_boot();
+    int i;
+    CHECK_ASCII(h, "#W,500\r", "#w,500,0\r\n");
+    CHECK_ASCII(h, "D,300,300\r", "d\r\n");
+    for (i = 0; i < 30; i++)
+        CHECK_ASCII(h, "G\r", "z,Command not found\r\n");   /* 30 x 20 ms */
+    CHECK_INT(epuck_host_watchdog_trips(h), 1);
+    epuck_host_free(h);
+}
