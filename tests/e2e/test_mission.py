@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from conftest import start_mission
+from e2e_helpers import start_mission
 
 pytestmark = pytest.mark.slow
 

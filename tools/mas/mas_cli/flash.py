@@ -44,9 +44,18 @@ def handshake(port: serial.Serial, opts: FlashOptions, log: Callable[[str], None
     """Knock with 0xC1 until the bootloader answers 'q' then 'K'."""
     port.reset_input_buffer()
     if opts.reset_command:
-        port.write(b"\r")
+        # End any partial line, then ask a sercom-compatible firmware to reset itself; knock only
+        # once it has answered, so the knocks reach the bootloader and not the old program.
+        port.write(b"\x00\r")
+        port.flush()
+        time.sleep(0.1)
+        port.reset_input_buffer()
         port.write(b"R\r")
         port.flush()
+        got = b""
+        until = time.monotonic() + 1.0
+        while b"r\r\n" not in got and time.monotonic() < until:
+            got += _read_exact(port, 1, 0.05)
     start = time.monotonic()
     deadline = start + opts.reset_wait_s
     seen = b""

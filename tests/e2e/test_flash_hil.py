@@ -1,0 +1,75 @@
+"""`epuck-mas flash` against the HIL stub's bootloader emulation: the virtual robot stores exactly
+the rows of the test HEX (reset vector redirected, entry in the slot row), and a HEX that would
+overwrite the bootloader is refused before anything is sent."""
+import json
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from e2e_helpers import REPO, mas_command
+
+HERE = os.path.dirname(__file__)
+sys.path.insert(0, os.path.join(REPO, "tools", "mas", "tests"))
+from hexgen import make_hex, program  # noqa: E402
+
+from mas_cli import hexfile  # noqa: E402
+
+
+@pytest.fixture
+def hil(tmp_path):
+    run = tmp_path / "hil"
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "hil_stub", "--robots", "1", "--no-vrpn",
+                             "--run-dir", str(run), "--time-scale", "1"],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    link = None
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        if line.startswith("robot "):
+            link = line.split()[4]
+        if line.strip() == "hil_stub ready":
+            break
+    assert link, "HIL stub did not start"
+    yield link, run
+    proc.terminate()
+    proc.wait(10)
+
+
+def _flash(hex_path, link, *extra):
+    return subprocess.run(mas_command("flash", str(hex_path), link, "--quiet", "--reset-wait", "15", *extra),
+                          cwd=REPO, capture_output=True, text=True, timeout=120)
+
+
+def test_flash_writes_exactly_the_rows_of_the_hex(tmp_path, hil):
+    link, run = hil
+    hex_path = tmp_path / "app.hex"
+    hex_path.write_text(make_hex(program(entry_pc=0x100, code_words=70)))
+    r = _flash(hex_path, link, "--robot-id", "7")
+    assert r.returncode == 0, r.stdout + r.stderr
+    expected = {row.pc: row.data for row in hexfile.build_rows(hexfile.parse_hex(hex_path.read_text()), robot_id=7)}
+    dump = run / "robot1.flash.json"
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and not (dump.exists() and json.loads(dump.read_text())["completed"]):
+        time.sleep(0.1)
+    log = json.loads(dump.read_text())
+    written = {int(a, 16): bytes.fromhex(d) for a, d in log["rows"].items()}
+    assert written == expected
+    assert log["completed"] == 1 and log["packets_bad"] == 0
+
+
+def test_flash_refuses_hex_overlapping_bootloader(tmp_path, hil):
+    link, run = hil
+    blocks = program()
+    blocks[hexfile.BOOTLOADER_PC * 2] = bytes(8)
+    hex_path = tmp_path / "bad.hex"
+    hex_path.write_text(make_hex(blocks))
+    r = _flash(hex_path, link)
+    assert r.returncode == 2
+    assert "overlaps the bootloader" in r.stderr
+    time.sleep(1.0)
+    assert not (run / "robot1.flash.json").exists()
