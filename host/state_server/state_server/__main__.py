@@ -16,7 +16,6 @@ from pathlib import Path
 from mas_protocol import zsession
 
 from . import config as config_mod
-from . import report
 
 
 def _robots(text: str) -> set[int]:
@@ -55,6 +54,10 @@ def _report_main(argv: list[str]) -> int:
     ap.add_argument("run_dir")
     ap.add_argument("--name", default="final", help="PNG base name (default %(default)s)")
     a = ap.parse_args(argv)
+    if not Path(a.run_dir).is_dir():
+        print(f"error: run folder not found: {a.run_dir}", file=sys.stderr)
+        return 2
+    from . import report
     try:
         for p in report.regenerate(a.run_dir, a.name):
             print(p)

@@ -100,6 +100,7 @@ class ServerConfig:
 class RecordsConfig:
     snapshot_every_steps: int = 100  # compressed map snapshot period
     report_every_steps: int = 100    # Figure-21 metrics screen period (thesis: 100)
+    report_final: bool = True        # draw report/final*.png when the server stops
     checkpoint_every_steps: int = 100
     fsync: str = "interval"          # journal: "always", "interval" or "never"
     fsync_interval_s: float = 1.0

@@ -18,7 +18,7 @@ from mas_protocol import bus, zsession
 from mas_protocol.clock import MissionClock
 from mas_protocol.rejects import RejectCounter
 
-from . import __version__, report
+from . import __version__
 from .config import Config
 from .engine import StepResult
 from .journal import Journal
@@ -325,6 +325,7 @@ class StateServer:
 
     def _report(self, name: str) -> None:
         try:
+            from . import report   # matplotlib only when a report is drawn
             report.regenerate(self.records.dir, name)
         except Exception:
             log.exception("report %s failed", name)
@@ -383,7 +384,8 @@ class StateServer:
         self.write_metrics(now)
         if self._report_thread is not None:
             self._report_thread.join(timeout=30)
-        self._report("final")
+        if self.cfg.records.report_final:
+            self._report("final")
         if self.session is not None:
             try:
                 self._heartbeat(now)

@@ -11,6 +11,7 @@ import zbus
 from zbus import Client, spawn_server
 
 SMALL = "[arena]\nwidth_cm = 20.0\nlength_cm = 20.0\n[records]\nreport_every_steps = 0\n"
+NO_REPORT = SMALL + "report_final = false\n"
 
 
 def run_until_exit(p, c, timeout=20.0):
@@ -49,7 +50,7 @@ def test_exit_on_complete_writes_metrics(tmp_path, endpoint):
 
 def test_time_limit_aborts(tmp_path, endpoint):
     conf = tmp_path / "small.toml"
-    conf.write_text(SMALL)
+    conf.write_text(NO_REPORT)
     run = tmp_path / "run"
     p = spawn_server(endpoint, run, "--config", str(conf), "--time-limit", "1.0",
                      extra_env={"MAS_TIME_SCALE": "4"})

@@ -28,7 +28,7 @@ def stable_map(c, timeout=5.0):
 @pytest.mark.slow
 def test_kill9_and_restart_resume_the_identical_map(tmp_path, endpoint):
     conf = tmp_path / "server.toml"
-    conf.write_text("[records]\ncheckpoint_every_steps = 7\nfsync = \"always\"\n"
+    conf.write_text("[records]\ncheckpoint_every_steps = 7\nfsync = \"always\"\nreport_final = false\n"
                     "[server]\npose_timeout_s = 0.3\n")
     run = tmp_path / "run"
     args = ["--robots", "1,2", "--config", str(conf)]

@@ -1,5 +1,6 @@
 """The thesis's increment model (Appendix B) on hand-computed cases."""
 import numpy as np
+import pytest
 
 from state_server.grid import OccupancyGrid
 from state_server.update import SENSOR_CAMERA, SENSOR_FREE, SENSOR_PROX, IncrementModel
@@ -61,3 +62,20 @@ def test_free_claim_lowers_one_cell(cfg):
     g, m = _setup(cfg)
     m.observe(g, SENSOR_FREE, 5, 5)
     assert g.p[5, 5] == 0.49 and np.count_nonzero(g.p != 0.5) == 1
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_random_sequences_stay_in_range_and_move_the_right_way(cfg, seed):
+    rng = np.random.default_rng(seed)
+    g, m = _setup(cfg)
+    for _ in range(300):
+        i, j = int(rng.integers(0, g.rows)), int(rng.integers(0, g.cols))
+        before = g.p.copy()
+        kind = rng.integers(0, 3)
+        if kind == 0:
+            m.footprint(g, i, j)
+            assert np.all(g.p <= before)
+        else:
+            m.observe(g, SENSOR_PROX if kind == 1 else SENSOR_CAMERA, i, j)
+            assert np.all(g.p >= before)
+        assert g.p.min() >= 0.0 and g.p.max() <= 1.0

@@ -76,7 +76,8 @@ class Client:
 
 class InProcessServer:
     def __init__(self, endpoint, run_dir, cfg=None, robots=None, **opts):
-        self.cfg = cfg or config.Config().validate()
+        # Reports are drawn only by the tests that check them (matplotlib costs seconds).
+        self.cfg = cfg or config.from_dict({"records": {"report_final": False}})
         self.server = StateServer(self.cfg, ServerOptions(endpoint=endpoint, run_dir=Path(run_dir),
                                                           robots=robots, **opts))
         self.server.open()
