@@ -18,7 +18,9 @@ def test_distance_after_10_s_matches_the_speed(make_stub):
     assert pos0[2] > 0 and abs(pos0[1] - 0.05) < 1e-9     # near wall (small z) = +z_m side
     assert ask(port, b"D,500,500") == [b"d\r\n"]
     t_start = st.sim_time()
-    st.wait_sim(10.0)
+    while st.sim_time() - t_start < 10.0:
+        st.wait_sim(0.5)
+        assert ask(port, b"E") == [b"e,500,500\r\n"]   # polling keeps the command watchdog fed
     assert ask(port, b"D,0,0") == [b"d\r\n"]
     t_run = st.sim_time() - t_start
     st.wait_sim(0.1)
