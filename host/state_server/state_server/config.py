@@ -73,7 +73,7 @@ class FillConfig:
     max_area: int = 800           # blobs with this many cells or more are unexplored space
     hit_threshold: float = 0.7    # a cell with p > this is a proximity hit
     fill_value: float = 1.0       # bayes model clamps this to p_max
-    min_solidity: float = 0.0     # 0 = thesis; e.g. 0.8 also rejects concave (breached) blobs
+    min_solidity: float = 0.0     # 0 = thesis; e.g. 0.6 also rejects concave (breached) blobs
 
 
 @dataclass

@@ -70,12 +70,13 @@ def test_hollow_object_with_a_breach_keeps_its_free_interior(cfg):
     p, interior = hollow_with_breach(cfg)
     object_fill(p, cfg.fill)
     assert np.all(p[interior] == 0.2)
+    assert np.all(p[68:70, 112:118] == 0.1)      # the breach stays open: robots can get in
 
 
 def test_breached_blob_is_rejected_by_the_solidity_option(cfg):
     p, _ = hollow_with_breach(cfg)
     thesis = fill_mask(p, cfg.fill)[1]
-    strict = config.from_dict({"fill": {"min_solidity": 0.8}}).fill
+    strict = config.from_dict({"fill": {"min_solidity": 0.6}}).fill
     mask, r = fill_mask(p, strict)
     assert thesis.filled == 1 and r.filled == 0 and not mask.any()
     q = explored_arena(cfg)
