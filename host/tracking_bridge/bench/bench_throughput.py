@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import multiprocessing as mp
+import os
 import socket
 import statistics
 import sys
@@ -152,12 +153,14 @@ def main() -> None:
         kinds.append("natnet-multicast")
     print(f"{a.bodies} bodies at {a.rate:g} Hz for {a.seconds:g} s per source "
           f"(bridge added latency = socket receive -> Zenoh put returned)")
-    print(f"{'source':18} {'sent':>7} {'published':>9} {'on bus':>7} {'per-body Hz':>11} "
-          f"{'p50 us':>7} {'p99 us':>7} {'max us':>8}")
+    print(f"{'source':18} {'sent':>7} {'published':>9} {'on bus':>7} {'sender Hz':>9} "
+          f"{'per-body Hz':>11} {'p50 us':>7} {'p99 us':>7} {'max us':>8} {'load':>5}")
     for kind in kinds:
         r = run(kind, a.bodies, a.rate, a.seconds)
         print(f"{r['kind']:18} {r['sent']:7d} {r['published']:9d} {r['received']:7d} "
-              f"{r['rate_hz']:11.1f} {r['p50_us']:7.0f} {r['p99_us']:7.0f} {r['max_us']:8.0f}")
+              f"{r['sent_hz']:9.1f} {r['rate_hz']:11.1f} {r['p50_us']:7.0f} {r['p99_us']:7.0f} "
+              f"{r['max_us']:8.0f} {os.getloadavg()[0]:5.1f}")
+    print("sender Hz: rate the mocap process achieved; load: 1-min load average of this machine")
 
 
 if __name__ == "__main__":

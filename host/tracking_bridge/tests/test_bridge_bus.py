@@ -83,3 +83,32 @@ def test_poses_status_and_dropout(endpoint, rendezvous):
     ok = [s for s in status.of(1) if s.state == bus.TRACK_OK]
     assert ok and max(s.rate_hz for s in ok) >= 50
     assert bridge.rejects.counts["all_zero"] == 1 and bridge.health[1].rejected == 1
+
+
+def test_natnet_bodies_by_name_and_id_with_untracked_status(endpoint, rendezvous):
+    from hil_stub.mocap import NatNetServer
+    poses, status = Inbox(rendezvous, "t2/pose/*"), Inbox(rendezvous, "t2/tracking/*")
+    with NatNetServer(command_port=0, data_port=0, version=(3, 1), multicast_group=None) as srv:
+        srv.set_bodies([(1, "Rigid Body 1"), (9, "unnamed in config")])
+        cfg = BridgeConfig(sources=[f"natnet://127.0.0.1:{srv.command_port}"],
+                           bodies={"Rigid Body 1": 4, "id:9": 5}, prefix="t2",
+                           frame={"preset": "sim"}, stale_after_s=0.5, publish_hz=10.0)
+        session = zsession.open_client(endpoint)
+        bridge = Bridge(cfg, session).start()
+        try:
+            assert wait_for(lambda: bridge.sources[0].names)
+            for k in range(20):
+                pos9, q9 = hil_pose(10, 20, 1.0)
+                srv.send_frame(k, [(1, *hil_pose(100, 230, 3.0), True), (9, pos9, q9, k < 10)])
+                time.sleep(0.01)
+            assert wait_for(lambda: len(poses.of(4)) == 20 and len(poses.of(5)) == 20)
+            assert wait_for(lambda: any(s.state == bus.TRACK_UNTRACKED for s in status.of(5)))
+        finally:
+            bridge.stop()
+            session.close()
+    a = poses.of(4)[-1]
+    assert (a.x, a.z, a.heading, a.tracking_valid) == pytest.approx((100, 230, 3.0, True), abs=1e-4)
+    b = poses.of(5)
+    assert all(p.tracking_valid for p in b[:10]) and not any(p.tracking_valid for p in b[10:])
+    assert (b[-1].x, b[-1].z) == pytest.approx((10, 20), abs=1e-4)  # last valid values held
+    assert bridge.health[5].rejected == 10 and bridge.rejects.counts["untracked"] == 10

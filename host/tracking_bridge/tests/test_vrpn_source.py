@@ -19,7 +19,8 @@ def _stream(server, rounds=20):
 
 @pytest.mark.parametrize("transport", ["tcp", "udp"])
 def test_several_trackers_on_one_connection(transport, rejects):
-    with VrpnServer(port=0, version="07.35") as server:
+    # Velocity reports ride along (another type on the same senders) and must be ignored.
+    with VrpnServer(port=0, version="07.35", send_velocity=True) as server:
         for n in BODIES:
             server.add_tracker(n)
         got = []
