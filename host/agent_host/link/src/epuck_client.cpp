@@ -199,7 +199,7 @@ bool EpuckClient::plausible(const ser::BinReply& r, Clock::time_point t) const {
   if (!last_) return true;
   // The firmware clamps speeds to 1000 steps/s: a bigger jump is misaligned bytes.
   const double dt = std::chrono::duration<double>(t - last_->time).count();
-  const double limit = 1000.0 * dt * 1.25 + 40.0;
+  const double limit = 1000.0 * opt_.time_scale * dt * 1.5 + 100.0;
   return std::abs(left_.peek_delta((*r.steps)[0])) <= limit && std::abs(right_.peek_delta((*r.steps)[1])) <= limit;
 }
 
@@ -215,6 +215,10 @@ std::optional<Sample> EpuckClient::poll(WheelSpeeds cmd) {
   if (!rep || !plausible(rep.value(), t)) {
     ++counters_.garbage;
     error_ = "implausible sensor reply";
+    if (rep && last_)
+      error_ += " (steps " + std::to_string(left_.peek_delta((*rep->steps)[0])) + "/" +
+                std::to_string(right_.peek_delta((*rep->steps)[1])) + " in " +
+                std::to_string(duration_cast<milliseconds>(t - last_->time).count()) + " ms)";
     resync();
     left_.rebase();
     right_.rebase();

@@ -105,7 +105,9 @@ void PtyRobot::run() {
       pending_in.erase(pending_in.begin(), pending_in.begin() + n_in);
       in_budget -= static_cast<double>(n_in);
     }
-    tick_debt += dt * 10000.0;
+    // After a stall (loaded CI machine) the firmware clock does not catch up in one burst:
+    // a request parsed early in a long burst would see stale counters, which no real robot does.
+    tick_debt = std::min(tick_debt + dt * 10000.0, 20.0);
     const auto ticks = static_cast<uint32_t>(tick_debt);
     if (ticks > 0) {
       epuck_host_run(host_, ticks);
