@@ -39,6 +39,7 @@ class NatNetSource(Source):
         self.frames = 0
         self._socks: list[socket.socket] = []
         self._last_modeldef_req = 0.0
+        self._silent = False  # already warned that the stream went quiet
 
     def _wake(self) -> None:
         self._close_all()
@@ -102,8 +103,12 @@ class NatNetSource(Source):
                 cmd.sendto(nw.packet(nw.NAT_KEEPALIVE), server)
                 last_keepalive = now
             if now - last_data > self.silence:
-                log.warning("NatNet %s: no frames for %.1f s; reconnecting", self.host, self.silence)
+                (log.info if self._silent else log.warning)(
+                    "NatNet %s: no frames for %.1f s; reconnecting", self.host, self.silence)
+                self._silent = True
                 return
+            if ready:
+                self._silent = False
 
     def _handshake(self, cmd: socket.socket, server: tuple) -> nw.ServerInfo | None:
         """NAT_CONNECT until NAT_SERVERINFO arrives (re-sent every second)."""

@@ -212,6 +212,8 @@ class NatNetServer:
                 self._handle(data, addr)
             except OSError:
                 pass
+            except Exception:  # whatever a client sends, the server keeps serving
+                self.rejected += 1
 
     def _handle(self, data: bytes, addr: tuple) -> None:
         if len(data) < 4:

@@ -241,6 +241,8 @@ class VrpnServer:
                         self._handle_client_data(c)
                 except OSError:
                     continue
+                except Exception:  # whatever a client sends, the server keeps serving
+                    self.rejected["bad_frame"] += 1
 
     def _handle_lob(self, data: bytes, addr: tuple) -> None:
         """A lob datagram "<ip> <port>\\0": connect back to the client's TCP listener on the
