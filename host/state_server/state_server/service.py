@@ -343,7 +343,9 @@ class StateServer:
         next_step, next_map, next_hb, next_grid = now, now, now, now
         while not self._stop.is_set():
             now = self.clock.now()
-            if self.start_stamp is not None and now >= next_step:
+            if self.start_stamp is None:
+                next_step = now          # step 1 comes at the start, no backlog before it
+            elif now >= next_step:
                 r = self.do_step(now)
                 next_step = max(next_step + 1.0 / sc.step_hz, now - 0.5)
                 if r.completed_now and self.opts.exit_on_complete:
