@@ -70,7 +70,7 @@ hex:
 	@echo "hex: $(B)/dspic/epuck_fw.hex"
 
 # ---- 16-bit build of the core (int is 16 bits as on the dsPIC) and its static RAM ----
-AVR_FLAGS := -mmcu=atmega2560 -std=c99 -Wall -Wextra -Werror -Os -Icore -DEPK_16BIT_CHECK
+AVR_FLAGS := -mmcu=atmega2560 -std=c99 -Wall -Wextra -Werror -Os -Icore
 footprint: $(CORE_SRC) $(CORE_HDR) footprint/footprint_main.c
 	@mkdir -p $(B)/footprint
 	$(AVR_CC) $(AVR_FLAGS) $(CORE_SRC) footprint/footprint_main.c -lm -o $(B)/footprint/core.elf

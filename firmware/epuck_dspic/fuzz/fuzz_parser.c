@@ -1,0 +1,79 @@
+/* fuzz_parser.c: libFuzzer target over the command parser through the host port. The input
+ * is split into chunks fed to the UART with simulated time in between; invariants of the
+ * host API are checked, and ASan/UBSan catch out-of-bounds or undefined behaviour. */
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include "epuck_host.h"
+
+static void frame(void *user, const epuck_host_cam_req *r, uint8_t *d, size_t n)
+{
+    size_t expect = (size_t)r->width * r->height * (r->mode ? 2u : 1u);
+    (void)user;
+    if (n != expect || r->width < 1 || r->height < 1 || r->x0 < 0 || r->y0 < 0 ||
+        r->x0 + r->width * r->zoom > 640 || r->y0 + r->height * r->zoom > 480)
+        abort();                        /* the core must only ask for valid windows */
+    memset(d, 0xa5, n);
+}
+
+/* time after a chunk, ticks of 100 us: up to 1.2 s, so K, images and the watchdog happen */
+static const uint32_t run_ticks[8] = { 1, 3, 10, 30, 100, 300, 2500, 12000 };
+
+static void drain(epuck_host *h)
+{
+    uint8_t buf[512];
+    while (epuck_host_uart_out(h, buf, sizeof buf))
+        ;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    epuck_host *h = epuck_host_new();
+    size_t i = 0;
+    unsigned s;
+    if (!h)
+        return 0;
+    epuck_host_set_camera(h, frame, NULL);
+    for (s = 0; s < 8; s++)
+        epuck_host_set_ir(h, s, (uint16_t)(s * 500), (uint16_t)(s * 97));
+    epuck_host_power_on(h);
+    /* chunk header byte: low 5 bits = chunk length, high 3 bits = time to run after it */
+    while (i < size) {
+        uint8_t hdr = data[i++];
+        size_t len = hdr & 31u, room;
+        uint32_t ticks = run_ticks[hdr >> 5];
+        if (len > size - i)
+            len = size - i;
+        room = epuck_host_rx_space(h);
+        if (epuck_host_uart_in(h, data + i, len) > (len < room ? room : len))
+            abort();
+        i += len;
+        epuck_host_run(h, ticks);
+        drain(h);
+        if (epuck_host_rx_space(h) > 64 || epuck_host_motor_speed(h, 0) > 1000 ||
+            epuck_host_motor_speed(h, 0) < -1000 || epuck_host_leds(h) > 0x3ff)
+            abort();
+        if (epuck_host_reset_requested(h))
+            epuck_host_power_on(h);
+    }
+    /* whatever came in, the robot must answer a resync + command afterwards */
+    epuck_host_uart_in(h, (const uint8_t *)"\0\0\0\0\0\r", 6);
+    for (s = 0; s < 120; s++) {         /* a K in progress finishes within ~1 s */
+        epuck_host_run(h, 100);
+        drain(h);
+        if (epuck_host_rx_space(h) == 64)
+            break;
+    }
+    epuck_host_run(h, 1);               /* an R whose reply just left resets now */
+    if (epuck_host_reset_requested(h))
+        epuck_host_power_on(h);
+    epuck_host_run(h, 1);
+    drain(h);
+    epuck_host_uart_in(h, (const uint8_t *)"C\r", 2);
+    for (s = 0; s < 150 && epuck_host_tx_pending(h) == 0; s++)
+        epuck_host_run(h, 100);         /* behind a K just started by the resync CR */
+    if (epuck_host_tx_pending(h) == 0)
+        abort();
+    epuck_host_free(h);
+    return 0;
+}
