@@ -3,6 +3,7 @@ mocap, paced so sim time = time_scale x wall time on the shared mission clock
 (mas_protocol.clock.MissionClock, protocol/bus.md "Clock"). Stub is the Python API."""
 from __future__ import annotations
 
+import copy
 import math
 import random
 import tempfile
@@ -38,7 +39,7 @@ class Stub:
                  vrpn_port: int | None = 0, natnet_port: int | None = None, host: str = "127.0.0.1",
                  boot_window: float | None = None, firmware_lib: str | None = None,
                  pace: bool = True, clock: MissionClock | None = None, log=None):
-        self.world = world or default_world()
+        self.world = copy.deepcopy(world) if world is not None else default_world()
         if robots is not None:
             if robots < len(self.world.robots):
                 self.world.robots = self.world.robots[:robots]
@@ -154,6 +155,9 @@ class Stub:
                         self._step()
                     for r in self.robots:
                         r.io(self.t)
+                        if r.flash.completed != self._completed[r.id]:
+                            self._completed[r.id] = r.flash.completed
+                            r.write_flash_dump()
                     self.mocap.flush(self.t)
         except BaseException as e:      # recorded for the API and the CLI; the world stops
             self.error = e
@@ -174,10 +178,6 @@ class Stub:
                 r.set_ir(self.ir.read(r.body.x, r.body.z, r.body.phi, others, r.nprng, key=r.id))
         if self.mocap.due(t):
             self.mocap.sample(t, [r.body for r in self.robots])
-        for r in self.robots:
-            if r.flash.completed != self._completed[r.id]:
-                self._completed[r.id] = r.flash.completed
-                r.write_flash_dump()
 
     def _render(self, robot: VirtualEpuck, req: dict) -> bytes:
         others = [(o.body.x, o.body.z, o.spec.colour) for o in self.robots if o is not robot]
