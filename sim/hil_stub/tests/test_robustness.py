@@ -1,0 +1,58 @@
+"""Garbage from a client never stops a virtual robot; other J windows render as requested."""
+import math
+import random
+import time
+
+import numpy as np
+
+from hil_helpers import BANNER, IMG, ask, batch, open_robot
+
+RESYNC = b"\x00\x00\x00\x00\x00\x0d"     # protocol/serial.md section 7
+
+
+def test_garbage_then_resync_keeps_the_robot_alive(make_stub):
+    st = make_stub(robots=2)
+    port = open_robot(st)
+    rng = random.Random(4)
+    for _ in range(5):
+        port.write(bytes(rng.randrange(256) for _ in range(300)))
+        time.sleep(0.05)
+    port.write(RESYNC)
+    time.sleep(0.3)
+    port.reset_input_buffer()
+    assert ask(port, b"S") == [b"s\r\n"]
+    assert ask(port, b"V", 2)[0].startswith(b"v,")
+    assert st.error is None and st.robot(2).boots == 1
+    port.close()
+
+
+def test_garbage_packets_in_the_bootloader_get_n_and_nothing_is_stored(make_stub):
+    st = make_stub(boot_window=1.1)
+    port = open_robot(st)
+    ask(port, b"R")
+    port.write(b"\xC1")
+    assert port.read(2) == b"qK"
+    junk = bytes([0x10, 0x20, 0x30, 0x60]) + bytes(range(97))     # 101 bytes, bad checksum
+    port.write(junk * 2)
+    assert port.read(2) == b"NN"
+    port.timeout = 3
+    assert port.read_until(BANNER).endswith(BANNER)              # byte timeout, then boot
+    assert st.flash_log(1)["rows"] == {} and st.flash_log(1)["packets_bad"] == 2
+    port.close()
+
+
+def test_grey_window_of_another_size_shows_the_target(make_stub):
+    st = make_stub()
+    port = open_robot(st)
+    assert ask(port, b"J,0,60,40,4") == [b"j\r\n"]
+    assert ask(port, b"I") == [b"i,0,60,40,4,2400\r\n"]
+    cx, cz = st.world.cylinders[0].centre
+    st.teleport(1, cx, cz - 30.0, math.pi / 2)
+    st.wait_sim(0.05)
+    reply = batch(port, bytes([IMG]), 3 + 2400)
+    assert reply[:3] == bytes([0, 60, 40])
+    grey = np.frombuffer(reply[3:], np.uint8).reshape(40, 60)
+    cols = np.nonzero((grey < 40).any(axis=0))[0]
+    assert len(cols) >= 15 and abs(cols.mean() - 29.5) < 3
+    assert grey[-1].mean() > 100                                 # floor below the target
+    port.close()
