@@ -54,7 +54,8 @@ def test_model_change_renames_and_adds_bodies(rejects):
             before = src.modeldef_requests
             srv.set_bodies([(1, "e-puck 1"), (2, "e-puck 2")])
             srv.send_frame(1, [(1, (0, 0, 0.1), (0, 0, 0, 1), True)], models_changed=True)
-            assert wait_for(lambda: src.names.get(2) == "e-puck 2")
+            # within the 3 s silence timeout: the bit alone must trigger the re-request
+            assert wait_for(lambda: src.names.get(2) == "e-puck 2", timeout=1.5)
             srv.send_frame(2, [(1, (0, 0, 0.2), (0, 0, 0, 1), True),
                                (2, (0, 0, 0.3), (0, 0, 0, 1), True)])
             assert wait_for(lambda: len(got) == 3)

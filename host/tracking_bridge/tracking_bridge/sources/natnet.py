@@ -40,6 +40,7 @@ class NatNetSource(Source):
         self._socks: list[socket.socket] = []
         self._last_modeldef_req = 0.0
         self._silent = False  # already warned that the stream went quiet
+        self._modeldef_wanted = False
 
     def _wake(self) -> None:
         self._close_all()
@@ -99,6 +100,8 @@ class NatNetSource(Source):
                 data = s.recv(65536)
                 if self._packet(data, time.monotonic(), cmd, server):
                     last_data = now
+            if self._modeldef_wanted:
+                self._request_modeldef(cmd, server)
             if not multicast and now - last_keepalive >= self.keepalive:
                 cmd.sendto(nw.packet(nw.NAT_KEEPALIVE), server)
                 last_keepalive = now
@@ -148,11 +151,16 @@ class NatNetSource(Source):
         return s
 
     def _request_modeldef(self, cmd, server, force: bool = False) -> None:
+        """At most one request per 0.5 s; a request asked for sooner is sent when that passes
+        (a models-changed bit seen once must not be lost)."""
         now = time.monotonic()
-        if force or now - self._last_modeldef_req > 0.5:
+        if force or now - self._last_modeldef_req >= 0.5:
             self._last_modeldef_req = now
+            self._modeldef_wanted = False
             self.modeldef_requests += 1
             cmd.sendto(nw.packet(nw.NAT_REQUEST_MODELDEF), server)
+        else:
+            self._modeldef_wanted = True
 
     # ---- packets ---------------------------------------------------------------------------
     def _packet(self, data: bytes, now: float, cmd, server) -> bool:
