@@ -310,6 +310,7 @@ class StateServer:
                 self.mcap.pose(rid, x, z, h, now)
         if rc.snapshot_every_steps and r.step % rc.snapshot_every_steps == 0:
             self.records.snapshot(self.engine, now)
+            self.write_metrics(now)      # a killed server still leaves recent metrics
         if rc.report_every_steps and r.step % rc.report_every_steps == 0:
             self._report_async(f"metrics-step-{r.step:06d}")
         return r
