@@ -74,3 +74,37 @@ impl Drop for Pass<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::time::Duration;
+
+    #[test]
+    fn close_waits_for_a_callback_on_another_thread() {
+        let gate = Gate::new();
+        let done = Arc::new(AtomicBool::new(false));
+        let (g, d) = (gate.clone(), done.clone());
+        let (tx, rx) = std::sync::mpsc::channel();
+        let t = std::thread::spawn(move || {
+            let _pass = g.enter().unwrap();
+            tx.send(()).unwrap();
+            std::thread::sleep(Duration::from_millis(100));
+            d.store(true, Ordering::SeqCst);
+        });
+        rx.recv().unwrap();
+        gate.close();
+        assert!(done.load(Ordering::SeqCst), "close returned while a callback was running");
+        assert!(gate.enter().is_none(), "a closed gate admits no callback");
+        t.join().unwrap();
+    }
+
+    #[test]
+    fn close_from_inside_own_callback_does_not_deadlock() {
+        let gate = Gate::new();
+        let _pass = gate.enter().unwrap();
+        gate.close();
+        assert!(gate.enter().is_none());
+    }
+}

@@ -65,6 +65,40 @@ pub(crate) fn ffi_guard<F: FnOnce() -> ShimResult<c_int>>(f: F) -> c_int {
     }
 }
 
+/// Zenoh's error text without the source locations it appends (" at /path/file.rs:123."),
+/// which mean nothing to a user and would leak build paths into logs.
+pub(crate) fn zmsg(e: impl std::fmt::Display) -> String {
+    let mut s = e.to_string();
+    while let Some(start) = find_location(&s) {
+        let rest = &s[start + 4..];
+        let rs = rest.find(".rs:").unwrap_or(0) + 4;
+        let digits = rest[rs..].bytes().take_while(u8::is_ascii_digit).count();
+        let mut end = start + 4 + rs + digits;
+        if s[end..].starts_with('.') {
+            end += 1;
+        }
+        s.replace_range(start..end, "");
+    }
+    s.trim().to_string()
+}
+
+fn find_location(s: &str) -> Option<usize> {
+    let mut from = 0;
+    while let Some(i) = s[from..].find(" at ") {
+        let at = from + i;
+        // A location is "/abs/path/file.rs:N" (spaces allowed) or "rel/file.rs:N" (none).
+        let token = s[at + 4..].split(|c: char| c == ']' || c == '\n').next().unwrap_or("");
+        if let Some(p) = token.find(".rs:") {
+            let path_ok = token.starts_with('/') || !token[..p].contains(' ');
+            if path_ok && token[p + 4..].starts_with(|c: char| c.is_ascii_digit()) {
+                return Some(at);
+            }
+        }
+        from = at + 4;
+    }
+    None
+}
+
 /// Borrows a required C string argument as UTF-8.
 pub(crate) fn arg_str<'a>(p: *const c_char, what: &str) -> ShimResult<&'a str> {
     if p.is_null() {
@@ -133,4 +167,35 @@ pub extern "C" fn zshim_keyexpr_check(key: *const c_char) -> c_int {
             }
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zmsg_strips_nested_source_locations() {
+        let raw = "Can not bind tcp/127.0.0.1:1: [Address already in use (os error 98) at /x/y/tcp.rs:61.] at /a b/unicast.rs:338.";
+        assert_eq!(zmsg(raw), "Can not bind tcp/127.0.0.1:1: [Address already in use (os error 98)]");
+        assert_eq!(zmsg("meet at noon. look at file.rs:abc"), "meet at noon. look at file.rs:abc");
+    }
+
+    #[test]
+    fn guard_turns_panics_and_errors_into_codes() {
+        assert_eq!(ffi_guard(|| panic!("kaboom")), ZSHIM_E_PANIC);
+        let msg = unsafe { CStr::from_ptr(zshim_last_error()) }.to_str().unwrap().to_string();
+        assert!(msg.contains("kaboom"), "{msg}");
+        assert_eq!(ffi_guard(|| Err(ShimError::new(ZSHIM_E_ARG, "bad\0arg"))), ZSHIM_E_ARG);
+        let msg = unsafe { CStr::from_ptr(zshim_last_error()) }.to_str().unwrap().to_string();
+        assert_eq!(msg, "bad arg");
+        assert_eq!(ffi_guard(|| Ok(7)), 7);
+    }
+
+    #[test]
+    fn with_cstr_terminates_short_and_long_strings() {
+        for s in ["mas/pose/1".to_string(), "k/".repeat(300)] {
+            let back = with_cstr(&s, |p| unsafe { CStr::from_ptr(p) }.to_str().unwrap().to_string());
+            assert_eq!(back, s);
+        }
+    }
 }

@@ -49,7 +49,7 @@ pub(crate) fn parse_qos(q: *const ZshimQos) -> ShimResult<Qos> {
     let priority = match q.priority {
         0 => Priority::Data,
         v @ 1..=7 => Priority::try_from(v as u8)
-            .map_err(|e| ShimError::new(ZSHIM_E_ARG, format!("priority {v}: {e}")))?,
+            .map_err(|e| ShimError::new(ZSHIM_E_ARG, format!("priority {v}: {}", crate::zmsg(e))))?,
         v => return Err(ShimError::new(ZSHIM_E_ARG, format!("priority {v} is not 0..7"))),
     };
     Ok(Qos { reliability, congestion, priority, express: q.express != 0 })
@@ -57,7 +57,7 @@ pub(crate) fn parse_qos(q: *const ZshimQos) -> ShimResult<Qos> {
 
 pub(crate) fn parse_key(k: &str) -> ShimResult<KeyExpr<'static>> {
     KeyExpr::try_from(k.to_string())
-        .map_err(|e| ShimError::new(ZSHIM_E_KEYEXPR, format!("invalid key expression '{k}': {e}")))
+        .map_err(|e| ShimError::new(ZSHIM_E_KEYEXPR, format!("invalid key expression '{k}': {}", crate::zmsg(e))))
 }
 
 pub(crate) fn session_ref<'a>(s: *const ZshimSession) -> ShimResult<&'a ZshimSession> {
@@ -100,7 +100,7 @@ pub extern "C" fn zshim_publisher_declare(
             .priority(q.priority)
             .express(q.express)
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("cannot declare publisher: {e}")))?;
+            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("cannot declare publisher: {}", crate::zmsg(e))))?;
         // SAFETY: checked by out_ptr.
         unsafe { *out = Box::into_raw(Box::new(ZshimPublisher { publisher })) };
         Ok(ZSHIM_OK)
@@ -132,7 +132,7 @@ pub extern "C" fn zshim_publisher_matching(publisher: *const ZshimPublisher) -> 
             .publisher
             .matching_status()
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("matching status failed: {e}")))?;
+            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("matching status failed: {}", crate::zmsg(e))))?;
         Ok(st.matching() as c_int)
     })
 }
@@ -172,7 +172,7 @@ pub extern "C" fn zshim_put(
             .priority(q.priority)
             .express(q.express)
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("put on {ke} failed: {e}")))?;
+            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("put on {ke} failed: {}", crate::zmsg(e))))?;
         Ok(ZSHIM_OK)
     })
 }
@@ -224,7 +224,7 @@ pub extern "C" fn zshim_subscriber_declare(
                 let _ = catch_unwind(AssertUnwindSafe(|| deliver(&g, cb, ctx, &sample)));
             })
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("cannot declare subscriber: {e}")))?;
+            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("cannot declare subscriber: {}", crate::zmsg(e))))?;
         s.register(&gate);
         // SAFETY: checked by out_ptr.
         unsafe { *out = Box::into_raw(Box::new(ZshimSubscriber { subscriber, gate })) };

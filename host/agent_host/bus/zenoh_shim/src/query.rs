@@ -80,7 +80,7 @@ pub extern "C" fn zshim_queryable_declare(
                 // Dropping the query here sends the final response to the querier.
             })
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("cannot declare queryable: {e}")))?;
+            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("cannot declare queryable: {}", crate::zmsg(e))))?;
         s.register(&gate);
         // SAFETY: out is non-null.
         unsafe { *out = Box::into_raw(Box::new(ZshimQueryable { queryable, gate })) };
@@ -107,7 +107,7 @@ pub extern "C" fn zshim_query_reply(
         q.query
             .reply(ke.clone(), bytes)
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("reply on {ke} failed: {e}")))?;
+            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("reply on {ke} failed: {}", crate::zmsg(e))))?;
         Ok(ZSHIM_OK)
     })
 }
@@ -122,7 +122,7 @@ pub extern "C" fn zshim_query_reply_err(query: *const ZshimQuery<'_>, data: *con
         q.query
             .reply_err(bytes)
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("error reply failed: {e}")))?;
+            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("error reply failed: {}", crate::zmsg(e))))?;
         Ok(ZSHIM_OK)
     })
 }
@@ -169,7 +169,7 @@ pub extern "C" fn zshim_get(
         }
         let replies = builder
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("get on {sel} failed: {e}")))?;
+            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("get on {sel} failed: {}", crate::zmsg(e))))?;
         let mut count: c_int = 0;
         while let Ok(reply) = replies.recv() {
             match reply.result() {

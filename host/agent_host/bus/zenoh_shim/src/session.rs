@@ -79,7 +79,7 @@ fn endpoint_list(list: *const *const c_char, n: usize, what: &str) -> ShimResult
     for (i, &p) in ptrs.iter().enumerate() {
         let s = arg_str(p, &format!("{what} endpoint {i}"))?;
         EndPoint::try_from(s.to_string()).map_err(|e| {
-            ShimError::new(ZSHIM_E_CONFIG, format!("invalid {what} endpoint '{s}': {e}"))
+            ShimError::new(ZSHIM_E_CONFIG, format!("invalid {what} endpoint '{s}': {}", crate::zmsg(e)))
         })?;
         out.push(s.to_string());
     }
@@ -88,7 +88,7 @@ fn endpoint_list(list: *const *const c_char, n: usize, what: &str) -> ShimResult
 
 fn insert(cfg: &mut Config, key: &str, value: &str) -> ShimResult<()> {
     cfg.insert_json5(key, value)
-        .map_err(|e| ShimError::new(ZSHIM_E_CONFIG, format!("cannot set Zenoh config '{key}' to {value}: {e}")))
+        .map_err(|e| ShimError::new(ZSHIM_E_CONFIG, format!("cannot set Zenoh config '{key}' to {value}: {}", crate::zmsg(e))))
 }
 
 pub(crate) fn build_config(o: &ZshimSessionOptions) -> ShimResult<Config> {
@@ -99,7 +99,7 @@ pub(crate) fn build_config(o: &ZshimSessionOptions) -> ShimResult<Config> {
                 return Err(ShimError::new(ZSHIM_E_CONFIG, format!("Zenoh config file not found: {path}")));
             }
             Config::from_file(path)
-                .map_err(|e| ShimError::new(ZSHIM_E_CONFIG, format!("bad Zenoh config file {path}: {e}")))?
+                .map_err(|e| ShimError::new(ZSHIM_E_CONFIG, format!("bad Zenoh config file {path}: {}", crate::zmsg(e))))?
         }
         None => Config::default(),
     };
@@ -155,7 +155,7 @@ pub extern "C" fn zshim_session_open(options: *const ZshimSessionOptions, out: *
         let _ = zenoh::try_init_log_from_env();
         let session = zenoh::open(cfg)
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_OPEN, format!("cannot open Zenoh session: {e}")))?;
+            .map_err(|e| ShimError::new(ZSHIM_E_OPEN, format!("cannot open Zenoh session: {}", crate::zmsg(e))))?;
         let handle = Box::new(ZshimSession { session, gates: Mutex::new(Vec::new()) });
         // SAFETY: see above.
         unsafe { *out = Box::into_raw(handle) };
@@ -178,7 +178,7 @@ pub extern "C" fn zshim_session_close(session: *mut ZshimSession) -> c_int {
         for g in gates.iter().filter_map(Weak::upgrade) {
             g.close();
         }
-        closed.map_err(|e| ShimError::new(crate::ZSHIM_E_ZENOH, format!("error while closing session: {e}")))?;
+        closed.map_err(|e| ShimError::new(crate::ZSHIM_E_ZENOH, format!("error while closing session: {}", crate::zmsg(e))))?;
         Ok(ZSHIM_OK)
     })
 }
