@@ -1,5 +1,5 @@
-"""Client-side helpers for the HIL stub tests: a serial port on a robot's pty, the few request
-bytes of the e-puck protocol the tests send, and a minimal VRPN TCP client (cookie, sender
+"""Client-side helpers for the HIL stub tests: a serial port on a robot's pty driven with the
+team's serial codec (mas_protocol.serial), and a minimal VRPN TCP client (cookie, sender
 descriptions, Pos_Quat). Named uniquely because pytest runs in importlib mode."""
 from __future__ import annotations
 
@@ -9,12 +9,9 @@ import threading
 import time
 
 import serial
+from mas_protocol import serial as sp
 
-BANNER = b'\x0c\x07WELCOME to the SerCom protocol on e-Puck\r\nthe EPFL education robot type "H" for help\r\n'
-IMG = 0xB7     # -'I'
-PROX = 0xB2    # -'N'
-STEPS = 0xAF   # -'Q'
-SPEED = 0xBC   # -'D'
+BANNER = sp.BANNER
 
 
 def open_robot(stub, rid: int = 1, timeout: float = 2.0, banner: bool = True) -> serial.Serial:
@@ -33,20 +30,19 @@ def ask(port: serial.Serial, line: bytes, lines: int = 1) -> list[bytes]:
     return [port.readline() for _ in range(lines)]
 
 
-def batch(port: serial.Serial, codes: bytes, reply_len: int) -> bytes:
-    port.write(codes + b"\x00")
-    return port.read(reply_len)
+def batch(port: serial.Serial, commands, image_size: int = 3200) -> dict:
+    """Send one binary batch (e.g. [("D", 100, 100), "N", "Q"]); return {letter: value} of its
+    getters, decoded by mas_protocol.serial (an image is an sp.Image)."""
+    port.write(sp.encode_batch(commands))
+    n = sp.reply_size(commands, image_size)
+    data = port.read(n)
+    assert len(data) == n, (len(data), n)
+    return dict(sp.decode_bin_reply(data, commands))
 
 
-def speed_cmd(left: int, right: int) -> bytes:
-    return bytes([SPEED]) + struct.pack("<hh", left, right)
-
-
-def rgb565_to_grey(pixels: bytes, w: int, h: int):
-    import numpy as np
-    v = np.frombuffer(pixels, ">u2").reshape(h, w).astype(int)
-    r, g, b = (v >> 11) << 3, ((v >> 5) & 63) << 2, (v & 31) << 3
-    return 0.299 * r + 0.587 * g + 0.114 * b
+def grey_of(img: "sp.Image"):
+    a = img.array().astype(float)
+    return a if a.ndim == 2 else a[..., 0] * 0.299 + a[..., 1] * 0.587 + a[..., 2] * 0.114
 
 
 class VrpnProbe:

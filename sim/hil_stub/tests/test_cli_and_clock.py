@@ -8,7 +8,7 @@ from pathlib import Path
 
 import serial
 
-from hil_helpers import ask, batch, IMG
+from hil_helpers import ask, batch
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -60,7 +60,7 @@ def test_time_scale_runs_world_and_link_faster(make_stub):
     assert abs(st.mission_time() - st.clock.now()) < 0.1 * 8
     port = serial.Serial(str(st.robot(1).pty.link_path), 115200, timeout=2)
     t0 = time.monotonic()
-    assert len(batch(port, bytes([IMG]), 3203)) == 3203
+    assert batch(port, ["I"])["I"].size == 3200
     wall = time.monotonic() - t0
     assert 0.8 * 0.278 / 8 < wall < 1.5 * 0.278 / 8 + 0.01
     port.close()

@@ -5,10 +5,9 @@ import time
 
 import numpy as np
 
-from hil_helpers import BANNER, IMG, ask, batch, open_robot
+from mas_protocol.serial import RESYNC
 
-RESYNC = b"\x00\x00\x00\x00\x00\x0d"     # protocol/serial.md section 7
-
+from hil_helpers import BANNER, ask, batch, open_robot
 
 def test_garbage_then_resync_keeps_the_robot_alive(make_stub):
     st = make_stub(robots=2)
@@ -49,9 +48,9 @@ def test_grey_window_of_another_size_shows_the_target(make_stub):
     cx, cz = st.world.cylinders[0].centre
     st.teleport(1, cx, cz - 30.0, math.pi / 2)
     st.wait_sim(0.05)
-    reply = batch(port, bytes([IMG]), 3 + 2400)
-    assert reply[:3] == bytes([0, 60, 40])
-    grey = np.frombuffer(reply[3:], np.uint8).reshape(40, 60)
+    img = batch(port, ["I"], image_size=2400)["I"]
+    assert (img.mode, img.width, img.height) == (0, 60, 40)
+    grey = img.array()
     cols = np.nonzero((grey < 40).any(axis=0))[0]
     assert len(cols) >= 15 and abs(cols.mean() - 29.5) < 3
     assert grey[-1].mean() > 100                                 # floor below the target

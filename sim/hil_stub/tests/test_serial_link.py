@@ -1,9 +1,8 @@
 """A client on a virtual e-puck's pty sees the firmware's protocol at the real link rate."""
 import os
-import struct
 import time
 
-from hil_helpers import BANNER, IMG, PROX, STEPS, ask, batch, open_robot
+from hil_helpers import BANNER, ask, batch, open_robot
 
 
 def test_power_on_banner_then_version_and_help_in_ascii(make_stub):
@@ -26,15 +25,13 @@ def test_power_on_banner_then_version_and_help_in_ascii(make_stub):
 def test_binary_sensor_batch(make_stub):
     st = make_stub()
     port = open_robot(st)
-    reply = batch(port, bytes([PROX, STEPS]), 20)
-    assert len(reply) == 20
-    prox = struct.unpack("<8h", reply[:16])
-    assert all(v >= 0 for v in prox)
-    assert struct.unpack("<hh", reply[16:]) == (0, 0)
+    reply = batch(port, ["N", "Q"])
+    assert len(reply["N"]) == 8 and all(v >= 0 for v in reply["N"])
+    assert reply["Q"] == (0, 0)
     port.write(b"D,300,-300\r")
     assert port.readline() == b"d\r\n"
     st.wait_sim(0.5)
-    left, right = struct.unpack("<hh", batch(port, bytes([STEPS]), 4))
+    left, right = batch(port, ["Q"])["Q"]
     assert left > 100 and right < -100 and abs(left + right) < 20
     port.close()
 
@@ -45,9 +42,9 @@ def test_image_reply_takes_as_long_as_at_115200_baud(make_stub):
     durations = []
     for _ in range(3):
         t0 = time.monotonic()
-        reply = batch(port, bytes([IMG]), 3203)
+        img = batch(port, ["I"])["I"]
         durations.append(time.monotonic() - t0)
-        assert reply[:3] == bytes([1, 40, 40]) and len(reply) == 3203
+        assert (img.mode, img.width, img.height, img.size) == (1, 40, 40, 3200)
     ideal = 3203 * 10 / 115200
     assert abs(min(durations) - ideal) / ideal < 0.10, durations
     port.close()
