@@ -87,3 +87,11 @@ def test_urls(rejects, tmp_path):
                          ("replay://x.csv?speed=fast", "not a number")]:
         with pytest.raises(SourceUrlError, match=message):
             open_sources([url], rejects)
+
+
+def test_cli_reports_configuration_errors_with_exit_code_2(capsys, tmp_path):
+    from tracking_bridge.__main__ import main
+    f = tmp_path / "bad.toml"
+    f.write_text("[bodies]\n'Rigid Body 1' = 1\n[frame]\nup = 'y'\n")
+    assert main(["--config", str(f), "--source", "vrpn://x@127.0.0.1"]) == 2
+    assert "unknown key 'frame.up'" in capsys.readouterr().err
