@@ -48,14 +48,16 @@ test: $(B)/tests/run_tests
 	@$(B)/tests/run_tests
 
 # ---- dsPIC port: compile check with the host compiler against our register header ----
-dspic-check: $(CORE_SRC) $(DSPIC_SRC) $(wildcard hal/dspic/*.h) $(CORE_HDR)
+dspic-check:
 	@mkdir -p $(B)/dspic-check
 	@for f in $(DSPIC_SRC) $(CORE_SRC); do \
 	    echo "  check $$f"; \
 	    $(CC) $(WARN) -O2 -DEPK_DSPIC_CHECK -Icore -Ihal/dspic -c $$f \
 	        -o $(B)/dspic-check/$$(basename $$f .c).o || exit 1; \
 	done
-	@echo "dspic-check: $(words $(DSPIC_SRC)) port sources + $(words $(CORE_SRC)) core sources compile cleanly"
+	@$(CC) $(WARN) -O2 -DEPK_DSPIC_CHECK -Icore -Ihal/dspic hal/dspic/check/sfr_space.c \
+	    $(B)/dspic-check/*.o -lm -o $(B)/dspic-check/port_link_check
+	@echo "dspic-check: $(words $(DSPIC_SRC)) port sources + $(words $(CORE_SRC)) core sources compile cleanly and link (every hal.h function implemented)"
 
 # ---- dsPIC port: the real build with Microchip XC16 ----
 XC16_FLAGS := -mcpu=30F6014A -std=c99 -Wall -Wextra -Werror -O1 -Icore -Ihal/dspic
@@ -65,7 +67,7 @@ hex:
 	    echo "(make dspic-check compiles the port with the host compiler meanwhile)"; exit 2; fi
 	@mkdir -p $(B)/dspic
 	$(XC16_CC) $(XC16_FLAGS) $(CORE_SRC) $(DSPIC_SRC) -lm \
-	    -Wl,--script=p30F6014A.gld,--heap=0,-Map=$(B)/dspic/epuck_fw.map -o $(B)/dspic/epuck_fw.elf
+	    -Wl,--heap=0,-Map=$(B)/dspic/epuck_fw.map -o $(B)/dspic/epuck_fw.elf
 	$(XC16_BIN2HEX) $(B)/dspic/epuck_fw.elf
 	@echo "hex: $(B)/dspic/epuck_fw.hex"
 

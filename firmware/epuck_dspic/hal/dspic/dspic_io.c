@@ -1,0 +1,106 @@
+/* dspic_io.c: motor phase outputs, IR LED pulses, the 12-bit ADC, LEDs, selector and the
+ * hardware version word of the data EEPROM. */
+#include "dspic_port.h"
+
+static const uint16_t ring_bit[8] = {
+    1u << 6, 1u << 7, 1u << 9, 1u << 12, 1u << 10, 1u << 13, 1u << 14, 1u << 15
+};
+
+void dspic_io_init(void)
+{
+    LATA &= (uint16_t)~RING_LED_BITS;
+    TRISA &= (uint16_t)~RING_LED_BITS;
+    LATC &= (uint16_t)~(FRONT_LED_BIT | BODY_LED_BIT);
+    TRISC &= (uint16_t)~(FRONT_LED_BIT | BODY_LED_BIT | CAM_RESET_BIT);
+    TRISC |= CAM_HREF_BIT | CAM_VSYNC_BIT | CAM_PCLK_BIT;
+    LATD &= 0xFF00u;                    /* coils off */
+    TRISD = 0xFF00u;                    /* RD0-7 motor outputs, RD8-15 camera data in */
+    LATF &= (uint16_t)~((1u << 7) | (1u << 8));
+    TRISF &= (uint16_t)~((1u << 7) | (1u << 8));
+    LATG &= (uint16_t)~3u;
+    TRISG = (uint16_t)((TRISG & ~3u) | (0xFu << 6));
+    ADPCFG = 0x0003u;                   /* AN2-AN15 analog (mics, accelerometer, IR) */
+    ADCON1 = ADCON1_SSRC_AUTO;          /* integer result, manual sample start */
+    ADCON2 = 0;                         /* AVdd/AVss references, one channel */
+    ADCON3 = (uint16_t)((2u << 8) | 19u);   /* SAMC 2 TAD; TAD = 10 Tcy = 678 ns */
+    ADCON1 |= ADCON1_ADON;
+}
+
+/* ISR context. */
+void hal_motor_phase(epk_port *p, uint8_t side, uint8_t pattern)
+{
+    uint16_t shift = side ? 4u : 0u;
+    (void)p;
+    LATD = (uint16_t)((LATD & ~(0xFu << shift)) | ((uint16_t)(pattern & 0xFu) << shift));
+}
+
+/* ISR context. */
+void hal_ir_led(epk_port *p, uint8_t pair, uint8_t on)
+{
+    (void)p;
+    switch (pair) {
+    case 0: LATF = on ? (uint16_t)(LATF | (1u << 7)) : (uint16_t)(LATF & ~(1u << 7)); break;
+    case 1: LATF = on ? (uint16_t)(LATF | (1u << 8)) : (uint16_t)(LATF & ~(1u << 8)); break;
+    case 2: LATG = on ? (uint16_t)(LATG | 1u) : (uint16_t)(LATG & ~1u); break;
+    default: LATG = on ? (uint16_t)(LATG | 2u) : (uint16_t)(LATG & ~2u); break;
+    }
+}
+
+/* ISR context: one conversion, about 11 us. */
+uint16_t hal_adc_read(epk_port *p, uint8_t channel)
+{
+    uint16_t an;
+    uint16_t guard = 2000u;
+    (void)p;
+    if (channel < 8u)
+        an = (uint16_t)(8u + channel);
+    else if (channel <= EPK_ADC_ACC_Z)
+        an = (uint16_t)(5u + channel - EPK_ADC_ACC_X);
+    else
+        return 0;
+    ADCHS = an;
+    ADCON1 &= (uint16_t)~ADCON1_DONE;
+    ADCON1 |= ADCON1_SAMP;
+    while (!(ADCON1 & ADCON1_DONE) && --guard)
+        ;
+    return (uint16_t)(ADCBUF0 & 0x0FFFu);
+}
+
+void hal_leds(epk_port *p, uint16_t mask)
+{
+    uint16_t a = (uint16_t)(LATA & ~RING_LED_BITS), c;
+    uint8_t i;
+    (void)p;
+    for (i = 0; i < 8; i++)
+        if (mask & (1u << i))
+            a |= ring_bit[i];
+    LATA = a;
+    c = (uint16_t)(LATC & ~(FRONT_LED_BIT | BODY_LED_BIT));
+    if (mask & (1u << 8))
+        c |= BODY_LED_BIT;
+    if (mask & (1u << 9))
+        c |= FRONT_LED_BIT;
+    LATC = c;
+}
+
+uint8_t hal_selector(epk_port *p)
+{
+    (void)p;
+    return (uint8_t)((PORTG >> 6) & 0xFu);
+}
+
+/* The last data-EEPROM word, program-space address 0x7FFFFE. */
+uint16_t hal_hw_version(epk_port *p)
+{
+    uint16_t v = 0xFFFFu;
+    (void)p;
+#ifdef __XC16__
+    {
+        uint16_t saved = TBLPAG;
+        TBLPAG = 0x7Fu;
+        __asm__ volatile("tblrdl [%1], %0" : "=r"(v) : "r"(0xFFFEu));
+        TBLPAG = saved;
+    }
+#endif
+    return v;
+}
