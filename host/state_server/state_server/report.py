@@ -65,8 +65,8 @@ def metrics_screen(path: Path, *, p: np.ndarray, visits: np.ndarray, coverage_n:
                    series: dict[str, np.ndarray], trajectories: dict[int, np.ndarray],
                    width_cm: float, length_cm: float, title: str = "") -> Path:
     """Figure 21: the seven panels of the thesis's metrics screen plus explored cells."""
-    fig = plt.figure(figsize=(12, 13), dpi=90)
-    gs = fig.add_gridspec(4, 6, height_ratios=[1.1, 1, 1, 0.9], hspace=0.45, wspace=0.9)
+    fig = plt.figure(figsize=(12, 11.5), dpi=90, layout="constrained")
+    gs = fig.add_gridspec(4, 6, height_ratios=[1.3, 1, 1, 0.9])
     extent = (0, length_cm, 0, width_cm)
     ax = fig.add_subplot(gs[0, :])
     for rid, tr in sorted(trajectories.items()):
