@@ -75,6 +75,10 @@ class Firmware:
         self.h = self.lib.epuck_host_new()
         if not self.h:
             raise MemoryError("epuck_host_new failed")
+        self.h = C.c_void_p(self.h)     # converted once: these calls run every physics step
+        lib = self.lib
+        self._run, self._out, self._in = lib.epuck_host_run, lib.epuck_host_uart_out, lib.epuck_host_uart_in
+        self._steps, self._reset = lib.epuck_host_motor_steps, lib.epuck_host_reset_requested
         self._buf = C.create_string_buffer(4096)
         self._render = render
         self._cb = FRAME_FN(self._frame)   # kept alive as long as the robot
@@ -90,7 +94,7 @@ class Firmware:
         self.frames += 1
 
     def close(self):
-        if self.h:
+        if self.h is not None:
             self.lib.epuck_host_free(self.h)
             self.h = None
 
@@ -98,24 +102,24 @@ class Firmware:
         self.lib.epuck_host_power_on(self.h)
 
     def run(self, ticks: int):
-        self.lib.epuck_host_run(self.h, ticks)
+        self._run(self.h, ticks)
 
     def rx_space(self) -> int:
         return self.lib.epuck_host_rx_space(self.h)
 
     def uart_in(self, data: bytes) -> int:
-        return self.lib.epuck_host_uart_in(self.h, data, len(data)) if data else 0
+        return self._in(self.h, data, len(data)) if data else 0
 
     def uart_out(self, limit: int) -> bytes:
-        n = self.lib.epuck_host_uart_out(self.h, self._buf, min(limit, len(self._buf)))
-        return self._buf.raw[:n]
+        n = self._out(self.h, self._buf, min(limit, 4096))
+        return self._buf.raw[:n] if n else b""
 
     def tx_pending(self) -> int:
         return self.lib.epuck_host_tx_pending(self.h)
 
     def steps(self) -> tuple[int, int]:
-        f = self.lib.epuck_host_motor_steps
-        return f(self.h, 0), f(self.h, 1)
+        f, h = self._steps, self.h
+        return f(h, 0), f(h, 1)
 
     def speeds(self) -> tuple[int, int]:
         f = self.lib.epuck_host_motor_speed
@@ -134,7 +138,7 @@ class Firmware:
         return self.lib.epuck_host_leds(self.h)
 
     def reset_requested(self) -> bool:
-        return bool(self.lib.epuck_host_reset_requested(self.h))
+        return bool(self._reset(self.h))
 
     def ticks(self) -> int:
         return self.lib.epuck_host_time_ticks(self.h)
