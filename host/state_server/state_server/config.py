@@ -106,6 +106,7 @@ class RecordsConfig:
     fsync_interval_s: float = 1.0
     mcap: bool = True
     mcap_grid_hz: float = 1.0        # foxglove.Grid copies of the map in the MCAP file
+    mcap_map_hz: float = 2.0         # raw map payloads recorded (the map is ~90 % of the bytes)
 
 
 @dataclass
@@ -210,8 +211,8 @@ def _validate(c: Config) -> None:
         _check(getattr(r, k) >= 0, f"records.{k}", "must be >= 0 (0 = off)")
     _check(r.fsync in ("always", "interval", "never"), "records.fsync",
            "must be 'always', 'interval' or 'never'")
-    _check(r.fsync_interval_s > 0 and r.mcap_grid_hz > 0, "records.fsync_interval_s",
-           "and mcap_grid_hz must be > 0")
+    for k in ("fsync_interval_s", "mcap_grid_hz", "mcap_map_hz"):
+        _check(getattr(r, k) > 0, f"records.{k}", "must be > 0")
 
 
 def from_dict(data: dict[str, Any]) -> Config:

@@ -71,6 +71,7 @@ class StateServer:
         self._last_event: bytes | None = bytes.fromhex(self.meta["last_event"]) if "last_event" in self.meta else None
         self._report_thread: threading.Thread | None = None
         self._own_events: set[bytes] = set()
+        self._next_mcap_map = 0.0
         self.mcap = McapRecorder(self.records.next_mcap_path()) if cfg.records.mcap else None
         self.session: zenoh.Session | None = None
         self._started_wall = time.monotonic()
@@ -254,7 +255,9 @@ class StateServer:
         msg = self._map_msg(self.cfg.server.map_visits, advance=True)
         payload = msg.encode()
         self._map_pub.put(payload)
-        self._record(bus.key_map(self.opts.prefix), payload)
+        if msg.stamp >= self._next_mcap_map:
+            self._record(bus.key_map(self.opts.prefix), payload)
+            self._next_mcap_map = msg.stamp + 1.0 / self.cfg.records.mcap_map_hz
         return payload
 
     def _event(self, event: int, reason: str, now: float) -> None:
