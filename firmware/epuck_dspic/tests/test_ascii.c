@@ -94,11 +94,14 @@ TEST(ascii_help_lists_every_command)
     got = (const char *)r_run_read(h, 20 * MS, &n);
     CHECK(n > 500);
     CHECK(strncmp(got, "A ", 2) == 0);
-    for (; *letters; letters++) {
-        char key[4] = { '\n', *letters, ' ', 0 };
-        CHECK(*letters == 'A' || strstr(got, key) || (key[2] = ',', strstr(got, key)));
+    for (; *letters; letters++) {           /* each command starts a line of its own */
+        char plain[4] = { '\n', *letters, ' ', 0 }, with_args[4] = { '\n', *letters, ',', 0 };
+        if (*letters != 'A' && !strstr(got, plain) && !strstr(got, with_args)) {
+            t_fail(__FILE__, __LINE__, "help has no line for %c", *letters);
+            return;
+        }
     }
-    CHECK(strstr(got, "\r\n#W[,#]"));
+    CHECK(strstr(got, "\r\n#W[,#]") != NULL);
     CHECK(got[n - 2] == '\r' && got[n - 1] == '\n');
     epuck_host_free(h);
 }
