@@ -39,7 +39,13 @@ def client(path: str, stop: threading.Event, frames: list, idx: int) -> None:
     port.close()
 
 
-def run(n: int, seconds: float, scale: float) -> tuple[float, float]:
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process (Linux /proc), so figures survive a loaded machine."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def run(n: int, seconds: float, scale: float) -> tuple[float, float, float]:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "sim/hil_stub"), str(ROOT / "protocol/python")]))
     with tempfile.TemporaryDirectory() as run_dir:
         p = subprocess.Popen([sys.executable, "-m", "hil_stub", "--robots", str(n), "--vrpn-port", "0",
@@ -60,13 +66,15 @@ def run(n: int, seconds: float, scale: float) -> tuple[float, float]:
                 t.start()
             time.sleep(0.5)
             f0, s0, w0 = sum(frames), send_command(sock, "status")["sim_time"], time.monotonic()
+            c0 = cpu_seconds(p.pid)
             time.sleep(seconds)
             f1, s1, w1 = sum(frames), send_command(sock, "status")["sim_time"], time.monotonic()
+            c1 = cpu_seconds(p.pid)
             stop.set()
             for t in threads:
                 t.join(timeout=10)
             sim = s1 - s0
-            return sim / (w1 - w0), (f1 - f0) / sim / n
+            return sim / (w1 - w0), sim / max(c1 - c0, 1e-3), (f1 - f0) / sim / n
         finally:
             p.terminate()
             p.wait(timeout=10)
@@ -78,11 +86,12 @@ def main() -> None:
     ap.add_argument("--robots", default="1,5,10")
     a = ap.parse_args()
     print(f"ideal camera rate on a 115200 8N1 link: {11520 / IMG_REPLY:.2f} frames/s per robot (40x40 RGB565)")
+    print(f"load average before: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     for n in (int(x) for x in a.robots.split(",")):
-        speed, fps = run(n, a.seconds, scale=1000.0)
-        print(f"{n:2d} robots, camera in use: {speed:6.2f} sim s per wall s, "
-              f"{fps:.2f} frames per sim s per robot")
-    speed, fps = run(1, a.seconds, scale=1.0)
+        speed, per_cpu, fps = run(n, a.seconds, scale=1000.0)
+        print(f"{n:2d} robots, camera in use: {speed:6.2f} sim s per wall s ({per_cpu:6.2f} per CPU s "
+              f"of the stub), {fps:.2f} frames per sim s per robot")
+    speed, per_cpu, fps = run(1, a.seconds, scale=1.0)
     print(f" 1 robot paced at x1: {speed:.3f} sim s per wall s, {fps:.2f} frames/s sustained")
 
 
