@@ -120,6 +120,7 @@ def run(kind: str, bodies: int, rate: float, seconds: float) -> dict:
         bridge.latency.clear()
         bus_end.send("count")
         pub0, rec0 = bridge.published, bus_end.recv()
+        cpu0 = time.process_time()
         t0 = time.monotonic()
         mocap_end.send(seconds)
         ticks = mocap_end.recv()
@@ -127,6 +128,7 @@ def run(kind: str, bodies: int, rate: float, seconds: float) -> dict:
         time.sleep(0.2)
         bus_end.send("count")
         pub, rec = bridge.published - pub0, bus_end.recv() - rec0
+        cpu = time.process_time() - cpu0
         lat = sorted(bridge.latency)
     finally:
         bridge.stop()
@@ -137,6 +139,7 @@ def run(kind: str, bodies: int, rate: float, seconds: float) -> dict:
             p.join(timeout=5)
     return {"kind": kind, "sent": ticks * bodies, "published": pub, "received": rec,
             "rate_hz": pub / bodies / elapsed, "sent_hz": ticks / elapsed,
+            "cpu_us": 1e6 * cpu / pub if pub else math.nan,
             "p50_us": 1e6 * statistics.median(lat) if lat else math.nan,
             "p99_us": 1e6 * lat[int(0.99 * (len(lat) - 1))] if lat else math.nan,
             "max_us": 1e6 * lat[-1] if lat else math.nan}
@@ -154,13 +157,14 @@ def main() -> None:
     print(f"{a.bodies} bodies at {a.rate:g} Hz for {a.seconds:g} s per source "
           f"(bridge added latency = socket receive -> Zenoh put returned)")
     print(f"{'source':18} {'sent':>7} {'published':>9} {'on bus':>7} {'sender Hz':>9} "
-          f"{'per-body Hz':>11} {'p50 us':>7} {'p99 us':>7} {'max us':>8} {'load':>5}")
+          f"{'per-body Hz':>11} {'p50 us':>7} {'p99 us':>7} {'max us':>8} {'CPU us/pose':>11} {'load':>5}")
     for kind in kinds:
         r = run(kind, a.bodies, a.rate, a.seconds)
         print(f"{r['kind']:18} {r['sent']:7d} {r['published']:9d} {r['received']:7d} "
               f"{r['sent_hz']:9.1f} {r['rate_hz']:11.1f} {r['p50_us']:7.0f} {r['p99_us']:7.0f} "
-              f"{r['max_us']:8.0f} {os.getloadavg()[0]:5.1f}")
-    print("sender Hz: rate the mocap process achieved; load: 1-min load average of this machine")
+              f"{r['max_us']:8.0f} {r['cpu_us']:11.1f} {os.getloadavg()[0]:5.1f}")
+    print("sender Hz: rate the mocap process achieved; CPU us/pose: bridge process CPU time (all its\n"
+          "threads, Zenoh's included) per published pose; load: 1-min load average of the machine")
 
 
 if __name__ == "__main__":
