@@ -5,7 +5,8 @@ CC       ?= cc
 CLANG    ?= clang
 AVR_CC   ?= avr-gcc
 AVR_SIZE ?= avr-size
-XC16_DIR ?= /opt/microchip/xc16
+XC16     ?= /opt/microchip/xc16
+XC16_DIR ?= $(XC16)
 XC16_CC  ?= $(XC16_DIR)/bin/xc16-gcc
 XC16_BIN2HEX ?= $(XC16_DIR)/bin/xc16-bin2hex
 FUZZ_SECONDS ?= 60
@@ -24,7 +25,7 @@ WARN   := -std=c99 -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes
 CFLAGS ?= -O2 -g
 HOST_CFLAGS := $(WARN) $(CFLAGS) -fPIC -Icore -Ihal/host
 
-.PHONY: all hostlib test dspic-check hex footprint fuzz clean
+.PHONY: all hostlib test bench dspic-check hex footprint fuzz clean
 all: hostlib
 
 # ---- host port library (tests, fuzzer, HIL stub) ----
@@ -46,6 +47,13 @@ $(B)/tests/run_tests: $(TEST_SRC) $(wildcard tests/*.h) $(B)/host/libepuck_fw_ho
 	    $(TEST_SRC) $(B)/host/libepuck_fw_host.a -lm -o $@
 test: $(B)/tests/run_tests
 	@$(B)/tests/run_tests
+
+# ---- benchmark: simulation speed of the host port ----
+$(B)/bench/bench_host: bench/bench_host.c $(B)/host/libepuck_fw_host.a
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(CFLAGS) -Ihal/host $< $(B)/host/libepuck_fw_host.a -lm -o $@
+bench: $(B)/bench/bench_host
+	@$(B)/bench/bench_host
 
 # ---- dsPIC port: compile check with the host compiler against our register header ----
 dspic-check:
@@ -69,7 +77,8 @@ hex:
 	$(XC16_CC) $(XC16_FLAGS) $(CORE_SRC) $(DSPIC_SRC) -lm \
 	    -Wl,--heap=0,-Map=$(B)/dspic/epuck_fw.map -o $(B)/dspic/epuck_fw.elf
 	$(XC16_BIN2HEX) $(B)/dspic/epuck_fw.elf
-	@echo "hex: $(B)/dspic/epuck_fw.hex"
+	cp $(B)/dspic/epuck_fw.hex $(B)/epuck.hex
+	@echo "hex: $(B)/epuck.hex"
 
 # ---- 16-bit build of the core (int is 16 bits as on the dsPIC) and its static RAM ----
 AVR_FLAGS := -mmcu=atmega2560 -std=c99 -Wall -Wextra -Werror -Os -Icore

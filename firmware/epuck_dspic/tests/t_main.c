@@ -1,6 +1,10 @@
 /* t_main.c: runs every registered test case (optionally only those whose name contains
- * argv[1]) and prints the summary line the CI parses. */
+ * argv[1]), each in a child process so a crash fails that case only, and prints the summary
+ * line the CI parses. */
+#define _POSIX_C_SOURCE 200809L
 #include <stdarg.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -41,6 +45,29 @@ static int by_name(const void *a, const void *b)
     return strcmp(*(const char *const *)a, *(const char *const *)b);
 }
 
+/* 0 when the case passed; a crash or a non-zero exit of the child is a failure. */
+static int run_isolated(t_fn fn)
+{
+    int status = 0;
+    pid_t pid;
+    fflush(stdout);
+    fflush(stderr);
+    pid = fork();
+    if (pid == 0) {
+        current_failed = 0;
+        fn();
+        fflush(stderr);
+        _exit(current_failed ? 1 : 0);
+    }
+    if (pid < 0 || waitpid(pid, &status, 0) != pid)
+        return 1;
+    if (WIFSIGNALED(status)) {
+        fprintf(stderr, "  crashed with signal %d\n", WTERMSIG(status));
+        return 1;
+    }
+    return !WIFEXITED(status) || WEXITSTATUS(status) != 0;
+}
+
 int main(int argc, char **argv)
 {
     int i, passed = 0, failed = 0;
@@ -48,9 +75,7 @@ int main(int argc, char **argv)
     for (i = 0; i < n_cases; i++) {
         if (argc > 1 && !strstr(cases[i].name, argv[1]))
             continue;
-        current_failed = 0;
-        cases[i].fn();
-        if (current_failed) {
+        if (run_isolated(cases[i].fn)) {
             failed++;
             printf("FAIL %s\n", cases[i].name);
         } else {
