@@ -1,6 +1,8 @@
 """Wheel speeds move the robot as the VRPN stream (Motive's Y-up frame) shows."""
 import math
 
+import pytest
+
 from hil_helpers import VrpnProbe, ask, open_robot
 from hil_stub.physics.drive import CM_PER_STEP
 from hil_stub.tracking.streamer import motive_to_arena
@@ -48,5 +50,27 @@ def test_turning_left_rotates_the_quaternion_about_plus_y(make_stub):
     _, q1, _ = probe.wait("epuck1", 2)
     psi0, psi1 = 2 * math.atan2(q0[1], q0[3]), 2 * math.atan2(q1[1], q1[3])
     assert q1[0] == 0 and q1[2] == 0 and psi1 > psi0 + 0.8
+    probe.close()
+    port.close()
+
+
+def test_systematic_odometry_error_bends_a_straight_command(make_stub):
+    from hil_stub.world.loader import default_world
+    w = default_world()
+    w.odometry.dR, w.odometry.dL = 1.03, 0.97       # right wheel covers more per step
+    st = make_stub(world=w, time_scale=4.0, vrpn_port=0)
+    host, port_no = st.vrpn_endpoint().split(":")
+    probe = VrpnProbe(host, int(port_no))
+    port = open_robot(st)
+    _, q0, _ = probe.wait("epuck1")
+    assert ask(port, b"D,400,400") == [b"d\r\n"]
+    st.wait_sim(1.5)
+    ask(port, b"D,0,0")
+    st.wait_sim(0.1)
+    _, q1, _ = probe.wait("epuck1", 2)
+    turned = 2 * math.atan2(q1[1], q1[3]) - 2 * math.atan2(q0[1], q0[3])
+    steps = st.robot(1).fw.steps()
+    expected = (1.03 - 0.97) * steps[0] * CM_PER_STEP / 5.3     # eq. 2-8 with equal step counts
+    assert steps[0] == steps[1] and turned == pytest.approx(expected, rel=0.05) and turned > 0.05
     probe.close()
     port.close()
