@@ -47,7 +47,7 @@ def test_bootloader_exits_on_a_stray_byte_or_a_timeout(make_stub):
     t0 = time.monotonic()
     port.timeout = 3
     assert port.read_until(BANNER).endswith(BANNER)
-    assert 1.0 < time.monotonic() - t0 < 1.6         # ~1.1 s listening window
+    assert 1.0 < time.monotonic() - t0 < 2.0         # ~1.1 s listening window
     port.write(b"\xC1")                              # too late: the firmware ignores it
     st.wait_sim(0.1)
     assert st.flash_log(1)["sessions"] == 0

@@ -52,15 +52,15 @@ def test_bad_world_file_is_a_clear_error(tmp_path):
 
 
 def test_time_scale_runs_world_and_link_faster(make_stub):
-    st = make_stub(time_scale=8.0)
+    st = make_stub(time_scale=4.0)
     w0, s0 = time.monotonic(), st.sim_time()
     time.sleep(0.5)
     ratio = (st.sim_time() - s0) / (time.monotonic() - w0)
-    assert 6.5 < ratio < 9.0
-    assert abs(st.mission_time() - st.clock.now()) < 0.1 * 8
+    assert 3.3 < ratio < 4.4
+    assert abs(st.mission_time() - st.clock.now()) < 0.1 * 4
     port = serial.Serial(str(st.robot(1).pty.link_path), 115200, timeout=2)
     t0 = time.monotonic()
     assert batch(port, ["I"])["I"].size == 3200
     wall = time.monotonic() - t0
-    assert 0.8 * 0.278 / 8 < wall < 1.5 * 0.278 / 8 + 0.01
+    assert 0.85 * 0.278 / 4 < wall < 1.3 * 0.278 / 4 + 0.01
     port.close()
