@@ -91,7 +91,11 @@ def main(argv: list[str] | None = None) -> int:
     opts = ServerOptions(endpoint=a.listen, zenoh_config=a.zenoh_config, run_dir=run_dir,
                          robots=a.robots, prefix=a.prefix, exit_on_complete=a.exit_on_complete,
                          argv=argv)
-    server = StateServer(cfg, opts)
+    try:
+        server = StateServer(cfg, opts)
+    except (ValueError, RuntimeError, OSError) as e:
+        print(f"error: cannot resume the run folder {run_dir}: {e}", file=sys.stderr)
+        return 2
     try:
         server.open()
     except Exception as e:

@@ -71,3 +71,18 @@ def test_bad_config_exits_2_naming_the_key(tmp_path):
     out = subprocess.run([sys.executable, "-m", "state_server", "--config", str(conf)],
                          capture_output=True, text=True, env=zbus.env(), timeout=30)
     assert out.returncode == 2 and "fill.every" in out.stderr
+
+
+def test_resuming_with_a_different_arena_is_a_clear_error(tmp_path, endpoint):
+    run = tmp_path / "run"
+    full = tmp_path / "full.toml"
+    full.write_text("[records]\nreport_final = false\n")
+    p = spawn_server(endpoint, run, "--config", str(full))
+    p.terminate()
+    assert p.wait(timeout=20) == 0
+    conf = tmp_path / "small.toml"
+    conf.write_text(NO_REPORT)
+    out = subprocess.run([sys.executable, "-m", "state_server", "--listen", endpoint, "--run-dir",
+                          str(run), "--config", str(conf)], capture_output=True, text=True,
+                         env=zbus.env(), timeout=30)
+    assert out.returncode == 2 and "cannot resume" in out.stderr and "20 x 20" in out.stderr
