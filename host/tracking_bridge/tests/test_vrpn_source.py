@@ -2,6 +2,8 @@
 and UDP delivery, minor-version tolerance, trackers described mid-stream."""
 from __future__ import annotations
 
+import threading
+
 import pytest
 from tb_helpers import wait_for
 from hil_stub.mocap import VrpnServer
@@ -34,8 +36,9 @@ def test_several_trackers_on_one_connection(transport, rejects):
             else:
                 assert server.udp_client_count == 0
             assert src.server_version == "07.35"  # another minor version is accepted
-            _stream(server)
-            assert wait_for(lambda: len(got) >= 60)
+            _stream(server)  # a burst: reports of one body read together collapse to the newest
+            assert wait_for(lambda: len(got) + src.superseded == 60)
+            assert len(got) >= 3
         finally:
             src.stop()
     assert rejects.total() == 0
@@ -66,3 +69,30 @@ def test_name_filter_and_tracker_added_mid_stream(rejects):
         finally:
             src.stop()
     assert [(p.name, p.pos[0]) for p in got] == [("A", 1), ("Late body", 3), ("Late body/1", 4)]
+
+
+def test_backlog_is_skipped_not_queued(rejects):
+    """A bridge that fell behind delivers the newest pose of each body, not the whole queue."""
+    with VrpnServer(port=0) as server:
+        server.add_tracker("A")
+        got = []
+        src = VrpnSource("t", rejects, "127.0.0.1", server.port)
+        hold = threading.Event()
+
+        def slow_sink(p):
+            got.append(p)
+            if len(got) == 1:
+                hold.wait(2)
+
+        src.start(slow_sink)
+        try:
+            assert wait_for(lambda: server.client_count == 1)
+            server.report("A", (0.0, 0, 0), (0, 0, 0, 1))
+            assert wait_for(lambda: len(got) == 1)  # the sink is now busy
+            for k in range(1, 101):
+                server.report("A", (float(k), 0, 0), (0, 0, 0, 1))
+            hold.set()
+            assert wait_for(lambda: got[-1].pos[0] == 100.0)
+        finally:
+            src.stop()
+    assert len(got) < 10 and len(got) + src.superseded == 101

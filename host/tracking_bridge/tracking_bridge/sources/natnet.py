@@ -37,6 +37,7 @@ class NatNetSource(Source):
         self.names: dict[int, str] = {}
         self.modeldef_requests = 0
         self.frames = 0
+        self.superseded = 0  # frames skipped because a newer one was already queued
         self._socks: list[socket.socket] = []
         self._last_modeldef_req = 0.0
         self._silent = False  # already warned that the stream went quiet
@@ -96,10 +97,23 @@ class NatNetSource(Source):
         while not self._stop.is_set():
             ready, _, _ = select.select(watch, [], [], 0.1)
             now = time.monotonic()
+            newest = None
             for s in ready:
-                data = s.recv(65536)
-                if self._packet(data, time.monotonic(), cmd, server):
-                    last_data = now
+                for _ in range(256):  # drain what is queued; only the newest frame is delivered
+                    try:
+                        data = s.recv(65536, socket.MSG_DONTWAIT)
+                    except BlockingIOError:
+                        break
+                    fr = self._packet(data, cmd, server)
+                    if fr is not None:
+                        if newest is not None:
+                            self.superseded += 1
+                        newest = (fr, time.monotonic())
+            if newest is not None:
+                last_data = now
+                fr, recv = newest
+                for bid, pos, quat, valid in fr.bodies:
+                    self._sink(RawPose(self.names.get(bid), bid, pos, quat, valid, fr.timestamp, recv))
             if self._modeldef_wanted:
                 self._request_modeldef(cmd, server)
             if not multicast and now - last_keepalive >= self.keepalive:
@@ -163,8 +177,8 @@ class NatNetSource(Source):
             self._modeldef_wanted = True
 
     # ---- packets ---------------------------------------------------------------------------
-    def _packet(self, data: bytes, now: float, cmd, server) -> bool:
-        """Handles one datagram; True when it was a frame of data."""
+    def _packet(self, data: bytes, cmd, server) -> nw.Frame | None:
+        """Handles one datagram; returns it when it is a frame of data."""
         version = self.info.version
         try:
             msg_id, payload = nw.split_packet(data)
@@ -178,15 +192,13 @@ class NatNetSource(Source):
                     log.info("NatNet rigid bodies: %s",
                              ", ".join(f"{i}={n!r}" for i, n in sorted(names.items())))
                 self.names = names
-                return False
+                return None
             else:
-                return False  # server info refresh, responses, unrecognised-request replies
+                return None  # server info refresh, responses, unrecognised-request replies
         except nw.ParseError as e:
             self.rejects.reject(e.reason, f"NatNet packet: {e.detail}")
-            return False
+            return None
         self.frames += 1
         if fr.models_changed or any(b[0] not in self.names for b in fr.bodies):
             self._request_modeldef(cmd, server)
-        for bid, pos, quat, valid in fr.bodies:
-            self._sink(RawPose(self.names.get(bid), bid, pos, quat, valid, fr.timestamp, now))
-        return True
+        return fr

@@ -38,6 +38,7 @@ class VrpnSource(Source):
         self.pending_max, self.pending_age = pending_max, pending_age
         self.lob_interval = lob_interval  # s between lob datagrams (stock client: 2 s)
         self.server_version = ""
+        self.superseded = 0  # reports replaced by a newer one of the same body in one read
         self._socks: list[socket.socket] = []
         self._reset_tables()
 
@@ -48,6 +49,7 @@ class VrpnSource(Source):
         self.senders: dict[int, str] = {}
         self.types: dict[int, str] = {}
         self._pending: collections.deque = collections.deque()
+        self._batch: dict[str, RawPose] = {}  # newest report per body from the current read
 
     # ---- connection loop -------------------------------------------------------------------
     def run(self) -> None:
@@ -153,7 +155,13 @@ class VrpnSource(Source):
                     for m in msgs:
                         self._handle(*m, now)
                 else:
-                    self._datagram(udp.recv(65536), time.monotonic())
+                    for _ in range(256):  # drain what is queued, then publish the newest
+                        try:
+                            data = udp.recv(65536, socket.MSG_DONTWAIT)
+                        except BlockingIOError:
+                            break
+                        self._datagram(data, time.monotonic())
+            self._flush()
             self._expire_pending(time.monotonic())
 
     def _datagram(self, data: bytes, now: float) -> None:
@@ -200,7 +208,17 @@ class VrpnSource(Source):
             return
         if sensor:
             name = f"{name}/{sensor}"
-        self._sink(RawPose(name, None, pos, quat, True, t, now))
+        if name in self._batch:
+            self.superseded += 1
+        self._batch[name] = RawPose(name, None, pos, quat, True, t, now)
+
+    def _flush(self) -> None:
+        """Delivers what one read brought, one (the newest) report per body: when the bridge
+        falls behind, a backlog of old poses is skipped instead of adding latency."""
+        if self._batch:
+            batch, self._batch = self._batch, {}
+            for p in batch.values():
+                self._sink(p)
 
     def _retry_pending(self, now: float) -> None:
         waiting, self._pending = self._pending, collections.deque()
