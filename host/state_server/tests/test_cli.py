@@ -86,3 +86,22 @@ def test_resuming_with_a_different_arena_is_a_clear_error(tmp_path, endpoint):
                           str(run), "--config", str(conf)], capture_output=True, text=True,
                          env=zbus.env(), timeout=30)
     assert out.returncode == 2 and "cannot resume" in out.stderr and "20 x 20" in out.stderr
+
+
+def test_zenoh_config_file_replaces_listen(tmp_path, endpoint):
+    zconf = tmp_path / "zenoh.json5"
+    zconf.write_text('{ mode: "peer", listen: { endpoints: ["%s"] },\n'
+                     '  scouting: { multicast: { enabled: false } } }\n' % endpoint)
+    conf = tmp_path / "c.toml"
+    conf.write_text("[records]\nreport_final = false\n")
+    p = subprocess.Popen([sys.executable, "-m", "state_server", "--zenoh-config", str(zconf),
+                          "--config", str(conf), "--run-dir", str(tmp_path / "run")],
+                         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=zbus.env())
+    try:
+        assert p.stdout.readline().strip() == f"state_server ready {zconf}"
+        c = Client(endpoint)
+        assert c.get_map().rows == 120
+        c.close()
+    finally:
+        p.terminate()
+        assert p.wait(timeout=20) == 0
