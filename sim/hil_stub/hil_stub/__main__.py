@@ -41,7 +41,9 @@ def main(argv=None) -> int:
     ap.add_argument("--host", default="127.0.0.1", help="address the mocap servers bind")
     ap.add_argument("--vrpn-port", type=int, default=3883, help="VRPN TCP+UDP port (0 = any free port)")
     ap.add_argument("--no-vrpn", action="store_true")
-    ap.add_argument("--natnet-port", type=int, help="also serve NatNet (unicast) on this command port")
+    ap.add_argument("--natnet-port", type=int, help="also serve NatNet 4.1 on this command port")
+    ap.add_argument("--natnet-multicast", metavar="GROUP",
+                    help="send NatNet frames to this multicast group (default: unicast to connected clients)")
     ap.add_argument("--mocap-rate", type=float, help="mocap rate, sim Hz (default from the world, 100)")
     ap.add_argument("--run-dir", default="hil_run", help="where the tty symlinks, control socket and flash dumps go")
     ap.add_argument("--boot-window", type=float, help="bootloader listening time after power-on/reset, sim s (1.1)")
@@ -61,7 +63,8 @@ def main(argv=None) -> int:
         world.mocap.rate_hz = a.mocap_rate
     clock = MissionClock(scale=a.time_scale)
     stub = Stub(world, robots=a.robots, seed=a.seed, run_dir=a.run_dir, clock=clock,
-                vrpn_port=None if a.no_vrpn else a.vrpn_port, natnet_port=a.natnet_port, host=a.host,
+                vrpn_port=None if a.no_vrpn else a.vrpn_port, natnet_port=a.natnet_port,
+                natnet_multicast=a.natnet_multicast, host=a.host,
                 boot_window=a.boot_window, firmware_lib=a.firmware_lib,
                 log=lambda m: print(m, file=sys.stderr, flush=True))
     try:

@@ -36,7 +36,8 @@ class Stub:
 
     def __init__(self, world: m.World | None = None, robots: int | None = None,
                  time_scale: float | None = None, seed: int = 0, run_dir: str | Path | None = None,
-                 vrpn_port: int | None = 0, natnet_port: int | None = None, host: str = "127.0.0.1",
+                 vrpn_port: int | None = 0, natnet_port: int | None = None,
+                 natnet_multicast: str | None = None, host: str = "127.0.0.1",
                  boot_window: float | None = None, firmware_lib: str | None = None,
                  pace: bool = True, clock: MissionClock | None = None, log=None):
         self.world = copy.deepcopy(world) if world is not None else default_world()
@@ -54,6 +55,7 @@ class Stub:
         self.host = host
         self.vrpn_port = vrpn_port
         self.natnet_port = natnet_port
+        self.natnet_multicast = natnet_multicast
         self.firmware_lib = firmware_lib
         self.log = log or (lambda msg: None)
         self._tmp = None
@@ -94,7 +96,7 @@ class Stub:
         if self.natnet_port is not None:
             from .mocap import NatNetServer
             self.natnet = NatNetServer(host=self.host, command_port=self.natnet_port, data_port=0,
-                                       multicast_group=None).start()
+                                       multicast_group=self.natnet_multicast).start()
             sinks.append(NatNetSink(self.natnet))
         self.mission0 = self.clock.now()
         self.mocap = MocapStreamer(self.world, [r.name for r in self.robots], sinks, self.seed, self.mission0)

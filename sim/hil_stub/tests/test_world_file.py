@@ -6,7 +6,7 @@ import pytest
 
 from hil_stub.world.generator import random_world
 from hil_stub.world.geometry import layout_problems
-from hil_stub.world.loader import WorldError, default_world, load_world, world_from_dict
+from hil_stub.world.loader import WorldError, default_world, default_world_path, load_world, world_from_dict
 
 
 def test_default_world_is_the_thesis_arena():
@@ -68,3 +68,9 @@ def test_generator_is_seeded_and_valid():
         w = random_world(seed)
         assert len(w.boxes) == 6 and len(w.cylinders) == 3 and len(w.robots) == 6
         assert layout_problems(w, clearance=9.0) == []
+
+
+def test_shipped_noisy_world_loads():
+    w = load_world(default_world_path().with_name("noisy_arena.toml"))
+    assert w.robots[1].faults.latency_ms == 20.0 and w.robots[2].odometry.dB == 1.02
+    assert w.mocap.heading_noise == pytest.approx(math.radians(0.3)) and w.mocap.dropout_rate == 2.0
