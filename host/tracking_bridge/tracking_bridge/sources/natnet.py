@@ -129,7 +129,12 @@ class NatNetSource(Source):
 
     def _handshake(self, cmd: socket.socket, server: tuple) -> nw.ServerInfo | None:
         """NAT_CONNECT until NAT_SERVERINFO arrives (re-sent every second)."""
+        start, warned = time.monotonic(), False
         while not self._stop.is_set():
+            if not warned and time.monotonic() - start > 3.0:
+                warned = True
+                log.warning("NatNet %s:%d does not answer NAT_CONNECT (is Motive streaming, on this "
+                            "interface and port?); still trying", self.host, self.command_port)
             try:
                 cmd.sendto(nw.packet(nw.NAT_CONNECT, nw.connect_payload(self.request_version)), server)
             except OSError:

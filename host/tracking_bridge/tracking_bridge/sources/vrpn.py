@@ -39,6 +39,7 @@ class VrpnSource(Source):
         self.lob_interval = lob_interval  # s between lob datagrams (stock client: 2 s)
         self.server_version = ""
         self.superseded = 0  # reports replaced by a newer one of the same body in one read
+        self._failure_logged = -1e9
         self._socks: list[socket.socket] = []
         self._reset_tables()
 
@@ -59,8 +60,14 @@ class VrpnSource(Source):
             except w.WireError as e:
                 self.rejects.reject(e.reason, f"{self.host}:{self.port}: {e.detail}")
             except OSError as e:
-                if self.connected.is_set() and not self._stop.is_set():
+                if self._stop.is_set():
+                    pass
+                elif self.connected.is_set():
                     log.warning("VRPN %s:%d lost: %s; reconnecting", self.host, self.port, e)
+                elif time.monotonic() - self._failure_logged > 30.0:
+                    self._failure_logged = time.monotonic()
+                    log.warning("VRPN %s:%d: cannot connect (%s); retrying every %.1f s",
+                                self.host, self.port, e, self.retry)
             finally:
                 if self.connected.is_set() and not self._stop.is_set():
                     log.info("VRPN %s:%d disconnected", self.host, self.port)
