@@ -26,6 +26,24 @@ static void drain(epuck_host *h)
         ;
 }
 
+/* Sends like a well-behaved client: never more than the receive ring has room for. */
+static void send_all(epuck_host *h, const char *s, size_t n)
+{
+    unsigned guard;
+    for (guard = 0; n && guard < 20000u; guard++) {
+        size_t room = epuck_host_rx_space(h), k = n < room ? n : room;
+        k = epuck_host_uart_in(h, (const uint8_t *)s, k);
+        s += k;
+        n -= k;
+        if (n) {
+            epuck_host_run(h, 1);
+            drain(h);
+        }
+    }
+    if (n)
+        abort();                        /* the firmware stopped reading for 2 s */
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     epuck_host *h = epuck_host_new();
@@ -57,7 +75,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             epuck_host_power_on(h);
     }
     /* whatever came in, the robot must answer a resync + command afterwards */
-    epuck_host_uart_in(h, (const uint8_t *)"\0\0\0\0\0\r", 6);
+    send_all(h, "\0\0\0\0\0\r", 6);
     for (s = 0; s < 120; s++) {         /* a K in progress finishes within ~1 s */
         epuck_host_run(h, 100);
         drain(h);
@@ -69,7 +87,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         epuck_host_power_on(h);
     epuck_host_run(h, 1);
     drain(h);
-    epuck_host_uart_in(h, (const uint8_t *)"C\r", 2);
+    send_all(h, "C\r", 2);
     for (s = 0; s < 150 && epuck_host_tx_pending(h) == 0; s++)
         epuck_host_run(h, 100);         /* behind a K just started by the resync CR */
     if (epuck_host_tx_pending(h) == 0)
