@@ -4,6 +4,7 @@
                                                 every URL to one host:port shares a connection
   natnet://host[:command_port][?local=IP&mode=auto|multicast|unicast&group=IP&data_port=N]
   replay://path.csv[?speed=N&loop=1]            a recording made with --record
+  sim://NAME[,NAME...][?rate=Hz&radius=m&speed=m/s]  synthetic circling bodies, no server
 """
 from __future__ import annotations
 
@@ -11,9 +12,9 @@ from urllib.parse import parse_qs, unquote
 
 from .base import RawPose, Sink, Source
 
-SCHEMES = ("vrpn", "natnet", "replay")
+SCHEMES = ("vrpn", "natnet", "replay", "sim")
 _QUERY_KEYS = {"vrpn": {"transport"}, "natnet": {"local", "mode", "group", "data_port"},
-               "replay": {"speed", "loop"}}
+               "replay": {"speed", "loop"}, "sim": {"rate", "radius", "speed"}}
 
 
 class SourceUrlError(ValueError):
@@ -63,6 +64,7 @@ def open_sources(urls: list[str], rejects) -> list[Source]:
     connection. Raises SourceUrlError with the offending URL."""
     from .natnet import NatNetSource
     from .replay import ReplaySource
+    from .synthetic import SyntheticSource
     from .vrpn import TRANSPORTS, VrpnSource
 
     out: list[Source] = []
@@ -86,6 +88,14 @@ def open_sources(urls: list[str], rejects) -> list[Source]:
                 out.append(NatNetSource(url, rejects, host, port, local=params.get("local"),
                                         mode=mode, group=params.get("group"),
                                         data_port=_number(params, "data_port", int, None, url)))
+            except ValueError as e:
+                raise SourceUrlError(f"source {url!r}: {e}") from None
+        elif scheme == "sim":
+            try:
+                out.append(SyntheticSource(url, rejects, [unquote(n) for n in rest.split(",") if n],
+                                           rate=_number(params, "rate", float, 100.0, url),
+                                           radius=_number(params, "radius", float, 0.3, url),
+                                           speed=_number(params, "speed", float, 0.2, url)))
             except ValueError as e:
                 raise SourceUrlError(f"source {url!r}: {e}") from None
         else:
