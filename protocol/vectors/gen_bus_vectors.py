@@ -27,7 +27,7 @@ HEADER = """\
 #   bus.map: planes (1 or 3), occupancy / visits (all cells, row-major; small maps only),
 #            occupancy_sum / visits_sum (sum of all cell bytes), data_len (bytes after 48)
 #   bus.obs: count, and e<i>_sensor e<i>_index e<i>_x e<i>_z for entry i
-# Map vectors with encoding=1 hold zlib level 6 output (zlib 1.2.13): re-encoding is
+# Map vectors with encoding=1 hold zlib level 1 output (zlib 1.2.13): re-encoding is
 # byte-identical with that deflate; any valid zlib stream must decode.
 # reject=<reason> vectors must be rejected with that reason and are not re-encoded.
 """
@@ -123,7 +123,7 @@ def map_payload(rows, cols, occ: bytes, visits: bytes | None, encoding, *, seq=1
     if data is None:
         data = occ + (visits or b"")
         if encoding == 1:
-            data = zlib.compress(data, 6)
+            data = zlib.compress(data, 1)
     data_len = len(data) if data_len is None else data_len
     return hdr("M", robot, version) + struct.pack(
         "<IdHHfffHBBfII", seq, stamp, rows, cols, cell, ox, oz, cov, encoding, planes, frac,
@@ -193,7 +193,7 @@ def maps():
         reject="bad_value")
     vec("map_planes_unknown_bit", "map", map_payload(2, 2, bytes(4), None, 0, planes=5),
         reject="bad_value")
-    good_z = zlib.compress(bytes([127]) * 16, 6)
+    good_z = zlib.compress(bytes([127]) * 16, 1)
     corrupt = good_z[:2] + bytes([good_z[2] ^ 0xFF]) + good_z[3:]
     vec("map_corrupt_zlib", "map", map_payload(4, 4, b"", None, 1, data=corrupt),
         reject="bad_value")
@@ -202,9 +202,9 @@ def maps():
     vec("map_truncated_zlib", "map", map_payload(4, 4, b"", None, 1, data=good_z[:-3]),
         reject="bad_value")
     vec("map_zlib_inflates_too_long", "map",
-        map_payload(4, 4, b"", None, 1, data=zlib.compress(bytes(17), 6)), reject="bad_size")
+        map_payload(4, 4, b"", None, 1, data=zlib.compress(bytes(17), 1)), reject="bad_size")
     vec("map_zlib_inflates_too_short", "map",
-        map_payload(4, 4, b"", None, 1, data=zlib.compress(bytes(15), 6)), reject="bad_size")
+        map_payload(4, 4, b"", None, 1, data=zlib.compress(bytes(15), 1)), reject="bad_size")
     vec("map_zlib_trailing_garbage", "map",
         map_payload(4, 4, b"", None, 1, data=good_z + b"\x00"), reject="bad_size")
     vec("map_zlib_bomb", "map",

@@ -77,7 +77,7 @@ TEST(BusEdges, MapDecodesAForeignZlibStreamAndBothPlanes) {
   planes.insert(planes.end(), m.visits->begin(), m.visits->end());
   Bytes z(compressBound(planes.size()));
   uLongf zlen = z.size();
-  ASSERT_EQ(compress2(z.data(), &zlen, planes.data(), planes.size(), 1), Z_OK);
+  ASSERT_EQ(compress2(z.data(), &zlen, planes.data(), planes.size(), 9), Z_OK);
   Bytes foreign(ours.begin(), ours.begin() + 44);
   for (int k = 0; k < 4; ++k) foreign.push_back(static_cast<std::uint8_t>(zlen >> (8 * k)));
   foreign.insert(foreign.end(), z.begin(), z.begin() + zlen);

@@ -14,8 +14,9 @@ NO_ROBOT = 0xFFFF
 MAX_MAP_CELLS = 2048 * 2048
 MAX_OBS_ENTRIES = 256
 MAX_REASON_BYTES = 255
-# zlib level of encoded maps: part of the golden bytes (decoders accept any valid stream).
-ZLIB_LEVEL = 6
+# zlib level of encoded maps: part of the golden bytes (decoders accept any valid stream);
+# level 1 compresses a thesis-size map ~7x faster than level 6 for ~25% more bytes.
+ZLIB_LEVEL = 1
 REASONS = ("bad_kind", "bad_version", "bad_size", "bad_value")
 
 SENSOR_PROX, SENSOR_CAMERA, SENSOR_FREE = 1, 2, 3

@@ -53,11 +53,11 @@ def test_quantise_rounds_half_away_and_clips():
         bus.quantise(np.array([0.1, np.nan]))
 
 
-def test_map_decodes_any_valid_zlib_stream_not_only_level_6():
+def test_map_decodes_any_valid_zlib_stream_not_only_level_1():
     m = small_map(visits=np.arange(12, dtype=np.uint8).reshape(3, 4))
     ours = m.encode()
     planes = m.occupancy.tobytes() + m.visits.tobytes()
-    other = zlib.compress(planes, 1)
+    other = zlib.compress(planes, 9)
     foreign = ours[:44] + len(other).to_bytes(4, "little") + other
     assert bus.decode(foreign, "map") == m
     assert bus.decode(ours, "map") == m

@@ -16,7 +16,7 @@ constexpr std::uint16_t kNoRobot = 0xFFFF;
 constexpr std::size_t kMaxMapCells = 2048u * 2048u;
 constexpr std::size_t kMaxObsEntries = 256;
 constexpr std::size_t kMaxReasonBytes = 255;
-constexpr int kZlibLevel = 6;  // part of the golden bytes; any valid zlib stream decodes
+constexpr int kZlibLevel = 1;  // part of the golden bytes; any valid zlib stream decodes
 
 enum class Reason : std::uint8_t { ok, bad_kind, bad_version, bad_size, bad_value };
 // "ok", "bad_kind", ... (the names protocol/bus.md counts rejections by).
