@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     ap.add_argument("--natnet-multicast", metavar="GROUP",
                     help="send NatNet frames to this multicast group (default: unicast to connected clients)")
     ap.add_argument("--mocap-rate", type=float, help="mocap rate, sim Hz (default from the world, 100)")
-    ap.add_argument("--run-dir", default="hil_run", help="where the tty symlinks, control socket and flash dumps go")
+    ap.add_argument("--run-dir", default="runs/hil_stub", help="where the tty symlinks, control socket and flash dumps go")
     ap.add_argument("--boot-window", type=float, help="bootloader listening time after power-on/reset, sim s (1.1)")
     ap.add_argument("--fault", action="append", default=[], metavar="ID:K=V[,K=V]",
                     help="start-up fault for a robot, e.g. 2:corrupt_rate=0.01,latency_ms=50")

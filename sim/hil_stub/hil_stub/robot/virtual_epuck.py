@@ -77,45 +77,53 @@ class VirtualEpuck:
 
     # --- per physics step ---------------------------------------------------------------
     def step(self, t: float, dt: float, ticks: int) -> None:
+        link = self.link
         if self.faults.frozen:
-            self.link.to_robot(t, dt)       # bytes arrive and are lost
-            self.link.tx_budget(dt)
-            self.link.from_robot(b"", t, 1)
+            link.to_robot(t, dt)            # bytes arrive and are lost
+            link.tx_budget(dt)
+            link.from_robot(b"", t, 1)
             return
-        rx = self.link.to_robot(t, dt)
-        if self.boot.active:
+        if link.rx.q:
+            rx = link.to_robot(t, dt)
+        else:                               # idle line: nothing to deliver, one byte banked
+            link.rx.credit = 1.0
+            rx = b""
+        boot = self.boot
+        if boot.state != "off":
+            boot_now = False
             for b in rx:
-                reply, boot_now = self.boot.feed(b, t)
+                reply, boot_now = boot.feed(b, t)
                 self.boot_tx += reply
                 if boot_now:
                     break
-            else:
-                boot_now = self.boot.poll(t)
+            if not boot_now:
+                boot_now = boot.poll(t)
             if boot_now:
                 self._boot_firmware()
         else:
+            fw = self.fw
             if rx:
-                self.fw.uart_in(rx)
-            self.fw.run(ticks)
-            if self.fw.reset_requested():
+                fw.uart_in(rx)
+            fw.run(ticks)
+            if fw.reset_requested():
                 self.resets += 1
-                self.boot_tx += self.fw.uart_out(4096)   # what the firmware queued before RESET()
-                self.boot.start(t)
+                self.boot_tx += fw.uart_out(4096)   # what the firmware queued before RESET()
+                boot.start(t)
             else:
-                steps = self.fw.steps()
-                dl, dr = steps[0] - self._last_steps[0], steps[1] - self._last_steps[1]
-                self._last_steps = steps
-                if dl or dr:
-                    self.drive.advance(self.body, dl, dr)
-        budget = self.link.tx_budget(dt)
+                steps = fw.steps()
+                last = self._last_steps
+                if steps != last:
+                    self._last_steps = steps
+                    self.drive.advance(self.body, steps[0] - last[0], steps[1] - last[1])
+        budget = link.tx_budget(dt)
         out = b""
         if budget:
             if self.boot_tx:
                 out = bytes(self.boot_tx[:budget])
                 del self.boot_tx[:budget]
-            if len(out) < budget and not self.boot.active:
+            if len(out) < budget and boot.state == "off":
                 out += self.fw.uart_out(budget - len(out))
-        self.link.from_robot(out, t, budget)
+        link.from_robot(out, t, budget)
 
     def set_ir(self, readings: list[tuple[int, int]]) -> None:
         for i, (amb, refl) in enumerate(readings):
