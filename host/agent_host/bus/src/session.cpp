@@ -65,6 +65,7 @@ std::vector<const char*> c_strings(const std::vector<std::string>& v) {
 }  // namespace
 
 Session::Session(const SessionOptions& o) {
+  check(zshim_abi_check(sizeof(zshim_session_options), sizeof(zshim_qos)), "zenoh shim ABI");
   const auto connect = c_strings(o.connect);
   const auto listen = c_strings(o.listen);
   zshim_session_options c{};

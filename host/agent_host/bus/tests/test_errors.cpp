@@ -96,6 +96,13 @@ TEST(BusErrors, InvalidKeyExpressionsThrowOrReturnCodes) {
   EXPECT_EQ(zshim_keyexpr_check("mas//pose"), 0);
 }
 
+TEST(BusErrors, AbiCheckCatchesStructSizeDrift) {
+  EXPECT_EQ(zshim_abi_check(sizeof(zshim_session_options), sizeof(zshim_qos)), ZSHIM_OK);
+  EXPECT_EQ(zshim_abi_check(sizeof(zshim_session_options) + 8, sizeof(zshim_qos)), ZSHIM_E_ARG);
+  EXPECT_TRUE(contains(zshim_last_error(), "zshim_session_options")) << zshim_last_error();
+  EXPECT_EQ(zshim_abi_check(sizeof(zshim_session_options), 4), ZSHIM_E_ARG);
+}
+
 TEST(BusErrors, NullArgumentsAtTheCAbiReturnCodes) {
   zshim_session* s = nullptr;
   EXPECT_EQ(zshim_session_open(nullptr, nullptr), ZSHIM_E_NULL);

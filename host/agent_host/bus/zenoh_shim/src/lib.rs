@@ -153,6 +153,31 @@ pub extern "C" fn zshim_last_error() -> *const c_char {
     LAST_ERROR.with(|e| e.borrow().as_ptr())
 }
 
+/// Checks that the caller's header describes the same structs as this library: ZSHIM_OK, or
+/// ZSHIM_E_ARG naming the struct whose size differs (a stale header or library).
+#[no_mangle]
+pub extern "C" fn zshim_abi_check(session_options_size: usize, qos_size: usize) -> c_int {
+    ffi_guard(|| {
+        let want = (
+            std::mem::size_of::<session::ZshimSessionOptions>(),
+            std::mem::size_of::<pubsub::ZshimQos>(),
+        );
+        if session_options_size != want.0 {
+            return Err(ShimError::new(
+                ZSHIM_E_ARG,
+                format!("zshim_session_options is {session_options_size} bytes in the header, {} in the library", want.0),
+            ));
+        }
+        if qos_size != want.1 {
+            return Err(ShimError::new(
+                ZSHIM_E_ARG,
+                format!("zshim_qos is {qos_size} bytes in the header, {} in the library", want.1),
+            ));
+        }
+        Ok(ZSHIM_OK)
+    })
+}
+
 /// Returns 1 if the string is a valid Zenoh key expression, 0 if not (message in last_error),
 /// negative on NULL or non-UTF-8 input.
 #[no_mangle]

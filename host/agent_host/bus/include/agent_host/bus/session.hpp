@@ -1,7 +1,10 @@
 // A Zenoh session (move-only; closed on destruction) opened from a Zenoh JSON5 config file or
 // from mode + endpoints, with multicast scouting off unless asked (protocol/bus.md). It makes
 // publishers, subscribers and queryables, and runs queries. Construction and declarations
-// throw agent::bus::Error with the shim's message; put() returns codes.
+// throw agent::bus::Error with the shim's message; put() returns codes. Any thread may use a
+// Session and its entities at once, except close()/destruction, which must not race other
+// calls on the same Session. Entities may outlive their Session (they become inert). Do not
+// call get() from inside a subscriber or queryable callback (it would block a zenoh thread).
 #pragma once
 
 #include <chrono>

@@ -49,6 +49,10 @@ const char *zshim_last_error(void);
 /* 1 if key is a valid Zenoh key expression, 0 if not (reason in zshim_last_error), < 0 on NULL. */
 int zshim_keyexpr_check(const char *key);
 
+/* ZSHIM_OK if this header's structs match the library's (sizes), else ZSHIM_E_ARG naming the
+ * struct: call as zshim_abi_check(sizeof(zshim_session_options), sizeof(zshim_qos)). */
+int zshim_abi_check(size_t session_options_size, size_t qos_size);
+
 /* ---- Sessions ------------------------------------------------------------------------------ */
 
 #define ZSHIM_SCOUTING_DEFAULT 0 /* off without a config file; the file's setting with one */
