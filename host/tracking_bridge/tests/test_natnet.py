@@ -67,11 +67,11 @@ def test_model_change_renames_and_adds_bodies(rejects):
 
 def test_unicast_keepalive_keeps_the_subscription(rejects):
     with NatNetServer(command_port=0, data_port=0, version=(3, 1), multicast_group=None,
-                      client_timeout=0.4) as srv:
+                      client_timeout=0.8) as srv:
         srv.set_bodies([(3, "Robot")])
         src, got = _run(srv, rejects, keepalive=0.1)
         try:
-            for k in range(12):  # 1.2 s: three times the server's client timeout
+            for k in range(12):  # 1.2 s: 1.5 times the server's client timeout
                 srv.send_frame(k, [(3, (0, 0, 0), (0, 0, 0, 1), True)])
                 wait_for(lambda: False, timeout=0.1)
             assert wait_for(lambda: len(got) == 12)

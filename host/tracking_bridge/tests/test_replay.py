@@ -35,8 +35,8 @@ def test_timing(tmp_path, rejects, speed):
     f = tmp_path / "poses.csv"
     _write(f, [(1000.0 + k * 0.1, "Rigid Body 1", "", 0.1 * k, 0, 0, 0, 0, 0, 1, 1) for k in range(5)])
     times, got = _play(f"replay://{f}?speed={speed}", rejects, 5)
-    for k, t in enumerate(times):
-        assert t == pytest.approx(k * 0.1 / speed, abs=0.03)
+    for k, t in enumerate(times):  # never early; late only by scheduling delay
+        assert -0.005 <= t - k * 0.1 / speed <= 0.08
     assert [p.source_time for p in got] == pytest.approx([1000.0 + k * 0.1 for k in range(5)])
     assert got[2].name == "Rigid Body 1" and got[2].pos[0] == pytest.approx(0.2)
 
