@@ -18,17 +18,23 @@ struct Invalid {
   std::string detail;
 };
 
-void check(bool cond, const std::string& detail, Reason reason = Reason::bad_value) {
-  if (!cond) throw Invalid{reason, detail};
+[[noreturn]] void fail(const std::string& detail, Reason reason = Reason::bad_value) {
+  throw Invalid{reason, detail};
 }
+
+// CHECK(cond, detail[, reason]): the detail string is only built when the check fails.
+#define CHECK(cond, ...)      \
+  do {                        \
+    if (!(cond)) fail(__VA_ARGS__); \
+  } while (0)
 
 void finite(const char* what, std::initializer_list<double> values) {
   for (double v : values)
-    check(std::isfinite(v), std::string(what) + " is not finite (" + std::to_string(v) + ")");
+    CHECK(std::isfinite(v), std::string(what) + " is not finite (" + std::to_string(v) + ")");
 }
 
 void need_robot(std::uint16_t id) {
-  check(id != kNoRobot, "robot_id 0xFFFF where a robot is required");
+  CHECK(id != kNoRobot, "robot_id 0xFFFF where a robot is required");
 }
 
 // Little-endian reader over a payload whose size the caller has already checked.
@@ -106,7 +112,7 @@ class Writer {
 };
 
 void size_is(std::size_t size, std::size_t want, const char* what) {
-  check(size == want, std::string(what) + " is " + std::to_string(size) + " bytes, want " +
+  CHECK(size == want, std::string(what) + " is " + std::to_string(size) + " bytes, want " +
                           std::to_string(want), Reason::bad_size);
 }
 
@@ -118,35 +124,36 @@ void validate(const Pose& m) {
 
 void validate(const MapMsg& m) {
   finite("map", {m.stamp, m.cell_size, m.origin_x, m.origin_z, m.explored_fraction});
-  check(m.cell_size > 0, "cell_size <= 0");
-  check(m.explored_fraction >= 0 && m.explored_fraction <= 1, "explored_fraction outside 0..1");
-  check(m.encoding == ENCODING_RAW || m.encoding == ENCODING_ZLIB,
+  CHECK(m.cell_size > 0, "cell_size <= 0");
+  CHECK(m.explored_fraction >= 0 && m.explored_fraction <= 1, "explored_fraction outside 0..1");
+  CHECK(m.encoding == ENCODING_RAW || m.encoding == ENCODING_ZLIB,
         "encoding " + std::to_string(m.encoding));
-  check(m.rows > 0 && m.cols > 0, "empty map");
+  CHECK(m.rows > 0 && m.cols > 0, "empty map");
   std::size_t cells = std::size_t(m.rows) * m.cols;
-  check(cells <= kMaxMapCells, std::to_string(m.rows) + " x " + std::to_string(m.cols) +
+  CHECK(cells <= kMaxMapCells, std::to_string(m.rows) + " x " + std::to_string(m.cols) +
                                    " cells exceed the limit", Reason::bad_size);
-  check(m.occupancy.size() == cells, "occupancy plane has the wrong size", Reason::bad_size);
-  check(!m.visits || m.visits->size() == cells, "visit plane has the wrong size",
+  CHECK(m.occupancy.size() == cells, "occupancy plane has the wrong size", Reason::bad_size);
+  CHECK(!m.visits || m.visits->size() == cells, "visit plane has the wrong size",
         Reason::bad_size);
-  for (std::uint8_t q : m.occupancy) check(q <= 254, "occupancy value 255");
+  CHECK(std::memchr(m.occupancy.data(), 255, m.occupancy.size()) == nullptr,
+        "occupancy value 255");
 }
 
 void validate(const MapRequest& m) {
-  check(m.planes <= 3, "planes " + std::to_string(m.planes) + " (bits 0 and 1 only)");
+  CHECK(m.planes <= 3, "planes " + std::to_string(m.planes) + " (bits 0 and 1 only)");
 }
 
 void validate(const Observation& m) {
   need_robot(m.robot_id);
   finite("stamp", {m.stamp});
-  check(m.entries.size() <= kMaxObsEntries, std::to_string(m.entries.size()) + " entries",
+  CHECK(m.entries.size() <= kMaxObsEntries, std::to_string(m.entries.size()) + " entries",
         Reason::bad_size);
   for (std::size_t i = 0; i < m.entries.size(); ++i) {
     const ObsEntry& e = m.entries[i];
     std::string at = "entry " + std::to_string(i) + ": ";
-    check(e.sensor >= SENSOR_PROX && e.sensor <= SENSOR_FREE,
+    CHECK(e.sensor >= SENSOR_PROX && e.sensor <= SENSOR_FREE,
           at + "sensor " + std::to_string(e.sensor));
-    check(e.index <= (e.sensor == SENSOR_PROX ? 7 : 0), at + "index " + std::to_string(e.index));
+    CHECK(e.index <= (e.sensor == SENSOR_PROX ? 7 : 0), at + "index " + std::to_string(e.index));
     finite("entry", {e.x, e.z});
   }
 }
@@ -155,15 +162,15 @@ void validate(const Telemetry& m) {
   need_robot(m.robot_id);
   finite("telemetry", {m.stamp, m.dist_left, m.dist_right, m.heading_cmd, m.heading,
                        m.path_length});
-  check(m.mode <= MODE_DONE, "mode " + std::to_string(m.mode));
-  check(m.link <= LINK_RECONNECTING, "link " + std::to_string(m.link));
-  check(m.stop_reason <= 15, "stop_reason bits " + std::to_string(m.stop_reason));
+  CHECK(m.mode <= MODE_DONE, "mode " + std::to_string(m.mode));
+  CHECK(m.link <= LINK_RECONNECTING, "link " + std::to_string(m.link));
+  CHECK(m.stop_reason <= 15, "stop_reason bits " + std::to_string(m.stop_reason));
 }
 
 void validate(const Heartbeat& m) {
   finite("stamp", {m.stamp});
-  check(m.role >= ROLE_AGENT && m.role <= ROLE_CLI, "role " + std::to_string(m.role));
-  check(m.state <= STATE_STOPPING, "state " + std::to_string(m.state));
+  CHECK(m.role >= ROLE_AGENT && m.role <= ROLE_CLI, "role " + std::to_string(m.role));
+  CHECK(m.state <= STATE_STOPPING, "state " + std::to_string(m.state));
 }
 
 // Strict UTF-8 (no overlongs, surrogates or code points above U+10FFFF), as Python decodes.
@@ -194,17 +201,17 @@ bool valid_utf8(const std::string& s) {
 
 void validate(const Event& m) {
   finite("event", {m.stamp, m.mission_time, m.explored_fraction});
-  check(m.explored_fraction >= 0 && m.explored_fraction <= 1, "explored_fraction outside 0..1");
-  check(m.event >= EVENT_START && m.event <= EVENT_ROBOT_DROPPED,
+  CHECK(m.explored_fraction >= 0 && m.explored_fraction <= 1, "explored_fraction outside 0..1");
+  CHECK(m.event >= EVENT_START && m.event <= EVENT_ROBOT_DROPPED,
         "event " + std::to_string(m.event));
-  check(m.reason.size() <= kMaxReasonBytes, "reason longer than 255 bytes", Reason::bad_size);
-  check(valid_utf8(m.reason), "reason is not UTF-8");
+  CHECK(m.reason.size() <= kMaxReasonBytes, "reason longer than 255 bytes", Reason::bad_size);
+  CHECK(valid_utf8(m.reason), "reason is not UTF-8");
 }
 
 void validate(const TrackingStatus& m) {
   need_robot(m.robot_id);
   finite("tracking", {m.stamp, m.rate_hz, m.age});
-  check(m.state <= TRACK_RATE, "state " + std::to_string(m.state));
+  CHECK(m.state <= TRACK_RATE, "state " + std::to_string(m.state));
 }
 
 // ---- decoders of the body after the 4-byte header
@@ -225,10 +232,10 @@ Pose decode_pose(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
 
 // Inflate exactly `want` bytes; at most want + 1 are ever produced (no zlib bomb).
 std::vector<std::uint8_t> inflate_planes(const std::uint8_t* p, std::size_t n, std::size_t want) {
-  check(n <= std::numeric_limits<uInt>::max(), "zlib data too large", Reason::bad_size);
+  CHECK(n <= std::numeric_limits<uInt>::max(), "zlib data too large", Reason::bad_size);
   std::vector<std::uint8_t> out(want + 1);
   z_stream s{};
-  check(inflateInit(&s) == Z_OK, "zlib init failed");
+  CHECK(inflateInit(&s) == Z_OK, "zlib init failed");
   s.next_in = const_cast<Bytef*>(p);
   s.avail_in = static_cast<uInt>(n);
   s.next_out = out.data();
@@ -238,18 +245,18 @@ std::vector<std::uint8_t> inflate_planes(const std::uint8_t* p, std::size_t n, s
   std::size_t left_in = s.avail_in;
   const char* msg = s.msg;
   inflateEnd(&s);
-  check(ret != Z_DATA_ERROR && ret != Z_NEED_DICT && ret != Z_STREAM_ERROR && ret != Z_MEM_ERROR,
+  CHECK(ret != Z_DATA_ERROR && ret != Z_NEED_DICT && ret != Z_STREAM_ERROR && ret != Z_MEM_ERROR,
         std::string("corrupt zlib data: ") + (msg ? msg : "?"));
-  check(produced <= want, "zlib data inflates beyond " + std::to_string(want) + " bytes",
+  CHECK(produced <= want, "zlib data inflates beyond " + std::to_string(want) + " bytes",
         Reason::bad_size);
-  check(ret == Z_STREAM_END, "truncated zlib data");
-  check(left_in == 0, std::to_string(left_in) + " bytes after the zlib stream", Reason::bad_size);
+  CHECK(ret == Z_STREAM_END, "truncated zlib data");
+  CHECK(left_in == 0, std::to_string(left_in) + " bytes after the zlib stream", Reason::bad_size);
   out.resize(produced);
   return out;
 }
 
 MapMsg decode_map(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  check(n >= 48, "map is " + std::to_string(n) + " bytes, want at least 48", Reason::bad_size);
+  CHECK(n >= 48, "map is " + std::to_string(n) + " bytes, want at least 48", Reason::bad_size);
   Reader r(p, 4);
   MapMsg m;
   m.seq = r.u32();
@@ -265,14 +272,14 @@ MapMsg decode_map(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
   m.explored_fraction = r.f32();
   m.step = r.u32();
   std::uint32_t data_len = r.u32();
-  check(id == kNoRobot, "map robot_id " + std::to_string(id) + ", want 0xFFFF");
-  check(data_len == n - 48, "data_len " + std::to_string(data_len) + " but " +
+  CHECK(id == kNoRobot, "map robot_id " + std::to_string(id) + ", want 0xFFFF");
+  CHECK(data_len == n - 48, "data_len " + std::to_string(data_len) + " but " +
                                 std::to_string(n - 48) + " bytes follow", Reason::bad_size);
-  check(planes == 1 || planes == 3, "planes " + std::to_string(planes));
-  check(m.encoding == ENCODING_RAW || m.encoding == ENCODING_ZLIB,
+  CHECK(planes == 1 || planes == 3, "planes " + std::to_string(planes));
+  CHECK(m.encoding == ENCODING_RAW || m.encoding == ENCODING_ZLIB,
         "encoding " + std::to_string(m.encoding));
   std::size_t cells = std::size_t(m.rows) * m.cols;
-  check(cells > 0 && cells <= kMaxMapCells,
+  CHECK(cells > 0 && cells <= kMaxMapCells,
         std::to_string(m.rows) + " x " + std::to_string(m.cols) + " cells", Reason::bad_size);
   std::size_t want = cells * ((planes & PLANE_VISITS) ? 2 : 1);
   const std::uint8_t* data = p + 48;
@@ -283,7 +290,7 @@ MapMsg decode_map(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
     data = inflated.data();
     len = inflated.size();
   }
-  check(len == want, "planes hold " + std::to_string(len) + " bytes, want " +
+  CHECK(len == want, "planes hold " + std::to_string(len) + " bytes, want " +
                          std::to_string(want), Reason::bad_size);
   m.occupancy.assign(data, data + cells);
   if (planes & PLANE_VISITS) m.visits.emplace(data + cells, data + 2 * cells);
@@ -296,10 +303,10 @@ MapRequest decode_map_request(const std::uint8_t* p, std::size_t n, std::uint16_
 }
 
 Observation decode_obs(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  check(n >= 16 && (n - 16) % 12 == 0,
+  CHECK(n >= 16 && (n - 16) % 12 == 0,
         "observation is " + std::to_string(n) + " bytes, want 16 + 12 * count", Reason::bad_size);
   std::size_t count = (n - 16) / 12;
-  check(count <= kMaxObsEntries, std::to_string(count) + " entries, at most 256",
+  CHECK(count <= kMaxObsEntries, std::to_string(count) + " entries, at most 256",
         Reason::bad_size);
   Reader r(p, 4);
   Observation m;
@@ -357,7 +364,7 @@ Heartbeat decode_heartbeat(const std::uint8_t* p, std::size_t n, std::uint16_t i
 }
 
 Event decode_event(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  check(n >= 32, "event is " + std::to_string(n) + " bytes, want at least 32", Reason::bad_size);
+  CHECK(n >= 32, "event is " + std::to_string(n) + " bytes, want at least 32", Reason::bad_size);
   Reader r(p, 4);
   Event m;
   m.robot_id = id;
@@ -368,9 +375,9 @@ Event decode_event(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
   m.event = r.u8();
   r.skip(1);
   std::size_t len = r.u16();
-  check(len <= kMaxReasonBytes, "reason_len " + std::to_string(len) + ", at most 255",
+  CHECK(len <= kMaxReasonBytes, "reason_len " + std::to_string(len) + ", at most 255",
         Reason::bad_size);
-  check(n == 32 + len, "event is " + std::to_string(n) + " bytes, reason_len says " +
+  CHECK(n == 32 + len, "event is " + std::to_string(n) + " bytes, reason_len says " +
                            std::to_string(32 + len), Reason::bad_size);
   m.reason.assign(reinterpret_cast<const char*>(p + 32), len);
   return m;
@@ -440,15 +447,15 @@ char kind_of_name(const std::string& full) {
 DecodeResult decode(const std::uint8_t* p, std::size_t n, char expect) {
   DecodeResult out;
   try {
-    check(n >= 1, "empty payload", Reason::bad_size);
+    CHECK(n >= 1, "empty payload", Reason::bad_size);
     char kind = static_cast<char>(p[0]);
-    check(known_kind(kind) && (expect == 0 || kind == expect),
+    CHECK(known_kind(kind) && (expect == 0 || kind == expect),
           "kind " + std::to_string(p[0]) + (expect ? std::string(", want ") + expect : ""),
           Reason::bad_kind);
-    check(n >= 2, "payload shorter than its header", Reason::bad_size);
-    check(p[1] == kVersion, "layout version " + std::to_string(p[1]) + ", want 1",
+    CHECK(n >= 2, "payload shorter than its header", Reason::bad_size);
+    CHECK(p[1] == kVersion, "layout version " + std::to_string(p[1]) + ", want 1",
           Reason::bad_version);
-    check(n >= 4, "payload shorter than its header", Reason::bad_size);
+    CHECK(n >= 4, "payload shorter than its header", Reason::bad_size);
     std::uint16_t id = static_cast<std::uint16_t>(p[2] | (p[3] << 8));
     switch (kind) {
       case 'P': out.message = finish(decode_pose(p, n, id)); break;

@@ -58,7 +58,8 @@ def _check(cond: bool, detail: str, reason: str = "bad_value") -> None:
 
 def _finite(name: str, *values: float) -> None:
     for v in values:
-        _check(math.isfinite(v), f"{name} is not finite ({v})")
+        if not math.isfinite(v):
+            raise _Invalid("bad_value", f"{name} is not finite ({v})")
 
 
 def _robot(robot_id: int, allow_none: bool) -> None:
