@@ -63,3 +63,10 @@ add_test(NAME zenoh_shim.cargo_test
   COMMAND ${CMAKE_COMMAND} -E env CARGO_TARGET_DIR=${MAS_CARGO_TARGET_DIR}
           ${CARGO_EXECUTABLE} test --release --locked --quiet --manifest-path ${ZSHIM_DIR}/Cargo.toml)
 set_tests_properties(zenoh_shim.cargo_test PROPERTIES LABELS bus TIMEOUT 900)
+
+# Figures of the binding over loopback (prints; not registered as a test).
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(agent_bus_bench bench/bench_bus.cpp)
+  target_link_libraries(agent_bus_bench PRIVATE agent_bus benchmark::benchmark)
+endif()
