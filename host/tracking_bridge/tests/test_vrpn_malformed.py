@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import socket
 import struct
-import threading
 
 from hil_stub.mocap import VrpnServer
-from tb_helpers import wait_for
+from tb_helpers import ScriptedServer, wait_for
 
 from tracking_bridge.sources import vrpn_wire as w
 from tracking_bridge.sources.vrpn import VrpnSource
@@ -23,30 +22,6 @@ def desc(kind, ident, name):
 def pos_quat(sender, mtype, x, length=64):
     body = w.POS_QUAT.pack(0, 0, x, 0, 0, 0, 0, 0, 1)
     return w.frame(sender, mtype, body[:length] if length <= 64 else body + b"\0" * (length - 64))
-
-
-class ScriptedServer:
-    """Accepts connections in turn; connection k gets cookies[k] then scripts[k] bytes."""
-
-    def __init__(self, scripts, cookies=None):
-        self.listener = socket.create_server(("127.0.0.1", 0))
-        self.port = self.listener.getsockname()[1]
-        self.scripts, self.cookies = scripts, cookies or [w.make_cookie()] * len(scripts)
-        self.thread = threading.Thread(target=self._serve, daemon=True)
-        self.thread.start()
-
-    def _serve(self):
-        self.conns = conns = []  # kept open until the test ends
-        for cookie, script in zip(self.cookies, self.scripts):
-            c, _ = self.listener.accept()
-            conns.append(c)
-            c.sendall(cookie)
-            c.recv(24)
-            for chunk in script:
-                c.sendall(chunk)
-            if cookie[:14] != b"vrpn: ver. 07." or script is not self.scripts[-1]:
-                c.close()
-        self.listener.close()
 
 
 def run_client(server, rejects, n, **kw):

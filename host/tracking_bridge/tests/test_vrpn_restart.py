@@ -4,8 +4,9 @@ its server connects once the server appears."""
 from __future__ import annotations
 
 from hil_stub.mocap import VrpnServer
-from tb_helpers import free_port, wait_for
+from tb_helpers import ScriptedServer, free_port, wait_for
 
+from tracking_bridge.sources import vrpn_wire as w
 from tracking_bridge.sources.vrpn import VrpnSource
 
 
@@ -76,3 +77,26 @@ def test_client_started_before_server(rejects):
     finally:
         src.stop()
     assert got[0].name == "T" and got[0].pos == (0.5, 0, 0)
+
+
+def test_ids_of_the_old_server_are_forgotten(rejects):
+    """After a restart, id 1 means whatever the new server describes: a report that arrives
+    before that description waits for it instead of taking the old server's name."""
+    def desc(kind, ident, name):
+        raw = name.encode() + b"\0"
+        return w.frame(ident, kind, len(raw).to_bytes(4, "big") + raw)
+
+    def report(x):
+        return w.frame(1, 4, w.POS_QUAT.pack(0, 0, x, 0, 0, 0, 0, 0, 1))
+
+    first = [desc(-1, 1, "Old body"), desc(-2, 4, w.POS_QUAT_NAME), report(1.0)]
+    second = [report(2.0), desc(-2, 4, w.POS_QUAT_NAME), desc(-1, 1, "New body")]
+    server = ScriptedServer([first, second])
+    got = []
+    src = VrpnSource("t", rejects, "127.0.0.1", server.port, retry=0.05)
+    src.start(got.append)
+    try:
+        assert wait_for(lambda: len(got) == 2)
+    finally:
+        src.stop()
+    assert [(p.name, p.pos[0]) for p in got] == [("Old body", 1.0), ("New body", 2.0)]
