@@ -22,7 +22,7 @@ from .sensors.camera import Camera
 from .sensors.ir import IrSensors
 from .sensors.scene import Scene
 from .tracking.streamer import MocapStreamer
-from .tracking.sinks import NatNetSink, VrpnSink
+from .tracking.sinks import AsyncSink, NatNetSink, VrpnSink
 from .world import model as m
 from .world.generator import add_robots
 from .world.loader import default_world
@@ -74,6 +74,7 @@ class Stub:
         self.steps = 0
         self.robots: list[VirtualEpuck] = []
         self.vrpn = self.natnet = self.mocap = self.control = None
+        self.sinks: list = []
         self.lock = threading.RLock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -92,13 +93,14 @@ class Stub:
         if self.vrpn_port is not None:
             from .mocap import VrpnServer
             self.vrpn = VrpnServer(host=self.host, port=self.vrpn_port).start()
-            sinks.append(VrpnSink(self.vrpn))
+            sinks.append(AsyncSink(VrpnSink(self.vrpn)))
         if self.natnet_port is not None:
             from .mocap import NatNetServer
             self.natnet = NatNetServer(host=self.host, command_port=self.natnet_port, data_port=0,
                                        multicast_group=self.natnet_multicast).start()
-            sinks.append(NatNetSink(self.natnet))
+            sinks.append(AsyncSink(NatNetSink(self.natnet)))
         self.mission0 = self.clock.now()
+        self.sinks = sinks
         self.mocap = MocapStreamer(self.world, [r.name for r in self.robots], sinks, self.seed, self.mission0)
         for r in self.robots:
             r.start(0.0)
@@ -123,6 +125,8 @@ class Stub:
                     r.write_flash_dump()
                 r.close()
             self.robots = []
+        for sink in self.sinks:
+            sink.stop()
         for s in (self.vrpn, self.natnet):
             if s:
                 s.stop()
