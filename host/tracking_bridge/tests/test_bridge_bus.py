@@ -45,6 +45,7 @@ def rendezvous(endpoint):
 
 def test_poses_status_and_dropout(endpoint, rendezvous):
     poses, status = Inbox(rendezvous, "t1/pose/*"), Inbox(rendezvous, "t1/tracking/*")
+    beats = Inbox(rendezvous, "t1/heartbeat/bridge/0")
     with VrpnServer(port=0) as server:
         cfg = BridgeConfig(sources=[f"vrpn://e-puck 1,e-puck 2@127.0.0.1:{server.port}"],
                            bodies={"e-puck 1": 1, "e-puck 2": 2}, prefix="t1",
@@ -66,6 +67,7 @@ def test_poses_status_and_dropout(endpoint, rendezvous):
             assert wait_for(lambda: any(s.state == bus.TRACK_STALE for s in status.of(2)))
             server.report("e-puck 1", (0.0, 0.0, 0.0), (0, 0, 0, 1))  # "zero when untracked"
             assert wait_for(lambda: not poses.of(1)[-1].tracking_valid)
+            assert wait_for(lambda: beats.of(bus.NO_ROBOT), timeout=2)
         finally:
             bridge.stop()
             session.close()
@@ -83,6 +85,8 @@ def test_poses_status_and_dropout(endpoint, rendezvous):
     ok = [s for s in status.of(1) if s.state == bus.TRACK_OK]
     assert ok and max(s.rate_hz for s in ok) >= 50
     assert bridge.rejects.counts["all_zero"] == 1 and bridge.health[1].rejected == 1
+    hb = beats.of(bus.NO_ROBOT)[-1]
+    assert (hb.role, hb.state) == (bus.ROLE_BRIDGE, bus.STATE_RUNNING)
 
 
 def test_natnet_bodies_by_name_and_id_with_untracked_status(endpoint, rendezvous):

@@ -95,3 +95,10 @@ def test_cli_reports_configuration_errors_with_exit_code_2(capsys, tmp_path):
     f.write_text("[bodies]\n'Rigid Body 1' = 1\n[frame]\nup = 'y'\n")
     assert main(["--config", str(f), "--source", "vrpn://x@127.0.0.1"]) == 2
     assert "unknown key 'frame.up'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["motive_lab.toml", "hil_stub.toml"])
+def test_shipped_examples_load(name):
+    from pathlib import Path
+    cfg = from_args(["--config", str(Path(__file__).parents[1] / "examples" / name)])
+    assert cfg.sources and cfg.bodies and cfg.transform()
