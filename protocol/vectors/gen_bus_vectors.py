@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import struct
 import sys
 import zlib
@@ -33,17 +34,16 @@ HEADER = """\
 """
 
 
+_RUN = re.compile(rb"(.)\1*", re.S)
+
+
 def fmt_bytes(data: bytes) -> str:
-    toks, i = [], 0
-    while i < len(data):
-        j = i
-        while j < len(data) and data[j] == data[i]:
-            j += 1
-        if j - i >= 4:
-            toks.append(f"{data[i]:02x}*{j - i}")
-        else:
-            toks += [f"{data[i]:02x}"] * (j - i)
-        i = j
+    """Space-separated hex, runs of 4 or more equal bytes as hh*N."""
+    toks = []
+    for m in _RUN.finditer(data):
+        n = m.end() - m.start()
+        h = f"{data[m.start()]:02x}"
+        toks += [f"{h}*{n}"] if n >= 4 else [h] * n
     return " ".join(toks)
 
 

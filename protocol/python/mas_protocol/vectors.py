@@ -21,6 +21,7 @@ _FLOAT_RE = re.compile(r"-?([0-9]+\.[0-9]*|\.[0-9]+|[0-9]+(\.[0-9]*)?[eE][-+]?[0
 _LIST_RE = re.compile(r"-?[0-9]+(,-?[0-9]+)+\Z")
 # A bare word is a string too (`reject=bad_size` as in the README).
 _WORD_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_RUN_RE = re.compile(rb"(.)\1*", re.S)
 # Upper bound of one `hh*N` run, so a typo cannot ask for gigabytes.
 MAX_RUN = 1 << 26
 
@@ -71,17 +72,10 @@ def parse_bytes(text: str) -> bytes:
 def format_bytes(data: bytes, min_run: int = 4) -> str:
     """Inverse of parse_bytes: runs of at least `min_run` equal bytes become `hh*N`."""
     toks = []
-    i, n = 0, len(data)
-    while i < n:
-        j = i
-        while j < n and data[j] == data[i]:
-            j += 1
-        run = j - i
-        if run >= min_run:
-            toks.append(f"{data[i]:02x}*{run}")
-        else:
-            toks.extend(f"{data[i]:02x}" for _ in range(run))
-        i = j
+    for m in _RUN_RE.finditer(data):
+        run = m.end() - m.start()
+        h = f"{data[m.start()]:02x}"
+        toks += [f"{h}*{run}"] if run >= min_run else [h] * run
     return " ".join(toks)
 
 
