@@ -50,6 +50,10 @@ def main(argv=None) -> int:
     ap.add_argument("--fault", action="append", default=[], metavar="ID:K=V[,K=V]",
                     help="start-up fault for a robot, e.g. 2:corrupt_rate=0.01,latency_ms=50")
     ap.add_argument("--firmware-lib", help="host-port shared library (default MAS_FIRMWARE_LIB)")
+    ap.add_argument("--bus", action="store_true", help="publish heartbeats on the Zenoh bus (default endpoint)")
+    ap.add_argument("--connect", metavar="ENDPOINT", help="Zenoh endpoint to connect to (implies --bus)")
+    ap.add_argument("--zenoh-config", metavar="FILE", help="Zenoh JSON5 config (implies --bus)")
+    ap.add_argument("--bus-prefix", default="mas", help="key prefix on the bus")
     a = ap.parse_args(argv)
     try:
         if a.random_world is not None:
@@ -65,7 +69,8 @@ def main(argv=None) -> int:
     stub = Stub(world, robots=a.robots, seed=a.seed, run_dir=a.run_dir, clock=clock,
                 vrpn_port=None if a.no_vrpn else a.vrpn_port, natnet_port=a.natnet_port,
                 natnet_multicast=a.natnet_multicast, host=a.host,
-                boot_window=a.boot_window, firmware_lib=a.firmware_lib,
+                boot_window=a.boot_window, firmware_lib=a.firmware_lib, bus=a.bus,
+                bus_connect=a.connect, bus_config=a.zenoh_config, bus_prefix=a.bus_prefix,
                 log=lambda m: print(m, file=sys.stderr, flush=True))
     try:
         faults = [parse_fault(f) for f in a.fault]

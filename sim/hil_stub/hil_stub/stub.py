@@ -39,7 +39,9 @@ class Stub:
                  vrpn_port: int | None = 0, natnet_port: int | None = None,
                  natnet_multicast: str | None = None, host: str = "127.0.0.1",
                  boot_window: float | None = None, firmware_lib: str | None = None,
-                 pace: bool = True, clock: MissionClock | None = None, log=None):
+                 pace: bool = True, clock: MissionClock | None = None, log=None,
+                 bus_connect: str | None = None, bus_config: str | None = None, bus_prefix: str = "mas",
+                 bus: bool = False):
         self.world = copy.deepcopy(world) if world is not None else default_world()
         if robots is not None:
             if robots < len(self.world.robots):
@@ -57,6 +59,9 @@ class Stub:
         self.natnet_port = natnet_port
         self.natnet_multicast = natnet_multicast
         self.firmware_lib = firmware_lib
+        # Heartbeats on the Zenoh bus, when asked for (bus=True or an endpoint/config given).
+        self.bus_args = (bus_connect, bus_config, bus_prefix) if (bus or bus_connect or bus_config) else None
+        self.heartbeat = None
         self.log = log or (lambda msg: None)
         self._tmp = None
         if run_dir is None:
@@ -75,6 +80,7 @@ class Stub:
         self.robots: list[VirtualEpuck] = []
         self.vrpn = self.natnet = self.mocap = self.control = None
         self.sinks: list = []
+        self._stopped = False
         self.lock = threading.RLock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -106,12 +112,20 @@ class Stub:
             r.start(0.0)
             self._completed[r.id] = 0
         self.control = ControlServer(self, self.run_dir / "control.sock").start()
+        if self.bus_args:
+            from .heartbeat import Heartbeater
+            connect, config, prefix = self.bus_args
+            self.heartbeat = Heartbeater(self, connect, config, prefix)
         self._thread = threading.Thread(target=self._run, name="hil-sim", daemon=True)
         self._thread.start()
         self._ready.set()
         return self
 
     def stop(self) -> None:
+        """Stop the world and release everything; safe to call more than once."""
+        if self._stopped:
+            return
+        self._stopped = True
         self._stop.set()
         if self._thread:
             self._thread.join(timeout=5.0)
@@ -119,6 +133,9 @@ class Stub:
         if self.control:
             self.control.stop()
             self.control = None
+        if self.heartbeat:
+            self.heartbeat.stop()
+            self.heartbeat = None
         with self.lock:
             for r in self.robots:
                 if r.flash.sessions:
