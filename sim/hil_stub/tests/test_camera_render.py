@@ -60,3 +60,14 @@ def test_wire_formats():
     w, cam = scene_with_target()
     assert len(cam.frame_bytes(60, 70, 1.0, [(60, 90, (0, 200, 0))], 1, 40, 40, 8, -1, -1)) == 3200
     assert len(cam.frame_bytes(60, 70, 1.0, [], 0, 80, 60, 4, -1, -1)) == 4800
+
+
+def test_hfov_22_reproduces_the_thesis_range_fit():
+    # Appendix C: range_cm = 0.1133 w^2 - 7.9037 w + 177.9 (w = blob width px), + 6 cm radii.
+    w = m.World(camera=m.CameraModel(hfov=math.radians(22), noise=0),
+                cylinders=[m.Cylinder((60, 150), 6.5, 10.0, (25, 25, 25))])
+    cam = Camera(w, Scene(w))
+    for wpx in (12, 20, 30):
+        rng = 0.1133 * wpx ** 2 - 7.9037 * wpx + 177.9
+        img = cam.render(60, 150 - (rng + 6), math.pi / 2, [], 40, 40, 8, -1, -1)
+        assert abs(len(dark_columns(img)) - wpx) <= 2
