@@ -12,7 +12,7 @@ Output lines (stdout, one per line, then flushed):
 from __future__ import annotations
 
 import argparse
-import os
+import math
 import signal
 import sys
 import threading
@@ -45,6 +45,8 @@ def main(argv=None) -> int:
     ap.add_argument("--natnet-multicast", metavar="GROUP",
                     help="send NatNet frames to this multicast group (default: unicast to connected clients)")
     ap.add_argument("--mocap-rate", type=float, help="mocap rate, sim Hz (default from the world, 100)")
+    ap.add_argument("--camera-hfov", type=float, metavar="DEG",
+                    help="camera field of view of the full sensor (default from the world, 56; 22 matches the thesis's range fit)")
     ap.add_argument("--run-dir", default="runs/hil_stub", help="where the tty symlinks, control socket and flash dumps go")
     ap.add_argument("--boot-window", type=float, help="bootloader listening time after power-on/reset, sim s (1.1)")
     ap.add_argument("--fault", action="append", default=[], metavar="ID:K=V[,K=V]",
@@ -63,8 +65,16 @@ def main(argv=None) -> int:
     except (WorldError, ValueError) as e:
         print(f"hil_stub: {e}", file=sys.stderr)
         return 2
-    if a.mocap_rate:
+    if a.mocap_rate is not None:
+        if not a.mocap_rate > 0:
+            print("hil_stub: --mocap-rate must be > 0", file=sys.stderr)
+            return 2
         world.mocap.rate_hz = a.mocap_rate
+    if a.camera_hfov is not None:
+        if not 1.0 <= a.camera_hfov < 180.0:
+            print("hil_stub: --camera-hfov must be in [1, 180) degrees", file=sys.stderr)
+            return 2
+        world.camera.hfov = math.radians(a.camera_hfov)
     clock = MissionClock(scale=a.time_scale)
     stub = Stub(world, robots=a.robots, seed=a.seed, run_dir=a.run_dir, clock=clock,
                 vrpn_port=None if a.no_vrpn else a.vrpn_port, natnet_port=a.natnet_port,
