@@ -22,8 +22,10 @@ TEST_SRC := $(wildcard tests/*.c)
 VECTORS := $(abspath ../../protocol/vectors/serial.vec)
 
 WARN   := -std=c99 -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes
+# Firmware sources also get -Wconversion: silent truncation is the classic 16-bit-int bug.
+FW_WARN := $(WARN) -Wconversion
 CFLAGS ?= -O2 -g
-HOST_CFLAGS := $(WARN) $(CFLAGS) -fPIC -Icore -Ihal/host
+HOST_CFLAGS := $(FW_WARN) $(CFLAGS) -fPIC -Icore -Ihal/host
 
 .PHONY: all hostlib test bench dspic-check hex footprint fuzz clean
 all: hostlib
@@ -60,7 +62,7 @@ dspic-check:
 	@mkdir -p $(B)/dspic-check
 	@for f in $(DSPIC_SRC) $(CORE_SRC); do \
 	    echo "  check $$f"; \
-	    $(CC) $(WARN) -O2 -DEPK_DSPIC_CHECK -Icore -Ihal/dspic -c $$f \
+	    $(CC) $(FW_WARN) -O2 -DEPK_DSPIC_CHECK -Icore -Ihal/dspic -c $$f \
 	        -o $(B)/dspic-check/$$(basename $$f .c).o || exit 1; \
 	done
 	@$(CC) $(WARN) -O2 -DEPK_DSPIC_CHECK -Icore -Ihal/dspic hal/dspic/check/sfr_space.c \
@@ -81,7 +83,7 @@ hex:
 	@echo "hex: $(B)/epuck.hex"
 
 # ---- 16-bit build of the core (int is 16 bits as on the dsPIC) and its static RAM ----
-AVR_FLAGS := -mmcu=atmega2560 -std=c99 -Wall -Wextra -Werror -Os -Icore
+AVR_FLAGS := -mmcu=atmega2560 -std=c99 -Wall -Wextra -Wconversion -Werror -Os -Icore
 footprint: $(CORE_SRC) $(CORE_HDR) footprint/footprint_main.c
 	@mkdir -p $(B)/footprint
 	$(AVR_CC) $(AVR_FLAGS) $(CORE_SRC) footprint/footprint_main.c -lm -o $(B)/footprint/core.elf
@@ -93,7 +95,7 @@ footprint: $(CORE_SRC) $(CORE_HDR) footprint/footprint_main.c
 	    if [ $$ram -gt $(RAM_LIMIT) ]; then echo "footprint: FAIL: less than 2 KB left for the stack"; exit 1; fi
 
 # ---- libFuzzer over the parser through the host port ----
-FUZZ_FLAGS := -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+FUZZ_FLAGS := $(WARN) -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
               -Icore -Ihal/host
 $(B)/fuzz/fuzz_parser: fuzz/fuzz_parser.c $(CORE_SRC) $(HOST_SRC) $(CORE_HDR)
 	@mkdir -p $(dir $@)

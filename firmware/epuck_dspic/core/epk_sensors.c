@@ -38,7 +38,7 @@ void epk_sensors_isr(epk_ctx *c)
     if (c->ir_countdown) {
         if (--c->ir_countdown == 0) {
             uint16_t lit0 = hal_adc_read(c->port, (uint8_t)(EPK_ADC_IR0 + p));
-            uint16_t lit1 = hal_adc_read(c->port, (uint8_t)(EPK_ADC_IR0 + p + 4u));
+            uint16_t lit1 = hal_adc_read(c->port, (uint8_t)((unsigned)EPK_ADC_IR0 + p + 4u));
             hal_ir_led(c->port, p, 0);
             c->prox_raw[p] = (int16_t)((int16_t)c->ambient[p] - (int16_t)lit0);
             c->prox_raw[p + 4] = (int16_t)((int16_t)c->ambient[p + 4] - (int16_t)lit1);
@@ -51,7 +51,7 @@ void epk_sensors_isr(epk_ctx *c)
         return;
     c->ir_slot_acc = (uint16_t)(c->ir_slot_acc - 10000u);
     c->ambient[p] = hal_adc_read(c->port, (uint8_t)(EPK_ADC_IR0 + p));
-    c->ambient[p + 4] = hal_adc_read(c->port, (uint8_t)(EPK_ADC_IR0 + p + 4u));
+    c->ambient[p + 4] = hal_adc_read(c->port, (uint8_t)((unsigned)EPK_ADC_IR0 + p + 4u));
     c->acc_raw[0] = hal_adc_read(c->port, EPK_ADC_ACC_X);
     c->acc_raw[1] = hal_adc_read(c->port, EPK_ADC_ACC_Y);
     c->acc_raw[2] = hal_adc_read(c->port, EPK_ADC_ACC_Z);
