@@ -57,3 +57,14 @@ def test_start_up_faults_from_the_world_file(make_stub):
     assert status[1]["faults"]["frozen"] is True and status[2]["faults"]["frozen"] is False
     st.wait_sim(0.2)
     assert st.robot(1).boots == 0 and st.robot(2).boots == 1
+
+
+def test_status_reports_the_firmware_state(make_stub):
+    from hil_helpers import ask, open_robot
+    st = make_stub()
+    port = open_robot(st)
+    assert ask(port, b"D,200,-1500") == [b"d\r\n"]
+    assert ask(port, b"L,9,1") == [b"l\r\n"]
+    r = send_command(st.run_dir / "control.sock", "status")["robots"][0]
+    assert r["speeds"] == [200, -1000] and r["leds"] == 0xFF and r["watchdog_trips"] == 0
+    port.close()

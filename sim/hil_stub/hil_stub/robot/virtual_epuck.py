@@ -166,7 +166,9 @@ class VirtualEpuck:
         return {"id": self.id, "name": self.name, "device": self.pty.device if self.pty.up else None,
                 "x": self.body.x, "z": self.body.z, "heading": self.body.phi,
                 "bootloader": self.boot.state, "boots": self.boots, "resets": self.resets,
-                "frames": self.frames, "faults": vars(self.faults),
+                "frames": self.frames, "faults": dict(vars(self.faults)),
+                "leds": self.fw.leds(), "watchdog_trips": self.fw.watchdog_trips(),
+                "speeds": self.fw.speeds(),
                 "link": {"to_robot": s.to_robot, "to_host": s.to_host, "corrupted": s.corrupted,
                          "dropped": s.dropped, "pty_overflow": self.pty.overflow}}
 
