@@ -1,13 +1,23 @@
-# The agent host executable: configuration (TOML + command line), the mission clock, and the
-# wiring of the e-puck link, the hybrid controller and the bus.
+# The agent host executable: configuration (TOML + command line), the mission clock, the bus
+# inbox, and the wiring of the e-puck link, the hybrid controller and the bus.
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 
+# Everything but the bus session and the loop, so it is unit-testable without Zenoh.
 add_library(agent_app STATIC
   src/config.cpp
-  src/cli.cpp)
+  src/cli.cpp
+  src/log.cpp
+  src/bus_inbox.cpp)
 target_include_directories(agent_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(agent_app PUBLIC agent_control tomlplusplus::tomlplusplus CLI11::CLI11)
+target_link_libraries(agent_app PUBLIC agent_control mas_protocol tomlplusplus::tomlplusplus CLI11::CLI11)
+
+if(TARGET agent_bus AND TARGET agent_link)
+  add_executable(agent_host src/main.cpp src/agent.cpp)
+  target_link_libraries(agent_host PRIVATE agent_app agent_link agent_bus)
+else()
+  message(STATUS "agent_host: the bus binding (agent_bus) or the link is not configured: executable skipped")
+endif()
 
 file(GLOB AGENT_APP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp)
 add_executable(agent_app_tests ${AGENT_APP_TESTS})

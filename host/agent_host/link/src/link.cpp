@@ -87,7 +87,9 @@ bool Link::poll_into(WheelSpeeds cmd, StepResult& out) {
 // Greedy schedule for the rest of the step: a strip is started only if it ends before the next
 // step's poll and leaves room for a poll within the proximity-gap bound; a mid-step poll is
 // inserted when stopping now would make the next step's poll too late.
-void Link::fill_with_strips(WheelSpeeds cmd, Clock::time_point next_step, StepResult& out) {
+void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_image, StepResult& out) {
+  if (!opt_.client.camera || stopped_ || !out.sample) return;
+  if (!start_image && !client_.image_in_progress()) return;
   const auto gap = opt_.max_prox_gap;
   while (state_ == LinkState::Up && last_poll_) {
     const auto now = Clock::now();
@@ -101,8 +103,11 @@ void Link::fill_with_strips(WheelSpeeds cmd, Clock::time_point next_step, StepRe
     if (strip_ok) {
       ++out.strips;
       auto img = client_.fetch_strip();
-      if (img) out.image = std::move(img);
       if (!client_.is_open()) lost("device lost during an image: " + client_.last_error());
+      if (img) {
+        out.image = std::move(img);
+        break;  // at most one image per step
+      }
       continue;
     }
     // Poll to reopen the budget, unless we just did (a strip that never fits must not spin).
@@ -112,9 +117,10 @@ void Link::fill_with_strips(WheelSpeeds cmd, Clock::time_point next_step, StepRe
     }
     break;
   }
+  out.state = state_;
 }
 
-StepResult Link::step(WheelSpeeds cmd, Clock::time_point next_step) {
+StepResult Link::poll_step(WheelSpeeds cmd) {
   StepResult out;
   if (stopped_) return out;
   if (state_ != LinkState::Up) {
@@ -133,11 +139,7 @@ StepResult Link::step(WheelSpeeds cmd, Clock::time_point next_step) {
     backoff_ = opt_.backoff_min;
     state_ = LinkState::Up;
   }
-  if (!poll_into(cmd, out)) {
-    out.state = state_;
-    return out;
-  }
-  if (opt_.client.camera) fill_with_strips(cmd, next_step, out);
+  poll_into(cmd, out);
   out.state = state_;
   return out;
 }

@@ -76,6 +76,7 @@ class EpuckClient {
   Clock::duration predicted_strip() const { return strip_time_; }
   Clock::duration predicted_poll() const { return poll_time_; }
   unsigned strips_per_image() const { return strips_; }
+  bool image_in_progress() const { return next_strip_ != 0; }
   // Zero speeds (binary D then ASCII S). Best effort: false if the robot did not confirm.
   bool stop();
 

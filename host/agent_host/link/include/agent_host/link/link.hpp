@@ -43,7 +43,16 @@ class Link {
   bool start();
   // One control step: poll with `cmd`, then image strips until `next_step` (wall clock). While
   // the link is down this only retries the connection when its back-off has expired.
-  StepResult step(WheelSpeeds cmd, Clock::time_point next_step);
+  StepResult step(WheelSpeeds cmd, Clock::time_point next_step) {
+    StepResult r = poll_step(cmd);
+    fill_step(cmd, next_step, true, r);
+    return r;
+  }
+  // The two halves of step(), so a controller can run in between and the rest of the step's
+  // polls carry its fresh command: poll_step polls (or retries the connection); fill_step
+  // fetches image strips until next_step, starting a new image only if `start_image`.
+  StepResult poll_step(WheelSpeeds cmd);
+  void fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_image, StepResult& out);
   // Zero speeds and close. Reopens the device once if the link was down (stock firmware has
   // no watchdog). Idempotent.
   bool shutdown();
@@ -61,7 +70,6 @@ class Link {
 
  private:
   bool poll_into(WheelSpeeds cmd, StepResult& out);
-  void fill_with_strips(WheelSpeeds cmd, Clock::time_point next_step, StepResult& out);
   void lost(const std::string& why);
   void note_poll(Clock::time_point t);
 

@@ -1,0 +1,335 @@
+// The agent host's control loop: each step polls the robot, runs the hybrid controller on the
+// newest pose, peers and map, fills the rest of the step with image strips, and publishes what
+// protocol/bus.md asks of an agent. Time is mission time (MissionClock), the link is wall time.
+#include "agent.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <thread>
+
+#include <opencv2/core.hpp>
+
+namespace agent_host::app {
+
+namespace bus = mas::bus;
+namespace zb = agent::bus;
+using lk::Clock;
+
+namespace {
+
+constexpr double kCmPerStep = 3.14159265358979323846 * 4.1 / 1000.0;  // frames.md: 4.1 cm wheels
+
+lk::LinkOptions link_options(const AgentConfig& c) {
+  lk::LinkOptions o;
+  o.client.device = c.device;
+  o.client.reply_timeout = std::chrono::milliseconds(c.reply_timeout_ms);
+  o.client.camera = c.camera;
+  o.client.camera_config.mode = c.camera_grey ? 0 : 1;
+  o.client.camera_config.width = static_cast<uint16_t>(c.camera_width);
+  o.client.camera_config.height = static_cast<uint16_t>(c.camera_height);
+  o.client.camera_config.zoom = static_cast<uint16_t>(c.camera_zoom);
+  o.client.strip_rows = static_cast<unsigned>(c.strip_rows);
+  o.client.watchdog_ms = static_cast<uint16_t>(c.watchdog_ms);
+  o.client.time_scale = c.time_scale;
+  o.backoff_min = std::chrono::milliseconds(c.backoff_min_ms);
+  o.backoff_max = std::chrono::milliseconds(c.backoff_max_ms);
+  o.failures_to_reconnect = static_cast<unsigned>(c.failures_to_reconnect);
+  // The gap bound is mission time; the link schedules in wall time.
+  o.max_prox_gap = std::chrono::microseconds(static_cast<int64_t>(c.max_prox_gap_ms * 1000.0 / c.time_scale));
+  return o;
+}
+
+const char* mode_name(control::Mode m) {
+  switch (m) {
+    case control::Mode::kPlanner: return "planner";
+    case control::Mode::kAvoid: return "avoid";
+    case control::Mode::kSafetyStop: return "stop";
+    case control::Mode::kDone: return "done";
+    default: return "idle";
+  }
+}
+
+cv::Mat to_mat(const mas::serial::Image& img) {
+  if (img.mode == 0) return cv::Mat(img.height, img.width, CV_8UC1, const_cast<uint8_t*>(img.pixels.data())).clone();
+  cv::Mat m(img.height, img.width, CV_8UC3);
+  for (unsigned y = 0; y < img.height; ++y)
+    for (unsigned x = 0; x < img.width; ++x) {
+      const auto c = img.rgb(x, y);
+      m.at<cv::Vec3b>(static_cast<int>(y), static_cast<int>(x)) = cv::Vec3b(c.r, c.g, c.b);  // RGB order
+    }
+  return m;
+}
+
+}  // namespace
+
+Agent::Agent(AgentConfig cfg)
+    : cfg_(std::move(cfg)),
+      clock_(cfg_.time_scale, cfg_.time_origin),
+      inbox_(static_cast<uint16_t>(cfg_.robot_id), cfg_.bus_prefix, rejects_),
+      controller_(cfg_.controller),
+      link_(link_options(cfg_)) {}
+
+Agent::~Agent() = default;
+
+bool Agent::start() {
+  if (!link_.start()) {
+    log_error("cannot use the robot on " + cfg_.device + ": " + link_.last_error());
+    return false;
+  }
+  const auto& fw = link_.firmware();
+  log_info(std::string("robot firmware: ") + mas::serial::to_string(fw.kind) + " '" + fw.version + "'" +
+           (fw.has_watchdog() ? ", command watchdog " + std::to_string(cfg_.watchdog_ms) + " ms" : ", no watchdog (stock)"));
+  try {
+    zb::SessionOptions so;
+    so.config_file = cfg_.zenoh_config;
+    if (cfg_.zenoh_config.empty()) so.mode = cfg_.zenoh_mode;
+    so.connect = cfg_.connect;
+    so.listen = cfg_.listen;
+    so.multicast_scouting = zb::Scouting::Off;
+    session_ = std::make_unique<zb::Session>(so);
+    const std::string& p = cfg_.bus_prefix;
+    const auto id = static_cast<uint16_t>(cfg_.robot_id);
+    pose_sub_ = session_->declare_subscriber(bus::key_pose(p, std::string("*")), [this](const zb::Sample& s) {
+      inbox_.on_pose(s.key, s.payload.data, s.payload.size, clock_.now());
+    });
+    map_sub_ = session_->declare_subscriber(bus::key_map(p), [this](const zb::Sample& s) {
+      inbox_.on_map(s.payload.data, s.payload.size);
+    });
+    event_sub_ = session_->declare_subscriber(bus::key_event(p), [this](const zb::Sample& s) {
+      inbox_.on_event(s.payload.data, s.payload.size);
+    });
+    obs_pub_ = session_->declare_publisher(bus::key_obs(p, id), zb::qos::observation());
+    telemetry_pub_ = session_->declare_publisher(bus::key_telemetry(p, id), zb::qos::telemetry());
+    heartbeat_pub_ = session_->declare_publisher(bus::key_heartbeat(p, "agent", id), zb::qos::heartbeat());
+  } catch (const std::exception& e) {
+    log_error("cannot open the Zenoh session: " + std::string(e.what()));
+    link_.shutdown();
+    return false;
+  }
+  fetch_late_joiner_state();
+  std::ostringstream bus_desc;
+  if (!cfg_.zenoh_config.empty()) bus_desc << "config " << cfg_.zenoh_config;
+  for (const auto& e : cfg_.connect) bus_desc << " connect " << e;
+  log_info("agent_host " + std::to_string(cfg_.robot_id) + " ready: device " + cfg_.device + ", bus" + bus_desc.str() +
+           ", prefix '" + cfg_.bus_prefix + "', " + std::to_string(cfg_.rate_hz) + " Hz, time scale " +
+           std::to_string(cfg_.time_scale) + (cfg_.camera ? ", camera on" : ", camera off"));
+  return true;
+}
+
+void Agent::fetch_late_joiner_state() {
+  const std::string& p = cfg_.bus_prefix;
+  bus::MapRequest req;
+  req.robot_id = static_cast<uint16_t>(cfg_.robot_id);
+  req.planes = bus::PLANE_VISITS;
+  const auto payload = bus::encode(req);
+  try {
+    const int n = session_->get(bus::key_map_current(p), [this](std::string_view, zb::Bytes b, bool is_error) {
+      if (is_error) return log_warn("map/current replied with an error");
+      inbox_.on_map(b.data, b.size);
+    }, std::chrono::milliseconds(1500), zb::Bytes(payload));
+    if (n == 0) log_info("no map yet (no reply on " + bus::key_map_current(p) + "): waiting for " + bus::key_map(p));
+    session_->get(bus::key_event_last(p), [this](std::string_view, zb::Bytes b, bool is_error) {
+      if (!is_error) inbox_.on_event(b.data, b.size);
+    }, std::chrono::milliseconds(1000));
+  } catch (const std::exception& e) {
+    log_warn(std::string("late-joiner queries failed: ") + e.what());
+  }
+}
+
+void Agent::track_path(const bus::Pose& p) {
+  if (!p.tracking_valid) return;
+  if (totals_.last_pose && totals_.last_pose->seq == p.seq) return;
+  if (totals_.last_pose) {
+    const double d = std::hypot(p.x - totals_.last_pose->x, p.z - totals_.last_pose->z);
+    if (d < 20.0) totals_.path_length_cm += d;  // a bigger jump is a tracking glitch, not motion
+  }
+  totals_.last_pose = p;
+}
+
+void Agent::step(double now, Clock::time_point next_wall) {
+  InboxSnapshot snap = inbox_.snapshot(now, cfg_.peer_timeout_s);
+  if (snap.run.starts != last_run_starts_) {  // a new run: forget the finished one
+    last_run_starts_ = snap.run.starts;
+    controller_.reset();
+  }
+  lk::StepResult r = link_.poll_step(command_);
+  control::ControllerInputs in;
+  if (r.sample) {
+    for (int i = 0; i < control::kNumIr; ++i) in.ir[static_cast<std::size_t>(i)] = r.sample->prox[static_cast<std::size_t>(i)];
+    if (!have_steps0_) {
+      steps_left0_ = r.sample->steps_left;
+      steps_right0_ = r.sample->steps_right;
+      have_steps0_ = true;
+    }
+    last_sample_ = r.sample;
+  }
+  in.link = r.sample ? control::LinkState::kUp
+                     : r.state == lk::LinkState::Reconnecting ? control::LinkState::kReconnecting : control::LinkState::kDown;
+  std::optional<bus::Pose> own;
+  if (snap.own) {
+    own = snap.own->pose;
+    in.pose = {own->x, own->z, own->heading};
+    in.pose_valid = own->tracking_valid;
+    in.pose_age_s = std::max(0.0, now - own->stamp);
+    pose_age_ = in.pose_age_s;
+    track_path(*own);
+  } else {
+    in.pose_valid = false;
+    in.pose_age_s = 1e9;
+    pose_age_ = -1;
+  }
+  for (const auto& tp : snap.peers)
+    in.peers.push_back(control::Peer{tp.pose.robot_id, {tp.pose.x, tp.pose.z, tp.pose.heading}, cfg_.peer_charge});
+  control::MapView view;
+  if (snap.new_map) {
+    const bus::MapMsg& m = *snap.new_map;
+    view.rows = m.rows;
+    view.cols = m.cols;
+    view.cell_size = m.cell_size;
+    view.origin_x = m.origin_x;
+    view.origin_z = m.origin_z;
+    view.occupancy = m.occupancy.data();
+    view.visits = m.visits ? m.visits->data() : nullptr;
+    view.coverage_count = m.coverage_count;
+    view.revision = m.seq;
+    in.map = &view;
+  }
+  control::DetectionResult detections;
+  if (pending_image_) {
+    detections = control::detect_targets(to_mat(*pending_image_), cfg_.detector);
+    if (!detections.error.empty()) rejects_.reject("bad_image", detections.error);
+    else in.detections = &detections.targets;
+    pending_image_.reset();
+  }
+  in.run_complete = snap.run.stop();
+  control::ControllerOutputs out = controller_.step(in);
+  if (!out.map_error.empty()) rejects_.reject("bad_value", "map refused: " + out.map_error);
+  command_ = r.sample ? lk::WheelSpeeds{out.speeds.left, out.speeds.right} : lk::WheelSpeeds{};
+
+  const bool image_due = cfg_.camera && (cfg_.camera_rate_hz <= 0 || now >= next_image_);
+  link_.fill_step(command_, next_wall, image_due, r);
+  if (r.image) {
+    pending_image_ = std::move(r.image);
+    ++totals_.images;
+    if (cfg_.camera_rate_hz > 0) next_image_ = now + 1.0 / cfg_.camera_rate_hz;
+  }
+
+  if (!out.observations.empty()) {
+    bus::Observation o;
+    o.robot_id = static_cast<uint16_t>(cfg_.robot_id);
+    o.seq = obs_seq_++;
+    o.stamp = now;
+    for (const auto& ob : out.observations) {
+      if (o.entries.size() == bus::kMaxObsEntries) break;
+      o.entries.push_back(bus::ObsEntry{ob.sensor, ob.index, static_cast<float>(ob.x), static_cast<float>(ob.z)});
+      if (ob.sensor == bus::SENSOR_PROX) ++totals_.prox_detections;
+      if (ob.sensor == bus::SENSOR_CAMERA) ++totals_.image_detections;
+    }
+    if (obs_pub_.put(zb::Bytes(bus::encode(o))) != 0) ++bus_errors_;
+  }
+  ++totals_.steps;
+  last_out_ = out;
+  last_link_ = r.state;
+  last_snap_ = snap;
+  publish_telemetry(now, out, r.state, own);
+}
+
+void Agent::publish_telemetry(double now, const control::ControllerOutputs& out, lk::LinkState ls,
+                              const std::optional<bus::Pose>& own) {
+  bus::Telemetry t;
+  t.robot_id = static_cast<uint16_t>(cfg_.robot_id);
+  t.seq = telemetry_seq_++;
+  t.stamp = now;
+  if (last_sample_ && have_steps0_) {
+    t.dist_left = static_cast<float>((last_sample_->steps_left - steps_left0_) * kCmPerStep);
+    t.dist_right = static_cast<float>((last_sample_->steps_right - steps_right0_) * kCmPerStep);
+  }
+  t.heading_cmd = static_cast<float>(out.heading_cmd);
+  t.heading = own ? own->heading : 0.0f;
+  t.speed_left = command_.left;
+  t.speed_right = command_.right;
+  t.mode = static_cast<uint8_t>(out.mode);
+  t.link = static_cast<uint8_t>(ls);
+  t.stop_reason = out.stop_reason;
+  t.steps = totals_.steps;
+  t.prox_detections = totals_.prox_detections;
+  t.image_detections = totals_.image_detections;
+  t.images = totals_.images;
+  t.link_errors = static_cast<uint32_t>(link_.counters().errors());
+  t.path_length = static_cast<float>(totals_.path_length_cm);
+  try {
+    if (telemetry_pub_.put(zb::Bytes(bus::encode(t))) != 0) ++bus_errors_;
+  } catch (const std::exception& e) {  // a non-finite heading from a bad pose must not kill us
+    rejects_.reject("bad_value", std::string("telemetry not sent: ") + e.what());
+  }
+}
+
+void Agent::publish_heartbeat(double now, uint8_t state) {
+  bus::Heartbeat h;
+  h.robot_id = static_cast<uint16_t>(cfg_.robot_id);
+  h.seq = heartbeat_seq_++;
+  h.stamp = now;
+  h.role = bus::ROLE_AGENT;
+  h.state = state;
+  h.uptime_ms = static_cast<uint32_t>(std::max(0.0, (now - start_mission_) * 1000.0));
+  if (heartbeat_pub_.put(zb::Bytes(bus::encode(h))) != 0) ++bus_errors_;
+}
+
+void Agent::log_status(double now) {
+  const auto& c = link_.counters();
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(2);
+  s << "status t=" << (now - start_mission_) << "s mode " << mode_name(last_out_.mode) << " speeds "
+    << command_.left << "/" << command_.right << " pose age ";
+  if (pose_age_ < 0) s << "none"; else s << pose_age_ << "s";
+  s << " link " << lk::to_string(last_link_) << " polls " << c.polls << " errors " << c.errors() << " (timeouts "
+    << c.timeouts << " garbage " << c.garbage << " hangups " << c.hangups << " reconnects " << c.reconnects
+    << ") images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
+    << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
+    << " rejects " << rejects_.total();
+  if (last_out_.stop_reason) s << " stop_reason " << last_out_.stop_reason;
+  log_info(s.str());
+}
+
+int Agent::run(const std::atomic<bool>& stop) {
+  start_mission_ = clock_.now();
+  next_heartbeat_ = start_mission_;
+  next_image_ = start_mission_;
+  const auto period = clock_.to_wall(1.0 / cfg_.rate_hz);
+  const auto status_period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cfg_.status_period_s));
+  auto next = Clock::now();
+  next_status_ = next + status_period;
+  while (!stop.load()) {
+    next += period;
+    if (next < Clock::now()) next = Clock::now() + period;  // fell behind: skip, never burst
+    const double now = clock_.now();
+    step(now, next);
+    if (now >= next_heartbeat_) {
+      const bool healthy = last_link_ == lk::LinkState::Up && pose_age_ >= 0 &&
+                           pose_age_ <= cfg_.controller.max_pose_age_s;
+      publish_heartbeat(now, healthy ? bus::STATE_RUNNING : bus::STATE_DEGRADED);
+      next_heartbeat_ += 1.0;  // 1 Hz of mission time
+      if (next_heartbeat_ < now) next_heartbeat_ = now + 1.0;
+    }
+    if (Clock::now() >= next_status_) {
+      log_status(now);
+      next_status_ += status_period;
+    }
+    while (!stop.load() && Clock::now() < next)  // stay responsive to a signal
+      std::this_thread::sleep_for(std::min<Clock::duration>(next - Clock::now(), std::chrono::milliseconds(20)));
+  }
+  log_info("stopping: sending zero speeds");
+  publish_heartbeat(clock_.now(), bus::STATE_STOPPING);
+  const bool stopped = link_.shutdown();
+  log_status(clock_.now());
+  if (!stopped) {
+    log_error("the robot did not confirm the stop: " + link_.last_error());
+    return kExitRuntime;
+  }
+  log_info("robot stopped; exiting");
+  return kExitOk;
+}
+
+}  // namespace agent_host::app

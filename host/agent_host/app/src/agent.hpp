@@ -1,0 +1,76 @@
+// One agent host: the control loop that wires the e-puck link, the hybrid controller and the
+// bus (subscriptions to poses, map and run events; observations, telemetry and heartbeat).
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "agent_host/bus/bus.hpp"
+#include "agent_host/control/hybrid_controller.hpp"
+#include "agent_host/link/link.hpp"
+#include "bus_inbox.hpp"
+#include "config.hpp"
+#include "log.hpp"
+#include "mission_clock.hpp"
+
+namespace agent_host::app {
+
+namespace lk = agent::link;  // ("link" alone is the POSIX function)
+
+// Process exit codes (see --help).
+enum ExitCode { kExitOk = 0, kExitRuntime = 1, kExitUsage = 2 };
+
+class Agent {
+ public:
+  explicit Agent(AgentConfig cfg);
+  ~Agent();
+
+  // Opens the bus and the robot link; false (with the reason logged) if either cannot be had.
+  bool start();
+  // Runs control steps until `stop` becomes true, then stops the robot. Returns the exit code.
+  int run(const std::atomic<bool>& stop);
+
+ private:
+  struct Totals {  // cumulative counts reported in telemetry
+    uint32_t steps = 0, prox_detections = 0, image_detections = 0, images = 0;
+    double path_length_cm = 0;
+    std::optional<mas::bus::Pose> last_pose;
+  };
+
+  void step(double now, lk::Clock::time_point next_wall);
+  void publish_telemetry(double now, const control::ControllerOutputs& out, lk::LinkState ls,
+                         const std::optional<mas::bus::Pose>& own);
+  void publish_heartbeat(double now, uint8_t state);
+  void log_status(double now);
+  void fetch_late_joiner_state();
+  void track_path(const mas::bus::Pose& p);
+
+  AgentConfig cfg_;
+  MissionClock clock_;
+  RejectCounter rejects_;
+  BusInbox inbox_;
+  control::HybridController controller_;
+  lk::Link link_;
+  std::unique_ptr<agent::bus::Session> session_;
+  agent::bus::Publisher obs_pub_, telemetry_pub_, heartbeat_pub_;
+  agent::bus::Subscriber pose_sub_, map_sub_, event_sub_;
+
+  lk::WheelSpeeds command_{};         // last controller output, sent with the next poll
+  control::ControllerOutputs last_out_;
+  lk::LinkState last_link_ = lk::LinkState::Down;
+  std::optional<lk::Sample> last_sample_;
+  std::optional<mas::serial::Image> pending_image_;  // fetched last step, detected this step
+  int64_t steps_left0_ = 0, steps_right0_ = 0;
+  bool have_steps0_ = false;
+  Totals totals_;
+  uint32_t obs_seq_ = 0, telemetry_seq_ = 0, heartbeat_seq_ = 0;
+  uint32_t last_run_starts_ = 0;
+  double start_mission_ = 0, next_heartbeat_ = 0, next_image_ = 0;
+  lk::Clock::time_point next_status_{};
+  uint64_t bus_errors_ = 0;
+  double pose_age_ = -1;
+  InboxSnapshot last_snap_;
+};
+
+}  // namespace agent_host::app

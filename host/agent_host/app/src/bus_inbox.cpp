@@ -1,0 +1,89 @@
+// Decoding and bookkeeping of received bus samples (poses, map, events) with reject counting.
+#include "bus_inbox.hpp"
+
+#include <cstdlib>
+
+namespace agent_host::app {
+
+namespace bus = mas::bus;
+
+void BusInbox::on_pose(std::string_view key, const uint8_t* data, std::size_t n, double now) {
+  auto d = bus::decode_as<bus::Pose>(data, n);
+  if (!d.ok()) return rejects_.reject(bus::reason_name(d.reason), "pose on " + std::string(key) + ": " + d.detail);
+  // The key names the robot: <prefix>/pose/<id>; a payload for another robot is not trusted.
+  const auto slash = key.rfind('/');
+  const std::string id_text(key.substr(slash == std::string_view::npos ? 0 : slash + 1));
+  char* end = nullptr;
+  const long id = std::strtol(id_text.c_str(), &end, 10);
+  if (id_text.empty() || *end != '\0' || id != d.value.robot_id)
+    return rejects_.reject("unknown_robot", "pose of robot " + std::to_string(d.value.robot_id) + " on " + std::string(key));
+  std::lock_guard<std::mutex> lock(mu_);
+  poses_[d.value.robot_id] = TimedPose{d.value, now};
+  ++poses_accepted_;
+}
+
+void BusInbox::on_map(const uint8_t* data, std::size_t n) {
+  auto d = bus::decode_as<bus::MapMsg>(data, n);
+  if (!d.ok()) return rejects_.reject(bus::reason_name(d.reason), "map: " + d.detail);
+  if (d.value.rows == 0 || d.value.cols == 0) return rejects_.reject("bad_value", "map of zero size");
+  std::lock_guard<std::mutex> lock(mu_);
+  // The periodic map and the reply to map/current can cross: never go back to an older one.
+  if (have_map_ && d.value.seq < last_map_seq_ && last_map_seq_ - d.value.seq < 0x80000000u) return;
+  if (have_map_ && d.value.seq == last_map_seq_) return;
+  have_map_ = true;
+  last_map_seq_ = d.value.seq;
+  map_ = std::make_shared<const bus::MapMsg>(std::move(d.value));
+  map_new_ = true;
+  ++maps_;
+}
+
+void BusInbox::on_event(const uint8_t* data, std::size_t n) {
+  auto d = bus::decode_as<bus::Event>(data, n);
+  if (!d.ok()) return rejects_.reject(bus::reason_name(d.reason), "event: " + d.detail);
+  const bus::Event& e = d.value;
+  std::lock_guard<std::mutex> lock(mu_);
+  if (last_event_seq_ && *last_event_seq_ == e.seq) return;  // event/last and the live one
+  last_event_seq_ = e.seq;
+  ++events_;
+  switch (e.event) {
+    case bus::EVENT_START:
+      run_ = RunState{};
+      run_.starts = events_;
+      log_info("run started" + (e.reason.empty() ? std::string() : ": " + e.reason));
+      break;
+    case bus::EVENT_COMPLETE:
+      run_.complete = true;
+      log_info("run complete at " + std::to_string(e.explored_fraction * 100.0f) + " % explored");
+      break;
+    case bus::EVENT_ABORT:
+      run_.aborted = true;
+      log_warn("run aborted" + (e.reason.empty() ? std::string() : ": " + e.reason));
+      break;
+    case bus::EVENT_ROBOT_DROPPED:
+      if (e.robot_id == id_) {
+        run_.dropped = true;
+        log_warn("this robot was dropped from the run" + (e.reason.empty() ? std::string() : ": " + e.reason));
+      }
+      break;
+    default:
+      rejects_.reject("bad_value", "event code " + std::to_string(e.event));
+  }
+}
+
+InboxSnapshot BusInbox::snapshot(double now, double peer_timeout) {
+  InboxSnapshot s;
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const auto& [id, tp] : poses_) {
+    if (id == id_) s.own = tp;
+    else if (now - tp.received <= peer_timeout) s.peers.push_back(tp);
+  }
+  if (map_new_) s.new_map = map_;
+  map_new_ = false;
+  s.run = run_;
+  s.maps = maps_;
+  s.poses = poses_accepted_;
+  s.events = events_;
+  return s;
+}
+
+}  // namespace agent_host::app

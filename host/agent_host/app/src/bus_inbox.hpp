@@ -1,0 +1,70 @@
+// What the agent host receives from the bus, decoded and checked: the latest pose of every
+// robot, the latest map, the run lifecycle. Filled from zenoh callback threads, read once per
+// control step. Malformed payloads are counted per reason and dropped, never thrown.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "log.hpp"
+#include "mas_protocol/bus.hpp"
+
+namespace agent_host::app {
+
+struct TimedPose {
+  mas::bus::Pose pose;
+  double received = 0;  // mission time of receipt, s
+};
+
+// Run lifecycle as the agent needs it.
+struct RunState {
+  bool complete = false;      // EVENT_COMPLETE seen (sticky until a new start)
+  bool aborted = false;       // EVENT_ABORT seen
+  bool dropped = false;       // EVENT_ROBOT_DROPPED for this robot
+  uint32_t starts = 0;        // EVENT_START count (a new run resets the controller)
+  bool stop() const { return complete || aborted || dropped; }
+};
+
+struct InboxSnapshot {
+  std::optional<TimedPose> own;
+  std::vector<TimedPose> peers;                          // fresh ones only
+  std::shared_ptr<const mas::bus::MapMsg> new_map;       // set once per received map
+  RunState run;
+  uint64_t maps = 0, poses = 0, events = 0;             // accepted so far
+};
+
+class BusInbox {
+ public:
+  BusInbox(uint16_t robot_id, std::string prefix, RejectCounter& rejects)
+      : id_(robot_id), prefix_(std::move(prefix)), rejects_(rejects) {}
+
+  // `key` is the sample's key expression, `now` the mission time of receipt.
+  void on_pose(std::string_view key, const uint8_t* data, std::size_t n, double now);
+  void on_map(const uint8_t* data, std::size_t n);
+  void on_event(const uint8_t* data, std::size_t n);
+
+  // Peers whose pose is older than `peer_timeout` (mission s) are left out.
+  InboxSnapshot snapshot(double now, double peer_timeout);
+
+ private:
+  const uint16_t id_;
+  const std::string prefix_;
+  RejectCounter& rejects_;
+  std::mutex mu_;
+  std::map<uint16_t, TimedPose> poses_;
+  std::shared_ptr<const mas::bus::MapMsg> map_;
+  bool map_new_ = false;
+  uint32_t last_map_seq_ = 0;
+  bool have_map_ = false;
+  std::optional<uint32_t> last_event_seq_;
+  RunState run_;
+  uint64_t maps_ = 0, poses_accepted_ = 0, events_ = 0;
+};
+
+}  // namespace agent_host::app

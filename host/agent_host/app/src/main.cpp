@@ -1,0 +1,37 @@
+// agent_host entry point: parse the configuration, install SIGINT/SIGTERM handlers that stop
+// the robot cleanly (a second signal kills at once), run the agent.
+#include <signal.h>
+
+#include <atomic>
+#include <iostream>
+
+#include "agent.hpp"
+#include "cli.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int) { g_stop.store(true); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace agent_host::app;
+  CommandLine cl = parse_command_line(argc, argv);
+  if (!cl.output.empty()) std::cout << cl.output << std::flush;
+  for (const auto& e : cl.errors) std::cerr << "agent_host: " << e << "\n";
+  if (cl.exit_now) return cl.exit_code;
+
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;  // the first signal asks for a clean stop, a second one kills
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  Agent agent(cl.config);
+  if (!agent.start()) return kExitRuntime;
+  return agent.run(g_stop);
+}
