@@ -1,5 +1,5 @@
 // Helpers of the bus tests: a free loopback TCP port per test (never the fixed 7447, teammates
-// run tests at the same time) and waiting for a condition with a deadline.
+// run tests at the same time), waiting with a deadline, a sample inbox and test payloads.
 #pragma once
 
 #include <arpa/inet.h>
@@ -9,9 +9,14 @@
 
 #include <chrono>
 #include <functional>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
+
+#include "agent_host/bus/subscriber.hpp"
 
 namespace bus_test {
 
@@ -43,6 +48,28 @@ inline bool wait_until(const std::function<bool()>& cond,
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   return true;
+}
+
+// Collects (key, payload) of every sample; handler() is thread-safe.
+struct Inbox {
+  std::mutex m;
+  std::vector<std::pair<std::string, std::vector<std::uint8_t>>> got;
+  agent::bus::SampleHandler handler() {
+    return [this](const agent::bus::Sample& s) {
+      std::lock_guard<std::mutex> lock(m);
+      got.emplace_back(std::string(s.key), s.payload.to_vector());
+    };
+  }
+  size_t size() {
+    std::lock_guard<std::mutex> lock(m);
+    return got.size();
+  }
+};
+
+inline std::vector<std::uint8_t> pattern(int i) {
+  std::vector<std::uint8_t> v(static_cast<size_t>(1 + (i * 37) % 900));
+  for (size_t k = 0; k < v.size(); ++k) v[k] = static_cast<std::uint8_t>(i * 31 + k * 7);
+  return v;
 }
 
 }  // namespace bus_test

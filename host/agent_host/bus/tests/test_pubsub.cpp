@@ -2,39 +2,13 @@
 // arrives, bytes unchanged, with publishers, one-shot puts and the bus.md QoS presets.
 #include <gtest/gtest.h>
 
-#include <mutex>
-#include <vector>
-
 #include "agent_host/bus/bus.hpp"
 #include "bus_test_util.hpp"
 
 using namespace agent::bus;
+using bus_test::Inbox;
+using bus_test::pattern;
 using bus_test::wait_until;
-
-namespace {
-
-struct Inbox {
-  std::mutex m;
-  std::vector<std::pair<std::string, std::vector<std::uint8_t>>> got;
-  SampleHandler handler() {
-    return [this](const Sample& s) {
-      std::lock_guard<std::mutex> lock(m);
-      got.emplace_back(std::string(s.key), s.payload.to_vector());
-    };
-  }
-  size_t size() {
-    std::lock_guard<std::mutex> lock(m);
-    return got.size();
-  }
-};
-
-std::vector<std::uint8_t> pattern(int i) {
-  std::vector<std::uint8_t> v(static_cast<size_t>(1 + (i * 37) % 900));
-  for (size_t k = 0; k < v.size(); ++k) v[k] = static_cast<std::uint8_t>(i * 31 + k * 7);
-  return v;
-}
-
-}  // namespace
 
 TEST(BusPubSub, PublisherDeliversEveryMessageIntactToOtherSession) {
   const auto ep = bus_test::loopback_endpoint();
