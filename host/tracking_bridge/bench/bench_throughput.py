@@ -85,12 +85,21 @@ def mocap_process(kind: str, bodies: int, rate: float, conn) -> None:
 
 def bus_process(endpoint: str, conn) -> None:
     """The consumers of the poses (agents), in their own process: counts what arrives."""
+    from mas_protocol import bus
     session = zsession.open_rendezvous(endpoint)
-    count = [0]
-    sub = session.declare_subscriber("bench/pose/*", lambda s: count.__setitem__(0, count[0] + 1))
+    delays: list[float] = []
+
+    def on_pose(sample):
+        now = time.time()  # the bridge's stamp is the mission clock = wall clock here
+        delays.append(now - bus.decode(bytes(sample.payload.to_bytes())).stamp)
+
+    sub = session.declare_subscriber("bench/pose/*", on_pose)
     conn.send("ready")
     while conn.recv() is not None:
-        conn.send(count[0])
+        got = sorted(delays)
+        delays.clear()
+        conn.send((len(got), got[len(got) // 2] if got else math.nan,
+                   got[int(0.99 * (len(got) - 1))] if got else math.nan))
     sub.undeclare()
     session.close()
 
@@ -119,7 +128,8 @@ def run(kind: str, bodies: int, rate: float, seconds: float) -> dict:
         time.sleep(0.2)
         bridge.latency.clear()
         bus_end.send("count")
-        pub0, rec0 = bridge.published, bus_end.recv()
+        bus_end.recv()
+        pub0 = bridge.published
         cpu0 = time.process_time()
         t0 = time.monotonic()
         mocap_end.send(seconds)
@@ -127,7 +137,8 @@ def run(kind: str, bodies: int, rate: float, seconds: float) -> dict:
         elapsed = time.monotonic() - t0
         time.sleep(0.2)
         bus_end.send("count")
-        pub, rec = bridge.published - pub0, bus_end.recv() - rec0
+        pub = bridge.published - pub0
+        rec, e2e50, e2e99 = bus_end.recv()
         cpu = time.process_time() - cpu0
         lat = sorted(bridge.latency)
     finally:
@@ -142,7 +153,8 @@ def run(kind: str, bodies: int, rate: float, seconds: float) -> dict:
             "cpu_us": 1e6 * cpu / pub if pub else math.nan,
             "p50_us": 1e6 * statistics.median(lat) if lat else math.nan,
             "p99_us": 1e6 * lat[int(0.99 * (len(lat) - 1))] if lat else math.nan,
-            "max_us": 1e6 * lat[-1] if lat else math.nan}
+            "max_us": 1e6 * lat[-1] if lat else math.nan,
+            "e2e50_us": 1e6 * e2e50, "e2e99_us": 1e6 * e2e99}
 
 
 def main() -> None:
@@ -150,10 +162,14 @@ def main() -> None:
     ap.add_argument("--bodies", type=int, default=20)
     ap.add_argument("--rate", type=float, default=360.0)
     ap.add_argument("--seconds", type=float, default=5.0)
+    ap.add_argument("--only", action="append", metavar="SOURCE",
+                    help="vrpn-tcp, vrpn-udp, natnet-unicast or natnet-multicast (repeatable)")
     a = ap.parse_args()
     kinds = ["vrpn-tcp", "vrpn-udp", "natnet-unicast"]
     if multicast_loopback_works():
         kinds.append("natnet-multicast")
+    if a.only:
+        kinds = [k for k in kinds if k in a.only]
     print(f"{a.bodies} bodies at {a.rate:g} Hz for {a.seconds:g} s per source "
           f"(bridge added latency = socket receive -> Zenoh put returned)")
     print(f"{'source':18} {'sent':>7} {'published':>9} {'on bus':>7} {'sender Hz':>9} "
@@ -162,9 +178,11 @@ def main() -> None:
         r = run(kind, a.bodies, a.rate, a.seconds)
         print(f"{r['kind']:18} {r['sent']:7d} {r['published']:9d} {r['received']:7d} "
               f"{r['sent_hz']:9.1f} {r['rate_hz']:11.1f} {r['p50_us']:7.0f} {r['p99_us']:7.0f} "
-              f"{r['max_us']:8.0f} {r['cpu_us']:11.1f} {os.getloadavg()[0]:5.1f}")
+              f"{r['max_us']:8.0f} {r['cpu_us']:11.1f} {r['e2e50_us']:7.0f} {r['e2e99_us']:7.0f} "
+              f"{os.getloadavg()[0]:5.1f}")
     print("sender Hz: rate the mocap process achieved; CPU us/pose: bridge process CPU time (all its\n"
-          "threads, Zenoh's included) per published pose; load: 1-min load average of the machine")
+          "threads, Zenoh's included) per published pose; bus p50/p99: socket receive in the bridge\n"
+          "-> sample delivered to a subscriber in another process (us); load: 1-min load average")
 
 
 if __name__ == "__main__":

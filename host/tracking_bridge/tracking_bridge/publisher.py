@@ -1,6 +1,7 @@
 """Bus side of the bridge: one declared Zenoh publisher per key with the QoS of protocol/bus.md
-(poses best effort, congestion DROP, priority RealTime, express; status and heartbeat best
-effort, DROP)."""
+(poses best effort, congestion DROP, priority RealTime; status and heartbeat best effort, DROP).
+Poses are not "express": Zenoh then batches only what queues while its sender is busy, which
+cost about 45% less CPU per pose than express at the same delivery latency (bench/)."""
 from __future__ import annotations
 
 import zenoh
@@ -21,7 +22,7 @@ class BusPublisher:
     """Publishers for the mapped robots, declared once (declaring per sample costs latency)."""
 
     def __init__(self, session, prefix: str, robots: list[int]):
-        self._pose = {r: _declare(session, bus.key_pose(prefix, r), zenoh.Priority.REAL_TIME, True)
+        self._pose = {r: _declare(session, bus.key_pose(prefix, r), zenoh.Priority.REAL_TIME, False)
                       for r in robots}
         self._status = {r: _declare(session, bus.key_tracking(prefix, r), zenoh.Priority.DATA, False)
                         for r in robots}
