@@ -140,6 +140,7 @@ class VrpnSource(Source):
             ready, _, _ = select.select([listener], [], [], 0.1)
             if ready:
                 tcp, _ = listener.accept()
+                listener.close()  # a second call-back (answering an earlier lob) is refused
                 self._socks.append(tcp)
                 tcp.settimeout(2.0)
                 return tcp, udp
