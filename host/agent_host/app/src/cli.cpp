@@ -36,7 +36,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   app.get_formatter()->column_width(34);
 
   std::string config_file;
-  app.add_option("-c,--config", config_file, "TOML configuration file (see config/agent.example.toml)");
+  app.add_option("-c,--config", config_file, "TOML configuration file (see config/agent.example.toml)")->type_name("FILE");
   app.add_flag("--print-config", out.print_config, "print the effective configuration as TOML and exit");
 
   // Aliases used by the mission launcher and by hand.
@@ -46,24 +46,24 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   std::vector<std::string> connect, listen;
   bool camera = false, no_camera = false;
   const char* g = "Common";
-  app.add_option("--robot-id", robot_id, "robot id (= robot.id)")->group(g);
-  app.add_option("--device", device, "serial device (= robot.device)")->group(g);
-  app.add_option("--zenoh-config", zenoh_config, "Zenoh JSON5 config file (= bus.zenoh_config)")->group(g);
-  app.add_option("--connect", connect, "Zenoh endpoint to connect to; repeatable (= bus.connect)")->group(g);
-  app.add_option("--listen", listen, "Zenoh endpoint to listen on; repeatable (= bus.listen)")->group(g);
-  app.add_option("--prefix,--bus-prefix", prefix, "bus key prefix (= bus.prefix)")->group(g);
-  app.add_option("--rate", rate, "control rate, Hz of mission time (= control.rate_hz)")->group(g);
-  app.add_option("--time-scale", time_scale, "mission seconds per wall second (= control.time_scale)")->group(g);
+  app.add_option("--robot-id", robot_id, "robot id (= robot.id)")->type_name("ID")->group(g);
+  app.add_option("--device", device, "serial device (= robot.device)")->type_name("PATH")->group(g);
+  app.add_option("--zenoh-config", zenoh_config, "Zenoh JSON5 config file (= bus.zenoh_config)")->type_name("FILE")->group(g);
+  app.add_option("--connect", connect, "Zenoh endpoint to connect to; repeatable (= bus.connect)")->type_name("ENDPOINT")->group(g);
+  app.add_option("--listen", listen, "Zenoh endpoint to listen on; repeatable (= bus.listen)")->type_name("ENDPOINT")->group(g);
+  app.add_option("--prefix,--bus-prefix", prefix, "bus key prefix (= bus.prefix)")->type_name("PREFIX")->group(g);
+  app.add_option("--rate", rate, "control rate, Hz of mission time (= control.rate_hz)")->type_name("NUM")->group(g);
+  app.add_option("--time-scale", time_scale, "mission seconds per wall second (= control.time_scale)")->type_name("NUM")->group(g);
   app.add_flag("--camera", camera, "fetch images (= camera.enabled true)")->group(g);
   app.add_flag("--no-camera", no_camera, "no images (= camera.enabled false)")->group(g);
-  app.add_option("--camera-rate", camera_rate, "images per mission second, 0 = link-limited (= camera.rate_hz)")->group(g);
-  app.add_option("--agent-charge", agent_charge, "agent charge Q_i (= planner.agent_charge)")->group(g);
-  app.add_option("--cell-charge", cell_charge, "the thesis's swept cell charge c; sets charge.q_max = c/2")->group(g);
-  app.add_option("--exponent", exponent, "distance exponent (= planner.distance_exponent)")->group(g);
-  app.add_option("--mu1", mu1, "= planner.mu1")->group(g);
-  app.add_option("--mu2", mu2, "= planner.mu2")->group(g);
-  app.add_option("--mu3", mu3, "= planner.mu3")->group(g);
-  app.add_option("--heading-mode", heading_mode, "bang_bang or proportional (= heading.mode)")->group(g);
+  app.add_option("--camera-rate", camera_rate, "images per mission second, 0 = link-limited (= camera.rate_hz)")->type_name("NUM")->group(g);
+  app.add_option("--agent-charge", agent_charge, "agent charge Q_i (= planner.agent_charge)")->type_name("NUM")->group(g);
+  app.add_option("--cell-charge", cell_charge, "the thesis's swept cell charge c; sets charge.q_max = c/2")->type_name("NUM")->group(g);
+  app.add_option("--exponent", exponent, "distance exponent (= planner.distance_exponent)")->type_name("NUM")->group(g);
+  app.add_option("--mu1", mu1, "= planner.mu1")->type_name("NUM")->group(g);
+  app.add_option("--mu2", mu2, "= planner.mu2")->type_name("NUM")->group(g);
+  app.add_option("--mu3", mu3, "= planner.mu3")->type_name("NUM")->group(g);
+  app.add_option("--heading-mode", heading_mode, "bang_bang or proportional (= heading.mode)")->type_name("MODE")->group(g);
 
   // One flag per configuration key; help shows type, range and default.
   AgentConfig defaults;
@@ -72,7 +72,8 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
     auto& slot = values[k.path];
     app.add_option_function<std::string>("--" + k.path, [&slot](const std::string& v) { slot = v; },
                                          k.help + "; " + k.type + ", default " + k.show())
-        ->type_name("")
+        ->type_name(k.type == "int" ? "INT" : k.type == "float" ? "FLOAT" : k.type == "bool" ? "BOOL"
+                    : k.type == "string" ? "TEXT" : "LIST")
         ->group(group_of(k.path));
   }
 
