@@ -94,8 +94,10 @@ Vec2 PotentialPlanner::cell_sum(const Pose2& self) const {
   const double scale = params_.agent_charge * params_.mu1;
   const double clamp = params_.cell_force_clamp > 0 ? params_.cell_force_clamp
                                                     : std::numeric_limits<double>::infinity();
-  scratch_.resize(static_cast<std::size_t>(rows_) + 3 * static_cast<std::size_t>(cols_));
-  float* dx = scratch_.data();
+  // Per-thread scratch: plan() is const and may run on several threads at once.
+  thread_local std::vector<float> scratch;
+  scratch.resize(static_cast<std::size_t>(rows_) + 3 * static_cast<std::size_t>(cols_));
+  float* dx = scratch.data();
   float* dz = dx + rows_;
   float* dz2 = dz + cols_;
   float* hdz2 = dz2 + cols_;

@@ -111,8 +111,7 @@ void bind_controller(py::module_& m) {
               view = map_view(*occ, vis ? &*vis : nullptr, cell_size, origin_x, origin_z, coverage_count);
               in.map = &view;
             }
-            py::gil_scoped_release release;
-            return c.step(in);
+            return c.step(in);  // GIL held: one controller is not stepped from two threads
           },
           py::arg("ir"), py::arg("pose"), py::arg("pose_age_s") = 0.0, py::arg("pose_valid") = true,
           py::arg("peers") = std::vector<Peer>{}, py::arg("occupancy") = py::none(),

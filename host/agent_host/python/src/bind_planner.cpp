@@ -14,11 +14,8 @@ void set_map(PotentialPlanner& pl, const py::object& occupancy, const py::object
   std::optional<py::array_t<std::uint8_t, py::array::c_style>> vis;
   if (!visits.is_none()) vis = as_plane(visits, "visits");
   const MapView view = map_view(occ, vis ? &*vis : nullptr, cell_size, origin_x, origin_z, coverage_count);
-  std::string err;
-  {
-    py::gil_scoped_release release;
-    err = pl.set_map(view);
-  }
+  // The GIL stays held: set_map and plan on one planner must not overlap.
+  const std::string err = pl.set_map(view);
   if (!err.empty()) throw py::value_error("map refused: " + err);
 }
 }  // namespace
@@ -49,7 +46,7 @@ void bind_planner(py::module_& m) {
            py::arg("coverage_count") = 0,
            "occupancy: uint8 rows x cols (q = round(p*254)); visits: optional uint8, same shape.")
       .def("plan", &PotentialPlanner::plan, py::arg("pose"), py::arg("peers") = std::vector<Peer>{},
-           py::arg("payload_forces") = std::vector<Vec2>{}, py::call_guard<py::gil_scoped_release>())
+           py::arg("payload_forces") = std::vector<Vec2>{})
       .def_property_readonly("has_map", &PotentialPlanner::has_map)
       .def("charges",
            [](const PotentialPlanner& pl) {

@@ -64,6 +64,7 @@ class PotentialPlanner {
   const std::vector<float>& charges() const { return charge_; }
 
   // Force and heading for a robot at `self`. Without a map only peers and payloads contribute.
+  // Safe to call from several threads at once, but not concurrently with set_map/set_params.
   PlannerResult plan(const Pose2& self, const std::vector<Peer>& peers,
                      const std::vector<Vec2>& payload_forces = {}) const;
 
@@ -84,7 +85,6 @@ class PotentialPlanner {
   double origin_z_ = 0.0;
   float max_charge_ = 0.0f;
   std::vector<float> charge_;
-  mutable std::vector<float> scratch_;  // per-step row/column offsets (not thread-safe)
 };
 
 }  // namespace agent_host::control
