@@ -173,7 +173,8 @@ def main() -> None:
     print(f"{a.bodies} bodies at {a.rate:g} Hz for {a.seconds:g} s per source "
           f"(bridge added latency = socket receive -> Zenoh put returned)")
     print(f"{'source':18} {'sent':>7} {'published':>9} {'on bus':>7} {'sender Hz':>9} "
-          f"{'per-body Hz':>11} {'p50 us':>7} {'p99 us':>7} {'max us':>8} {'CPU us/pose':>11} {'load':>5}")
+          f"{'per-body Hz':>11} {'p50 us':>7} {'p99 us':>7} {'max us':>8} {'CPU us/pose':>11} "
+          f"{'bus p50':>7} {'bus p99':>7} {'load':>5}")
     for kind in kinds:
         r = run(kind, a.bodies, a.rate, a.seconds)
         print(f"{r['kind']:18} {r['sent']:7d} {r['published']:9d} {r['received']:7d} "
