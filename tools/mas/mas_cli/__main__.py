@@ -40,12 +40,21 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="epuck-mas", description=(
         "The e-puck multi-agent exploration system: run a simulated mission (sim), run real robots "
-        "(lab), flash firmware (flash), regenerate a run's report (report)."))
+        "(lab), parametric studies (batch), flash firmware (flash), regenerate a run's report (report)."))
     sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
 
     from . import mission
     mission.add_sim_parser(sub)
     mission.add_lab_parser(sub)
+
+    b = sub.add_parser("batch", help="parametric studies in the batch simulator (no ptys, no bus)",
+                       description="Run a grid of configurations x seeds in the batch simulator, which "
+                       "steps the HIL world models, the state server's map engine and the agent host's "
+                       "controller library in lockstep; writes runs.csv, summary.json (Table 3 "
+                       "statistics, curve fits) and plots.")
+    from batch_sim.__main__ import add_arguments, run as run_batch
+    add_arguments(b)
+    b.set_defaults(func=run_batch)
 
     f = sub.add_parser("flash", help="upload an Intel HEX to e-pucks over their serial links",
                        description="Upload an Intel HEX to one or more e-pucks with the stock Tiny "

@@ -1,0 +1,180 @@
+"""One batch mission: world physics and sensors (hil_stub), map engine (state_server) and the
+hybrid controller (agent_core, the C++ library) stepped in lockstep at the control rate."""
+from __future__ import annotations
+
+import copy
+import random
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import agent_core as ac
+from hil_stub.physics.collide import Collider
+from hil_stub.physics.drive import CM_PER_STEP, Body, Drive
+from hil_stub.sensors.camera import Camera
+from hil_stub.sensors.ir import IrSensors
+from hil_stub.sensors.scene import Scene
+from hil_stub.world import model as m
+from hil_stub.world.generator import add_robots
+from mas_protocol.bus import quantise
+from state_server import config as server_config
+from state_server.engine import MapEngine
+
+
+@dataclass
+class MissionSpec:
+    """What one run is: world, robots, seed, controller and server settings. Units: seconds of
+    simulated time, Hz, cm."""
+    world: m.World
+    robots: int = 3
+    seed: int = 0
+    completion: float = 0.75
+    time_limit_s: float = 1800.0
+    control_hz: float = 10.0          # thesis control step; the state server steps with it
+    substeps: int = 10                # physics steps per control step
+    camera_every: int = 4             # control steps per camera frame (2.5 Hz at 10 Hz, as the link)
+    camera: bool = True
+    controller: dict = field(default_factory=dict)   # overrides, e.g. {"planner.charge.q_max": 0.5}
+    server_cfg: server_config.Config | None = None
+    record_every: int = 10            # control steps between explored-cells samples
+
+
+@dataclass
+class MissionResult:
+    completed: bool
+    time_to_complete_s: float | None
+    mission_time_s: float
+    explored_fraction: float
+    steps: int
+    robots: int
+    seed: int
+    dist_left_cm: list[float]
+    dist_right_cm: list[float]
+    prox_detections: int
+    image_detections: int
+    explored_curve: list[tuple[float, float]]    # (mission s, explored fraction)
+    trajectories: dict[int, list[tuple[float, float]]]
+
+    @property
+    def total_distance_cm(self) -> float:
+        return float(sum((l + r) / 2 for l, r in zip(self.dist_left_cm, self.dist_right_cm)))
+
+    @property
+    def wheel_ratio(self) -> float | None:
+        l, r = sum(self.dist_left_cm), sum(self.dist_right_cm)
+        return l / r if r > 0 else None
+
+
+def _set_param(params, dotted: str, value) -> None:
+    """'planner.charge.q_max' -> params.planner.charge.q_max = value (names are checked)."""
+    obj = params
+    parts = dotted.split(".")
+    for p in parts[:-1]:
+        if not hasattr(obj, p):
+            raise KeyError(f"unknown controller parameter '{dotted}'")
+        obj = getattr(obj, p)
+    if not hasattr(obj, parts[-1]):
+        raise KeyError(f"unknown controller parameter '{dotted}'")
+    setattr(obj, parts[-1], value)
+    # pybind11 returns copies of nested structs: write them back up the chain.
+    chain = [params]
+    for p in parts[:-1]:
+        chain.append(getattr(chain[-1], p))
+    setattr(chain[-1], parts[-1], value)
+    for k in range(len(parts) - 2, -1, -1):
+        setattr(chain[k], parts[k], chain[k + 1])
+
+
+def controller_params(overrides: dict, rows: int, cols: int, cell: float):
+    p = ac.ControllerParams()
+    for k, v in overrides.items():
+        _set_param(p, k, v)
+    p.grid_rows, p.grid_cols, p.grid_cell_cm = rows, cols, cell
+    err = p.validate()
+    if err:
+        raise ValueError(err)
+    return p
+
+
+def run_mission(spec: MissionSpec) -> MissionResult:
+    world = copy.deepcopy(spec.world)
+    rng = random.Random(spec.seed)
+    if spec.robots < len(world.robots):
+        world.robots = world.robots[:spec.robots]
+    elif spec.robots > len(world.robots):
+        add_robots(world, spec.robots, rng)
+    cfg = copy.deepcopy(spec.server_cfg) if spec.server_cfg else server_config.Config()
+    cfg.arena.width_cm, cfg.arena.length_cm = world.arena.width, world.arena.length
+    cfg.coverage.completion = spec.completion
+    engine = MapEngine(cfg)
+    rows, cols, cell = cfg.arena.rows, cfg.arena.cols, cfg.arena.cell_cm
+
+    scene = Scene(world)
+    collider = Collider(scene, world.physics.robot_radius)
+    ir = IrSensors(world, scene)
+    cam = Camera(world, scene)
+    nprng = np.random.default_rng(spec.seed)
+    bodies = [Body(*r.start) for r in world.robots]
+    drives = [Drive(r.odometry or world.odometry, rng) for r in world.robots]
+    ids = [r.id for r in world.robots]
+    params = controller_params(spec.controller, rows, cols, cell)
+    ctrls = [ac.HybridController(params) for _ in ids]
+    agent_q = params.planner.agent_charge
+    det_params = params.detector if hasattr(params, "detector") else ac.DetectorParams()
+
+    dt = 1.0 / spec.control_hz
+    sub = dt / spec.substeps
+    n = len(ids)
+    dist_l, dist_r = [0.0] * n, [0.0] * n
+    prox = img = 0
+    curve: list[tuple[float, float]] = [(0.0, 0.0)]
+    traj: dict[int, list[tuple[float, float]]] = {i: [] for i in ids}
+    max_steps = int(spec.time_limit_s * spec.control_hz)
+    completed_at = None
+    step = 0
+    for step in range(1, max_steps + 1):
+        occ = quantise(engine.grid.p)
+        vis = np.minimum(engine.grid.visits, 255).astype(np.uint8)
+        speeds = []
+        for k, rid in enumerate(ids):
+            b = bodies[k]
+            others = [(o.x, o.z) for j, o in enumerate(bodies) if j != k]
+            readings = ir.read(b.x, b.z, b.phi, others, nprng, key=rid)
+            irv = [refl for _amb, refl in readings]     # the firmware's prox = ambient - lit
+            peers = [ac.Peer(ids[j], ac.Pose2(o.x, o.z, o.phi), agent_q) for j, o in enumerate(bodies) if j != k]
+            dets = None
+            if spec.camera and step % spec.camera_every == k % spec.camera_every:
+                view = cam.render(b.x, b.z, b.phi, [(o.x, o.z, world.robots[j].colour) for j, o in enumerate(bodies) if j != k],
+                                  40, 40, 8, -1, -1, nprng)
+                dets = list(ac.detect_targets(view, det_params).targets)
+            out = ctrls[k].step(irv, ac.Pose2(b.x, b.z, b.phi), 0.0, True, peers, occ, vis, cell, 0.0, 0.0,
+                                engine.coverage_n, dets)
+            speeds.append((out.speeds.left, out.speeds.right))
+            entries = [(o.sensor, o.x, o.z) for o in out.observations]
+            for s, _x, _z in entries:
+                prox += s == 1
+                img += s == 2
+            if entries:
+                engine.queue_observation(rid, entries)
+        for _ in range(spec.substeps):
+            for k in range(n):
+                sl, sr = speeds[k][0] * sub, speeds[k][1] * sub
+                drives[k].advance(bodies[k], sl, sr)
+                dist_l[k] += sl * CM_PER_STEP
+                dist_r[k] += sr * CM_PER_STEP
+            collider.resolve(bodies)
+        res = engine.step(poses=[(rid, b.x, b.z) for rid, b in zip(ids, bodies)])
+        if step % spec.record_every == 0:
+            curve.append((step * dt, res.explored_fraction))
+            for rid, b in zip(ids, bodies):
+                traj[rid].append((b.x, b.z))
+        if res.completed_now:
+            completed_at = step
+            curve.append((step * dt, res.explored_fraction))
+            break
+    return MissionResult(
+        completed=completed_at is not None,
+        time_to_complete_s=completed_at * dt if completed_at else None,
+        mission_time_s=step * dt, explored_fraction=engine.explored_fraction, steps=step,
+        robots=n, seed=spec.seed, dist_left_cm=dist_l, dist_right_cm=dist_r,
+        prox_detections=int(prox), image_detections=int(img), explored_curve=curve, trajectories=traj)
