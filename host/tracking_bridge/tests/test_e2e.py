@@ -1,5 +1,6 @@
 """End to end: VrpnServer -> `python -m tracking_bridge` process -> real Zenoh session ->
-decoded bus.Pose values; the process prints its ready line and exits cleanly on SIGINT."""
+decoded bus.Pose values; the process prints its ready line and exits cleanly on SIGINT and
+SIGTERM."""
 from __future__ import annotations
 
 import math
@@ -16,7 +17,8 @@ from mas_protocol import bus, zsession
 from tb_helpers import REPO, wait_for
 
 
-def test_vrpn_to_bus_through_the_cli(endpoint):
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM])
+def test_vrpn_to_bus_through_the_cli(endpoint, stop_signal):
     rendezvous = zsession.open_rendezvous(endpoint)
     got, lock = [], threading.Lock()
 
@@ -51,7 +53,7 @@ def test_vrpn_to_bus_through_the_cli(endpoint):
         line = proc.stdout.readline()
         assert line.strip() == "tracking_bridge ready", proc.stderr.read() if proc.poll() is not None else line
         assert wait_for(lambda: len(got) >= 20, timeout=10)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(stop_signal)
         assert proc.wait(timeout=10) == 0
     finally:
         stop.set()
