@@ -128,27 +128,44 @@ KernelSums run(const KernelInput& in) {
 
 }  // namespace
 
+namespace {
+// Charges of 8 quantised levels (already zeroed where dropped) in the low 8 bytes of `b`.
+inline __m256 charge8(__m128i b, __m256 vc, __m256 v254, bool quadratic) {
+  const __m256 q = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b));
+  const __m256 rest = _mm256_sub_ps(v254, q);
+  return _mm256_mul_ps(vc, quadratic ? _mm256_mul_ps(q, rest) : _mm256_min_ps(q, rest));
+}
+}  // namespace
+
 float charge_plane_avx2(const unsigned char* occ, const unsigned char* visits, int coverage,
                         bool quadratic, float c, long n, float* out) {
   const __m256 vc = _mm256_set1_ps(c);
   const __m256 v254 = _mm256_set1_ps(254.0f);
-  const __m256i v255 = _mm256_set1_epi32(255);
-  const __m256i vcov = _mm256_set1_epi32(coverage > 255 ? 255 : coverage);
+  const __m256i b255 = _mm256_set1_epi8(static_cast<char>(0xFF));
+  // V > n  <=>  max(V, n + 1) == V, on unsigned bytes; n >= 255 never gates (V saturates).
+  const bool gate = visits != nullptr && coverage < 255;
+  const __m256i bn1 = _mm256_set1_epi8(static_cast<char>(gate ? coverage + 1 : 0));
   __m256 vmax = _mm256_setzero_ps();
   long k = 0;
-  for (; k + 8 <= n; k += 8) {
-    const __m256i qi = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(occ + k)));
-    const __m256 q = _mm256_cvtepi32_ps(qi);
-    const __m256 rest = _mm256_sub_ps(v254, q);
-    __m256 v = quadratic ? _mm256_mul_ps(vc, _mm256_mul_ps(q, rest)) : _mm256_mul_ps(vc, _mm256_min_ps(q, rest));
-    __m256i drop = _mm256_cmpeq_epi32(qi, v255);
-    if (visits != nullptr) {
-      const __m256i vi = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(visits + k)));
-      drop = _mm256_or_si256(drop, _mm256_cmpgt_epi32(vi, vcov));
+  for (; k + 32 <= n; k += 32) {
+    // Dropped cells (level 255, or gated by visits) become level 0, whose charge is 0.
+    __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(occ + k));
+    __m256i drop = _mm256_cmpeq_epi8(b, b255);
+    if (gate) {
+      const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(visits + k));
+      drop = _mm256_or_si256(drop, _mm256_cmpeq_epi8(_mm256_max_epu8(v, bn1), v));
     }
-    v = _mm256_andnot_ps(_mm256_castsi256_ps(drop), v);
-    vmax = _mm256_max_ps(vmax, v);
-    _mm256_storeu_ps(out + k, v);
+    b = _mm256_andnot_si256(drop, b);
+    const __m128i lo = _mm256_castsi256_si128(b), hi = _mm256_extracti128_si256(b, 1);
+    const __m256 c0 = charge8(lo, vc, v254, quadratic);
+    const __m256 c1 = charge8(_mm_srli_si128(lo, 8), vc, v254, quadratic);
+    const __m256 c2 = charge8(hi, vc, v254, quadratic);
+    const __m256 c3 = charge8(_mm_srli_si128(hi, 8), vc, v254, quadratic);
+    vmax = _mm256_max_ps(vmax, _mm256_max_ps(_mm256_max_ps(c0, c1), _mm256_max_ps(c2, c3)));
+    _mm256_storeu_ps(out + k, c0);
+    _mm256_storeu_ps(out + k + 8, c1);
+    _mm256_storeu_ps(out + k + 16, c2);
+    _mm256_storeu_ps(out + k + 24, c3);
   }
   alignas(32) float lanes[8];
   _mm256_store_ps(lanes, vmax);

@@ -111,3 +111,22 @@ TEST(Charge, VectorisedPlaneEqualsLookupTable) {
     }
   }
 }
+
+TEST(Charge, SaturatedVisitCountsAgainstLargeN) {
+  // Visits saturate at 255 on the bus: with n >= 255 nothing can be known to exceed n.
+  std::vector<std::uint8_t> occ(64, 127), vis(64, 255);
+  MapView m;
+  m.rows = 8;
+  m.cols = 8;
+  m.occupancy = occ.data();
+  m.visits = vis.data();
+  for (int n : {254, 255, 1000}) {
+    m.coverage_count = n;
+    for (PlannerKernel k : {PlannerKernel::kAuto, PlannerKernel::kPortable}) {
+      PotentialPlanner pl;
+      pl.set_kernel(k);
+      ASSERT_EQ(pl.set_map(m), "");
+      EXPECT_FLOAT_EQ(pl.charges()[40], n == 254 ? 0.0f : 0.25f) << "n " << n;
+    }
+  }
+}
