@@ -25,3 +25,16 @@ target_link_libraries(agent_app_tests PRIVATE agent_app GTest::gtest_main)
 target_compile_definitions(agent_app_tests PRIVATE
   AGENT_EXAMPLE_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/../config/agent.example.toml")
 gtest_discover_tests(agent_app_tests)
+
+# End-to-end test of the executable: the firmware core behind a pty (link test fixture) and a
+# real Zenoh session on a free loopback port.
+if(TARGET agent_host AND TARGET epuck_fw_host)
+  find_package(Threads REQUIRED)
+  add_executable(agent_host_e2e_tests tests/e2e_agent_host.cpp ../link/tests/pty_robot.cpp)
+  target_include_directories(agent_host_e2e_tests PRIVATE ../link/tests)
+  target_link_libraries(agent_host_e2e_tests PRIVATE agent_bus mas_protocol epuck_fw_host ${UTIL_LIB}
+    Threads::Threads GTest::gtest_main)
+  target_compile_definitions(agent_host_e2e_tests PRIVATE AGENT_HOST_BIN="$<TARGET_FILE:agent_host>")
+  add_dependencies(agent_host_e2e_tests agent_host)
+  gtest_discover_tests(agent_host_e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+endif()

@@ -31,7 +31,7 @@ elseif(EXISTS ${MAS_FW_DIR}/Makefile AND EXISTS ${_fw_header})
     COMMENT "firmware host port (make -C firmware/epuck_dspic hostlib)")
 endif()
 if(_fw_lib)
-  add_library(epuck_fw_host STATIC IMPORTED)
+  add_library(epuck_fw_host STATIC IMPORTED GLOBAL)
   set_target_properties(epuck_fw_host PROPERTIES
     IMPORTED_LOCATION ${_fw_lib}
     INTERFACE_INCLUDE_DIRECTORIES ${MAS_FW_DIR}/hal/host)

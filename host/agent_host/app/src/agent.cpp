@@ -111,9 +111,11 @@ bool Agent::start() {
   std::ostringstream bus_desc;
   if (!cfg_.zenoh_config.empty()) bus_desc << "config " << cfg_.zenoh_config;
   for (const auto& e : cfg_.connect) bus_desc << " connect " << e;
-  log_info("agent_host " + std::to_string(cfg_.robot_id) + " ready: device " + cfg_.device + ", bus" + bus_desc.str() +
-           ", prefix '" + cfg_.bus_prefix + "', " + std::to_string(cfg_.rate_hz) + " Hz, time scale " +
-           std::to_string(cfg_.time_scale) + (cfg_.camera ? ", camera on" : ", camera off"));
+  std::ostringstream ready;
+  ready << "agent_host " << cfg_.robot_id << " ready: device " << cfg_.device << ", bus" << bus_desc.str()
+        << ", prefix '" << cfg_.bus_prefix << "', " << cfg_.rate_hz << " Hz, time scale " << cfg_.time_scale
+        << (cfg_.camera ? ", camera on" : ", camera off");
+  log_info(ready.str());
   return true;
 }
 

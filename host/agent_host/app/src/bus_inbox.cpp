@@ -53,7 +53,7 @@ void BusInbox::on_event(const uint8_t* data, std::size_t n) {
       break;
     case bus::EVENT_COMPLETE:
       run_.complete = true;
-      log_info("run complete at " + std::to_string(e.explored_fraction * 100.0f) + " % explored");
+      log_info("run complete at " + std::to_string(static_cast<int>(e.explored_fraction * 100.0f + 0.5f)) + " % explored");
       break;
     case bus::EVENT_ABORT:
       run_.aborted = true;

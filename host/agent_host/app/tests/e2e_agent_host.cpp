@@ -1,0 +1,176 @@
+// End to end: the agent_host executable against the firmware core behind a pty and a real
+// Zenoh session on a free loopback port. It must get the map as a late joiner, drive on poses,
+// report observations and telemetry, survive malformed payloads, and stop the robot on SIGTERM.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "agent_host/bus/bus.hpp"
+#include "mas_protocol/bus.hpp"
+#include "pty_robot.hpp"
+
+namespace bus = mas::bus;
+namespace zb = agent::bus;
+using agent::link::testing::PtyRobot;
+using namespace std::chrono_literals;
+
+namespace {
+
+std::string free_endpoint() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(fd);
+  return "tcp/127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+}
+
+double unix_now() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
+
+template <class F>
+bool wait_for(F&& cond, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (cond()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return cond();
+}
+
+// Runs agent_host with `args`, stderr to `log`; returns the child's pid.
+pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::freopen(log.c_str(), "w", stderr);
+    std::vector<char*> argv;
+    std::string bin = AGENT_HOST_BIN;
+    argv.push_back(bin.data());
+    for (auto& a : const_cast<std::vector<std::string>&>(args)) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(bin.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid, std::chrono::milliseconds timeout) {
+  int status = 0;
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(20ms);
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+  return -1;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST(AgentHostE2E, LateJoinerDrivesReportsAndStopsOnSigterm) {
+  PtyRobot robot;
+  const std::string ep = free_endpoint(), prefix = "e2e" + std::to_string(::getpid());
+  zb::Session server = zb::Session::listen_on(ep);
+  bus::MapMsg map;  // all unknown: every cell attracts
+  map.seq = 7;
+  map.rows = 120;
+  map.cols = 240;
+  map.occupancy.assign(120 * 240, 127);
+  const auto map_payload = bus::encode(map);
+  auto queryable = server.declare_queryable(bus::key_map_current(prefix), [&](const zb::Query& q) { q.reply(zb::Bytes(map_payload)); });
+  std::mutex mu;
+  std::vector<bus::Telemetry> telemetry;
+  std::vector<bus::Observation> observations;
+  std::atomic<int> heartbeats{0};
+  auto tsub = server.declare_subscriber(bus::key_telemetry(prefix, 1), [&](const zb::Sample& s) {
+    auto d = bus::decode_as<bus::Telemetry>(s.payload.data, s.payload.size);
+    std::lock_guard<std::mutex> l(mu);
+    if (d.ok()) telemetry.push_back(d.value);
+  });
+  auto osub = server.declare_subscriber(bus::key_obs(prefix, 1), [&](const zb::Sample& s) {
+    auto d = bus::decode_as<bus::Observation>(s.payload.data, s.payload.size);
+    std::lock_guard<std::mutex> l(mu);
+    if (d.ok()) observations.push_back(d.value);
+  });
+  auto hsub = server.declare_subscriber(bus::key_heartbeat(prefix, "agent", 1), [&](const zb::Sample&) { ++heartbeats; });
+  std::atomic<bool> posing{true};
+  std::thread poser([&] {  // the tracking bridge: robot 1 in the arena, robot 2 nearby
+    auto pub = server.declare_publisher(bus::key_pose(prefix, uint16_t{1}), zb::qos::pose());
+    auto pub2 = server.declare_publisher(bus::key_pose(prefix, uint16_t{2}), zb::qos::pose());
+    for (uint32_t seq = 0; posing; ++seq) {
+      bus::Pose p;
+      p.robot_id = 1, p.seq = seq, p.stamp = unix_now(), p.x = 60, p.z = 120, p.tracking_valid = true;
+      pub.put(zb::Bytes(bus::encode(p)));
+      p.robot_id = 2, p.x = 80;
+      pub2.put(zb::Bytes(bus::encode(p)));
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  const std::string log = ::testing::TempDir() + "agent_host_e2e.log";
+  const pid_t pid = spawn({"--robot-id", "1", "--device", robot.device(), "--connect", ep, "--prefix", prefix,
+                           "--control.status_period_s", "0.5"}, log);
+  auto last = [&] { std::lock_guard<std::mutex> l(mu); return telemetry.empty() ? bus::Telemetry{} : telemetry.back(); };
+  EXPECT_TRUE(wait_for([&] { return last().mode == bus::MODE_PLANNER; }, 8s)) << slurp(log);
+  EXPECT_EQ(last().link, bus::LINK_UP);
+  // The planner's speeds reach the firmware with the next step's poll.
+  EXPECT_TRUE(wait_for([&] { return robot.motor_speed(0) != 0; }, 1s));
+
+  // An obstacle in front: Braitenberg avoidance and a proximity observation.
+  robot.with([](epuck_host* h) { epuck_host_set_ir(h, 0, 2000, 1500); epuck_host_set_ir(h, 7, 2000, 1500); return 0; });
+  EXPECT_TRUE(wait_for([&] { return last().mode == bus::MODE_AVOID; }, 3s)) << slurp(log);
+  EXPECT_TRUE(wait_for([&] { std::lock_guard<std::mutex> l(mu); return !observations.empty(); }, 3s));
+  {
+    std::lock_guard<std::mutex> l(mu);
+    ASSERT_FALSE(observations.empty());
+    EXPECT_EQ(observations[0].entries.at(0).sensor, bus::SENSOR_PROX);
+  }
+  // Malformed payloads on its subscriptions are counted, not fatal.
+  const std::vector<uint8_t> junk{'P', 1, 1, 0, 9, 9};
+  server.put(bus::key_pose(prefix, uint16_t{1}), zb::Bytes(junk));
+  server.put(bus::key_map(prefix), zb::Bytes(junk));
+  const auto steps_before = last().steps;
+  EXPECT_TRUE(wait_for([&] { return last().steps > steps_before + 5; }, 3s));
+  EXPECT_GE(heartbeats.load(), 1);
+  EXPECT_TRUE(wait_for([&] { return last().images >= 2; }, 3s)) << "images stream beside the polls";
+
+  ::kill(pid, SIGTERM);
+  EXPECT_EQ(wait_exit(pid, 5s), 0) << slurp(log);
+  posing = false;
+  poser.join();
+  EXPECT_EQ(robot.motor_speed(0), 0);
+  EXPECT_EQ(robot.motor_speed(1), 0);
+  const std::string text = slurp(log);
+  EXPECT_NE(text.find("agent_host 1 ready"), std::string::npos) << text;
+  EXPECT_NE(text.find("rejected input: bad_size"), std::string::npos) << text;
+  EXPECT_NE(text.find("status t="), std::string::npos) << text;
+  EXPECT_NE(text.find("robot stopped"), std::string::npos) << text;
+}
+
+TEST(AgentHostE2E, ClearFailuresForAMissingDeviceAndABadConfig) {
+  const std::string log = ::testing::TempDir() + "agent_host_e2e_fail.log";
+  EXPECT_EQ(wait_exit(spawn({"--device", "/dev/no-such-rfcomm", "--connect", free_endpoint()}, log), 5s), 1);
+  EXPECT_NE(slurp(log).find("cannot open /dev/no-such-rfcomm"), std::string::npos) << slurp(log);
+  EXPECT_EQ(wait_exit(spawn({"--device", "/dev/null", "--planner.mu4", "1"}, log), 5s), 2);
+  EXPECT_NE(slurp(log).find("mu4"), std::string::npos) << slurp(log);
+}

@@ -1,0 +1,120 @@
+// BusInbox: malformed bus payloads are counted per reason and dropped (never thrown); poses
+// are keyed by the key's robot id; maps never go back to an older revision; run events.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "bus_inbox.hpp"
+
+using namespace agent_host::app;
+namespace bus = mas::bus;
+
+namespace {
+
+std::vector<uint8_t> pose_bytes(uint16_t id, float x) {
+  bus::Pose p;
+  p.robot_id = id;
+  p.seq = 1;
+  p.stamp = 100.0;
+  p.x = x;
+  p.z = 50;
+  p.tracking_valid = true;
+  return bus::encode(p);
+}
+
+std::vector<uint8_t> map_bytes(uint32_t seq) {
+  bus::MapMsg m;
+  m.seq = seq;
+  m.rows = 4;
+  m.cols = 6;
+  m.occupancy.assign(24, 127);
+  return bus::encode(m);
+}
+
+std::vector<uint8_t> event_bytes(uint32_t seq, uint8_t kind, uint16_t robot = bus::kNoRobot) {
+  bus::Event e;
+  e.seq = seq;
+  e.event = kind;
+  e.robot_id = robot;
+  return bus::encode(e);
+}
+
+}  // namespace
+
+TEST(BusInbox, MalformedPayloadsAreCountedByReasonAndDropped) {
+  RejectCounter rejects;
+  BusInbox inbox(2, "mas", rejects);
+  std::mt19937 rng(3);
+  for (int i = 0; i < 500; ++i) {  // random garbage of every length
+    std::vector<uint8_t> junk(rng() % 80);
+    for (auto& b : junk) b = static_cast<uint8_t>(rng());
+    inbox.on_pose("mas/pose/2", junk.data(), junk.size(), 0);
+    inbox.on_map(junk.data(), junk.size());
+    inbox.on_event(junk.data(), junk.size());
+  }
+  auto good = pose_bytes(2, 10);
+  auto short_pose = std::vector<uint8_t>(good.begin(), good.end() - 1);
+  inbox.on_pose("mas/pose/2", short_pose.data(), short_pose.size(), 0);
+  auto as_map = pose_bytes(2, 10);
+  inbox.on_map(as_map.data(), as_map.size());
+  const auto counts = rejects.snapshot();
+  EXPECT_GE(counts.at("bad_size"), 1u);
+  EXPECT_GE(counts.at("bad_kind"), 1u);
+  EXPECT_EQ(rejects.total(), 1502u);
+  const auto s = inbox.snapshot(0, 10);
+  EXPECT_FALSE(s.own);
+  EXPECT_FALSE(s.new_map);
+  EXPECT_EQ(s.poses + s.maps + s.events, 0u);
+}
+
+TEST(BusInbox, PosesAreTakenFromTheirOwnKeyOnly) {
+  RejectCounter rejects;
+  BusInbox inbox(2, "mas", rejects);
+  auto own = pose_bytes(2, 10), peer = pose_bytes(5, 20), liar = pose_bytes(7, 30);
+  inbox.on_pose("mas/pose/2", own.data(), own.size(), 1.0);
+  inbox.on_pose("mas/pose/5", peer.data(), peer.size(), 1.0);
+  inbox.on_pose("mas/pose/2", liar.data(), liar.size(), 1.0);  // robot 7's payload on 2's key
+  EXPECT_EQ(rejects.snapshot().at("unknown_robot"), 1u);
+  auto s = inbox.snapshot(1.5, 2.0);
+  ASSERT_TRUE(s.own);
+  EXPECT_FLOAT_EQ(s.own->pose.x, 10);
+  ASSERT_EQ(s.peers.size(), 1u);
+  EXPECT_EQ(s.peers[0].pose.robot_id, 5);
+  EXPECT_TRUE(inbox.snapshot(4.0, 2.0).peers.empty());  // stale peer left out
+}
+
+TEST(BusInbox, MapsAreDeliveredOnceAndNeverGoBack) {
+  RejectCounter rejects;
+  BusInbox inbox(1, "mas", rejects);
+  auto m5 = map_bytes(5), m4 = map_bytes(4), m6 = map_bytes(6);
+  inbox.on_map(m5.data(), m5.size());
+  auto s = inbox.snapshot(0, 1);
+  ASSERT_TRUE(s.new_map);
+  EXPECT_EQ(s.new_map->seq, 5u);
+  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
+  inbox.on_map(m4.data(), m4.size());  // the map/current reply arriving after a newer map
+  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
+  inbox.on_map(m6.data(), m6.size());
+  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 6u);
+  EXPECT_EQ(rejects.total(), 0u);
+}
+
+TEST(BusInbox, RunEventsStopAndRestart) {
+  RejectCounter rejects;
+  BusInbox inbox(3, "mas", rejects);
+  auto start = event_bytes(1, bus::EVENT_START), done = event_bytes(2, bus::EVENT_COMPLETE);
+  auto other = event_bytes(3, bus::EVENT_ROBOT_DROPPED, 4), me = event_bytes(4, bus::EVENT_ROBOT_DROPPED, 3);
+  inbox.on_event(start.data(), start.size());
+  EXPECT_FALSE(inbox.snapshot(0, 1).run.stop());
+  inbox.on_event(done.data(), done.size());
+  inbox.on_event(done.data(), done.size());  // event/last and the live event: counted once
+  EXPECT_TRUE(inbox.snapshot(0, 1).run.complete);
+  EXPECT_EQ(inbox.snapshot(0, 1).events, 2u);
+  auto restart = event_bytes(5, bus::EVENT_START);
+  inbox.on_event(restart.data(), restart.size());
+  EXPECT_FALSE(inbox.snapshot(0, 1).run.stop());
+  inbox.on_event(other.data(), other.size());
+  EXPECT_FALSE(inbox.snapshot(0, 1).run.stop());
+  inbox.on_event(me.data(), me.size());
+  EXPECT_TRUE(inbox.snapshot(0, 1).run.dropped);
+}
