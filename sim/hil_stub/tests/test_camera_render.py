@@ -8,8 +8,10 @@ from hil_stub.sensors.scene import Scene
 from hil_stub.world import model as m
 
 
-def scene_with_target(x=60.0, z=100.0, colour=(25, 25, 25)):
+def scene_with_target(x=60.0, z=100.0, colour=(25, 25, 25), hfov_deg=56.0):
+    """The geometry tests use a wide 56 deg lens (not the thesis-calibrated default)."""
     w = m.World(cylinders=[m.Cylinder((x, z), 6.5, 10.0, colour)])
+    w.camera.hfov = math.radians(hfov_deg)
     return w, Camera(w, Scene(w))
 
 

@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 
+from hil_stub.world.loader import default_world
 from mas_protocol.serial import RESYNC
 
 from hil_helpers import BANNER, ask, batch, open_robot
@@ -41,7 +42,9 @@ def test_garbage_packets_in_the_bootloader_get_n_and_nothing_is_stored(make_stub
 
 
 def test_grey_window_of_another_size_shows_the_target(make_stub):
-    st = make_stub()
+    world = default_world()
+    world.camera.hfov = math.radians(56.0)        # wide lens: floor visible below a near target
+    st = make_stub(world=world)
     port = open_robot(st)
     assert ask(port, b"J,0,60,40,4") == [b"j\r\n"]
     assert ask(port, b"I") == [b"i,0,60,40,4,2400\r\n"]

@@ -64,7 +64,9 @@ class Cylinder:
     """Vertical cylinder (the thesis's targets)."""
     centre: tuple[float, float]
     diameter: float = 6.5
-    height: float = 10.0
+    # 5 cm: the whole target fits in the camera's view from 31 cm (lens at 3 cm) on, which the
+    # thesis's detector needs (it clears blobs touching the image border).
+    height: float = 5.0
     colour: Colour = (25, 25, 25)
     reflectivity: float = 0.6
 
@@ -114,7 +116,7 @@ class IrModel:
 
 @dataclass
 class CameraModel:
-    hfov: float = math.radians(56.0)  # horizontal field of view of the full 640 px sensor
+    hfov: float = math.radians(22.0)  # full 640 px sensor; 22 deg matches the thesis range fit (README)
     height: float = 3.0           # cm above the floor
     noise: float = 2.0            # std of additive pixel noise, 8-bit levels
     robot_height: float = 5.0     # cm, other e-pucks as seen by the camera
