@@ -2,6 +2,7 @@
 #include "agent_host/control/hybrid_controller.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace agent_host::control {
 
@@ -35,7 +36,8 @@ MapView default_grid(const ControllerParams& p) {
 }  // namespace
 
 HybridController::HybridController(ControllerParams params) {
-  if (validate(params).empty()) params_ = std::move(params);
+  if (std::string e = validate(params); !e.empty()) throw std::invalid_argument(e);
+  params_ = std::move(params);
   planner_.set_params(params_.planner);
   grid_ = default_grid(params_);
 }

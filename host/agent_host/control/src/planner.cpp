@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "planner_kernel.hpp"
 
@@ -31,7 +32,8 @@ bool avx2_kernel_available() {
 }
 
 PotentialPlanner::PotentialPlanner(PlannerParams params) {
-  if (validate(params).empty()) params_ = std::move(params);
+  if (std::string e = validate(params); !e.empty()) throw std::invalid_argument("planner: " + e);
+  params_ = std::move(params);
   table_ = charge_table(params_.charge);
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 
 #include "agent_host/control/hybrid_controller.hpp"
 
@@ -127,4 +128,23 @@ TEST(HybridController, OscillationMitigationHoldsAvoidance) {
   EXPECT_EQ(c.step(in).mode, Mode::kAvoid);  // hold 1
   EXPECT_EQ(c.step(in).mode, Mode::kAvoid);  // hold 2
   EXPECT_NE(c.step(in).mode, Mode::kAvoid);
+}
+
+TEST(HybridController, InvalidParametersAreRefusedByName) {
+  ControllerParams p;
+  p.release_ratio = 0;
+  EXPECT_THROW(HybridController{p}, std::invalid_argument);
+  p = ControllerParams{};
+  p.planner.distance_exponent = -1;
+  try {
+    HybridController c(p);
+    FAIL() << "accepted a negative exponent";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("distance_exponent"), std::string::npos);
+  }
+  HybridController c;
+  p = ControllerParams{};
+  p.heading.max_speed = 5000;
+  EXPECT_NE(c.set_params(p), "");
+  EXPECT_EQ(c.params().heading.max_speed, 1000);  // previous parameters kept
 }

@@ -81,6 +81,7 @@ struct ControllerOutputs {
 
 class HybridController {
  public:
+  // Throws std::invalid_argument when validate(params) finds a problem.
   explicit HybridController(ControllerParams params = {});
   const ControllerParams& params() const { return params_; }
   std::string set_params(const ControllerParams& params);

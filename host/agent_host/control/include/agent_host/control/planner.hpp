@@ -47,6 +47,7 @@ struct PlannerResult {
 
 class PotentialPlanner {
  public:
+  // Throws std::invalid_argument when validate(params) finds a problem.
   explicit PotentialPlanner(PlannerParams params = {});
 
   const PlannerParams& params() const { return params_; }
