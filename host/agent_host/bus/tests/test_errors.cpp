@@ -134,5 +134,6 @@ TEST(BusErrors, ClosedSessionRefusesWork) {
   s.close();
   EXPECT_THROW(s.declare_publisher("mas/test/closed"), Error);
   EXPECT_LT(s.put("mas/test/closed", Bytes()), 0);
-  EXPECT_LT(p.put(std::string_view("late")), 0);  // inert publisher: a code, no crash
+  EXPECT_EQ(p.put(std::string_view("late")), ZSHIM_E_CLOSED);  // inert publisher: a code, no crash
+  EXPECT_NE(last_error().find("closed"), std::string::npos) << last_error();
 }

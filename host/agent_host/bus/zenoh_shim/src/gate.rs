@@ -26,7 +26,13 @@ pub(crate) struct Pass<'a> {
 
 impl Gate {
     pub fn new() -> Arc<Gate> {
-        Arc::new(Gate { state: Mutex::new(State { open: true, in_flight: 0 }), idle: Condvar::new() })
+        Arc::new(Gate {
+            state: Mutex::new(State {
+                open: true,
+                in_flight: 0,
+            }),
+            idle: Condvar::new(),
+        })
     }
 
     fn id(&self) -> usize {
@@ -95,7 +101,10 @@ mod tests {
         });
         rx.recv().unwrap();
         gate.close();
-        assert!(done.load(Ordering::SeqCst), "close returned while a callback was running");
+        assert!(
+            done.load(Ordering::SeqCst),
+            "close returned while a callback was running"
+        );
         assert!(gate.enter().is_none(), "a closed gate admits no callback");
         t.join().unwrap();
     }

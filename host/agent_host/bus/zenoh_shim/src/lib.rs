@@ -29,7 +29,10 @@ pub(crate) struct ShimError {
 
 impl ShimError {
     pub fn new(code: c_int, msg: impl Into<String>) -> Self {
-        ShimError { code, msg: msg.into() }
+        ShimError {
+            code,
+            msg: msg.into(),
+        }
     }
 }
 
@@ -87,7 +90,10 @@ fn find_location(s: &str) -> Option<usize> {
     while let Some(i) = s[from..].find(" at ") {
         let at = from + i;
         // A location is "/abs/path/file.rs:N" (spaces allowed) or "rel/file.rs:N" (none).
-        let token = s[at + 4..].split(|c: char| c == ']' || c == '\n').next().unwrap_or("");
+        let token = s[at + 4..]
+            .split(|c: char| c == ']' || c == '\n')
+            .next()
+            .unwrap_or("");
         if let Some(p) = token.find(".rs:") {
             let path_ok = token.starts_with('/') || !token[..p].contains(' ');
             if path_ok && token[p + 4..].starts_with(|c: char| c.is_ascii_digit()) {
@@ -125,7 +131,10 @@ pub(crate) fn arg_bytes<'a>(data: *const u8, len: usize) -> ShimResult<&'a [u8]>
         if len == 0 {
             return Ok(&[]);
         }
-        return Err(ShimError::new(ZSHIM_E_NULL, "payload pointer is NULL but length is not 0"));
+        return Err(ShimError::new(
+            ZSHIM_E_NULL,
+            "payload pointer is NULL but length is not 0",
+        ));
     }
     // SAFETY: the caller promises len readable bytes at data for the duration of the call.
     Ok(unsafe { std::slice::from_raw_parts(data, len) })
@@ -165,13 +174,19 @@ pub extern "C" fn zshim_abi_check(session_options_size: usize, qos_size: usize) 
         if session_options_size != want.0 {
             return Err(ShimError::new(
                 ZSHIM_E_ARG,
-                format!("zshim_session_options is {session_options_size} bytes in the header, {} in the library", want.0),
+                format!(
+                    "zshim_session_options is {session_options_size} bytes in the header, {} in the library",
+                    want.0
+                ),
             ));
         }
         if qos_size != want.1 {
             return Err(ShimError::new(
                 ZSHIM_E_ARG,
-                format!("zshim_qos is {qos_size} bytes in the header, {} in the library", want.1),
+                format!(
+                    "zshim_qos is {qos_size} bytes in the header, {} in the library",
+                    want.1
+                ),
             ));
         }
         Ok(ZSHIM_OK)
@@ -201,17 +216,32 @@ mod tests {
     #[test]
     fn zmsg_strips_nested_source_locations() {
         let raw = "Can not bind tcp/127.0.0.1:1: [Address already in use (os error 98) at /x/y/tcp.rs:61.] at /a b/unicast.rs:338.";
-        assert_eq!(zmsg(raw), "Can not bind tcp/127.0.0.1:1: [Address already in use (os error 98)]");
-        assert_eq!(zmsg("meet at noon. look at file.rs:abc"), "meet at noon. look at file.rs:abc");
+        assert_eq!(
+            zmsg(raw),
+            "Can not bind tcp/127.0.0.1:1: [Address already in use (os error 98)]"
+        );
+        assert_eq!(
+            zmsg("meet at noon. look at file.rs:abc"),
+            "meet at noon. look at file.rs:abc"
+        );
     }
 
     #[test]
     fn guard_turns_panics_and_errors_into_codes() {
         assert_eq!(ffi_guard(|| panic!("kaboom")), ZSHIM_E_PANIC);
-        let msg = unsafe { CStr::from_ptr(zshim_last_error()) }.to_str().unwrap().to_string();
+        let msg = unsafe { CStr::from_ptr(zshim_last_error()) }
+            .to_str()
+            .unwrap()
+            .to_string();
         assert!(msg.contains("kaboom"), "{msg}");
-        assert_eq!(ffi_guard(|| Err(ShimError::new(ZSHIM_E_ARG, "bad\0arg"))), ZSHIM_E_ARG);
-        let msg = unsafe { CStr::from_ptr(zshim_last_error()) }.to_str().unwrap().to_string();
+        assert_eq!(
+            ffi_guard(|| Err(ShimError::new(ZSHIM_E_ARG, "bad\0arg"))),
+            ZSHIM_E_ARG
+        );
+        let msg = unsafe { CStr::from_ptr(zshim_last_error()) }
+            .to_str()
+            .unwrap()
+            .to_string();
         assert_eq!(msg, "bad arg");
         assert_eq!(ffi_guard(|| Ok(7)), 7);
     }

@@ -3,7 +3,7 @@
 
 use std::ffi::{c_char, c_int, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::Arc;
+use std::sync::{Arc, RwLock};
 
 use zenoh::key_expr::KeyExpr;
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -12,9 +12,9 @@ use zenoh::sample::{Sample, SampleKind};
 use zenoh::Wait;
 
 use crate::gate::Gate;
-use crate::session::ZshimSession;
+use crate::session::{PublisherSlot, ZshimSession};
 use crate::{arg_bytes, arg_str, ffi_guard, with_cstr, ShimError, ShimResult};
-use crate::{ZSHIM_E_ARG, ZSHIM_E_KEYEXPR, ZSHIM_E_NULL, ZSHIM_E_ZENOH, ZSHIM_OK};
+use crate::{ZSHIM_E_ARG, ZSHIM_E_CLOSED, ZSHIM_E_KEYEXPR, ZSHIM_E_NULL, ZSHIM_E_ZENOH, ZSHIM_OK};
 
 /// Mirrors zshim_qos in the header; every field's 0 means zenoh's default.
 #[repr(C)]
@@ -35,16 +35,30 @@ pub(crate) struct Qos {
 
 pub(crate) fn parse_qos(q: *const ZshimQos) -> ShimResult<Qos> {
     // SAFETY: a non-null qos pointer refers to a valid struct for the call.
-    let q = if q.is_null() { ZshimQos::default() } else { unsafe { *q } };
+    let q = if q.is_null() {
+        ZshimQos::default()
+    } else {
+        unsafe { *q }
+    };
     let reliability = match q.reliability {
         0 | 1 => Reliability::Reliable,
         2 => Reliability::BestEffort,
-        v => return Err(ShimError::new(ZSHIM_E_ARG, format!("reliability {v} is not 0, 1 or 2"))),
+        v => {
+            return Err(ShimError::new(
+                ZSHIM_E_ARG,
+                format!("reliability {v} is not 0, 1 or 2"),
+            ))
+        }
     };
     let congestion = match q.congestion_control {
         0 | 1 => CongestionControl::Drop,
         2 => CongestionControl::Block,
-        v => return Err(ShimError::new(ZSHIM_E_ARG, format!("congestion_control {v} is not 0, 1 or 2"))),
+        v => {
+            return Err(ShimError::new(
+                ZSHIM_E_ARG,
+                format!("congestion_control {v} is not 0, 1 or 2"),
+            ))
+        }
     };
     let priority = match q.priority {
         0 => Priority::Data,
@@ -52,12 +66,21 @@ pub(crate) fn parse_qos(q: *const ZshimQos) -> ShimResult<Qos> {
             .map_err(|e| ShimError::new(ZSHIM_E_ARG, format!("priority {v}: {}", crate::zmsg(e))))?,
         v => return Err(ShimError::new(ZSHIM_E_ARG, format!("priority {v} is not 0..7"))),
     };
-    Ok(Qos { reliability, congestion, priority, express: q.express != 0 })
+    Ok(Qos {
+        reliability,
+        congestion,
+        priority,
+        express: q.express != 0,
+    })
 }
 
 pub(crate) fn parse_key(k: &str) -> ShimResult<KeyExpr<'static>> {
-    KeyExpr::try_from(k.to_string())
-        .map_err(|e| ShimError::new(ZSHIM_E_KEYEXPR, format!("invalid key expression '{k}': {}", crate::zmsg(e))))
+    KeyExpr::try_from(k.to_string()).map_err(|e| {
+        ShimError::new(
+            ZSHIM_E_KEYEXPR,
+            format!("invalid key expression '{k}': {}", crate::zmsg(e)),
+        )
+    })
 }
 
 pub(crate) fn session_ref<'a>(s: *const ZshimSession) -> ShimResult<&'a ZshimSession> {
@@ -76,8 +99,23 @@ fn out_ptr<T>(out: *mut *mut T) -> ShimResult<()> {
     Ok(())
 }
 
+/// Empty once undeclared by the closing session; puts then return ZSHIM_E_CLOSED.
 pub struct ZshimPublisher {
-    publisher: Publisher<'static>,
+    slot: Arc<PublisherSlot>,
+    key: String,
+}
+
+impl ZshimPublisher {
+    fn with<R>(&self, f: impl FnOnce(&Publisher<'static>) -> ShimResult<R>) -> ShimResult<R> {
+        let guard = self.slot.read().unwrap_or_else(|p| p.into_inner());
+        match guard.as_ref() {
+            Some(p) => f(p),
+            None => Err(ShimError::new(
+                ZSHIM_E_CLOSED,
+                format!("publisher on {}: session is closed", self.key),
+            )),
+        }
+    }
 }
 
 #[no_mangle]
@@ -100,24 +138,41 @@ pub extern "C" fn zshim_publisher_declare(
             .priority(q.priority)
             .express(q.express)
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("cannot declare publisher: {}", crate::zmsg(e))))?;
+            .map_err(|e| {
+                ShimError::new(
+                    ZSHIM_E_ZENOH,
+                    format!("cannot declare publisher: {}", crate::zmsg(e)),
+                )
+            })?;
+        let key = publisher.key_expr().to_string();
+        let slot = Arc::new(RwLock::new(Some(publisher)));
+        s.register_publisher(&slot);
         // SAFETY: checked by out_ptr.
-        unsafe { *out = Box::into_raw(Box::new(ZshimPublisher { publisher })) };
+        unsafe { *out = Box::into_raw(Box::new(ZshimPublisher { slot, key })) };
         Ok(ZSHIM_OK)
     })
 }
 
 /// Hot path: publishes len bytes on the publisher's key.
 #[no_mangle]
-pub extern "C" fn zshim_publisher_put(publisher: *const ZshimPublisher, data: *const u8, len: usize) -> c_int {
+pub extern "C" fn zshim_publisher_put(
+    publisher: *const ZshimPublisher,
+    data: *const u8,
+    len: usize,
+) -> c_int {
     ffi_guard(|| {
         // SAFETY: a non-null handle came from zshim_publisher_declare.
-        let p = unsafe { publisher.as_ref() }.ok_or_else(|| ShimError::new(ZSHIM_E_NULL, "publisher is NULL"))?;
+        let p =
+            unsafe { publisher.as_ref() }.ok_or_else(|| ShimError::new(ZSHIM_E_NULL, "publisher is NULL"))?;
         let bytes = arg_bytes(data, len)?;
-        p.publisher
-            .put(bytes)
-            .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("put on {} failed: {e}", p.publisher.key_expr())))?;
+        p.with(|publisher| {
+            publisher.put(bytes).wait().map_err(|e| {
+                ShimError::new(
+                    ZSHIM_E_ZENOH,
+                    format!("put on {} failed: {}", p.key, crate::zmsg(e)),
+                )
+            })
+        })?;
         Ok(ZSHIM_OK)
     })
 }
@@ -127,12 +182,16 @@ pub extern "C" fn zshim_publisher_put(publisher: *const ZshimPublisher, data: *c
 pub extern "C" fn zshim_publisher_matching(publisher: *const ZshimPublisher) -> c_int {
     ffi_guard(|| {
         // SAFETY: as in zshim_publisher_put.
-        let p = unsafe { publisher.as_ref() }.ok_or_else(|| ShimError::new(ZSHIM_E_NULL, "publisher is NULL"))?;
-        let st = p
-            .publisher
-            .matching_status()
-            .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("matching status failed: {}", crate::zmsg(e))))?;
+        let p =
+            unsafe { publisher.as_ref() }.ok_or_else(|| ShimError::new(ZSHIM_E_NULL, "publisher is NULL"))?;
+        let st = p.with(|publisher| {
+            publisher.matching_status().wait().map_err(|e| {
+                ShimError::new(
+                    ZSHIM_E_ZENOH,
+                    format!("matching status failed: {}", crate::zmsg(e)),
+                )
+            })
+        })?;
         Ok(st.matching() as c_int)
     })
 }
@@ -145,8 +204,10 @@ pub extern "C" fn zshim_publisher_undeclare(publisher: *mut ZshimPublisher) -> c
         }
         // SAFETY: the handle came from zshim_publisher_declare and is undeclared only once.
         let p = unsafe { Box::from_raw(publisher) };
-        // Undeclaring on an already closed session fails harmlessly: the entity is gone anyway.
-        let _ = p.publisher.undeclare().wait();
+        let taken = p.slot.write().unwrap_or_else(|e| e.into_inner()).take();
+        if let Some(publisher) = taken {
+            let _ = publisher.undeclare().wait();
+        }
         Ok(ZSHIM_OK)
     })
 }
@@ -197,7 +258,9 @@ fn deliver(gate: &Gate, cb: ZshimSampleCb, ctx: Ctx, sample: &Sample) {
     }
     let Some(_pass) = gate.enter() else { return };
     let payload = sample.payload().to_bytes();
-    with_cstr(sample.key_expr().as_str(), |k| cb(ctx.0, k, payload.as_ptr(), payload.len()));
+    with_cstr(sample.key_expr().as_str(), |k| {
+        cb(ctx.0, k, payload.as_ptr(), payload.len())
+    });
 }
 
 #[no_mangle]
@@ -224,7 +287,12 @@ pub extern "C" fn zshim_subscriber_declare(
                 let _ = catch_unwind(AssertUnwindSafe(|| deliver(&g, cb, ctx, &sample)));
             })
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("cannot declare subscriber: {}", crate::zmsg(e))))?;
+            .map_err(|e| {
+                ShimError::new(
+                    ZSHIM_E_ZENOH,
+                    format!("cannot declare subscriber: {}", crate::zmsg(e)),
+                )
+            })?;
         s.register(&gate);
         // SAFETY: checked by out_ptr.
         unsafe { *out = Box::into_raw(Box::new(ZshimSubscriber { subscriber, gate })) };

@@ -80,7 +80,12 @@ pub extern "C" fn zshim_queryable_declare(
                 // Dropping the query here sends the final response to the querier.
             })
             .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("cannot declare queryable: {}", crate::zmsg(e))))?;
+            .map_err(|e| {
+                ShimError::new(
+                    ZSHIM_E_ZENOH,
+                    format!("cannot declare queryable: {}", crate::zmsg(e)),
+                )
+            })?;
         s.register(&gate);
         // SAFETY: out is non-null.
         unsafe { *out = Box::into_raw(Box::new(ZshimQueryable { queryable, gate })) };
@@ -104,10 +109,9 @@ pub extern "C" fn zshim_query_reply(
             Some(k) => parse_key(k)?,
             None => q.query.key_expr().clone(),
         };
-        q.query
-            .reply(ke.clone(), bytes)
-            .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_ZENOH, format!("reply on {ke} failed: {}", crate::zmsg(e))))?;
+        q.query.reply(ke.clone(), bytes).wait().map_err(|e| {
+            ShimError::new(ZSHIM_E_ZENOH, format!("reply on {ke} failed: {}", crate::zmsg(e)))
+        })?;
         Ok(ZSHIM_OK)
     })
 }
@@ -175,14 +179,18 @@ pub extern "C" fn zshim_get(
             match reply.result() {
                 Ok(sample) => {
                     let data = sample.payload().to_bytes();
-                    with_cstr(sample.key_expr().as_str(), |k| cb(ctx, k, data.as_ptr(), data.len(), 0));
+                    with_cstr(sample.key_expr().as_str(), |k| {
+                        cb(ctx, k, data.as_ptr(), data.len(), 0)
+                    });
                 }
                 Err(err) => {
                     let data = err.payload().to_bytes();
                     with_cstr("", |k| cb(ctx, k, data.as_ptr(), data.len(), 1));
                 }
             }
-            count = count.checked_add(1).ok_or_else(|| ShimError::new(ZSHIM_E_ARG, "too many replies"))?;
+            count = count
+                .checked_add(1)
+                .ok_or_else(|| ShimError::new(ZSHIM_E_ARG, "too many replies"))?;
         }
         Ok(count)
     })

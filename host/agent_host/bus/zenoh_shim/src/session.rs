@@ -3,9 +3,10 @@
 
 use std::ffi::{c_char, c_int};
 use std::path::Path;
-use std::sync::{Arc, Mutex, Weak};
+use std::sync::{Arc, Mutex, RwLock, Weak};
 
 use zenoh::config::EndPoint;
+use zenoh::pubsub::Publisher;
 use zenoh::{Config, Session, Wait};
 
 use crate::gate::Gate;
@@ -28,11 +29,17 @@ pub struct ZshimSessionOptions {
     pub multicast_scouting: c_int,
 }
 
+/// A publisher slot shared by its handle and its session, so closing the session can undeclare
+/// publishers first (zenoh 1.10 leaks its session state when a publisher outlives the session).
+pub(crate) type PublisherSlot = RwLock<Option<Publisher<'static>>>;
+
 /// The session handle given to C. Entities keep their own clone of the zenoh session; the
-/// handle also remembers their gates so closing the session silences every callback.
+/// handle also remembers their gates (closing the session silences every callback) and their
+/// publishers.
 pub struct ZshimSession {
     pub(crate) session: Session,
     gates: Mutex<Vec<Weak<Gate>>>,
+    publishers: Mutex<Vec<Weak<PublisherSlot>>>,
 }
 
 impl ZshimSession {
@@ -40,6 +47,12 @@ impl ZshimSession {
         let mut gates = self.gates.lock().unwrap_or_else(|p| p.into_inner());
         gates.retain(|g| g.strong_count() > 0);
         gates.push(Arc::downgrade(gate));
+    }
+
+    pub(crate) fn register_publisher(&self, slot: &Arc<PublisherSlot>) {
+        let mut pubs = self.publishers.lock().unwrap_or_else(|p| p.into_inner());
+        pubs.retain(|p| p.strong_count() > 0);
+        pubs.push(Arc::downgrade(slot));
     }
 
     pub(crate) fn check_open(&self) -> ShimResult<()> {
@@ -71,7 +84,10 @@ fn endpoint_list(list: *const *const c_char, n: usize, what: &str) -> ShimResult
         return Ok(Vec::new());
     }
     if list.is_null() {
-        return Err(ShimError::new(ZSHIM_E_NULL, format!("{what} endpoint list is NULL but count is {n}")));
+        return Err(ShimError::new(
+            ZSHIM_E_NULL,
+            format!("{what} endpoint list is NULL but count is {n}"),
+        ));
     }
     // SAFETY: the caller promises n readable string pointers at list.
     let ptrs = unsafe { std::slice::from_raw_parts(list, n) };
@@ -79,7 +95,10 @@ fn endpoint_list(list: *const *const c_char, n: usize, what: &str) -> ShimResult
     for (i, &p) in ptrs.iter().enumerate() {
         let s = arg_str(p, &format!("{what} endpoint {i}"))?;
         EndPoint::try_from(s.to_string()).map_err(|e| {
-            ShimError::new(ZSHIM_E_CONFIG, format!("invalid {what} endpoint '{s}': {}", crate::zmsg(e)))
+            ShimError::new(
+                ZSHIM_E_CONFIG,
+                format!("invalid {what} endpoint '{s}': {}", crate::zmsg(e)),
+            )
         })?;
         out.push(s.to_string());
     }
@@ -87,8 +106,12 @@ fn endpoint_list(list: *const *const c_char, n: usize, what: &str) -> ShimResult
 }
 
 fn insert(cfg: &mut Config, key: &str, value: &str) -> ShimResult<()> {
-    cfg.insert_json5(key, value)
-        .map_err(|e| ShimError::new(ZSHIM_E_CONFIG, format!("cannot set Zenoh config '{key}' to {value}: {}", crate::zmsg(e))))
+    cfg.insert_json5(key, value).map_err(|e| {
+        ShimError::new(
+            ZSHIM_E_CONFIG,
+            format!("cannot set Zenoh config '{key}' to {value}: {}", crate::zmsg(e)),
+        )
+    })
 }
 
 pub(crate) fn build_config(o: &ZshimSessionOptions) -> ShimResult<Config> {
@@ -96,10 +119,17 @@ pub(crate) fn build_config(o: &ZshimSessionOptions) -> ShimResult<Config> {
     let mut cfg = match file {
         Some(path) => {
             if !Path::new(path).is_file() {
-                return Err(ShimError::new(ZSHIM_E_CONFIG, format!("Zenoh config file not found: {path}")));
+                return Err(ShimError::new(
+                    ZSHIM_E_CONFIG,
+                    format!("Zenoh config file not found: {path}"),
+                ));
             }
-            Config::from_file(path)
-                .map_err(|e| ShimError::new(ZSHIM_E_CONFIG, format!("bad Zenoh config file {path}: {}", crate::zmsg(e))))?
+            Config::from_file(path).map_err(|e| {
+                ShimError::new(
+                    ZSHIM_E_CONFIG,
+                    format!("bad Zenoh config file {path}: {}", crate::zmsg(e)),
+                )
+            })?
         }
         None => Config::default(),
     };
@@ -107,14 +137,22 @@ pub(crate) fn build_config(o: &ZshimSessionOptions) -> ShimResult<Config> {
         (ZSHIM_SCOUTING_DEFAULT, true) => None,
         (ZSHIM_SCOUTING_DEFAULT, false) | (ZSHIM_SCOUTING_OFF, _) => Some("false"),
         (ZSHIM_SCOUTING_ON, _) => Some("true"),
-        (v, _) => return Err(ShimError::new(ZSHIM_E_ARG, format!("multicast_scouting {v} is not 0, 1 or 2"))),
+        (v, _) => {
+            return Err(ShimError::new(
+                ZSHIM_E_ARG,
+                format!("multicast_scouting {v} is not 0, 1 or 2"),
+            ))
+        }
     };
     if let Some(v) = scouting {
         insert(&mut cfg, "scouting/multicast/enabled", v)?;
     }
     if let Some(mode) = opt_str(o.mode, "mode")? {
         if !matches!(mode, "peer" | "client" | "router") {
-            return Err(ShimError::new(ZSHIM_E_CONFIG, format!("mode '{mode}' is not peer, client or router")));
+            return Err(ShimError::new(
+                ZSHIM_E_CONFIG,
+                format!("mode '{mode}' is not peer, client or router"),
+            ));
         }
         insert(&mut cfg, "mode", &json_str(mode))?;
     }
@@ -133,7 +171,10 @@ pub(crate) fn build_config(o: &ZshimSessionOptions) -> ShimResult<Config> {
 
 /// Opens a session. options may be NULL (zenoh defaults, peer mode, multicast scouting off).
 #[no_mangle]
-pub extern "C" fn zshim_session_open(options: *const ZshimSessionOptions, out: *mut *mut ZshimSession) -> c_int {
+pub extern "C" fn zshim_session_open(
+    options: *const ZshimSessionOptions,
+    out: *mut *mut ZshimSession,
+) -> c_int {
     ffi_guard(|| {
         if out.is_null() {
             return Err(ShimError::new(ZSHIM_E_NULL, "output session pointer is NULL"));
@@ -150,13 +191,24 @@ pub extern "C" fn zshim_session_open(options: *const ZshimSessionOptions, out: *
             multicast_scouting: ZSHIM_SCOUTING_DEFAULT,
         };
         // SAFETY: a non-null options pointer refers to a valid struct for the call.
-        let o = if options.is_null() { &zero } else { unsafe { &*options } };
+        let o = if options.is_null() {
+            &zero
+        } else {
+            unsafe { &*options }
+        };
         let cfg = build_config(o)?;
         let _ = zenoh::try_init_log_from_env();
-        let session = zenoh::open(cfg)
-            .wait()
-            .map_err(|e| ShimError::new(ZSHIM_E_OPEN, format!("cannot open Zenoh session: {}", crate::zmsg(e))))?;
-        let handle = Box::new(ZshimSession { session, gates: Mutex::new(Vec::new()) });
+        let session = zenoh::open(cfg).wait().map_err(|e| {
+            ShimError::new(
+                ZSHIM_E_OPEN,
+                format!("cannot open Zenoh session: {}", crate::zmsg(e)),
+            )
+        })?;
+        let handle = Box::new(ZshimSession {
+            session,
+            gates: Mutex::new(Vec::new()),
+            publishers: Mutex::new(Vec::new()),
+        });
         // SAFETY: see above.
         unsafe { *out = Box::into_raw(handle) };
         Ok(ZSHIM_OK)
@@ -173,12 +225,24 @@ pub extern "C" fn zshim_session_close(session: *mut ZshimSession) -> c_int {
         }
         // SAFETY: the handle came from zshim_session_open and is closed only once.
         let handle = unsafe { Box::from_raw(session) };
+        let pubs = std::mem::take(&mut *handle.publishers.lock().unwrap_or_else(|p| p.into_inner()));
+        for slot in pubs.iter().filter_map(Weak::upgrade) {
+            let taken = slot.write().unwrap_or_else(|p| p.into_inner()).take();
+            if let Some(p) = taken {
+                let _ = p.undeclare().wait();
+            }
+        }
         let closed = handle.session.close().wait();
         let gates = std::mem::take(&mut *handle.gates.lock().unwrap_or_else(|p| p.into_inner()));
         for g in gates.iter().filter_map(Weak::upgrade) {
             g.close();
         }
-        closed.map_err(|e| ShimError::new(crate::ZSHIM_E_ZENOH, format!("error while closing session: {}", crate::zmsg(e))))?;
+        closed.map_err(|e| {
+            ShimError::new(
+                crate::ZSHIM_E_ZENOH,
+                format!("error while closing session: {}", crate::zmsg(e)),
+            )
+        })?;
         Ok(ZSHIM_OK)
     })
 }
@@ -191,7 +255,10 @@ pub extern "C" fn zshim_session_zid(session: *const ZshimSession, buf: *mut c_ch
         let s = unsafe { session.as_ref() }.ok_or_else(|| ShimError::new(ZSHIM_E_NULL, "session is NULL"))?;
         let zid = s.session.zid().to_string();
         if buf.is_null() || len <= zid.len() {
-            return Err(ShimError::new(ZSHIM_E_ARG, format!("buffer too small for zid ({} bytes)", zid.len() + 1)));
+            return Err(ShimError::new(
+                ZSHIM_E_ARG,
+                format!("buffer too small for zid ({} bytes)", zid.len() + 1),
+            ));
         }
         // SAFETY: buf has len > zid.len() writable bytes.
         unsafe {
