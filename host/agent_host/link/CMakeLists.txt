@@ -9,10 +9,12 @@ target_link_libraries(agent_link PUBLIC mas_protocol)
 
 find_library(UTIL_LIB util REQUIRED)  # openpty()
 
+find_package(Threads REQUIRED)
 add_executable(agent_link_tests
   tests/test_step_counter.cpp
-  tests/test_serial_port.cpp)
-target_link_libraries(agent_link_tests PRIVATE agent_link ${UTIL_LIB} GTest::gtest_main)
+  tests/test_serial_port.cpp
+  tests/test_stock_firmware.cpp)
+target_link_libraries(agent_link_tests PRIVATE agent_link ${UTIL_LIB} Threads::Threads GTest::gtest_main)
 gtest_discover_tests(agent_link_tests)
 
 # The firmware host port, as a static library built by the firmware's own Makefile (or a
@@ -39,7 +41,6 @@ if(_fw_lib)
     add_dependencies(epuck_fw_host epuck_fw_hostlib)
   endif()
 
-  find_package(Threads REQUIRED)
   file(GLOB AGENT_LINK_HIL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_hil_*.cpp)
   add_executable(agent_link_hil_tests ${AGENT_LINK_HIL_TESTS} tests/pty_robot.cpp)
   target_include_directories(agent_link_hil_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
