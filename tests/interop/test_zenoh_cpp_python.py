@@ -68,9 +68,12 @@ def test_cpp_publishes_python_decodes_every_payload(cpp_peer, endpoint):
         del subs
 
 
-def test_python_publishes_cpp_decodes_and_rejects_malformed(cpp_peer, endpoint):
-    # The C++ side listens here (the other test has Python listening).
-    p = cpp_peer("--listen", endpoint, "sub", "mas/pose/*", str(N + 1), "15000")
+def test_python_publishes_cpp_decodes_and_rejects_malformed(cpp_peer, endpoint, tmp_path):
+    # The C++ side listens here, configured by an ordinary Zenoh JSON5 file.
+    config = tmp_path / "agent.json5"
+    config.write_text('{ mode: "peer", listen: { endpoints: ["%s"] }, '
+                      'scouting: { multicast: { enabled: false } } }' % endpoint)
+    p = cpp_peer("--config", str(config), "sub", "mas/pose/*", str(N + 1), "15000")
     p.expect("ready")
     with open_session(mode="client", connect=[endpoint]) as s:
         pub = s.declare_publisher("mas/pose/4", congestion_control=zenoh.CongestionControl.BLOCK,

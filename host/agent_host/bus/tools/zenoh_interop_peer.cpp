@@ -2,7 +2,7 @@
 // queries real bus payloads (mas::bus codec) over agent::bus, printing one line per event on
 // stdout so the Python test can compare bytes and decoded fields.
 //
-//   zenoh_interop_peer (--connect EP | --listen EP) [--mode M] COMMAND ARGS
+//   zenoh_interop_peer (--connect EP | --listen EP | --config FILE) [--mode M] COMMAND ARGS
 //     pub KEY COUNT pose|obs|pattern ROBOT   wait for a subscriber, publish COUNT payloads
 //     sub KEY COUNT TIMEOUT_MS               print "ready", then "sample KEY HEX SUMMARY" lines
 //     serve KEY COUNT                        print "ready", answer COUNT queries with a map
@@ -123,7 +123,7 @@ void say(const std::string& line) {
 }
 
 int usage() {
-  std::fputs("usage: zenoh_interop_peer (--connect EP | --listen EP) [--mode M] pub|sub|serve|get ...\n", stderr);
+  std::fputs("usage: zenoh_interop_peer (--connect EP | --listen EP | --config FILE) [--mode M] pub|sub|serve|get ...\n", stderr);
   return 2;
 }
 
@@ -135,9 +135,10 @@ int run(int argc, char** argv) {
     if (flag == "--connect") opt.connect.push_back(argv[i + 1]);
     else if (flag == "--listen") opt.listen.push_back(argv[i + 1]);
     else if (flag == "--mode") opt.mode = argv[i + 1];
+    else if (flag == "--config") opt.config_file = argv[i + 1];
     else return usage();
   }
-  if (opt.mode.empty()) opt.mode = opt.listen.empty() ? "client" : "peer";
+  if (opt.mode.empty() && opt.config_file.empty()) opt.mode = opt.listen.empty() ? "client" : "peer";
   const std::vector<std::string> a(argv + i, argv + argc);
   if (a.size() < 3) return usage();
   ab::Session session(opt);
