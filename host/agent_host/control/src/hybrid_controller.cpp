@@ -2,6 +2,7 @@
 #include "agent_host/control/hybrid_controller.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace agent_host::control {
@@ -19,6 +20,9 @@ std::string validate(const ControllerParams& p) {
   if (!std::isfinite(p.max_pose_age_s) || p.max_pose_age_s < 0) return "max_pose_age_s must be >= 0";
   if (!(p.release_ratio > 0 && p.release_ratio <= 1)) return "release_ratio must be in (0, 1]";
   if (p.avoid_hold_steps < 0) return "avoid_hold_steps must be >= 0";
+  if (p.escape_turn_speed < 0 || p.escape_turn_speed > kMaxWheelSpeed)
+    return "escape_turn_speed must be in [0, 1000]";
+  if (p.escape_min_diff < 0) return "escape_min_diff must be >= 0";
   if (p.grid_rows <= 0 || p.grid_cols <= 0 || p.grid_rows > kMaxMapSide ||
       p.grid_cols > kMaxMapSide || !(p.grid_cell_cm > 0) || !std::isfinite(p.grid_cell_cm))
     return "grid_rows/grid_cols must be in 1..2048 and grid_cell_cm > 0";
@@ -101,6 +105,14 @@ ControllerOutputs HybridController::step(const ControllerInputs& in) {
   if (trigger != 0 || held != 0) {
     out.mode = Mode::kAvoid;
     out.speeds = braitenberg_speeds(in.ir, av, trigger != 0 ? 1.0 : params_.release_ratio);
+    const bool front = (trigger & 0x81u) != 0;  // ps0 or ps7
+    if (params_.escape_turn_speed > 0 && front &&
+        std::abs(out.speeds.left - out.speeds.right) < params_.escape_min_diff) {
+      const int right = in.ir[0] + in.ir[1] + in.ir[2] + in.ir[3];
+      const int left = in.ir[4] + in.ir[5] + in.ir[6] + in.ir[7];
+      const int v = params_.escape_turn_speed;
+      out.speeds = left > right ? clamp_speeds(v, -v) : clamp_speeds(-v, v);  // turn away
+    }
     out.proximity_hits = proximity_hits(in.pose, trigger, av, grid_);
     avoiding_ = true;
     hold_left_ = params_.avoid_hold_steps;

@@ -147,6 +147,8 @@ void bind_params(py::module_& m) {
       .def_readwrite("max_pose_age_s", &ControllerParams::max_pose_age_s)
       .def_readwrite("release_ratio", &ControllerParams::release_ratio)
       .def_readwrite("avoid_hold_steps", &ControllerParams::avoid_hold_steps)
+      .def_readwrite("escape_turn_speed", &ControllerParams::escape_turn_speed)
+      .def_readwrite("escape_min_diff", &ControllerParams::escape_min_diff)
       .def_readwrite("stop_without_map", &ControllerParams::stop_without_map)
       .def_readwrite("grid_rows", &ControllerParams::grid_rows)
       .def_readwrite("grid_cols", &ControllerParams::grid_cols)

@@ -37,6 +37,13 @@ struct ControllerParams {
   // 1 = none), then keep driving the avoidance base speeds for avoid_hold_steps more steps.
   double release_ratio = 1.0;   // (0, 1]
   int avoid_hold_steps = 0;     // >= 0
+  // Table 1 is left/right symmetric, so an obstacle straight ahead (a wall met head-on, a
+  // corner) cancels in the sum and the clamped result is [200, 200]: straight on. When > 0
+  // (off by default = thesis), an avoidance step whose wheel speeds differ by less than
+  // escape_min_diff while a front sensor (ps0 or ps7) is above threshold turns on the spot at
+  // this speed (steps/s), away from the side with the larger readings.
+  int escape_turn_speed = 0;    // 0..1000
+  int escape_min_diff = 20;     // steps/s
   bool stop_without_map = true; // no map received yet: stop (true) or drive straight (false)
   // Grid that names proximity hit cells until the first map arrives (then the map's own).
   int grid_rows = 120;          // cells along x (arena width / cell)
