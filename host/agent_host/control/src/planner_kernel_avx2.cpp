@@ -2,9 +2,9 @@
 // Far from the robot neither the clamp nor the |r|^2 floor can bind, so there the sum
 // factors per row: sum_j clamp(s_j dx) = dx * sum_j s_j. Only the small box around the robot
 // where they can bind runs the full clamped formula.
+// Only intrinsics and compiler builtins here: an inline library function compiled in this
+// file with AVX enabled could be the copy the linker keeps for every other file.
 #include <immintrin.h>
-
-#include <cmath>
 
 #include "planner_kernel.hpp"
 
@@ -44,7 +44,7 @@ inline __m256 inv_pow(__m256 r2, __m256 kr, int k_runtime) {
 }
 
 inline float inv_pow_scalar(float r2, int k) {
-  const float y = 1.0f / std::sqrt(r2);
+  const float y = 1.0f / __builtin_sqrtf(r2);
   float p = y;
   for (int e = 0; e < k; ++e) p *= y;
   return p;
@@ -115,10 +115,10 @@ KernelSums run(const KernelInput& in) {
     rz += static_cast<double>(in.scale) * hsum(_mm256_add_ps(s0, s1));
     for (int j = cols8; j < in.cols; ++j) {  // ragged tail: exact scalar formula
       const float dzs = in.dz[j];
-      const float r2 = std::fmax(dxs * dxs + dzs * dzs, in.min_r2);
+      const float r2 = __builtin_fmaxf(dxs * dxs + dzs * dzs, in.min_r2);
       const float s = in.scale * q[j] * inv_pow_scalar(r2, k);
-      rx += std::fmin(std::fmax(s * dxs, -in.clamp), in.clamp);
-      rz += std::fmin(std::fmax(s * dzs, -in.clamp), in.clamp);
+      rx += __builtin_fminf(__builtin_fmaxf(s * dxs, -in.clamp), in.clamp);
+      rz += __builtin_fminf(__builtin_fmaxf(s * dzs, -in.clamp), in.clamp);
     }
     fx += rx;
     fz += rz;
