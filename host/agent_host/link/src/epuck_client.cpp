@@ -18,10 +18,6 @@ Clock::duration wire_time(std::size_t bytes) {
   return microseconds(static_cast<int64_t>(bytes * ser::kSecondsPerByte * 1e6));
 }
 
-Clock::duration ewma(Clock::duration old, Clock::duration sample) {
-  if (old == Clock::duration::zero()) return sample;
-  return old - old / 4 + sample / 4;
-}
 
 int16_t clamp_speed(int16_t v) {
   return static_cast<int16_t>(std::clamp<int>(v, -ser::kMaxSpeed, ser::kMaxSpeed));
@@ -30,6 +26,17 @@ int16_t clamp_speed(int16_t v) {
 }  // namespace
 
 EpuckClient::EpuckClient(ClientOptions opt) : opt_(std::move(opt)) {}
+
+void EpuckClient::Estimate::add(Clock::duration sample) {
+  if (mean == Clock::duration::zero()) {
+    mean = sample;
+    dev = sample / 4;
+    return;
+  }
+  const auto err = sample > mean ? sample - mean : mean - sample;
+  dev = dev - dev / 4 + err / 4;
+  mean = mean - mean / 8 + sample / 8;
+}
 
 bool EpuckClient::connect() {
   if (!port_.open(opt_.device)) {
@@ -153,8 +160,9 @@ bool EpuckClient::configure_camera() {
     error_ = "the robot did not accept the camera setting (I replied '" + iline + "')";
     return false;
   }
-  strip_time_ = wire_time(3 + ser::Image::pixel_bytes(cam.mode, cam.width, rows_) + (windowed ? 24 : 2)) +
-                milliseconds(4);
+  strip_time_ = Estimate{};
+  strip_time_.add(wire_time(3 + ser::Image::pixel_bytes(cam.mode, cam.width, rows_) + (windowed ? 24 : 2)) +
+                  milliseconds(4));
   return true;
 }
 
@@ -224,7 +232,7 @@ std::optional<Sample> EpuckClient::poll(WheelSpeeds cmd) {
     right_.rebase();
     return std::nullopt;
   }
-  poll_time_ = ewma(poll_time_, t - t0);
+  poll_time_.add(t - t0);
   Sample s;
   s.prox = *rep->prox;
   s.steps_left = left_.update((*rep->steps)[0]);
@@ -262,7 +270,7 @@ std::optional<ser::Image> EpuckClient::fetch_strip() {
   ser::BinRequest req;
   req.get('I');
   if (!transact(ser::encode(req), buf.data(), n)) return std::nullopt;
-  strip_time_ = ewma(strip_time_, Clock::now() - t0);
+  strip_time_.add(Clock::now() - t0);
   auto img = ser::decode_image(buf.data(), n);
   const auto& cam = opt_.camera_config;
   if (!img || img->mode != cam.mode || img->width != cam.width || img->height != window_.height) {

@@ -91,6 +91,7 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
   if (!opt_.client.camera || stopped_ || !out.sample) return;
   if (!start_image && !client_.image_in_progress()) return;
   const auto gap = opt_.max_prox_gap;
+  bool image_done = false;  // at most one image per step; the gap-keeping polls still run
   while (state_ == LinkState::Up && last_poll_) {
     const auto now = Clock::now();
     const auto strip = client_.predicted_strip();
@@ -98,7 +99,7 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
     const auto must_end = next_step - poll - opt_.margin;
     const bool late_if_stop = next_step + poll - *last_poll_ > gap;
     const auto end = now + strip;
-    const bool strip_ok = end <= must_end && end + poll - *last_poll_ <= gap &&
+    const bool strip_ok = !image_done && end <= must_end && end + poll - *last_poll_ <= gap &&
                           (!late_if_stop || end + poll <= must_end);
     if (strip_ok) {
       ++out.strips;
@@ -106,12 +107,13 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
       if (!client_.is_open()) lost("device lost during an image: " + client_.last_error());
       if (img) {
         out.image = std::move(img);
-        break;  // at most one image per step
+        image_done = true;
       }
       continue;
     }
     // Poll to reopen the budget, unless we just did (a strip that never fits must not spin).
-    if (late_if_stop && now - *last_poll_ > poll + opt_.margin && now + poll <= next_step) {
+    // This poll may run into the next step: that step's poll then simply follows it.
+    if (late_if_stop && now - *last_poll_ > poll + opt_.margin) {
       if (!poll_into(cmd, out)) break;
       continue;
     }

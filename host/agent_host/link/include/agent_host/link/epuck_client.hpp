@@ -72,9 +72,11 @@ class EpuckClient {
   std::optional<Sample> poll(WheelSpeeds cmd);
   // Fetches the next strip of the current image; returns the image once its last strip is in.
   std::optional<mas::serial::Image> fetch_strip();
-  // Expected wall time of the next strip (measured, initially from the byte count).
-  Clock::duration predicted_strip() const { return strip_time_; }
-  Clock::duration predicted_poll() const { return poll_time_; }
+  // Expected wall time of the next strip / poll: a smoothed mean plus twice the smoothed
+  // deviation (as TCP estimates its retransmission timeout), so jitter is planned for. The
+  // strip estimate starts from the byte count.
+  Clock::duration predicted_strip() const { return strip_time_.predict(); }
+  Clock::duration predicted_poll() const { return poll_time_.predict(); }
   unsigned strips_per_image() const { return strips_; }
   bool image_in_progress() const { return next_strip_ != 0; }
   // Zero speeds (binary D then ASCII S). Best effort: false if the robot did not confirm.
@@ -110,7 +112,12 @@ class EpuckClient {
   unsigned strips_ = 1, next_strip_ = 0, rows_ = 0;
   mas::serial::Image partial_;
   mas::serial::CameraConfig window_{};  // the J setting currently active on the robot
-  Clock::duration strip_time_{}, poll_time_{};
+  struct Estimate {
+    Clock::duration mean{}, dev{};
+    void add(Clock::duration sample);
+    Clock::duration predict() const { return mean + 2 * dev; }
+  };
+  Estimate strip_time_, poll_time_;
 };
 
 }  // namespace agent::link

@@ -23,7 +23,7 @@ struct LinkOptions {
   unsigned failures_to_reconnect = 3;   // consecutive failed polls that declare the link lost
   // Wall-clock bound on the time between two proximity samples while images stream.
   Clock::duration max_prox_gap = std::chrono::milliseconds(90);
-  Clock::duration margin = std::chrono::milliseconds(3);  // slack kept before the next step
+  Clock::duration margin = std::chrono::milliseconds(5);  // slack kept before the next step
 };
 
 struct StepResult {
