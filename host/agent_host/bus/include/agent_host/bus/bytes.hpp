@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -16,6 +17,7 @@ struct Bytes {
   Bytes() = default;
   Bytes(const void* p, std::size_t n) : data(static_cast<const std::uint8_t*>(p)), size(n) {}
   Bytes(const std::vector<std::uint8_t>& v) : data(v.data()), size(v.size()) {}  // NOLINT: implicit by design
+  Bytes(const std::string& s) : Bytes(std::string_view(s)) {}  // NOLINT
   Bytes(std::string_view s) : data(reinterpret_cast<const std::uint8_t*>(s.data())), size(s.size()) {}  // NOLINT
 
   std::vector<std::uint8_t> to_vector() const {

@@ -77,9 +77,9 @@ typedef struct zshim_session_options {
  * "invalid listen endpoint ...", "cannot open Zenoh session: ... Address already in use". */
 int zshim_session_open(const zshim_session_options *options, zshim_session **out);
 
-/* Closes the session, then waits until no callback of any of its entities is running (except
- * on the calling thread) and frees the handle. Entity handles become inert but must still be
- * undeclared to free them. */
+/* Undeclares the session's publishers, closes the session, then waits until no callback of
+ * any of its entities is running (except on the calling thread) and frees the handle. Entity
+ * handles become inert (puts return ZSHIM_E_CLOSED) but must still be undeclared to free them. */
 int zshim_session_close(zshim_session *session);
 
 /* Writes the session's Zenoh id as hex into buf (NUL-terminated); returns its length. */
