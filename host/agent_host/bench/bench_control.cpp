@@ -1,5 +1,6 @@
 // Benchmark: planner step on 120x240 and 1000x1000 maps (median and p99 microseconds, one
-// core) for each kernel, the charge-plane rebuild, and the full hybrid controller step.
+// core) for each kernel, the charge-plane rebuild, the full hybrid controller step and the
+// camera target detection.
 // Usage: agent_control_bench [--quick]
 #include <algorithm>
 #include <chrono>
@@ -88,21 +89,32 @@ void bench_planner(int rows, int cols, int reps, std::mt19937& rng) {
 
 void bench_controller(int reps, std::mt19937& rng) {
   BenchMap m(120, 240, rng);
-  HybridController c;
   std::vector<TargetDetection> det(1);
   det[0].centre_range_cm = 60;
-  ControllerInputs in;
-  in.pose = {60, 120, 0.3};
-  in.peers = {{1, {30, 50, 0}, 100}, {2, {90, 200, 0}, 100}};
-  const Stats s = measure(reps, [&](int i) {
-    in.map = (i % 2 == 0) ? &m.view : nullptr;  // a new map every other step
-    in.ir[0] = (i % 10 == 0) ? 400 : 50;          // avoidance one step in ten
-    in.detections = (i % 4 == 0) ? &det : nullptr;
-    in.pose.x = 20 + (i % 80);
-    g_sink = c.step(in).heading_cmd;
-  });
-  std::printf("controller step 120x240, new map every 2nd step: median %9.1f us  p99 %9.1f us\n",
-              s.median, s.p99);
+  for (bool new_map : {false, true}) {
+    HybridController c;
+    ControllerInputs in;
+    in.pose = {60, 120, 0.3};
+    in.peers = {{1, {30, 50, 0}, 100}, {2, {90, 200, 0}, 100}};
+    in.map = &m.view;
+    c.step(in);
+    in.map = new_map ? &m.view : nullptr;
+    const Stats s = measure(reps, [&](int i) {
+      in.ir[0] = (i % 10 == 0) ? 400 : 50;  // avoidance one step in ten
+      in.detections = (i % 4 == 0) ? &det : nullptr;
+      in.pose.x = 20 + (i % 80);
+      g_sink = c.step(in).heading_cmd;
+    });
+    std::printf("controller step 120x240, %-22s median %9.1f us  p99 %9.1f us\n",
+                new_map ? "with a new map:" : "map kept from before:", s.median, s.p99);
+  }
+}
+
+void bench_detector(int reps) {
+  cv::Mat img(40, 40, CV_8UC3, cv::Scalar(150, 150, 150));
+  img(cv::Rect(13, 8, 14, 24)).setTo(cv::Scalar(12, 12, 12));  // one dark target
+  const Stats s = measure(reps, [&](int) { g_sink = detect_targets(img).targets.size(); });
+  std::printf("camera target detection, 40x40 RGB image:   median %9.1f us  p99 %9.1f us\n", s.median, s.p99);
 }
 
 }  // namespace
@@ -121,5 +133,6 @@ int main(int argc, char** argv) {
   bench_planner(120, 240, quick ? 500 : 5000, rng);
   bench_planner(1000, 1000, quick ? 20 : 200, rng);
   bench_controller(quick ? 500 : 5000, rng);
+  bench_detector(quick ? 200 : 2000);
   return 0;
 }
