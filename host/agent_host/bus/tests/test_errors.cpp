@@ -119,6 +119,8 @@ TEST(BusErrors, NullArgumentsAtTheCAbiReturnCodes) {
   EXPECT_EQ(zshim_subscriber_declare(s, "k", nullptr, nullptr, &sub), ZSHIM_E_NULL);
   EXPECT_EQ(zshim_subscriber_declare(s, nullptr, nullptr, nullptr, &sub), ZSHIM_E_NULL);
   EXPECT_EQ(zshim_put(s, "k", nullptr, 5, nullptr), ZSHIM_E_NULL);
+  EXPECT_EQ(zshim_put(s, "mas/\xff\xfe", nullptr, 0, nullptr), ZSHIM_E_ARG);  // not UTF-8
+  EXPECT_EQ(zshim_keyexpr_check("mas/\xc3"), ZSHIM_E_ARG);
   const zshim_qos bad{9, 0, 0, 0};
   EXPECT_EQ(zshim_put(s, "k", nullptr, 0, &bad), ZSHIM_E_ARG);
   EXPECT_EQ(zshim_get(s, "k", nullptr, 0, 10, nullptr, nullptr), ZSHIM_E_NULL);
