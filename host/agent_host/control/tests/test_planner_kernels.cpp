@@ -39,10 +39,10 @@ TEST(PlannerKernels, MatchReferenceOnRandomMaps) {
                       u(rng) * m.view.cols * m.view.cell_size * 1.4 - 10, 0.0};
         const Vec2 ref = reference_cell_force(pl, m.view, s);
         pl.set_kernel(PlannerKernel::kPortable);
-        expect_close(pl.plan(s, {}).cell_force, ref, 2e-4);
+        expect_close(pl.plan(s, {}).cell_force, ref, 1e-5);
         if (avx2_kernel_available()) {
           pl.set_kernel(PlannerKernel::kAvx2);
-          expect_close(pl.plan(s, {}).cell_force, ref, 2e-4);
+          expect_close(pl.plan(s, {}).cell_force, ref, 1e-5);
         }
         ++cases;
       }
