@@ -37,6 +37,8 @@ lk::LinkOptions link_options(const AgentConfig& c) {
   o.failures_to_reconnect = static_cast<unsigned>(c.failures_to_reconnect);
   // The gap bound is mission time; the link schedules in wall time.
   o.max_prox_gap = std::chrono::microseconds(static_cast<int64_t>(c.max_prox_gap_ms * 1000.0 / c.time_scale));
+  o.margin = std::chrono::microseconds(static_cast<int64_t>(std::max(1000.0, 5000.0 / c.time_scale)));
+  o.stale_after = std::chrono::microseconds(static_cast<int64_t>(100000.0 / c.time_scale));
   return o;
 }
 

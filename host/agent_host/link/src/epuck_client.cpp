@@ -161,8 +161,8 @@ bool EpuckClient::configure_camera() {
     return false;
   }
   strip_time_ = Estimate{};
-  strip_time_.add(wire_time(3 + ser::Image::pixel_bytes(cam.mode, cam.width, rows_) + (windowed ? 24 : 2)) +
-                  milliseconds(4));
+  const auto bytes = 3 + ser::Image::pixel_bytes(cam.mode, cam.width, rows_) + (windowed ? 24 : 2);
+  strip_time_.add(std::chrono::duration_cast<Clock::duration>(wire_time(bytes) / opt_.time_scale) + milliseconds(2));
   return true;
 }
 

@@ -33,8 +33,12 @@ ClientOptions with_auto_rows(ClientOptions c, Clock::duration gap) {
 
 }  // namespace
 
+// In a time-scaled HIL run the pty moves time_scale x 11520 bytes per wall second, so the
+// wall-clock gap holds time_scale times more bytes.
 Link::Link(LinkOptions opt)
-    : opt_(opt), client_(with_auto_rows(opt.client, opt.max_prox_gap)), backoff_(opt.backoff_min) {}
+    : opt_(opt),
+      client_(with_auto_rows(opt.client, std::chrono::duration_cast<Clock::duration>(opt.max_prox_gap * opt.client.time_scale))),
+      backoff_(opt.backoff_min) {}
 
 Link::~Link() { shutdown(); }
 
@@ -62,7 +66,7 @@ void Link::note_poll(Clock::time_point t) {
   if (last_poll_) {
     const auto gap = t - *last_poll_;
     worst_gap_ = std::max(worst_gap_, gap);
-    if (gap > std::chrono::milliseconds(100)) ++late_polls_;
+    if (gap > opt_.stale_after) ++late_polls_;
   }
   last_poll_ = t;
 }

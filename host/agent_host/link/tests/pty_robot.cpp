@@ -15,7 +15,7 @@ namespace agent::link::testing {
 
 using Clock = std::chrono::steady_clock;
 
-PtyRobot::PtyRobot() {
+PtyRobot::PtyRobot(double time_scale) : scale_(time_scale) {
   host_ = epuck_host_new();
   if (!host_) throw std::runtime_error("epuck_host_new failed");
   epuck_host_power_on(host_);
@@ -88,11 +88,11 @@ void PtyRobot::run() {
     std::this_thread::sleep_for(std::chrono::microseconds(500));
     std::lock_guard<std::mutex> lock(mu_);
     const auto now = Clock::now();
-    const double dt = std::chrono::duration<double>(now - last).count();
+    const double dt = std::chrono::duration<double>(now - last).count() * scale_;  // robot time
     last = now;
     // Budgets never bank more than a few ms, so a stalled thread cannot burst later.
-    in_budget = std::min(in_budget + dt * kBytesPerSecond, 64.0);
-    out_budget = std::min(out_budget + dt * kBytesPerSecond, 64.0);
+    in_budget = std::min(in_budget + dt * kBytesPerSecond, 64.0 * scale_);
+    out_budget = std::min(out_budget + dt * kBytesPerSecond, 64.0 * scale_);
     if (master_ >= 0) {
       const ssize_t r = ::read(master_, buf, sizeof buf);
       if (r > 0) pending_in.insert(pending_in.end(), buf, buf + r);
@@ -107,7 +107,7 @@ void PtyRobot::run() {
     }
     // After a stall (loaded CI machine) the firmware clock does not catch up in one burst:
     // a request parsed early in a long burst would see stale counters, which no real robot does.
-    tick_debt = std::min(tick_debt + dt * 10000.0, 20.0);
+    tick_debt = std::min(tick_debt + dt * 10000.0, 20.0 * scale_);
     const auto ticks = static_cast<uint32_t>(tick_debt);
     if (ticks > 0) {
       epuck_host_run(host_, ticks);

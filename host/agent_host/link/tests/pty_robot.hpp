@@ -20,7 +20,9 @@ namespace agent::link::testing {
 
 class PtyRobot {
  public:
-  PtyRobot();
+  // time_scale: firmware time and the UART run this many times faster than the wall clock,
+  // as the HIL stub does in a time-scaled mission.
+  explicit PtyRobot(double time_scale = 1.0);
   ~PtyRobot();
   PtyRobot(const PtyRobot&) = delete;
   PtyRobot& operator=(const PtyRobot&) = delete;
@@ -50,6 +52,7 @@ class PtyRobot {
   void open_pty();
   void run();
 
+  const double scale_;
   epuck_host* host_ = nullptr;
   std::mutex mu_;
   int master_ = -1;  // guarded by mu_

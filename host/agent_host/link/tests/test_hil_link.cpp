@@ -81,6 +81,27 @@ TEST(HilLink, ImagesStreamInStripsWithoutStarvingProximity) {
   EXPECT_EQ(link.counters().errors(), 0u);
 }
 
+TEST(HilLink, StripsFollowATimeScaledLink) {
+  PtyRobot robot(4.0);  // a HIL mission at 4x: firmware and UART four times faster
+  LinkOptions o = opts(robot.device(), true);
+  o.client.time_scale = 4.0;
+  o.max_prox_gap = 90ms / 4;
+  o.margin = 2ms;
+  o.stale_after = 100ms / 4;
+  Link link(o);
+  ASSERT_TRUE(link.start()) << link.last_error();
+  unsigned images = 0;
+  run_steps(link, 25ms, 2s, [&](const StepResult& r) { images += r.image ? 1 : 0; });
+  std::cout << "  x4: " << images << " images in 2 s, " << link.client().strips_per_image()
+            << " strips each, worst gap " << std::chrono::duration<double, std::milli>(link.worst_prox_gap()).count()
+            << " ms wall, " << link.late_polls() << " polls over 25 ms\n";
+  EXPECT_EQ(link.client().strips_per_image(), 8u);  // strips sized in mission time, as at 1x
+  EXPECT_GE(images, 10u);                            // ~4 x 2.3 images/s
+  // 100 ms of mission time is 25 ms of wall time here, where OS jitter weighs four times more.
+  EXPECT_LE(link.late_polls(), 2u);
+  EXPECT_LT(link.worst_prox_gap(), 40ms);
+}
+
 TEST(HilLink, GarbageIsCountedAndTheLinkCarriesOn) {
   PtyRobot robot;
   Link link(opts(robot.device(), false));

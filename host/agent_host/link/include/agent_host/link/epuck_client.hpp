@@ -50,8 +50,9 @@ struct ClientOptions {
   bool camera = true;
   mas::serial::CameraConfig camera_config{};  // 40x40 RGB565 zoom 8, centred
   unsigned strip_rows = 0;                    // rows per strip; 0 = whole image if the firmware cannot window
-  // Mission seconds per wall second of the robot (a HIL stub may run the firmware faster);
-  // scales the plausibility bound on step-counter jumps.
+  // Mission seconds per wall second of the robot: a time-scaled HIL stub runs the firmware and
+  // paces the pty that much faster. Scales the step-jump plausibility bound and the initial
+  // image-strip estimate (timeouts stay wall-clock: they are generous).
   double time_scale = 1.0;
   // Our firmware's command watchdog (stops the motors if no command arrives): period in ms, 0 off.
   uint16_t watchdog_ms = 500;

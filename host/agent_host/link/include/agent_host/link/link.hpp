@@ -21,9 +21,11 @@ struct LinkOptions {
   Clock::duration backoff_min = std::chrono::milliseconds(250);  // first retry after a loss
   Clock::duration backoff_max = std::chrono::seconds(8);         // doubling stops here
   unsigned failures_to_reconnect = 3;   // consecutive failed polls that declare the link lost
-  // Wall-clock bound on the time between two proximity samples while images stream.
+  // Wall-clock bound on the time between two proximity samples while images stream (the
+  // executable converts it from mission time); strips are sized for it (client.time_scale).
   Clock::duration max_prox_gap = std::chrono::milliseconds(90);
   Clock::duration margin = std::chrono::milliseconds(5);  // slack kept before the next step
+  Clock::duration stale_after = std::chrono::milliseconds(100);  // a poll gap beyond this is late
 };
 
 struct StepResult {
@@ -63,7 +65,7 @@ class Link {
   const std::string& last_error() const { return error_; }
   // Largest gap between consecutive good polls seen so far (wall clock).
   Clock::duration worst_prox_gap() const { return worst_gap_; }
-  // Polls that came more than 100 ms after the previous one (the proximity went stale).
+  // Polls that came more than stale_after after the previous one (the proximity went stale).
   uint64_t late_polls() const { return late_polls_; }
   Clock::duration backoff() const { return backoff_; }
   const EpuckClient& client() const { return client_; }
