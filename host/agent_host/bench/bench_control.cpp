@@ -78,7 +78,7 @@ void bench_planner(int rows, int cols, int reps, std::mt19937& rng) {
                 k == PlannerKernel::kAvx2 ? "avx2" : "portable", s.median, s.p99);
   }
   pl.set_kernel(PlannerKernel::kAuto);
-  const Stats sm = measure(reps, [&](int) { pl.set_map(m.view); g_sink = pl.charges()[0]; });
+  const Stats sm = measure(reps, [&](int) { pl.set_map(m.view); g_sink = pl.has_map(); });
   std::printf("  set_map (charge plane from uint8 planes):  median %9.1f us  p99 %9.1f us\n", sm.median, sm.p99);
   const Stats sf = measure(reps, [&](int i) {
     pl.set_map(m.view);

@@ -49,23 +49,33 @@ std::string PotentialPlanner::set_map(const MapView& map) {
   std::string err = map.validate();
   if (!err.empty()) return err;
   const std::size_t n = map.cells();
-  charge_.resize(n);
   const std::uint8_t* occ = map.occupancy;
   const std::uint8_t* vis = params_.charge.visit_gating ? map.visits : nullptr;
   const int cov = map.coverage_count;
-  float* out = charge_.data();
   const ChargeCurve curve = params_.charge.curve;
+  use_levels_ = false;
+  charge_stale_ = false;
 #if defined(AGENT_CONTROL_HAVE_AVX2_KERNEL)
-  if (curve != ChargeCurve::kCustom && kernel_ != PlannerKernel::kPortable && avx2_kernel_available()) {
-    const bool quad = curve == ChargeCurve::kQuadratic;
-    const double c = quad ? params_.charge.q_max * 4.0 / (double(kOccupancyMax) * kOccupancyMax)
-                          : params_.charge.q_max * 2.0 / kOccupancyMax;
-    max_charge_ = detail::charge_plane_avx2(occ, vis, cov, quad, static_cast<float>(c),
-                                            static_cast<long>(n), out);
+  const bool simd = kernel_ != PlannerKernel::kPortable && avx2_kernel_available();
+  if (simd && curve == ChargeCurve::kTent) {
+    level_.resize(n);
+    level_scale_ = static_cast<float>(params_.charge.q_max * 2.0 / kOccupancyMax);  // as charge_table
+    const int top = detail::tent_levels_avx2(occ, vis, cov, static_cast<long>(n), level_.data());
+    max_charge_ = level_scale_ * static_cast<float>(top);
+    use_levels_ = true;
+    charge_stale_ = true;
+    charge_.clear();
+  } else if (simd && curve == ChargeCurve::kQuadratic) {
+    charge_.resize(n);
+    const double c = params_.charge.q_max * 4.0 / (double(kOccupancyMax) * kOccupancyMax);
+    max_charge_ = detail::charge_plane_avx2(occ, vis, cov, true, static_cast<float>(c),
+                                            static_cast<long>(n), charge_.data());
   } else
 #endif
   {
     // eq. 4-11 gating: no charge once V > n (visit counts saturate at 255 on the bus).
+    charge_.resize(n);
+    float* out = charge_.data();
     float m = 0.0f;
     for (std::size_t k = 0; k < n; ++k) {
       const float v = (vis != nullptr && vis[k] > cov) ? 0.0f : table_[occ[k]];
@@ -80,6 +90,15 @@ std::string PotentialPlanner::set_map(const MapView& map) {
   origin_x_ = map.origin_x;
   origin_z_ = map.origin_z;
   return {};
+}
+
+const std::vector<float>& PotentialPlanner::charges() const {
+  if (charge_stale_) {
+    charge_.resize(level_.size());
+    for (std::size_t k = 0; k < level_.size(); ++k) charge_[k] = level_scale_ * static_cast<float>(level_[k]);
+    charge_stale_ = false;
+  }
+  return charge_;
 }
 
 PlannerKernel PotentialPlanner::active_kernel() const {
@@ -112,14 +131,19 @@ Vec2 PotentialPlanner::cell_sum(const Pose2& self) const {
   }
 
   detail::KernelInput in;
-  in.charge = charge_.data();
+  if (use_levels_) {
+    in.level = level_.data();
+    in.scale = static_cast<float>(scale * level_scale_);
+  } else {
+    in.charge = charge_.data();
+    in.scale = static_cast<float>(scale);
+  }
   in.rows = rows_;
   in.cols = cols_;
   in.dx = dx;
   in.dz = dz;
   in.dz2 = dz2;
   in.hdz2 = hdz2;
-  in.scale = static_cast<float>(scale);
   in.clamp = static_cast<float>(clamp);
   in.min_r2 = static_cast<float>(params_.min_r2);
   in.exponent = k == std::floor(k) ? static_cast<int>(k) : -1;

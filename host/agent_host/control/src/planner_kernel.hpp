@@ -4,14 +4,15 @@
 namespace agent_host::control::detail {
 
 struct KernelInput {
-  const float* charge = nullptr;  // rows*cols, row-major
+  const float* charge = nullptr;  // rows*cols, row-major; or null when `level` is given
+  const unsigned char* level = nullptr;  // rows*cols tent levels 0..127 (charge = level * c)
   int rows = 0;
   int cols = 0;
   const float* dx = nullptr;      // rows: cell centre x minus robot x, cm
   const float* dz = nullptr;      // cols: cell centre z minus robot z, cm
   const float* dz2 = nullptr;     // cols: dz^2 (AVX2 kernel)
   const float* hdz2 = nullptr;    // cols: dz^2 (k+1)/2 (AVX2 kernel)
-  float scale = 1.0f;             // Q_i * mu1
+  float scale = 1.0f;             // Q_i * mu1 (times c when `level` is used)
   float clamp = 0.0f;             // per-component clamp; +inf when disabled
   float min_r2 = 1.0f;            // floor of |r|^2
   int exponent = 2;               // integer k (the AVX2 kernel needs one), or -1
@@ -35,6 +36,11 @@ KernelSums cell_sum_avx2(const KernelInput& in);
 // null). Returns the largest charge.
 float charge_plane_avx2(const unsigned char* occ, const unsigned char* visits, int coverage,
                         bool quadratic, float c, long n, float* out);
+
+// Tent levels min(q, 254 - q) as bytes, 0 for level 255 and where visits[k] > coverage.
+// Returns the largest level.
+int tent_levels_avx2(const unsigned char* occ, const unsigned char* visits, int coverage, long n,
+                     unsigned char* out);
 #endif
 
 }  // namespace agent_host::control::detail

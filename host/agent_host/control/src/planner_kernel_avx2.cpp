@@ -50,7 +50,16 @@ inline float inv_pow_scalar(float r2, int k) {
   return p;
 }
 
-template <int K>
+// 8 charges at column j of a row: floats, or tent levels widened from bytes.
+template <bool Bytes>
+inline __m256 load_q(const float* q, const unsigned char* lv, int j) {
+  if constexpr (Bytes)
+    return _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(lv + j))));
+  else
+    return _mm256_loadu_ps(q + j);
+}
+
+template <int K, bool Bytes>
 KernelSums run(const KernelInput& in) {
   const int k = in.exponent;
   const int cols8 = in.cols & ~7;
@@ -66,7 +75,9 @@ KernelSums run(const KernelInput& in) {
     const float kh = 0.5f * static_cast<float>((K < 0 ? k : K) + 1);
     const __m256 hdx2 = _mm256_set1_ps(kh * dxs * dxs);
     const __m256 vkh = _mm256_set1_ps(kh);
-    const float* q = in.charge + static_cast<long>(i) * in.cols;
+    const long row = static_cast<long>(i) * in.cols;
+    const float* q = Bytes ? nullptr : in.charge + row;
+    const unsigned char* lv = Bytes ? in.level + row : nullptr;
     const bool near_row = i >= in.near_r0 && i < in.near_r1;
     // near_c0/near_c1 are multiples of 8 (or cols8), see planner.cpp
     const int c0 = near_row ? in.near_c0 : cols8;
@@ -83,8 +94,8 @@ KernelSums run(const KernelInput& in) {
         const __m256 r2b = _mm256_add_ps(dx2, _mm256_loadu_ps(in.dz2 + j + 8));
         const __m256 hra = _mm256_add_ps(hdx2, _mm256_loadu_ps(in.hdz2 + j));
         const __m256 hrb = _mm256_add_ps(hdx2, _mm256_loadu_ps(in.hdz2 + j + 8));
-        const __m256 wa = _mm256_mul_ps(_mm256_loadu_ps(q + j), inv_pow<K>(r2a, hra, k));
-        const __m256 wb = _mm256_mul_ps(_mm256_loadu_ps(q + j + 8), inv_pow<K>(r2b, hrb, k));
+        const __m256 wa = _mm256_mul_ps(load_q<Bytes>(q, lv, j), inv_pow<K>(r2a, hra, k));
+        const __m256 wb = _mm256_mul_ps(load_q<Bytes>(q, lv, j + 8), inv_pow<K>(r2b, hrb, k));
         t0 = _mm256_add_ps(t0, wa);
         t1 = _mm256_add_ps(t1, wb);
         s0 = _mm256_fmadd_ps(wa, dza, s0);
@@ -94,7 +105,7 @@ KernelSums run(const KernelInput& in) {
         const __m256 dza = _mm256_loadu_ps(in.dz + j);
         const __m256 r2a = _mm256_add_ps(dx2, _mm256_loadu_ps(in.dz2 + j));
         const __m256 hra = _mm256_add_ps(hdx2, _mm256_loadu_ps(in.hdz2 + j));
-        const __m256 wa = _mm256_mul_ps(_mm256_loadu_ps(q + j), inv_pow<K>(r2a, hra, k));
+        const __m256 wa = _mm256_mul_ps(load_q<Bytes>(q, lv, j), inv_pow<K>(r2a, hra, k));
         t0 = _mm256_add_ps(t0, wa);
         s0 = _mm256_fmadd_ps(wa, dza, s0);
       }
@@ -103,7 +114,7 @@ KernelSums run(const KernelInput& in) {
     for (int j = c0; j < c1; j += 8) {
       const __m256 dz = _mm256_loadu_ps(in.dz + j);
       const __m256 r2 = _mm256_max_ps(_mm256_fmadd_ps(dz, dz, dx2), vmin);
-      const __m256 s = _mm256_mul_ps(_mm256_mul_ps(vscale, _mm256_loadu_ps(q + j)),
+      const __m256 s = _mm256_mul_ps(_mm256_mul_ps(vscale, load_q<Bytes>(q, lv, j)),
                                      inv_pow<K>(r2, _mm256_mul_ps(r2, vkh), k));
       nx = _mm256_add_ps(nx, _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(s, dx), vnclamp), vclamp));
       nz = _mm256_add_ps(nz, _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(s, dz), vnclamp), vclamp));
@@ -116,7 +127,8 @@ KernelSums run(const KernelInput& in) {
     for (int j = cols8; j < in.cols; ++j) {  // ragged tail: exact scalar formula
       const float dzs = in.dz[j];
       const float r2 = __builtin_fmaxf(dxs * dxs + dzs * dzs, in.min_r2);
-      const float s = in.scale * q[j] * inv_pow_scalar(r2, k);
+      const float qj = Bytes ? static_cast<float>(lv[j]) : q[j];
+      const float s = in.scale * qj * inv_pow_scalar(r2, k);
       rx += __builtin_fminf(__builtin_fmaxf(s * dxs, -in.clamp), in.clamp);
       rz += __builtin_fminf(__builtin_fmaxf(s * dzs, -in.clamp), in.clamp);
     }
@@ -181,14 +193,55 @@ float charge_plane_avx2(const unsigned char* occ, const unsigned char* visits, i
   return m;
 }
 
-KernelSums cell_sum_avx2(const KernelInput& in) {
+namespace {
+template <bool Bytes>
+KernelSums dispatch(const KernelInput& in) {
   switch (in.exponent) {
-    case 0: return run<0>(in);
-    case 1: return run<1>(in);
-    case 2: return run<2>(in);
-    case 3: return run<3>(in);
-    default: return run<-1>(in);
+    case 0: return run<0, Bytes>(in);
+    case 1: return run<1, Bytes>(in);
+    case 2: return run<2, Bytes>(in);
+    case 3: return run<3, Bytes>(in);
+    default: return run<-1, Bytes>(in);
   }
+}
+}  // namespace
+
+KernelSums cell_sum_avx2(const KernelInput& in) {
+  return in.level != nullptr ? dispatch<true>(in) : dispatch<false>(in);
+}
+
+int tent_levels_avx2(const unsigned char* occ, const unsigned char* visits, int coverage, long n,
+                     unsigned char* out) {
+  const __m256i b255 = _mm256_set1_epi8(static_cast<char>(0xFF));
+  const __m256i b254 = _mm256_set1_epi8(static_cast<char>(254));
+  const bool gate = visits != nullptr && coverage < 255;
+  const __m256i bn1 = _mm256_set1_epi8(static_cast<char>(gate ? coverage + 1 : 0));
+  __m256i vmax = _mm256_setzero_si256();
+  long k = 0;
+  for (; k + 32 <= n; k += 32) {
+    __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(occ + k));
+    __m256i drop = _mm256_cmpeq_epi8(b, b255);
+    if (gate) {
+      const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(visits + k));
+      drop = _mm256_or_si256(drop, _mm256_cmpeq_epi8(_mm256_max_epu8(v, bn1), v));
+    }
+    b = _mm256_andnot_si256(drop, b);
+    const __m256i t = _mm256_min_epu8(b, _mm256_subs_epu8(b254, b));
+    vmax = _mm256_max_epu8(vmax, t);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + k), t);
+  }
+  alignas(32) unsigned char lanes[32];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), vmax);
+  int m = 0;
+  for (unsigned char l : lanes) m = l > m ? l : m;
+  for (; k < n; ++k) {
+    int q = occ[k];
+    if (q == 255 || (visits != nullptr && visits[k] > coverage)) q = 0;
+    const int t = q < 254 - q ? q : 254 - q;
+    out[k] = static_cast<unsigned char>(t);
+    m = t > m ? t : m;
+  }
+  return m;
 }
 
 }  // namespace agent_host::control::detail

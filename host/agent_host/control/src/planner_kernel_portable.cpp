@@ -16,20 +16,21 @@ inline float inv_pow(float r2, int k, double k_real) {
   for (int e = 0; e < k; ++e) p *= y;
   return p;
 }
-}  // namespace
 
-KernelSums cell_sum_portable(const KernelInput& in) {
+template <bool Bytes>
+KernelSums sum(const KernelInput& in) {
   KernelSums out;
   const float c = in.clamp;
   for (int i = 0; i < in.rows; ++i) {
     const float dx = in.dx[i];
     const float dx2 = dx * dx;
-    const float* q = in.charge + static_cast<long>(i) * in.cols;
+    const long row = static_cast<long>(i) * in.cols;
     float sx = 0.0f, sz = 0.0f;
     for (int j = 0; j < in.cols; ++j) {
       const float dz = in.dz[j];
       const float r2 = std::max(dx2 + dz * dz, in.min_r2);
-      const float s = in.scale * q[j] * inv_pow(r2, in.exponent, in.exponent_real);
+      const float q = Bytes ? static_cast<float>(in.level[row + j]) : in.charge[row + j];
+      const float s = in.scale * q * inv_pow(r2, in.exponent, in.exponent_real);
       sx += std::clamp(s * dx, -c, c);
       sz += std::clamp(s * dz, -c, c);
     }
@@ -37,6 +38,12 @@ KernelSums cell_sum_portable(const KernelInput& in) {
     out.fz += sz;
   }
   return out;
+}
+
+}  // namespace
+
+KernelSums cell_sum_portable(const KernelInput& in) {
+  return in.level != nullptr ? sum<true>(in) : sum<false>(in);
 }
 
 }  // namespace agent_host::control::detail

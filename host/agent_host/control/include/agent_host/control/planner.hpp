@@ -62,7 +62,9 @@ class PotentialPlanner {
   int rows() const { return rows_; }
   int cols() const { return cols_; }
   // Charge plane, rows*cols, row-major like the map (cell charge q_j, before Q_i and mu1).
-  const std::vector<float>& charges() const { return charge_; }
+  // With the default tent curve on AVX2 CPUs the plane is kept as byte levels and this float
+  // copy is built on first use after each set_map (not thread-safe).
+  const std::vector<float>& charges() const;
 
   // Force and heading for a robot at `self`. Without a map only peers and payloads contribute.
   // Safe to call from several threads at once, but not concurrently with set_map/set_params.
@@ -85,7 +87,14 @@ class PotentialPlanner {
   double origin_x_ = 0.0;
   double origin_z_ = 0.0;
   float max_charge_ = 0.0f;
-  std::vector<float> charge_;
+  // Either a float charge plane, or (tent curve, AVX2) tent levels 0..127 with
+  // charge = level * level_scale_: a quarter of the memory traffic and no float conversion
+  // pass in set_map.
+  bool use_levels_ = false;
+  float level_scale_ = 0.0f;
+  std::vector<std::uint8_t> level_;
+  mutable std::vector<float> charge_;
+  mutable bool charge_stale_ = false;
 };
 
 }  // namespace agent_host::control
