@@ -96,6 +96,7 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
   if (!start_image && !client_.image_in_progress()) return;
   const auto gap = opt_.max_prox_gap;
   bool image_done = false;  // at most one image per step; the gap-keeping polls still run
+  const unsigned strips_before = out.strips;
   while (state_ == LinkState::Up && last_poll_) {
     const auto now = Clock::now();
     const auto strip = client_.predicted_strip();
@@ -123,6 +124,7 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
     }
     break;
   }
+  if (out.strips == strips_before && state_ == LinkState::Up) client_.relax_strip_estimate();
   out.state = state_;
 }
 

@@ -78,6 +78,9 @@ class EpuckClient {
   // strip estimate starts from the byte count.
   Clock::duration predicted_strip() const { return strip_time_.predict(); }
   Clock::duration predicted_poll() const { return poll_time_.predict(); }
+  // Lowers the strip estimate by a tenth: called when no strip fitted in a step, so a stale,
+  // too-high estimate cannot stop images for good (strips that are not tried are not measured).
+  void relax_strip_estimate() { strip_time_.mean -= strip_time_.mean / 10; strip_time_.dev -= strip_time_.dev / 10; }
   unsigned strips_per_image() const { return strips_; }
   bool image_in_progress() const { return next_strip_ != 0; }
   // Zero speeds (binary D then ASCII S). Best effort: false if the robot did not confirm.
