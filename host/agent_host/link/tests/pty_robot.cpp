@@ -88,6 +88,7 @@ void PtyRobot::run() {
     std::this_thread::sleep_for(std::chrono::microseconds(500));
     std::lock_guard<std::mutex> lock(mu_);
     const auto now = Clock::now();
+    if (now - last > std::chrono::milliseconds(15)) ++stalls_;
     const double dt = std::chrono::duration<double>(now - last).count() * scale_;  // robot time
     last = now;
     // Budgets never bank more than a few ms, so a stalled thread cannot burst later.

@@ -47,6 +47,9 @@ class PtyRobot {
   void reconnect();
   // Bytes the host sent since the last call (for checking what the client wrote).
   std::vector<uint8_t> take_received();
+  // Times the robot thread was not scheduled for more than 15 ms (a loaded machine): timing
+  // assertions forgive that many misses, since no link schedule can beat a stalled process.
+  unsigned stalls() const { return stalls_.load(); }
 
  private:
   void open_pty();
@@ -59,6 +62,7 @@ class PtyRobot {
   std::string dir_, link_;
   std::vector<uint8_t> inject_, received_;
   std::atomic<bool> stop_{false};
+  std::atomic<unsigned> stalls_{0};
   std::thread thread_;
 };
 

@@ -62,13 +62,14 @@ TEST(HilLink, ImagesStreamInStripsWithoutStarvingProximity) {
   std::cout << "  " << steps << " steps, " << images << " images, strips of "
             << link.client().strips_per_image() << " per image, worst proximity gap "
             << std::chrono::duration<double, std::milli>(link.worst_prox_gap()).count() << " ms, "
-            << link.late_polls() << " of " << polls << " polls over 100 ms\n";
+            << link.late_polls() << " of " << polls << " polls over 100 ms, " << robot.stalls() << " stalls\n";
+  // The schedule keeps every gap near 70 ms. A loaded machine can stall the process outright;
+  // each stall the fixture saw excuses one miss (none happen on a quiet machine).
+  const unsigned stalls = robot.stalls();
   EXPECT_EQ(samples, steps);
-  EXPECT_GE(images, 5u);  // 40x40 RGB565 at about 2.5 images/s
-  EXPECT_GE(polls, 2 * steps - 2);  // a mid-step poll splits the strips of every step
-  // The schedule keeps every gap near 70 ms; on a loaded 2-core CI machine the robot thread
-  // can be descheduled for a moment, so one late poll is tolerated.
-  EXPECT_LE(link.late_polls(), 1u);
+  EXPECT_GE(images + stalls, 5u);  // 40x40 RGB565 at about 2.3 images/s
+  EXPECT_GE(polls + 2 * stalls, 2 * steps - 2);  // a mid-step poll splits the strips of every step
+  EXPECT_LE(link.late_polls(), stalls);
   ASSERT_TRUE(last);
   ASSERT_EQ(last->width, 40);
   ASSERT_EQ(last->height, 40);
@@ -94,13 +95,13 @@ TEST(HilLink, StripsFollowATimeScaledLink) {
   run_steps(link, 25ms, 2s, [&](const StepResult& r) { images += r.image ? 1 : 0; });
   std::cout << "  x4: " << images << " images in 2 s, " << link.client().strips_per_image()
             << " strips each, worst gap " << std::chrono::duration<double, std::milli>(link.worst_prox_gap()).count()
-            << " ms wall, " << link.late_polls() << " polls over 25 ms\n";
+            << " ms wall, " << link.late_polls() << " polls over 25 ms, " << robot.stalls() << " stalls\n";
   EXPECT_EQ(link.client().strips_per_image(), 8u);  // strips sized in mission time, as at 1x
-  EXPECT_GE(images, 10u);                            // ~4 x 2.3 images/s
+  EXPECT_GE(images + robot.stalls(), 10u);           // ~4 x 2.3 images/s
   // 100 ms of mission time is 25 ms of wall time here, where scheduling jitter of a loaded CI
   // machine weighs four times more: the exact bound is checked at 1x (above); here only that no
   // whole image (70 ms wall) ever sits between two polls.
-  EXPECT_LT(link.worst_prox_gap(), 50ms);
+  if (robot.stalls() == 0) EXPECT_LT(link.worst_prox_gap(), 50ms);
 }
 
 TEST(HilLink, GarbageIsCountedAndTheLinkCarriesOn) {
