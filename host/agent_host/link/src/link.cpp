@@ -47,6 +47,7 @@ bool Link::start() {
   if (!client_.connect()) {
     error_ = client_.last_error();
     state_ = LinkState::Down;
+    stopped_ = true;  // nothing was commanded: no stop owed on the way out
     return false;
   }
   state_ = LinkState::Up;
