@@ -74,8 +74,9 @@ Agent::Agent(AgentConfig cfg)
 
 Agent::~Agent() = default;
 
-bool Agent::start() {
-  if (!link_.start()) {
+bool Agent::start(const std::atomic<bool>& stop) {
+  const auto patience = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cfg_.connect_timeout_s));
+  if (!link_.start(patience, [&stop] { return stop.load(); })) {
     log_error("cannot use the robot on " + cfg_.device + ": " + link_.last_error());
     return false;
   }

@@ -26,8 +26,9 @@ class Agent {
   explicit Agent(AgentConfig cfg);
   ~Agent();
 
-  // Opens the bus and the robot link; false (with the reason logged) if either cannot be had.
-  bool start();
+  // Opens the robot link and the bus; false (with the reason logged) if either cannot be had.
+  // `stop` cancels a start-up that is still waiting for the robot.
+  bool start(const std::atomic<bool>& stop);
   // Runs control steps until `stop` becomes true, then stops the robot. Returns the exit code.
   int run(const std::atomic<bool>& stop);
 

@@ -246,6 +246,7 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
       real("control.peer_charge", "charge Q_j of every peer robot (eq. 4-9; thesis 100)", c.peer_charge, 0, 1e9),
       real("control.peer_timeout_s", "peers whose last pose is older than this (mission s) are ignored", c.peer_timeout_s, 0.01, 600),
       real("control.status_period_s", "wall seconds between status log lines", c.status_period_s, 0.1, 3600),
+      real("link.connect_timeout_s", "at start-up, keep trying to reach the robot this long (RFCOMM set-up, booting robot), wall s", c.connect_timeout_s, 0, 600),
       integer("link.reply_timeout_ms", "wall ms to wait for a binary reply before resynchronising", c.reply_timeout_ms, 10, 10000),
       integer("link.watchdog_ms", "our firmware's command watchdog, ms (0 off; stock firmware has none)", c.watchdog_ms, 0, 65535),
       integer("link.backoff_min_ms", "first reconnect delay after the link is lost, wall ms", c.backoff_min_ms, 10, 60000),

@@ -33,6 +33,7 @@ struct AgentConfig {
   double status_period_s = 1.0;     // one status log line per this many wall seconds
   // [link]
   int reply_timeout_ms = 150;
+  double connect_timeout_s = 10.0;  // keep trying the first connection this long (wall s)
   int watchdog_ms = 500;            // our firmware's command watchdog; 0 off
   int backoff_min_ms = 250;
   int backoff_max_ms = 8000;

@@ -32,6 +32,6 @@ int main(int argc, char** argv) {
   signal(SIGPIPE, SIG_IGN);
 
   Agent agent(cl.config);
-  if (!agent.start()) return kExitRuntime;
+  if (!agent.start(g_stop)) return kExitRuntime;
   return agent.run(g_stop);
 }

@@ -2,7 +2,10 @@
 // only when they fit before the next step and within the proximity-gap bound.
 #include "agent_host/link/link.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <thread>
 
 namespace agent::link {
 
@@ -42,16 +45,26 @@ Link::Link(LinkOptions opt)
 
 Link::~Link() { shutdown(); }
 
-bool Link::start() {
+bool Link::start(Clock::duration patience, const std::function<bool()>& cancelled) {
   stopped_ = false;
-  if (!client_.connect()) {
+  const auto give_up = Clock::now() + patience;
+  auto wait = opt_.backoff_min;
+  for (;;) {
+    if (client_.connect()) {
+      state_ = LinkState::Up;
+      return true;
+    }
     error_ = client_.last_error();
-    state_ = LinkState::Down;
-    stopped_ = true;  // nothing was commanded: no stop owed on the way out
-    return false;
+    // A path that does not exist will not appear by waiting (rfcomm bind creates it at once).
+    const bool missing = ::access(opt_.client.device.c_str(), F_OK) != 0;
+    if (missing || Clock::now() + wait > give_up || (cancelled && cancelled())) break;
+    const auto until = Clock::now() + wait;
+    while (Clock::now() < until && !(cancelled && cancelled())) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    wait = std::min(wait * 2, opt_.backoff_max);
   }
-  state_ = LinkState::Up;
-  return true;
+  state_ = LinkState::Down;
+  stopped_ = true;  // nothing was commanded: no stop owed on the way out
+  return false;
 }
 
 void Link::lost(const std::string& why) {

@@ -101,7 +101,9 @@ TEST(HilLink, StripsFollowATimeScaledLink) {
   // 100 ms of mission time is 25 ms of wall time here, where scheduling jitter of a loaded CI
   // machine weighs four times more: the exact bound is checked at 1x (above); here only that no
   // whole image (70 ms wall) ever sits between two polls.
-  if (robot.stalls() == 0) EXPECT_LT(link.worst_prox_gap(), 50ms);
+  if (robot.stalls() == 0) {
+    EXPECT_LT(link.worst_prox_gap(), 50ms);
+  }
 }
 
 TEST(HilLink, GarbageIsCountedAndTheLinkCarriesOn) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -40,9 +41,10 @@ class Link {
   explicit Link(LinkOptions opt);
   ~Link();
 
-  // First connection. False when the device cannot be opened or does not answer; the reason is
-  // in last_error() (the executable exits non-zero then).
-  bool start();
+  // First connection, retried with back-off for up to `patience` (an RFCOMM link takes a few
+  // seconds to come up, a robot may still be booting) unless `cancelled()` turns true. False
+  // when the device does not exist, or does not answer in time; the reason is in last_error().
+  bool start(Clock::duration patience = Clock::duration::zero(), const std::function<bool()>& cancelled = {});
   // One control step: poll with `cmd`, then image strips until `next_step` (wall clock). While
   // the link is down this only retries the connection when its back-off has expired.
   StepResult step(WheelSpeeds cmd, Clock::time_point next_step) {
