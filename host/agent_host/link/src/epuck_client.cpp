@@ -160,9 +160,25 @@ bool EpuckClient::configure_camera() {
     error_ = "the robot did not accept the camera setting (I replied '" + iline + "')";
     return false;
   }
-  strip_time_ = Estimate{};
+  reset_strip_estimate();
+  return true;
+}
+
+void EpuckClient::reset_strip_estimate() {
+  const auto& cam = opt_.camera_config;
+  const bool windowed = strips_ > 1;
   const auto bytes = 3 + ser::Image::pixel_bytes(cam.mode, cam.width, rows_) + (windowed ? 24 : 2);
+  strip_time_ = Estimate{};
   strip_time_.add(std::chrono::duration_cast<Clock::duration>(wire_time(bytes) / opt_.time_scale) + milliseconds(2));
+  measured_ = Estimate{};
+  measured_n_ = 0;
+}
+
+bool EpuckClient::shrink_strips() {
+  if (rows_ <= 1 || next_strip_ != 0 || !fw_.j_takes_origin() || !opt_.camera) return false;
+  rows_ = rows_ / 2;
+  strips_ = (opt_.camera_config.height + rows_ - 1) / rows_;
+  reset_strip_estimate();
   return true;
 }
 
@@ -270,7 +286,10 @@ std::optional<ser::Image> EpuckClient::fetch_strip() {
   ser::BinRequest req;
   req.get('I');
   if (!transact(ser::encode(req), buf.data(), n)) return std::nullopt;
-  strip_time_.add(Clock::now() - t0);
+  const auto took = Clock::now() - t0;
+  strip_time_.add(took);
+  measured_.add(took);
+  ++measured_n_;
   auto img = ser::decode_image(buf.data(), n);
   const auto& cam = opt_.camera_config;
   if (!img || img->mode != cam.mode || img->width != cam.width || img->height != window_.height) {

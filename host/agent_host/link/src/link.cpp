@@ -109,6 +109,10 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
   if (!opt_.client.camera || stopped_ || !out.sample) return;
   if (!start_image && !client_.image_in_progress()) return;
   const auto gap = opt_.max_prox_gap;
+  // A measured strip that cannot fit between two polls: use thinner strips from the next image.
+  if (!client_.image_in_progress() && client_.measured_strips() >= 8 &&
+      client_.measured_strip() + 2 * client_.predicted_poll() + opt_.margin > gap && client_.shrink_strips())
+    ++shrinks_;
   bool image_done = false;  // at most one image per step; the gap-keeping polls still run
   const unsigned strips_before = out.strips;
   while (state_ == LinkState::Up && last_poll_) {

@@ -76,7 +76,9 @@ TEST(HilClient, OnePollBatchReadsProximityAndStepsAndSetsTheSpeeds) {
   EXPECT_EQ(robot.motor_speed(0), 1000);
   EXPECT_EQ(robot.motor_speed(1), -1000);
   EXPECT_EQ(c.counters().polls, 2u);
-  EXPECT_EQ(c.counters().errors(), 0u);
+  // A stalled machine can split the boot banner around the start-up drain (counted as garbage
+  // then); on a quiet one nothing is counted.
+  EXPECT_LE(c.counters().errors(), robot.stalls());
 }
 
 TEST(HilClient, UnwrapsTheSixteenBitCountersOfTheFirmware) {

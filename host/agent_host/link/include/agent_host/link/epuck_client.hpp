@@ -81,6 +81,13 @@ class EpuckClient {
   // Lowers the strip estimate by a tenth: called when no strip fitted in a step, so a stale,
   // too-high estimate cannot stop images for good (strips that are not tried are not measured).
   void relax_strip_estimate() { strip_time_.mean -= strip_time_.mean / 10; strip_time_.dev -= strip_time_.dev / 10; }
+  // Halves the rows per strip (between images, firmware with windowed J only); false if it
+  // cannot. For links whose fixed latency makes even a 5-row strip too long for the gap.
+  bool shrink_strips();
+  // Smoothed wall time strips actually took since the strip size was set, and how many were
+  // measured (the relaxed estimate above is for scheduling, this one is for sizing).
+  Clock::duration measured_strip() const { return measured_.mean; }
+  unsigned measured_strips() const { return measured_n_; }
   unsigned strips_per_image() const { return strips_; }
   bool image_in_progress() const { return next_strip_ != 0; }
   // Zero speeds (binary D then ASCII S). Best effort: false if the robot did not confirm.
@@ -122,6 +129,9 @@ class EpuckClient {
     Clock::duration predict() const { return mean + 2 * dev; }
   };
   Estimate strip_time_, poll_time_;
+  Estimate measured_;
+  unsigned measured_n_ = 0;
+  void reset_strip_estimate();
 };
 
 }  // namespace agent::link

@@ -69,6 +69,8 @@ class Link {
   Clock::duration worst_prox_gap() const { return worst_gap_; }
   // Polls that came more than stale_after after the previous one (the proximity went stale).
   uint64_t late_polls() const { return late_polls_; }
+  // Times the strips were made thinner because a measured strip did not fit the gap.
+  unsigned strip_shrinks() const { return shrinks_; }
   Clock::duration backoff() const { return backoff_; }
   const EpuckClient& client() const { return client_; }
 
@@ -87,6 +89,7 @@ class Link {
   std::optional<Clock::time_point> last_poll_;
   Clock::duration worst_gap_{};
   uint64_t late_polls_ = 0;
+  unsigned shrinks_ = 0;
   bool stopped_ = false;
 };
 
