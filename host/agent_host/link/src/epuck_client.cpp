@@ -78,7 +78,7 @@ void EpuckClient::on_hangup(Io st) {
 
 void EpuckClient::resync() {
   ++counters_.resyncs;
-  counters_.garbage_bytes += port_.drain(opt_.drain_quiet, opt_.drain_limit);
+  counters_.garbage_bytes += port_.drain(std::min<Clock::duration>(opt_.drain_quiet, milliseconds(20)), opt_.drain_limit);
   // Five zeros: up to four can be swallowed as the arguments of a pending D/P, the fifth ends
   // the batch; in ASCII mode a leading 0x00 is ignored. '\r' then ends any partial line.
   static const uint8_t seq[] = {0, 0, 0, 0, 0, '\r'};

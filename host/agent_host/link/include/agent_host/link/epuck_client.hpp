@@ -45,7 +45,9 @@ struct ClientOptions {
   // Wall-clock limits. A poll reply is 20 bytes (~2 ms at 115200) plus RFCOMM latency.
   Clock::duration reply_timeout = std::chrono::milliseconds(150);
   Clock::duration line_timeout = std::chrono::milliseconds(400);   // ASCII replies (V, J, I, S)
-  Clock::duration drain_quiet = std::chrono::milliseconds(120);    // silence that ends a drain
+  // Silence that ends the drain after the resync sequence (serial.md 7 suggests 50 ms; a bit
+  // more for RFCOMM latency).
+  Clock::duration drain_quiet = std::chrono::milliseconds(60);
   Clock::duration drain_limit = std::chrono::seconds(2);
   bool camera = true;
   mas::serial::CameraConfig camera_config{};  // 40x40 RGB565 zoom 8, centred
