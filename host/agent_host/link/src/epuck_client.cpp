@@ -120,7 +120,8 @@ bool EpuckClient::identify() {
   // The banner of a freshly booted robot and anything else pending was drained by resync().
   std::string vline;
   if (!ascii(ser::AsciiCommand{'V', {}}, &vline)) {
-    error_ = "no reply to V on " + opt_.device + " (is the sercom firmware running?): " + error_;
+    error_ = "no reply to V on " + opt_.device +
+             " (is the robot on and running sercom? stock GCtronic firmware: selector 3): " + error_;
     return false;
   }
   // Stock GCtronic and Webots send a second line "HW version: %X"; BTcom sends none.
