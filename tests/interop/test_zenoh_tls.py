@@ -33,20 +33,31 @@ def _port():
         return s.getsockname()[1]
 
 
-def test_cpp_agent_side_receives_over_tls(cpp_peer, tmp_path):
-    _certs(tmp_path)
-    port = _port()
+def _server_config(d, port) -> zenoh.Config:
+    """The Python side (as the state server would be): listens on TLS with the test certificate."""
     cfg = zenoh.Config()
     cfg.insert_json5("mode", '"peer"')
     cfg.insert_json5("scouting/multicast/enabled", "false")
     cfg.insert_json5("listen/endpoints", json.dumps([f"tls/localhost:{port}"]))
-    cfg.insert_json5("transport/link/tls/listen_private_key", json.dumps(str(tmp_path / "srv.key")))
-    cfg.insert_json5("transport/link/tls/listen_certificate", json.dumps(str(tmp_path / "srv.pem")))
-    agent_cfg = tmp_path / "agent.json5"
-    agent_cfg.write_text(
-        '{ mode: "client", connect: { endpoints: ["tls/localhost:%d"] }, '
-        'scouting: { multicast: { enabled: false } }, '
-        'transport: { link: { tls: { root_ca_certificate: "%s" } } } }' % (port, tmp_path / "ca.pem"))
+    cfg.insert_json5("transport/link/tls/listen_private_key", json.dumps(str(d / "srv.key")))
+    cfg.insert_json5("transport/link/tls/listen_certificate", json.dumps(str(d / "srv.pem")))
+    return cfg
+
+
+def _agent_config(d, port, ca):
+    """An agent host's ordinary JSON5 config: a TLS client trusting `ca`."""
+    path = d / "agent.json5"
+    path.write_text('{ mode: "client", connect: { endpoints: ["tls/localhost:%d"] }, '
+                    'scouting: { multicast: { enabled: false } }, '
+                    'transport: { link: { tls: { root_ca_certificate: "%s" } } } }' % (port, ca))
+    return path
+
+
+def test_cpp_agent_side_receives_over_tls(cpp_peer, tmp_path):
+    _certs(tmp_path)
+    port = _port()
+    cfg = _server_config(tmp_path, port)
+    agent_cfg = _agent_config(tmp_path, port, tmp_path / "ca.pem")
     with zenoh.open(cfg) as s:
         p = cpp_peer("--config", str(agent_cfg), "sub", "mas/pose/*", "5", "15000")
         p.expect("ready")
@@ -74,17 +85,8 @@ def test_cpp_refuses_a_server_its_ca_did_not_sign(cpp_peer, tmp_path):
     other.mkdir()
     _certs(other)
     port = _port()
-    cfg = zenoh.Config()
-    cfg.insert_json5("mode", '"peer"')
-    cfg.insert_json5("scouting/multicast/enabled", "false")
-    cfg.insert_json5("listen/endpoints", json.dumps([f"tls/localhost:{port}"]))
-    cfg.insert_json5("transport/link/tls/listen_private_key", json.dumps(str(tmp_path / "srv.key")))
-    cfg.insert_json5("transport/link/tls/listen_certificate", json.dumps(str(tmp_path / "srv.pem")))
-    agent_cfg = tmp_path / "agent.json5"
-    agent_cfg.write_text(
-        '{ mode: "client", connect: { endpoints: ["tls/localhost:%d"] }, '
-        'scouting: { multicast: { enabled: false } }, '
-        'transport: { link: { tls: { root_ca_certificate: "%s" } } } }' % (port, other / "ca.pem"))
+    cfg = _server_config(tmp_path, port)
+    agent_cfg = _agent_config(tmp_path, port, other / "ca.pem")
     with zenoh.open(cfg):
         p = cpp_peer("--config", str(agent_cfg), "sub", "mas/pose/*", "1", "3000")
         p.proc.wait(timeout=30)
