@@ -47,6 +47,11 @@ if(_fw_lib)
   target_link_libraries(agent_link_hil_tests PRIVATE agent_link epuck_fw_host ${UTIL_LIB}
     Threads::Threads GTest::gtest_main)
   gtest_discover_tests(agent_link_hil_tests DISCOVERY_TIMEOUT 30)
+
+  # Figures, not a test: poll gaps while images stream, image rate, resync cost.
+  add_executable(agent_link_bench bench/bench_link.cpp tests/pty_robot.cpp)
+  target_include_directories(agent_link_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_link_libraries(agent_link_bench PRIVATE agent_link epuck_fw_host Threads::Threads ${UTIL_LIB})
 else()
   message(STATUS "agent_link: firmware host port not found in firmware/epuck_dspic "
                  "(Makefile, hal/host/epuck_host.h): the link tests against the firmware core are skipped")

@@ -214,6 +214,13 @@ void Agent::step(double now, Clock::time_point next_wall) {
 
   const bool image_due = cfg_.camera && (cfg_.camera_rate_hz <= 0 || now >= next_image_);
   link_.fill_step(command_, next_wall, image_due, r);
+  if (link_.images_blocked() && !warned_images_) {
+    warned_images_ = true;
+    log_warn("camera strips do not fit between polls within link.max_prox_gap_ms = " +
+             std::to_string(cfg_.max_prox_gap_ms) + " ms on this link (poll round trip " +
+             std::to_string(std::chrono::duration<double, std::milli>(link_.client().predicted_poll()).count()) +
+             " ms wall): images will be rare; raise link.max_prox_gap_ms or turn the camera off");
+  }
   if (r.image) {
     pending_image_ = std::move(r.image);
     ++totals_.images;

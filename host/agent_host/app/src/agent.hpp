@@ -70,6 +70,7 @@ class Agent {
   double start_mission_ = 0, next_heartbeat_ = 0, next_image_ = 0;
   lk::Clock::time_point next_status_{};
   uint64_t bus_errors_ = 0;
+  bool warned_images_ = false;
   double pose_age_ = -1;
   InboxSnapshot last_snap_;
 };

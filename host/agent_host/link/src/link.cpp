@@ -110,9 +110,13 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
   if (!start_image && !client_.image_in_progress()) return;
   const auto gap = opt_.max_prox_gap;
   // A measured strip that cannot fit between two polls: use thinner strips from the next image.
-  if (!client_.image_in_progress() && client_.measured_strips() >= 8 &&
-      client_.measured_strip() + 2 * client_.predicted_poll() + opt_.margin > gap && client_.shrink_strips())
-    ++shrinks_;
+  // (Before two strips are measured the estimate from the byte count stands in: it is a lower
+  // bound, so a strip it cannot fit will not fit measured either.)
+  const auto strip_mean = client_.measured_strips() >= 2 ? client_.measured_strip() : client_.predicted_strip();
+  if (!client_.image_in_progress() && !images_blocked_ && strip_mean + 2 * client_.predicted_poll() + opt_.margin > gap) {
+    if (client_.shrink_strips()) ++shrinks_;
+    else images_blocked_ = true;  // even the thinnest strip does not fit: proximity comes first
+  }
   bool image_done = false;  // at most one image per step; the gap-keeping polls still run
   const unsigned strips_before = out.strips;
   while (state_ == LinkState::Up && last_poll_) {
@@ -122,7 +126,7 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
     const auto must_end = next_step - poll - opt_.margin;
     const bool late_if_stop = next_step + poll - *last_poll_ > gap;
     const auto end = now + strip;
-    const bool strip_ok = !image_done && end <= must_end && end + poll - *last_poll_ <= gap &&
+    const bool strip_ok = !image_done && !images_blocked_ && end <= must_end && end + poll - *last_poll_ <= gap &&
                           (!late_if_stop || end + poll <= must_end);
     if (strip_ok) {
       ++out.strips;
@@ -134,11 +138,20 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
       }
       continue;
     }
-    // Poll to reopen the budget, unless we just did (a strip that never fits must not spin).
-    // This poll may run into the next step: that step's poll then simply follows it.
+    // Stopping now would make the next step's poll too late: poll once more, as late as the
+    // bound allows (waiting for that moment), unless we just did (no spinning). This poll may
+    // run into the next step: that step's poll then simply follows it.
     if (late_if_stop && now - *last_poll_ > poll + opt_.margin) {
       if (!poll_into(cmd, out)) break;
       continue;
+    }
+    if (late_if_stop) {
+      const auto poll_at = *last_poll_ + gap - poll - opt_.margin;
+      if (poll_at > now + opt_.margin && poll_at < next_step) {
+        std::this_thread::sleep_until(poll_at);
+        if (!poll_into(cmd, out)) break;
+        continue;
+      }
     }
     break;
   }
@@ -164,6 +177,7 @@ StepResult Link::poll_step(WheelSpeeds cmd) {
     }
     backoff_ = opt_.backoff_min;
     state_ = LinkState::Up;
+    images_blocked_ = false;  // the camera was set up afresh: measure again
   }
   poll_into(cmd, out);
   out.state = state_;

@@ -15,7 +15,7 @@ namespace agent::link::testing {
 
 using Clock = std::chrono::steady_clock;
 
-PtyRobot::PtyRobot(double time_scale) : scale_(time_scale) {
+PtyRobot::PtyRobot(double time_scale, std::chrono::milliseconds latency) : scale_(time_scale), latency_(latency) {
   host_ = epuck_host_new();
   if (!host_) throw std::runtime_error("epuck_host_new failed");
   epuck_host_power_on(host_);
@@ -91,9 +91,11 @@ void PtyRobot::run() {
     if (now - last > std::chrono::milliseconds(15)) ++stalls_;
     const double dt = std::chrono::duration<double>(now - last).count() * scale_;  // robot time
     last = now;
-    // Budgets never bank more than a few ms, so a stalled thread cannot burst later.
-    in_budget = std::min(in_budget + dt * kBytesPerSecond, 64.0 * scale_);
-    out_budget = std::min(out_budget + dt * kBytesPerSecond, 64.0 * scale_);
+    // A UART does not bank idle time: the budget holds at most what one loop turn moves (a
+    // short reply still takes its 87 us per byte), so a stalled thread cannot burst later.
+    const double cap = std::max(8.0, dt * kBytesPerSecond);
+    in_budget = std::min(in_budget + dt * kBytesPerSecond, cap);
+    out_budget = std::min(out_budget + dt * kBytesPerSecond, cap);
     if (master_ >= 0) {
       const ssize_t r = ::read(master_, buf, sizeof buf);
       if (r > 0) pending_in.insert(pending_in.end(), buf, buf + r);
@@ -115,8 +117,7 @@ void PtyRobot::run() {
       tick_debt -= ticks;
     }
     if (epuck_host_reset_requested(host_)) epuck_host_power_on(host_);
-    const auto room = static_cast<std::size_t>(out_budget);
-    if (room == 0) continue;
+    const auto room = std::min<std::size_t>(static_cast<std::size_t>(out_budget), sizeof buf);
     std::size_t n_out = 0;
     if (!inject_.empty()) {
       n_out = std::min(room, inject_.size());
@@ -126,9 +127,15 @@ void PtyRobot::run() {
       n_out = epuck_host_uart_out(host_, buf, room);
     }
     out_budget -= static_cast<double>(n_out);
-    if (n_out > 0 && master_ >= 0) {
-      const ssize_t w = ::write(master_, buf, n_out);
-      (void)w;  // a full pty buffer drops bytes, like a radio link would
+    for (std::size_t i = 0; i < n_out; ++i) delayed_.emplace_back(now + latency_, buf[i]);
+    std::size_t due = 0;
+    while (due < delayed_.size() && due < sizeof buf && delayed_[due].first <= now) buf[due] = delayed_[due].second, ++due;
+    if (due > 0) {
+      delayed_.erase(delayed_.begin(), delayed_.begin() + static_cast<long>(due));
+      if (master_ >= 0) {
+        const ssize_t w = ::write(master_, buf, due);
+        (void)w;  // a full pty buffer drops bytes, like a radio link would
+      }
     }
   }
 }

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 extern "C" {
@@ -22,7 +23,8 @@ class PtyRobot {
  public:
   // time_scale: firmware time and the UART run this many times faster than the wall clock,
   // as the HIL stub does in a time-scaled mission.
-  explicit PtyRobot(double time_scale = 1.0);
+  // latency: extra one-way delay of robot -> host bytes (a Bluetooth link adds 10-40 ms).
+  explicit PtyRobot(double time_scale = 1.0, std::chrono::milliseconds latency = std::chrono::milliseconds(0));
   ~PtyRobot();
   PtyRobot(const PtyRobot&) = delete;
   PtyRobot& operator=(const PtyRobot&) = delete;
@@ -56,6 +58,8 @@ class PtyRobot {
   void run();
 
   const double scale_;
+  const std::chrono::milliseconds latency_;
+  std::vector<std::pair<std::chrono::steady_clock::time_point, uint8_t>> delayed_;  // robot thread only
   epuck_host* host_ = nullptr;
   std::mutex mu_;
   int master_ = -1;  // guarded by mu_

@@ -111,6 +111,29 @@ TEST(HilLink, StripsFollowATimeScaledLink) {
   }
 }
 
+TEST(HilLink, ASlowRadioLinkKeepsProximityFirst) {
+  PtyRobot robot(1.0, 40ms);  // Bluetooth-like: 40 ms before each byte reaches the host
+  Link link(opts(robot.device(), true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  unsigned samples = 0, steps = 0, images = 0;
+  const unsigned late_starts = run_steps(link, 100ms, 4s, [&](const StepResult& r) {
+    ++steps;
+    samples += r.sample ? 1 : 0;
+    images += r.image ? 1 : 0;
+  });
+  const unsigned stalls = late_starts + robot.stalls();
+  std::cout << "  40 ms latency: " << images << " images, " << link.client().strips_per_image() << " strips each, "
+            << link.strip_shrinks() << " shrinks, blocked " << link.images_blocked() << ", worst gap "
+            << std::chrono::duration<double, std::milli>(link.worst_prox_gap()).count() << " ms, " << link.late_polls()
+            << " late polls\n";
+  EXPECT_EQ(samples, steps);
+  // Two polls already take ~85 ms of the 90 ms bound and a strip needs two more round trips
+  // (J, then -'I'): images stop (the executable warns), proximity stays fresh.
+  EXPECT_TRUE(link.images_blocked());
+  EXPECT_EQ(images, 0u);
+  EXPECT_LE(link.late_polls(), stalls);
+}
+
 TEST(HilLink, GarbageIsCountedAndTheLinkCarriesOn) {
   PtyRobot robot;
   Link link(opts(robot.device(), false));

@@ -80,9 +80,10 @@ class EpuckClient {
   // strip estimate starts from the byte count.
   Clock::duration predicted_strip() const { return strip_time_.predict(); }
   Clock::duration predicted_poll() const { return poll_time_.predict(); }
-  // Lowers the strip estimate by a tenth: called when no strip fitted in a step, so a stale,
-  // too-high estimate cannot stop images for good (strips that are not tried are not measured).
-  void relax_strip_estimate() { strip_time_.mean -= strip_time_.mean / 10; strip_time_.dev -= strip_time_.dev / 10; }
+  // Lowers the deviation part of the strip estimate by a tenth: called when no strip fitted in
+  // a step, so one slow strip (a stall) cannot stop images for good (strips that are not tried
+  // are not measured). The mean stays: a strip that is slow on average is not retried.
+  void relax_strip_estimate() { strip_time_.dev -= strip_time_.dev / 10; }
   // Halves the rows per strip (between images, firmware with windowed J only); false if it
   // cannot. For links whose fixed latency makes even a 5-row strip too long for the gap.
   bool shrink_strips();

@@ -71,6 +71,9 @@ class Link {
   uint64_t late_polls() const { return late_polls_; }
   // Times the strips were made thinner because a measured strip did not fit the gap.
   unsigned strip_shrinks() const { return shrinks_; }
+  // True once even one-row strips were measured too slow for max_prox_gap: images then come
+  // only when the relaxed estimate lets a strip through (the link's round trip is too long).
+  bool images_blocked() const { return images_blocked_; }
   Clock::duration backoff() const { return backoff_; }
   const EpuckClient& client() const { return client_; }
 
@@ -90,6 +93,7 @@ class Link {
   Clock::duration worst_gap_{};
   uint64_t late_polls_ = 0;
   unsigned shrinks_ = 0;
+  bool images_blocked_ = false;
   bool stopped_ = false;
 };
 
