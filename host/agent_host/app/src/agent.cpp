@@ -216,10 +216,11 @@ void Agent::step(double now, Clock::time_point next_wall) {
   link_.fill_step(command_, next_wall, image_due, r);
   if (link_.images_blocked() && !warned_images_) {
     warned_images_ = true;
-    log_warn("camera strips do not fit between polls within link.max_prox_gap_ms = " +
+    const double rtt_ms = std::chrono::duration<double, std::milli>(link_.client().predicted_poll()).count() * cfg_.time_scale;
+    log_warn("camera off: image strips cannot fit between polls within link.max_prox_gap_ms = " +
              std::to_string(cfg_.max_prox_gap_ms) + " ms on this link (poll round trip " +
-             std::to_string(std::chrono::duration<double, std::milli>(link_.client().predicted_poll()).count()) +
-             " ms wall): images will be rare; raise link.max_prox_gap_ms or turn the camera off");
+             std::to_string(static_cast<int>(rtt_ms + 0.5)) + " ms of mission time); raise link.max_prox_gap_ms"
+             " (e.g. 250) to get images at the cost of older proximity");
   }
   if (r.image) {
     pending_image_ = std::move(r.image);
