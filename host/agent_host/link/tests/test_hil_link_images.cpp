@@ -1,25 +1,14 @@
 // Link against the firmware core behind a pty: images stream in strips while proximity stays
-// fresh, garbage is counted and survived, a hang-up reconnects, and shutdown stops the robot.
+// fresh, at 1x, in a time-scaled run, and over a slow radio where proximity wins.
 #include <gtest/gtest.h>
 
-#include <thread>
-
-#include "agent_host/link/link.hpp"
+#include "hil_steps.hpp"
 #include "pty_robot.hpp"
 
 using namespace agent::link;
-using agent::link::testing::PtyRobot;
-using namespace std::chrono_literals;
+using namespace agent::link::testing;
 
 namespace {
-
-LinkOptions opts(const std::string& dev, bool camera) {
-  LinkOptions o;
-  o.client.device = dev;
-  o.client.camera = camera;
-  o.backoff_min = 100ms;
-  return o;
-}
 
 // Camera pattern that encodes the sensor position of each pixel: byte 0 = sensor x / 8,
 // byte 1 = sensor y / 8, so stitched strips can be checked against the full window.
@@ -30,22 +19,6 @@ void position_pattern(void*, const epuck_host_cam_req* req, uint8_t* dst, size_t
       px[0] = static_cast<uint8_t>((req->x0 + c * req->zoom) / 8);
       px[1] = static_cast<uint8_t>((req->y0 + r * req->zoom) / 8);
     }
-}
-
-// Runs control steps at `period` for `duration`, like the executable's loop. Returns how many
-// steps started more than 15 ms late (the test process was not scheduled: a loaded machine).
-template <class F>
-unsigned run_steps(Link& link, Clock::duration period, Clock::duration duration, F&& each) {
-  auto next = Clock::now();
-  const auto end = next + duration;
-  unsigned late_starts = 0;
-  while (Clock::now() < end) {
-    if (Clock::now() - next > 15ms) ++late_starts;
-    next += period;
-    each(link.step({100, 100}, next));
-    std::this_thread::sleep_until(next);
-  }
-  return late_starts;
 }
 
 }  // namespace
@@ -132,58 +105,4 @@ TEST(HilLink, ASlowRadioLinkKeepsProximityFirst) {
   EXPECT_TRUE(link.images_blocked());
   EXPECT_EQ(images, 0u);
   EXPECT_LE(link.late_polls(), stalls);
-}
-
-TEST(HilLink, GarbageIsCountedAndTheLinkCarriesOn) {
-  PtyRobot robot;
-  Link link(opts(robot.device(), false));
-  ASSERT_TRUE(link.start()) << link.last_error();
-  unsigned good = 0;
-  run_steps(link, 50ms, 1500ms, [&](const StepResult& r) {
-    good += r.sample ? 1 : 0;
-    if (good == 5) robot.inject_to_host({0x13, 0x37, 0xfe, 0x00, 0x7f, 0x0d, 0x51});
-  });
-  EXPECT_GE(link.counters().garbage, 1u);
-  EXPECT_GE(good, 20u);
-  EXPECT_EQ(link.state(), LinkState::Up);
-  EXPECT_EQ(robot.motor_speed(0), 100);
-}
-
-TEST(HilLink, HangUpThenReconnectWithBackoff) {
-  PtyRobot robot;
-  Link link(opts(robot.device(), false));
-  ASSERT_TRUE(link.start()) << link.last_error();
-  bool hung = false, saw_reconnecting = false;
-  unsigned after = 0;
-  std::thread replug;
-  run_steps(link, 50ms, 3s, [&](const StepResult& r) {
-    if (link.counters().polls == 5 && !hung) {
-      hung = true;
-      robot.hang_up();
-    }
-    if (r.state == LinkState::Reconnecting && !saw_reconnecting) {
-      saw_reconnecting = true;  // the radio comes back 400 ms later
-      replug = std::thread([&robot] { std::this_thread::sleep_for(400ms); robot.reconnect(); });
-    }
-    if (saw_reconnecting && r.sample) ++after;
-  });
-  if (replug.joinable()) replug.join();
-  EXPECT_TRUE(saw_reconnecting);
-  EXPECT_GE(link.counters().hangups, 1u);
-  EXPECT_EQ(link.counters().reconnects, 1u);
-  EXPECT_GE(after, 5u);
-  EXPECT_EQ(link.state(), LinkState::Up) << link.last_error();
-}
-
-TEST(HilLink, ShutdownStopsTheRobot) {
-  PtyRobot robot;
-  Link link(opts(robot.device(), false));
-  ASSERT_TRUE(link.start()) << link.last_error();
-  ASSERT_TRUE(link.step({500, 400}, Clock::now() + 100ms).sample);
-  EXPECT_EQ(robot.motor_speed(0), 500);
-  EXPECT_EQ(robot.motor_speed(1), 400);
-  EXPECT_TRUE(link.shutdown()) << link.last_error();
-  EXPECT_EQ(robot.motor_speed(0), 0);
-  EXPECT_EQ(robot.motor_speed(1), 0);
-  EXPECT_EQ(link.state(), LinkState::Down);
 }
