@@ -239,7 +239,11 @@ void Agent::step(double now, Clock::time_point next_wall) {
       if (ob.sensor == bus::SENSOR_PROX) ++totals_.prox_detections;
       if (ob.sensor == bus::SENSOR_CAMERA) ++totals_.image_detections;
     }
-    if (obs_pub_.put(zb::Bytes(bus::encode(o))) != 0) ++bus_errors_;
+    try {
+      if (obs_pub_.put(zb::Bytes(bus::encode(o))) != 0) ++bus_errors_;
+    } catch (const std::exception& e) {  // a non-finite cell from a bad input must not kill us
+      rejects_.reject("bad_value", std::string("observation not sent: ") + e.what());
+    }
   }
   ++totals_.steps;
   last_out_ = out;
