@@ -306,6 +306,7 @@ void Agent::log_status(double now) {
     << ") images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
     << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
     << " rejects " << rejects_.total();
+  if (bus_errors_) s << " bus put errors " << bus_errors_;
   if (last_out_.stop_reason) s << " stop_reason " << last_out_.stop_reason;
   log_info(s.str());
 }
