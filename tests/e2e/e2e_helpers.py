@@ -17,7 +17,7 @@ def mas_command(*args: str) -> list[str]:
 
 
 def start_mission(run_dir, env, *extra: str) -> subprocess.Popen:
-    argv = mas_command("sim", "--robots", "2", "--world", SMALL_WORLD, "--time-scale", "8",
+    argv = mas_command("sim", "--robots", "2", "--world", SMALL_WORLD, "--time-scale", "5",
                        "--completion", "0.55", "--time-limit", "900", "--run-dir", str(run_dir),
                        "--quiet", *extra)
     return subprocess.Popen(argv, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

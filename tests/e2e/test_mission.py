@@ -24,6 +24,8 @@ def test_two_robot_mission_reaches_completion(tmp_path, mas_env):
     assert rc == 0, out[-3000:]
     summary = json.loads((run / "summary.json").read_text())
     assert summary["result"] == "completed"
+    # The world kept up with the mission clock (else robots move slow in mission time).
+    assert summary["world_max_lag_s"] < 5.0
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["explored_fraction"] >= 0.55
     assert metrics["time_to_complete_s"] > 0

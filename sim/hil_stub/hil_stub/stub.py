@@ -27,8 +27,8 @@ from .world import model as m
 from .world.generator import add_robots
 from .world.loader import default_world
 
-IO_WALL_S = 0.002     # the ptys are serviced every 2 ms of wall time (at least every physics step)
-IO_MAX_SIM_S = 0.02   # ... and at least every 20 ms of sim time, however fast the clock runs
+IO_WALL_S = 0.001     # the ptys are serviced every 1 ms of wall time (at least every physics step)
+IO_MAX_SIM_S = 0.005  # ... and at least every 5 ms of sim time, however fast the clock runs
 
 
 class Stub:

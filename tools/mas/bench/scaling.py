@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--robots", default="1-5")
-    ap.add_argument("--time-scale", type=float, default=10.0)
+    ap.add_argument("--time-scale", type=float, default=4.0)
     ap.add_argument("--time-limit", type=float, default=1800.0)
     ap.add_argument("--out", default="runs/scaling")
     a = ap.parse_args()
@@ -41,7 +41,12 @@ def main() -> int:
         if os.path.exists(mp):
             with open(mp, encoding="utf-8") as f:
                 metrics = json.load(f)
-        rows.append({"robots": n, "rc": rc, "wall_s": round(wall, 1),
+        lag = None
+        sp = os.path.join(run_dir, "summary.json")
+        if os.path.exists(sp):
+            with open(sp, encoding="utf-8") as f:
+                lag = json.load(f).get("world_max_lag_s")
+        rows.append({"robots": n, "rc": rc, "wall_s": round(wall, 1), "world_max_lag_s": lag,
                      "time_to_complete_s": metrics.get("time_to_complete_s"),
                      "total_distance_cm": metrics.get("total", {}).get("distance_cm")})
         print(f"robots {n}: wall {wall:.1f} s, time to complete {rows[-1]['time_to_complete_s']} s (mission)", flush=True)
@@ -57,9 +62,10 @@ def main() -> int:
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
         fig.savefig(os.path.join(a.out, "time_vs_agents.png"), dpi=110)
-    print("\nrobots  wall_s  time_to_complete_s")
+    print("\nrobots  wall_s  time_to_complete_s  world_max_lag_s")
     for r in rows:
-        print(f"{r['robots']:6d}  {r['wall_s']:6.1f}  {r['time_to_complete_s']}")
+        ttc = f"{r['time_to_complete_s']:.1f}" if r["time_to_complete_s"] else "-"
+        print(f"{r['robots']:6d}  {r['wall_s']:6.1f}  {ttc:>18}  {r['world_max_lag_s']}")
     return 0
 
 

@@ -88,6 +88,32 @@ def parse_hil_ready(lines: list[str]) -> tuple[dict[int, tuple[str, str]], tuple
     return ptys, vrpn
 
 
+def hil_control_path(lines: list[str]) -> str | None:
+    for line in lines:
+        if line.startswith("control "):
+            return line.split(" ", 1)[1].strip()
+    return None
+
+
+def hil_status(path: str, timeout: float = 1.0) -> dict | None:
+    """The HIL stub's status over its control socket (sim time, lag behind the mission clock)."""
+    try:
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+            s.settimeout(timeout)
+            s.connect(path)
+            s.sendall(b"status\n")
+            buf = b""
+            while not buf.endswith(b"\n"):
+                chunk = s.recv(65536)
+                if not chunk:
+                    break
+                buf += chunk
+        import json
+        return json.loads(buf)
+    except (OSError, ValueError):
+        return None
+
+
 def tracking_bridge(args, run_dir: str, endpoint: str, vrpn: tuple[str, int], bodies: dict[int, str],
                     env: dict[str, str], arena: tuple[float, float]) -> Component:
     host, port = vrpn
@@ -114,6 +140,16 @@ def tracking_bridge_lab(args, run_dir: str, endpoint: str, lab: dict, env: dict[
     return Component("tracking_bridge", argv, _log(run_dir, "tracking_bridge"), env, ready=r"tracking_bridge ready")
 
 
+def prox_gap_ms(args) -> int | None:
+    """The agent's bound on proximity age while images stream (mission ms). At high time scales
+    the host's own scheduling latency (a few wall ms) is multiplied by the scale, so strips no
+    longer fit a 90 ms bound and the camera would switch itself off: relax it, and say so."""
+    if getattr(args, "prox_gap_ms", None):
+        return args.prox_gap_ms
+    scale = getattr(args, "time_scale", 1.0)
+    return 250 if scale > 4 else None
+
+
 def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, env: dict[str, str]) -> Component:
     argv = [agent_binary(), "--robot-id", str(robot_id), "--device", device, "--connect", endpoint,
             "--prefix", args.prefix]
@@ -127,6 +163,9 @@ def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, en
         argv += ["--exponent", str(args.exponent)]
     if args.no_camera:
         argv += ["--no-camera"]
+    gap = prox_gap_ms(args)
+    if gap:
+        argv += ["--link.max_prox_gap_ms", str(gap)]
     return Component(f"agent_host_{robot_id}", argv, _log(run_dir, f"agent_host_{robot_id}"), env,
                      ready=r"agent_host .*ready")
 

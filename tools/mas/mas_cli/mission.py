@@ -27,6 +27,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--agent-charge", type=float, default=None, help="agent charge Q (thesis: 100)")
     p.add_argument("--exponent", type=float, default=None, help="distance exponent of the potential field (default 2)")
     p.add_argument("--no-camera", action="store_true", help="agents do not use their cameras")
+    p.add_argument("--prox-gap-ms", type=int, default=None,
+                   help="bound on proximity age while images stream, mission ms (agent default 90; "
+                   "sim above x4 uses 250 because host latency scales with the time scale)")
     p.add_argument("--quiet", action="store_true", help="no live progress line")
 
 
@@ -38,7 +41,9 @@ def add_sim_parser(sub) -> None:
     s.add_argument("--robots", type=int, default=3, help="number of robots (1..6 on the thesis arena; default 3)")
     s.add_argument("--world", default=None, help="world file (default: the thesis arena)")
     s.add_argument("--random-world", action="store_true", help="generate a random valid layout from --seed")
-    s.add_argument("--time-scale", type=float, default=10.0, help="simulated seconds per wall second (default 10)")
+    s.add_argument("--time-scale", type=float, default=4.0,
+                   help="simulated seconds per wall second (default 4: what 2 cores sustain for 3 robots with "
+                   "cameras; the tool warns when the world cannot keep up)")
     s.add_argument("--seed", type=int, default=1, help="random seed of the world and sensor noise (default 1)")
     _common(s)
     s.set_defaults(func=run_sim)
@@ -106,9 +111,12 @@ class Progress:
 
 
 def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[int, Component],
-         endpoint: str, clock) -> int:
+         endpoint: str, clock, hil_control: str | None = None) -> int:
     """Common mission loop once every component is up."""
     prog = Progress(endpoint, args.prefix)
+    max_lag = 0.0
+    warned_lag = False
+    next_lag_check = time.monotonic() + 2.0
     interrupted = threading.Event()
     old = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
     signal.signal(signal.SIGTERM, lambda *_: interrupted.set())
@@ -138,6 +146,16 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
             if dead:
                 reason = f"aborted: {dead[0].name} exited with status {dead[0].returncode()}"
                 break
+            if hil_control and time.monotonic() >= next_lag_check:
+                next_lag_check = time.monotonic() + 2.0
+                st = C.hil_status(hil_control)
+                if st:
+                    max_lag = max(max_lag, float(st.get("lag", 0.0)))
+                    if max_lag > 2.0 and not warned_lag:
+                        warned_lag = True
+                        print(f"\nwarning: the simulated world trails the mission clock by {max_lag:.1f} s: this "
+                              f"machine cannot run x{args.time_scale:g}; robots move slower than they should "
+                              f"in mission time. Lower --time-scale for faithful results.", flush=True)
             sim_t = (clock.now() - clock.origin)
             if sim_t > args.time_limit + 5:
                 reason = "aborted: time limit"
@@ -157,10 +175,11 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
         order = list(agents.values()) + [c for c in reversed(sup.components) if c not in agents.values()]
         sup.stop_all(order)
     wall = time.monotonic() - wall0
-    return _summary(run_dir, reason, wall, dropped, robots)
+    return _summary(run_dir, reason, wall, dropped, robots, max_lag if hil_control else None)
 
 
-def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], robots: list[int]) -> int:
+def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], robots: list[int],
+             max_lag: float | None = None) -> int:
     metrics_path = os.path.join(run_dir, "metrics.json")
     metrics = {}
     if os.path.exists(metrics_path):
@@ -168,6 +187,8 @@ def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], ro
             metrics = json.load(f)
     summary = {"result": reason, "wall_time_s": round(wall, 2), "robots": robots,
                "dropped": {str(k): v for k, v in dropped.items()}}
+    if max_lag is not None:
+        summary["world_max_lag_s"] = round(max_lag, 3)
     with open(os.path.join(run_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump({**summary, "metrics": metrics}, f, indent=2)
     print(f"mission {reason}; wall time {wall:.1f} s; run folder {run_dir}")
@@ -218,6 +239,7 @@ def run_sim(args) -> int:
         sup.start(C.state_server(args, run_dir, endpoint, robots, env, arena=arena))
         sup.start(C.hil_stub(args, run_dir, env), ready_timeout=60)
         ptys, vrpn = C.parse_hil_ready(sup.components[-1].lines)
+        hil_control = C.hil_control_path(sup.components[-1].lines)
         missing = [r for r in robots if r not in ptys]
         if missing:
             raise KeyError(f"the world has no robot with id {missing[0]}")
@@ -232,7 +254,11 @@ def run_sim(args) -> int:
         return 1
     _write_pids(run_dir, sup)
     print(f"mission started: {len(robots)} robots, time scale x{args.time_scale:g}, run folder {run_dir}", flush=True)
-    return _run(args, sup, run_dir, robots, agents, endpoint, clock)
+    gap = C.prox_gap_ms(args)
+    if gap and not args.prox_gap_ms:
+        print(f"note: at x{args.time_scale:g} proximity may be up to {gap} ms old while images stream "
+              f"(90 ms at x4 and below; --prox-gap-ms to change)", flush=True)
+    return _run(args, sup, run_dir, robots, agents, endpoint, clock, hil_control)
 
 
 def run_lab(args) -> int:
