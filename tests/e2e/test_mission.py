@@ -4,11 +4,12 @@ host killed mid-run."""
 import json
 import os
 import signal
+import subprocess
 import time
 
 import pytest
 
-from e2e_helpers import start_mission
+from e2e_helpers import mas_command, start_mission
 
 pytestmark = pytest.mark.slow
 
@@ -34,6 +35,12 @@ def test_two_robot_mission_reaches_completion(tmp_path, mas_env):
         assert (run / "logs" / f"{name}.log").stat().st_size > 0, name
     assert list(run.glob("*.mcap")) or list(run.glob("**/*.mcap"))
     assert list(run.glob("**/*.png"))
+    # `epuck-mas report` regenerates the report of the finished run.
+    for png in (run / "report").glob("final*.png"):
+        png.unlink()
+    r = subprocess.run(mas_command("report", str(run)), capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert list((run / "report").glob("final*.png"))
     # Both robots moved (distance from their wheel step counters).
     per_robot = metrics["robots"]
     for rid in ("1", "2"):

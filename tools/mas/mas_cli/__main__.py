@@ -30,11 +30,23 @@ def _cmd_flash(args: argparse.Namespace) -> int:
 
 def _cmd_report(args: argparse.Namespace) -> int:
     try:
+        from state_server.config import ConfigError
         from state_server.report import regenerate
     except ImportError as e:
         print(f"epuck-mas report: the state server's report module is not available: {e}", file=sys.stderr)
         return 2
-    return regenerate(args.run_dir)
+    import os
+    if not os.path.isfile(os.path.join(args.run_dir, "run.json")):
+        print(f"epuck-mas report: {args.run_dir}: not a run folder (no run.json)", file=sys.stderr)
+        return 2
+    try:
+        paths = regenerate(args.run_dir)
+    except (FileNotFoundError, ConfigError, ValueError) as e:
+        print(f"epuck-mas report: {args.run_dir}: {e}", file=sys.stderr)
+        return 2
+    for p in paths:
+        print(p)
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
