@@ -144,6 +144,12 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
             core = [c for c in sup.components if c.name in ("state_server", "hil_stub", "tracking_bridge")]
             dead = [c for c in core if not c.alive()]
             if dead:
+                # The state server exits by itself right after publishing the complete event:
+                # give that event a moment to arrive before calling it a failure.
+                if dead[0].name == "state_server" and dead[0].returncode() == 0 and prog.completed.wait(3.0) \
+                        and prog.event.event == prog.bus.EVENT_COMPLETE:
+                    reason = "completed"
+                    break
                 reason = f"aborted: {dead[0].name} exited with status {dead[0].returncode()}"
                 break
             if hil_control and time.monotonic() >= next_lag_check:
