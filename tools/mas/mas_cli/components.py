@@ -147,7 +147,7 @@ def prox_gap_ms(args) -> int | None:
     if getattr(args, "prox_gap_ms", None):
         return args.prox_gap_ms
     scale = getattr(args, "time_scale", 1.0)
-    return 250 if scale > 4 else None
+    return None if scale <= 2 else int(min(250, 90 + 15 * scale))   # x4: 150 ms, x10: 240 ms
 
 
 def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, env: dict[str, str]) -> Component:

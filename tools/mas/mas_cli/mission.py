@@ -28,8 +28,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--exponent", type=float, default=None, help="distance exponent of the potential field (default 2)")
     p.add_argument("--no-camera", action="store_true", help="agents do not use their cameras")
     p.add_argument("--prox-gap-ms", type=int, default=None,
-                   help="bound on proximity age while images stream, mission ms (agent default 90; "
-                   "sim above x4 uses 250 because host latency scales with the time scale)")
+                   help="bound on proximity age while images stream, mission ms (agent default 90, kept up "
+                   "to x2; faster sims use 90 + 15 x scale, at most 250, because host latency scales with "
+                   "the time scale)")
     p.add_argument("--quiet", action="store_true", help="no live progress line")
 
 
@@ -263,7 +264,7 @@ def run_sim(args) -> int:
     gap = C.prox_gap_ms(args)
     if gap and not args.prox_gap_ms:
         print(f"note: at x{args.time_scale:g} proximity may be up to {gap} ms old while images stream "
-              f"(90 ms at x4 and below; --prox-gap-ms to change)", flush=True)
+              f"(90 ms at x2 and below; --prox-gap-ms to change)", flush=True)
     return _run(args, sup, run_dir, robots, agents, endpoint, clock, hil_control)
 
 
