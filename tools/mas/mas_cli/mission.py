@@ -208,8 +208,9 @@ def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], ro
               f"{tot.get('prox_detections', 0)}, image detections {tot.get('image_detections', 0)}")
         for rid, r in sorted(metrics.get("robots", {}).items(), key=lambda kv: int(kv[0])):
             ratio = r.get("wheel_ratio_lr")
-            print(f"  robot {rid}: distance {r.get('distance_cm', 0):.0f} cm, proximity {r.get('prox_detections', 0)}, "
-                  f"images {r.get('image_detections', 0)}" + (f", left/right wheel ratio {ratio:.3f}" if ratio else ""))
+            print(f"  robot {rid}: distance {r.get('distance_cm', 0):.0f} cm, proximity detections "
+                  f"{r.get('prox_detections', 0)}, camera frames {r.get('images', 0)}, image detections "
+                  f"{r.get('image_detections', 0)}" + (f", left/right wheel ratio {ratio:.3f}" if ratio else ""))
     for rid, why in dropped.items():
         print(f"  robot {rid} dropped out: {why}")
     return 0 if reason == "completed" else 1
