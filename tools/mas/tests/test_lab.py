@@ -1,10 +1,7 @@
 """`epuck-mas lab`: the lab file is validated and nothing starts when a robot's device is missing."""
-import os
-import subprocess
-import sys
-
 import pytest
 
+from cli_helpers import run_cli
 from mas_cli import components
 
 LAB = """
@@ -21,11 +18,7 @@ device = "{device}"
 def _run(tmp_path, text):
     lab = tmp_path / "lab.toml"
     lab.write_text(text)
-    env = dict(os.environ)
-    pkg = os.path.dirname(os.path.dirname(components.__file__))
-    env["PYTHONPATH"] = os.pathsep.join([pkg, env.get("PYTHONPATH", "")])
-    return subprocess.run([sys.executable, "-m", "mas_cli", "lab", str(lab), "--run-dir", str(tmp_path / "run")],
-                          capture_output=True, text=True, env=env, timeout=60)
+    return run_cli("lab", str(lab), "--run-dir", str(tmp_path / "run"), timeout=60)
 
 
 def test_lab_refuses_to_start_when_a_device_is_missing(tmp_path):

@@ -1,18 +1,10 @@
 """`epuck-mas sim` reports a component that cannot start with that component's own message and
 exits non-zero, leaving nothing running."""
-import os
-import subprocess
-import sys
-
-from mas_cli import components
+from cli_helpers import run_cli
 
 
-def _sim(tmp_path, *args):
-    env = dict(os.environ)
-    pkg = os.path.dirname(os.path.dirname(components.__file__))
-    env["PYTHONPATH"] = os.pathsep.join([pkg, env.get("PYTHONPATH", "")])
-    return subprocess.run([sys.executable, "-m", "mas_cli", "sim", "--run-dir", str(tmp_path / "run"), "--quiet", *args],
-                          capture_output=True, text=True, env=env, timeout=120)
+def _sim(tmp_path, *args, **env):
+    return run_cli("sim", "--run-dir", str(tmp_path / "run"), "--quiet", *args, timeout=180, **env)
 
 
 def test_bad_world_file_names_the_key(tmp_path):
@@ -29,12 +21,8 @@ def test_robot_count_out_of_range(tmp_path):
 
 
 def test_missing_agent_binary_is_reported_by_the_component(tmp_path):
-    env_build = tmp_path / "nobuild"
-    env_build.mkdir()
-    env = dict(os.environ, MAS_BUILD=str(env_build))
-    pkg = os.path.dirname(os.path.dirname(components.__file__))
-    env["PYTHONPATH"] = os.pathsep.join([pkg, env.get("PYTHONPATH", "")])
-    r = subprocess.run([sys.executable, "-m", "mas_cli", "sim", "--robots", "1", "--run-dir", str(tmp_path / "run"),
-                        "--quiet"], capture_output=True, text=True, env=env, timeout=180)
+    empty_build = tmp_path / "nobuild"
+    empty_build.mkdir()
+    r = _sim(tmp_path, "--robots", "1", MAS_BUILD=str(empty_build))
     assert r.returncode == 1
     assert "agent_host_1: cannot start" in r.stderr
