@@ -17,7 +17,7 @@ MULTICAST = multicast_loopback_works()
 def _run(server, rejects, **kw):
     got = []
     src = NatNetSource("t", rejects, "127.0.0.1", server.command_port, **kw)
-    src.start(got.append)
+    src.start(got.extend)
     assert src.connected.wait(5)
     assert wait_for(lambda: len(src.names) == len(server._bodies))
     return src, got

@@ -49,7 +49,7 @@ def test_client_survives_garbage_on_its_sockets(rejects):
         srv.set_bodies([(1, "A")])
         got = []
         src = NatNetSource("t", rejects, "127.0.0.1", srv.command_port)
-        src.start(got.append)
+        src.start(got.extend)
         try:
             assert src.connected.wait(5) and wait_for(lambda: srv.clients and src.names)
             addr = srv.clients[0]

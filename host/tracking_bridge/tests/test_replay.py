@@ -22,7 +22,7 @@ def _play(url, rejects, n):
     (src,) = open_sources([url], rejects)
     got = []
     start = time.monotonic()
-    src.start(got.append)
+    src.start(got.extend)
     try:
         assert wait_for(lambda: len(got) == n and src.finished.is_set(), timeout=5)
     finally:

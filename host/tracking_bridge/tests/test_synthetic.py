@@ -14,7 +14,7 @@ from tracking_bridge.transform import FrameTransform, wrap
 def test_circles_face_along_the_path(rejects):
     (src,) = open_sources(["sim://A,Rigid Body 2?rate=200&radius=0.5&speed=0.25"], rejects)
     got = []
-    src.start(got.append)
+    src.start(got.extend)
     try:
         assert wait_for(lambda: len(got) >= 60, timeout=3)
     finally:

@@ -95,3 +95,29 @@ def test_forward_axis_matches_vector_rotation_for_any_quaternion():
         for axis in AXES.values():
             rotated = qmul(qmul(q, (*axis, 0.0)), (-q[0], -q[1], -q[2], q[3]))[:3]
             assert forward(q, axis) == pytest.approx(rotated, abs=1e-9 * n2)
+
+
+def test_apply_matches_the_written_formula_in_every_configuration():
+    """apply() folds its constants at construction; check it against frames.md's formula
+    spelled out with forward() for every up axis, forward axis, flip and a rotation."""
+    rnd = random.Random(11)
+    for up in ("y", "z"):
+        for fwd in AXES:
+            for flip in (False, True):
+                rot, off, k = rnd.uniform(-180, 180), (rnd.uniform(-50, 50), 7.0), 100.0
+                t = FrameTransform(up_axis=up, flip=flip, rotation_deg=rot, offset_cm=off,
+                                   scale=k, forward_axis=fwd)
+                for _ in range(40):
+                    pos = tuple(rnd.uniform(-2, 2) for _ in range(3))
+                    q = tuple(rnd.uniform(-1, 1) for _ in range(4))
+                    f = forward(q, AXES[fwd])
+                    a, b, fa, fb = ((pos[0], -pos[2], f[0], -f[2]) if up == "y"
+                                    else (pos[0], pos[1], f[0], f[1]))
+                    if flip:
+                        b, fb = -b, -fb
+                    th = math.radians(rot)
+                    want = (off[0] + k * (C(th) * a - S(th) * b), off[1] + k * (S(th) * a + C(th) * b))
+                    x, z, h = t.apply(pos, q)
+                    assert (x, z) == pytest.approx(want, abs=1e-9)
+                    assert -math.pi <= h < math.pi
+                    assert wrap(h - math.atan2(fb, fa) - th) == pytest.approx(0, abs=1e-9)

@@ -27,7 +27,7 @@ def pos_quat(sender, mtype, x, length=64):
 def run_client(server, rejects, n, **kw):
     got = []
     src = VrpnSource("t", rejects, "127.0.0.1", server.port, retry=0.05, **kw)
-    src.start(got.append)
+    src.start(got.extend)
     try:
         assert wait_for(lambda: len(got) >= n, timeout=5), rejects.snapshot()
     finally:
@@ -66,7 +66,7 @@ def test_reports_wait_for_their_description_or_are_dropped(rejects):
     server = ScriptedServer([script])
     got = []
     src = VrpnSource("t", rejects, "127.0.0.1", server.port, pending_age=0.2)
-    src.start(got.append)
+    src.start(got.extend)
     try:
         assert wait_for(lambda: len(got) == 1)
         # id 8 is never described: dropped and counted once it is too old
@@ -81,7 +81,7 @@ def test_garbage_datagrams_do_not_stop_udp_delivery(rejects):
         server.add_tracker("T")
         got = []
         src = VrpnSource("t", rejects, "127.0.0.1", server.port, transport="udp")
-        src.start(got.append)
+        src.start(got.extend)
         try:
             assert wait_for(lambda: server.udp_client_count == 1)
             addr = server._clients[0].udp_addr

@@ -31,7 +31,7 @@ def test_server_restart_with_new_ids_keeps_names(rejects):
     first.add_tracker("Rigid Body 2")
     src = VrpnSource("t", rejects, "127.0.0.1", port, names={"Rigid Body 1", "Rigid Body 2"},
                      retry=0.1)
-    src.start(got.append)
+    src.start(got.extend)
     try:
         assert src.connected.wait(5) and wait_for(lambda: first.client_count == 1)
         first.report_many([("Rigid Body 1", (1, 0, 0), (0, 0, 0, 1), None, 0),
@@ -66,7 +66,7 @@ def test_client_started_before_server(rejects):
     got = []
     src = VrpnSource("t", rejects, "127.0.0.1", port, transport="udp", retry=0.1,
                      lob_interval=0.2)
-    src.start(got.append)
+    src.start(got.extend)
     try:
         assert not src.connected.wait(0.3)
         with VrpnServer(port=port) as server:
@@ -94,7 +94,7 @@ def test_ids_of_the_old_server_are_forgotten(rejects):
     server = ScriptedServer([first, second])
     got = []
     src = VrpnSource("t", rejects, "127.0.0.1", server.port, retry=0.05)
-    src.start(got.append)
+    src.start(got.extend)
     try:
         assert wait_for(lambda: len(got) == 2)
     finally:

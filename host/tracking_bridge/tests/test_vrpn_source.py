@@ -27,7 +27,7 @@ def test_several_trackers_on_one_connection(transport, rejects):
             server.add_tracker(n)
         got = []
         src = VrpnSource("t", rejects, "127.0.0.1", server.port, names=None, transport=transport)
-        src.start(got.append)
+        src.start(got.extend)
         try:
             assert src.connected.wait(5)
             assert wait_for(lambda: server.client_count == 1)
@@ -56,7 +56,7 @@ def test_name_filter_and_tracker_added_mid_stream(rejects):
         server.add_tracker("A")
         got = []
         src = VrpnSource("t", rejects, "127.0.0.1", server.port, names={"A", "Late body"})
-        src.start(got.append)
+        src.start(got.extend)
         try:
             assert src.connected.wait(5) and wait_for(lambda: server.client_count == 1)
             server.add_tracker("Unwanted")
@@ -79,8 +79,8 @@ def test_backlog_is_skipped_not_queued(rejects):
         src = VrpnSource("t", rejects, "127.0.0.1", server.port)
         hold = threading.Event()
 
-        def slow_sink(p):
-            got.append(p)
+        def slow_sink(batch):
+            got.extend(batch)
             if len(got) == 1:
                 hold.wait(2)
 

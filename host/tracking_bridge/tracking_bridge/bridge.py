@@ -41,7 +41,7 @@ def gate(p: RawPose) -> str | None:
 
 
 class Bridge:
-    """Runs the sources and publishes. Thread-safety: on_sample is called from every source
+    """Runs the sources and publishes. Thread-safety: on_poses is called from every source
     thread; per-robot state is kept under one lock, the Zenoh puts happen outside it."""
 
     def __init__(self, cfg: BridgeConfig, session, clock: MissionClock | None = None,
@@ -75,7 +75,7 @@ class Bridge:
     # ---- lifecycle -------------------------------------------------------------------------
     def start(self) -> "Bridge":
         for s in self.sources:
-            s.start(self.on_sample)
+            s.start(self.on_poses)
         self._status_thread = threading.Thread(target=self._status_loop, name="tracking-status",
                                                daemon=True)
         self._status_thread.start()
@@ -92,54 +92,77 @@ class Bridge:
             self.recorder.close()
 
     # ---- samples ---------------------------------------------------------------------------
-    def on_sample(self, p: RawPose) -> None:
+    def on_poses(self, batch: list[RawPose]) -> None:
+        """One read of a source: gate, map and transform every sample, update the robots'
+        state under one lock, then hand the whole frame to Zenoh back to back (interleaving
+        Python work with puts keeps waking Zenoh's sender per pose, which costs latency)."""
         if self.recorder:
-            self.recorder.write(p)
-        robot = self.bodies.resolve(p.name, p.body_id)
-        if robot is None:
-            key = p.name if p.name is not None else p.body_id
-            if key not in self._unmapped:
-                self._unmapped.add(key)
-                log.info("rigid body %r is not mapped to a robot; ignored", key)
-            return
-        reason = gate(p)
-        pose = None
-        if reason is None:
-            try:
-                pose = self.transform.apply(p.pos, p.quat)
-            except DegeneratePose:
-                reason = "degenerate"
+            for p in batch:
+                self.recorder.write(p)
+        resolve, apply = self.bodies.resolve, self.transform.apply
+        work = []
+        for p in batch:
+            robot = resolve(p.name, p.body_id)
+            if robot is None:
+                self._unmapped_body(p)
+                continue
+            reason = gate(p)
+            pose = None
+            if reason is None:
+                try:
+                    pose = apply(p.pos, p.quat)
+                except DegeneratePose:
+                    reason = "degenerate"
+            work.append((robot, p, pose, reason))
+        out, rejected = [], []
         with self._lock:
-            h = self.health[robot]
-            if reason is not None:
-                h.on_rejected(p.recv_time, untracked=reason == "untracked")
-                pose = self._last.get(robot)
-                if pose is None:
-                    return self.rejects.reject(reason, f"robot {robot}, before any valid pose")
-                valid = False
-            else:
-                h.on_valid(p.recv_time)
-                self._last[robot] = pose
-                self._last_source[robot] = p.source_time
-                valid = True
-            seq = self._seq[robot]
-            self._seq[robot] = (seq + 1) & 0xFFFFFFFF
-        if reason is not None:
-            self.rejects.reject(reason, f"robot {robot}")
-        self._publish(robot, seq, p.source_time, p.recv_time, pose, valid)
+            for robot, p, pose, reason in work:
+                h = self.health[robot]
+                if reason is None:
+                    h.on_valid(p.recv_time)
+                    self._last[robot] = pose
+                    self._last_source[robot] = p.source_time
+                else:
+                    h.on_rejected(p.recv_time, untracked=reason == "untracked")
+                    pose = self._last.get(robot)
+                    rejected.append((reason, robot, pose is None))
+                    if pose is None:
+                        continue
+                seq = self._seq[robot]
+                self._seq[robot] = (seq + 1) & 0xFFFFFFFF
+                out.append((robot, seq, p.source_time, p.recv_time, pose, reason is None))
+        for reason, robot, first in rejected:
+            self.rejects.reject(reason, f"robot {robot}, before any valid pose" if first
+                                else f"robot {robot}")
+        self._publish(out)
 
-    def _publish(self, robot, seq, source_time, recv_time, pose, valid) -> None:
-        stamp = self._mission0 + (recv_time - self._mono0) * self.clock.scale
-        try:
-            payload = bus.Pose(robot, seq, source_time, stamp, *pose, valid).encode()
-        except bus.EncodeError as e:
-            self.rejects.reject("unencodable", f"robot {robot}: {e}")
-            return
-        self.publisher.pose(robot, payload)
-        self.latency.append(time.monotonic() - recv_time)
-        self.published += 1
-        if not self.first_pose.is_set():
-            self.first_pose.set()
+    def _unmapped_body(self, p: RawPose) -> None:
+        key = p.name if p.name is not None else p.body_id
+        if key not in self._unmapped:
+            self._unmapped.add(key)
+            log.info("rigid body %r is not mapped to a robot; ignored", key)
+
+    def _publish(self, items: list) -> None:
+        """items: (robot, seq, source time, receive time, (x, z, heading), valid). Encodes all,
+        then puts all; the latency of each is taken when its put returned."""
+        m0, mono0, scale = self._mission0, self._mono0, self.clock.scale
+        ready = []
+        for robot, seq, source_time, recv_time, (x, z, heading), valid in items:
+            stamp = m0 + (recv_time - mono0) * scale
+            try:
+                ready.append((robot, bus.encode_pose(robot, seq, source_time, stamp, x, z, heading,
+                                                     valid), recv_time))
+            except bus.EncodeError as e:
+                self.rejects.reject("unencodable", f"robot {robot}: {e}")
+        put, mono, lat = self.publisher.pose, time.monotonic, self.latency.append
+        for robot, payload, recv_time in ready:
+            put(robot, payload)
+            lat(mono() - recv_time)
+        if ready:
+            with self._lock:
+                self.published += len(ready)
+            if not self.first_pose.is_set():
+                self.first_pose.set()
 
     # ---- status ----------------------------------------------------------------------------
     def _status_loop(self) -> None:
@@ -162,7 +185,7 @@ class Bridge:
                     self.rejects.reject("unencodable", f"status of robot {robot}: {e}")
                 if msg.state == bus.TRACK_STALE and last is not None:
                     # agents learn the body is lost even when the source went silent
-                    self._publish(robot, pseq, self._last_source[robot], now, last, False)
+                    self._publish([(robot, pseq, self._last_source[robot], now, last, False)])
             seq = (seq + 1) & 0xFFFFFFFF
             if now >= next_beat:
                 next_beat = now + 1.0

@@ -46,50 +46,60 @@ class FrameTransform:
         if not math.isfinite(self.rotation_deg):
             raise ValueError(f"rotation_deg must be finite, got {self.rotation_deg}")
         th = math.radians(self.rotation_deg)
-        object.__setattr__(self, "_theta", th)
-        object.__setattr__(self, "_cos", math.cos(th))
-        object.__setattr__(self, "_sin", math.sin(th))
-        object.__setattr__(self, "_fwd", AXES[self.forward_axis])
+        c, s, k = math.cos(th), math.sin(th), self.scale
+        ax = self.forward_axis
+        sign = -1.0 if ax[0] == "-" else 1.0
+        cols = _COLUMNS[ax[1]]
+        # floor pair (a, b): Y-up (x, -z), Z-up (x, y); flip mirrors b
+        b_index, b_sign = (2, -1.0) if self.up_axis == "y" else (1, 1.0)
+        if self.flip:
+            b_sign = -b_sign
+        for name, value in (("_theta", th), ("_kc", k * c), ("_ks", k * s),
+                            ("_col_a", cols[0]), ("_col_b", cols[b_index]), ("_fa_sign", sign),
+                            ("_fb_sign", sign * b_sign), ("_b_index", b_index), ("_b_sign", b_sign)):
+            object.__setattr__(self, name, value)
 
     def apply(self, pos, quat) -> tuple[float, float, float]:
-        """-> (x cm, z cm, heading rad in [-pi, pi)). Raises DegeneratePose."""
-        f = forward(quat, self._fwd)
-        if self.up_axis == "y":  # floor pair (a, b) = (x, -z)
-            a, b, fa, fb = pos[0], -pos[2], f[0], -f[2]
-        else:                    # floor pair (a, b) = (x, y)
-            a, b, fa, fb = pos[0], pos[1], f[0], f[1]
-        if math.hypot(fa, fb) < MIN_FLOOR_PROJECTION * _norm2(quat):  # f is scaled by |q|^2
+        """-> (x cm, z cm, heading rad in [-pi, pi)). Raises DegeneratePose. The per-sample
+        path of the bridge: the two floor components of the forward axis only, constants
+        folded in __post_init__."""
+        qx, qy, qz, qw = quat
+        n2 = qx * qx + qy * qy + qz * qz + qw * qw
+        if not n2 > 1e-18:
+            raise DegeneratePose("zero quaternion")
+        fa = self._fa_sign * self._col_a(qx, qy, qz, qw)  # f is scaled by |q|^2
+        fb = self._fb_sign * self._col_b(qx, qy, qz, qw)
+        if math.hypot(fa, fb) < MIN_FLOOR_PROJECTION * n2:
             raise DegeneratePose("forward axis is vertical: heading undefined")
-        if self.flip:
-            b, fb = -b, -fb
-        c, s, k = self._cos, self._sin, self.scale
-        x = self.offset_cm[0] + k * (c * a - s * b)
-        z = self.offset_cm[1] + k * (s * a + c * b)
-        return x, z, wrap(math.atan2(fb, fa) + self._theta)
+        a, b = pos[0], self._b_sign * pos[self._b_index]
+        kc, ks = self._kc, self._ks
+        h = math.atan2(fb, fa) + self._theta
+        if not -math.pi <= h < math.pi:
+            h = wrap(h)
+        return self.offset_cm[0] + kc * a - ks * b, self.offset_cm[1] + ks * a + kc * b, h
 
 
-def _norm2(q) -> float:
-    n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
-    if not n2 > 1e-18:
-        raise DegeneratePose("zero quaternion")
-    return n2
+# Rotation-matrix columns of an unnormalised quaternion (x, y, z, w), one function per
+# component: _COLUMNS[axis][i] = component i of the body axis +axis in the mocap frame.
+_COLUMNS = {
+    "x": (lambda x, y, z, w: w * w + x * x - y * y - z * z,
+          lambda x, y, z, w: 2 * (x * y + w * z),
+          lambda x, y, z, w: 2 * (x * z - w * y)),
+    "y": (lambda x, y, z, w: 2 * (x * y - w * z),
+          lambda x, y, z, w: w * w - x * x + y * y - z * z,
+          lambda x, y, z, w: 2 * (y * z + w * x)),
+    "z": (lambda x, y, z, w: 2 * (x * z + w * y),
+          lambda x, y, z, w: 2 * (y * z - w * x),
+          lambda x, y, z, w: w * w - x * x - y * y + z * z),
+}
 
 
 def forward(q, axis) -> tuple[float, float, float]:
-    """The body axis `axis` (a signed unit axis) in the mocap frame, scaled by |q|^2: the
-    columns of the rotation matrix of an unnormalised quaternion (heading needs no sqrt)."""
-    x, y, z, w = q
-    ax, ay, az = axis
-    if ax:
-        col = (w * w + x * x - y * y - z * z, 2 * (x * y + w * z), 2 * (x * z - w * y))
-        s = ax
-    elif ay:
-        col = (2 * (x * y - w * z), w * w - x * x + y * y - z * z, 2 * (y * z + w * x))
-        s = ay
-    else:
-        col = (2 * (x * z + w * y), 2 * (y * z - w * x), w * w - x * x - y * y + z * z)
-        s = az
-    return (s * col[0], s * col[1], s * col[2])
+    """The body axis `axis` (a signed unit axis from AXES) in the mocap frame, scaled by |q|^2:
+    a column of the rotation matrix of an unnormalised quaternion (heading needs no sqrt)."""
+    i = next(k for k in range(3) if axis[k])
+    cols = _COLUMNS["xyz"[i]]
+    return tuple(axis[i] * col(*q) for col in cols)
 
 
 def wrap(a: float) -> float:

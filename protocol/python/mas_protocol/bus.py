@@ -69,7 +69,7 @@ def _robot(robot_id: int, allow_none: bool) -> None:
 def _pack(fmt: str, *args) -> bytes:
     try:
         return struct.pack(fmt, *args)
-    except struct.error as e:
+    except (struct.error, OverflowError) as e:  # OverflowError: a float32 field beyond 3.4e38
         raise EncodeError(f"value out of range for the layout: {e}") from None
 
 
@@ -100,23 +100,40 @@ class Pose:
     KIND = "P"
     _FMT = "<4xIddfffB3x"
 
-    def _validate(self):
+    def _validate(self):  # on decode; encode_pose checks the same on encode
         _robot(self.robot_id, False)
         _finite("pose", self.source_time, self.stamp, self.x, self.z, self.heading)
 
-    def _body(self):
-        return _header("P", self.robot_id) + _pack("<IddfffB3x", self.seq, self.source_time,
-                                                    self.stamp, self.x, self.z, self.heading,
-                                                    1 if self.tracking_valid else 0)
-
     def encode(self) -> bytes:
-        return _encoded(self)
+        return encode_pose(self.robot_id, self.seq, self.source_time, self.stamp, self.x, self.z,
+                           self.heading, self.tracking_valid)
 
     @classmethod
     def _decode(cls, b: bytes, robot_id: int):
         _check(len(b) == 40, f"pose is {len(b)} bytes, want 40", "bad_size")
         seq, st, stamp, x, z, h, flags = struct.unpack(cls._FMT, b)
         return cls(robot_id, seq, st, stamp, x, z, h, bool(flags & 1))
+
+
+_POSE = struct.Struct("<cBHIddfffB3x")
+_POSE_KIND = b"P"
+
+
+def encode_pose(robot_id: int, seq: int, source_time: float, stamp: float, x: float, z: float,
+                heading: float, tracking_valid: bool) -> bytes:
+    """Pose.encode without building the dataclass: the tracking bridge's per-sample path (one
+    precompiled layout, the same checks and bytes). Raises EncodeError."""
+    isfinite = math.isfinite
+    if not (isfinite(source_time) and isfinite(stamp) and isfinite(x) and isfinite(z)
+            and isfinite(heading)):
+        raise EncodeError(f"Pose: pose is not finite ({source_time}, {stamp}, {x}, {z}, {heading})")
+    if robot_id == NO_ROBOT:
+        raise EncodeError("Pose: robot_id 0xFFFF where a robot is required")
+    try:
+        return _POSE.pack(_POSE_KIND, VERSION, robot_id, seq, source_time, stamp, x, z, heading,
+                          1 if tracking_valid else 0)
+    except (struct.error, OverflowError) as e:
+        raise EncodeError(f"value out of range for the layout: {e}") from None
 
 
 def quantise(p) -> np.ndarray:

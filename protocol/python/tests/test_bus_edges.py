@@ -23,6 +23,7 @@ def small_map(**kw):
     bus.Pose(bus.NO_ROBOT, 0, 0.0, 0.0, 0.0, 0.0, 0.0, True),
     bus.Pose(1, 0, 0.0, float("nan"), 0.0, 0.0, 0.0, True),
     bus.Pose(1, -1, 0.0, 0.0, 0.0, 0.0, 0.0, True),
+    bus.Pose(1, 0, 0.0, 0.0, 1e39, 0.0, 0.0, True),  # finite, but beyond float32
     bus.Event(1, 0, 0.0, 0.0, 0.0, bus.EVENT_ABORT, "é" * 128),
     bus.Event(1, 0, 0.0, 0.0, 0.0, 9, ""),
     bus.Observation(1, 0, 0.0, [bus.ObsEntry(bus.SENSOR_PROX, 0, 0.0, 0.0)] * 257),
@@ -30,6 +31,7 @@ def small_map(**kw):
     bus.Telemetry(1, 0, 0.0, 0, 0, 0, 0, 40000, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.0),
     bus.Heartbeat(1, 0, 0.0, 0, 0, 0),
     bus.TrackingStatus(1, 0, 0.0, float("inf"), 0.0, 0, 0),
+    bus.TrackingStatus(1, 0, 0.0, 4e38, 0.0, 0, 0),
     bus.MapRequest(planes=8),
     small_map(occupancy=np.full((3, 4), 255, np.uint8)),
     small_map(occupancy=np.full((4, 3), 127, np.uint8)),
@@ -41,6 +43,17 @@ def small_map(**kw):
 def test_encoder_refuses_what_decoders_would_reject(msg):
     with pytest.raises(bus.EncodeError):
         msg.encode()
+
+
+def test_encode_pose_is_pose_encode():
+    """The bridge's fast path writes the same bytes as the dataclass, and refuses the same."""
+    for args in [(0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, False), (5, 0xFFFFFFFF, 1e9, -3.5, 120.25, 0.125, -3.0, True)]:
+        assert bus.encode_pose(*args) == bus.Pose(*args).encode()
+        assert bus.decode(bus.encode_pose(*args), "P") == bus.Pose(*args[:-1], args[-1])
+    for bad in [(bus.NO_ROBOT, 0, 0.0, 0.0, 0.0, 0.0, 0.0, True), (1, 1 << 32, 0.0, 0.0, 0.0, 0.0, 0.0, True),
+                (1, 0, 0.0, float("inf"), 0.0, 0.0, 0.0, True), (1, 0, 0.0, 0.0, 0.0, -1e39, 0.0, True)]:
+        with pytest.raises(bus.EncodeError):
+            bus.encode_pose(*bad)
 
 
 def test_quantise_rounds_half_away_and_clips():

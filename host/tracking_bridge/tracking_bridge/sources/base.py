@@ -27,13 +27,15 @@ class RawPose:
     recv_time: float
 
 
-Sink = Callable[[RawPose], None]
+Sink = Callable[[list[RawPose]], None]
 
 
 class Source(abc.ABC):
     """A mocap stream run by its own thread. start(sink) returns at once; sink is called from
-    the source thread for every sample; stop() ends and joins the thread. Bad input is counted
-    in the shared RejectCounter and never ends the thread."""
+    the source thread with the samples of one read (a frame, or what one socket read brought),
+    in order, so the bridge can hand a whole frame to the bus back to back; stop() ends and
+    joins the thread. Bad input is counted in the shared RejectCounter and never ends the
+    thread."""
 
     def __init__(self, url: str, rejects):
         self.url = url

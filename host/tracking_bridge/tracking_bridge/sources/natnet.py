@@ -112,8 +112,9 @@ class NatNetSource(Source):
             if newest is not None:
                 last_data = now
                 fr, recv = newest
-                for bid, pos, quat, valid in fr.bodies:
-                    self._sink(RawPose(self.names.get(bid), bid, pos, quat, valid, fr.timestamp, recv))
+                names, t = self.names, fr.timestamp
+                self._sink([RawPose(names.get(bid), bid, pos, quat, valid, t, recv)
+                            for bid, pos, quat, valid in fr.bodies])
             if self._modeldef_wanted:
                 self._request_modeldef(cmd, server)
             if not multicast and now - last_keepalive >= self.keepalive:

@@ -48,6 +48,7 @@ class ReplaySource(Source):
             raise ValueError(f"replay speed must be > 0, got {speed}")
         self.path, self.speed, self.loop = path, speed, loop
         self.rows = read_rows(path, rejects)
+        self._frames = _frames(self.rows)
         self.finished = threading.Event()
 
     def run(self) -> None:
@@ -60,16 +61,28 @@ class ReplaySource(Source):
         t0 = self.rows[0].source_time
         while not self._stop.is_set():
             start = time.monotonic()
-            for r in self.rows:
-                due = start + (r.source_time - t0) / self.speed
+            for frame in self._frames:
+                due = start + (frame[0].source_time - t0) / self.speed
                 wait = due - time.monotonic()
                 if wait > 0 and self._stop.wait(wait):
                     return
-                self._sink(RawPose(r.name, r.body_id, r.pos, r.quat, r.valid, r.source_time,
-                                   time.monotonic()))
+                now = time.monotonic()
+                self._sink([RawPose(r.name, r.body_id, r.pos, r.quat, r.valid, r.source_time, now)
+                            for r in frame])
             if not self.loop:
                 break
         self.finished.set()
+
+
+def _frames(rows: list) -> list[list]:
+    """Consecutive rows with one source time: one recorded frame, delivered together."""
+    frames: list[list] = []
+    for r in rows:
+        if frames and frames[-1][0].source_time == r.source_time:
+            frames[-1].append(r)
+        else:
+            frames.append([r])
+    return frames
 
 
 class Recorder:

@@ -42,7 +42,9 @@ class SyntheticSource(Source):
             if self._stop.wait(max(0.0, due - time.monotonic())):
                 return
             now = time.monotonic()
+            frame = []
             for k, name in enumerate(self.names):
                 pos, quat = self.pose_at(k, due - start)
-                self._sink(RawPose(name, None, pos, quat, True, due - start, now))
+                frame.append(RawPose(name, None, pos, quat, True, due - start, now))
+            self._sink(frame)
             tick += 1

@@ -225,8 +225,7 @@ class VrpnSource(Source):
         falls behind, a backlog of old poses is skipped instead of adding latency."""
         if self._batch:
             batch, self._batch = self._batch, {}
-            for p in batch.values():
-                self._sink(p)
+            self._sink(list(batch.values()))
 
     def _retry_pending(self, now: float) -> None:
         waiting, self._pending = self._pending, collections.deque()
