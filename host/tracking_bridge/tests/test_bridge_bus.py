@@ -116,3 +116,27 @@ def test_natnet_bodies_by_name_and_id_with_untracked_status(endpoint, rendezvous
     assert all(p.tracking_valid for p in b[:10]) and not any(p.tracking_valid for p in b[10:])
     assert (b[-1].x, b[-1].z) == pytest.approx((10, 20), abs=1e-4)  # last valid values held
     assert bridge.health[5].rejected == 10 and bridge.rejects.counts["untracked"] == 10
+
+
+def test_pose_beyond_the_layout_is_counted_and_the_stream_goes_on(endpoint, rendezvous):
+    """A finite position the float32 field cannot hold (1e37 m) is rejected as unencodable;
+    the source keeps its connection and the next pose is published."""
+    poses = Inbox(rendezvous, "t3/pose/*")
+    with VrpnServer(port=0) as server:
+        cfg = BridgeConfig(sources=[f"vrpn://A@127.0.0.1:{server.port}"], bodies={"A": 1},
+                           prefix="t3", frame={"preset": "sim"})
+        session = zsession.open_client(endpoint)
+        bridge = Bridge(cfg, session).start()
+        try:
+            assert wait_for(lambda: server.client_count == 1)
+            server.report("A", *hil_pose(10, 20, 0.0))
+            assert wait_for(lambda: len(poses.of(1)) == 1)
+            server.report("A", (1e37, 0.0, 0.0), (0, 0, 0, 1))
+            assert wait_for(lambda: bridge.rejects.counts["unencodable"] == 1)
+            server.report("A", *hil_pose(30, 40, 0.0))
+            assert wait_for(lambda: len(poses.of(1)) == 2)
+        finally:
+            bridge.stop()
+            session.close()
+    assert bridge.sources[0].connects == 1
+    assert (poses.of(1)[-1].x, poses.of(1)[-1].z) == pytest.approx((30, 40), abs=1e-4)

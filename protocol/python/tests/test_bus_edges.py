@@ -47,11 +47,14 @@ def test_encoder_refuses_what_decoders_would_reject(msg):
 
 def test_encode_pose_is_pose_encode():
     """The bridge's fast path writes the same bytes as the dataclass, and refuses the same."""
-    for args in [(0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, False), (5, 0xFFFFFFFF, 1e9, -3.5, 120.25, 0.125, -3.0, True)]:
+    for args in [(0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, False),
+                 (5, 0xFFFFFFFF, 1e9, -3.5, 120.25, 0.125, -3.0, True)]:
         assert bus.encode_pose(*args) == bus.Pose(*args).encode()
-        assert bus.decode(bus.encode_pose(*args), "P") == bus.Pose(*args[:-1], args[-1])
-    for bad in [(bus.NO_ROBOT, 0, 0.0, 0.0, 0.0, 0.0, 0.0, True), (1, 1 << 32, 0.0, 0.0, 0.0, 0.0, 0.0, True),
-                (1, 0, 0.0, float("inf"), 0.0, 0.0, 0.0, True), (1, 0, 0.0, 0.0, 0.0, -1e39, 0.0, True)]:
+        assert bus.decode(bus.encode_pose(*args), "P") == bus.Pose(*args)
+    for bad in [(bus.NO_ROBOT, 0, 0.0, 0.0, 0.0, 0.0, 0.0, True),
+                (1, 1 << 32, 0.0, 0.0, 0.0, 0.0, 0.0, True),
+                (1, 0, 0.0, float("inf"), 0.0, 0.0, 0.0, True),
+                (1, 0, 0.0, 0.0, 0.0, -1e39, 0.0, True)]:
         with pytest.raises(bus.EncodeError):
             bus.encode_pose(*bad)
 
