@@ -76,6 +76,27 @@ def test_reports_wait_for_their_description_or_are_dropped(rejects):
     assert got[0].name == "Late" and got[0].pos[0] == 1.0
 
 
+def test_ids_described_anew_on_one_connection_are_followed(rejects):
+    """Names come from the descriptions, never the numbers: a sender id renamed to a body we
+    do not want, or a type id renamed to velocity, stops delivering under the old name."""
+    vel = "vrpn_Tracker Velocity"
+    script = [desc(-1, 1, "T"), desc(-2, 4, PQ), pos_quat(1, 4, 1.0),
+              desc(-1, 1, "U"), pos_quat(1, 4, 2.0),           # id 1 is now U: not delivered
+              desc(-1, 2, "T"), pos_quat(2, 4, 3.0),
+              desc(-2, 4, vel), pos_quat(2, 4, 4.0),           # type 4 is now velocity
+              desc(-2, 5, PQ), pos_quat(2, 5, 5.0)]
+    server = ScriptedServer([script])
+    got = []
+    src = VrpnSource("t", rejects, "127.0.0.1", server.port, names={"T"})
+    src.start(got.extend)
+    try:
+        assert wait_for(lambda: got and got[-1].pos[0] == 5.0)
+    finally:
+        src.stop()
+    assert {p.pos[0] for p in got} <= {1.0, 3.0, 5.0} and {p.name for p in got} == {"T"}
+    assert len(got) + src.superseded == 3 and rejects.total() == 0
+
+
 def test_garbage_datagrams_do_not_stop_udp_delivery(rejects):
     with VrpnServer(port=0) as server:
         server.add_tracker("T")

@@ -31,17 +31,23 @@ def test_vrpn_decoders_only_raise_wire_errors():
             w.frame(1, 4, w.POS_QUAT.pack(0, 0, 1, 2, 3, 0, 0, 0, 1)))
     for data in _mutations(seed, rnd, 3000):
         try:
-            msgs, used = w.split_messages(data)
+            msgs, used = w.scan_messages(data)
         except w.WireError as e:
-            assert e.reason == "bad_header"
-            continue
+            assert e.reason == "bad_header" and 0 <= e.used <= len(data)
+            msgs, used = e.framed, e.used
         assert 0 <= used <= len(data)
-        for _sender, mtype, _t, payload in msgs:
+        for _sender, mtype, _t, off, n in msgs:
+            assert off + n <= used
+            payload = data[off:off + n]
             for decode in (w.decode_name, w.decode_pos_quat):
                 try:
                     decode(payload)
                 except w.WireError as e:
                     assert e.reason in ("bad_description", "bad_pos_quat_length")
+            try:  # in place, as the client decodes reports
+                assert w.decode_pos_quat(data, off, n) == w.decode_pos_quat(payload)
+            except w.WireError as e:
+                assert e.reason == "bad_pos_quat_length" and n != 64
         try:
             w.check_cookie(data[:24])
         except w.WireError as e:

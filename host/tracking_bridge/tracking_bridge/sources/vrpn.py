@@ -49,6 +49,8 @@ class VrpnSource(Source):
             self.rejects.reject("undescribed", "connection lost before the description came")
         self.senders: dict[int, str] = {}
         self.types: dict[int, str] = {}
+        self._wanted: dict[int, str] = {}  # described sender ids of trackers we deliver
+        self._pq_type: int | None = None   # the type id described as Pos_Quat
         self._pending: collections.deque = collections.deque()
         self._batch: dict[str, RawPose] = {}  # newest report per body from the current read
 
@@ -158,10 +160,13 @@ class VrpnSource(Source):
                     if not data:
                         raise ConnectionResetError("server closed the connection")
                     buf += data
-                    msgs, used = w.split_messages(buf)  # bad_header propagates: reconnect
+                    try:
+                        msgs, used = w.scan_messages(buf)
+                    except w.WireError as e:  # cannot be framed any more: reconnect
+                        self._messages(buf, e.framed, now)
+                        raise
+                    self._messages(buf, msgs, now)
                     del buf[:used]
-                    for m in msgs:
-                        self._handle(*m, now)
                 else:
                     for _ in range(256):  # drain what is queued, then publish the newest
                         try:
@@ -176,16 +181,27 @@ class VrpnSource(Source):
         """Several framed messages per datagram; garbage or a truncated tail drops the rest of
         that datagram only."""
         try:
-            msgs, used = w.split_messages(data)
+            msgs, used = w.scan_messages(data)
         except w.WireError as e:
             self.rejects.reject(e.reason, "UDP datagram")
-            return
+            msgs, used = e.framed, len(data)
         if used != len(data):
             self.rejects.reject("truncated", f"{len(data) - used} stray bytes in a UDP datagram")
-        for m in msgs:
-            self._handle(*m, now)
+        self._messages(data, msgs, now)
 
     # ---- messages --------------------------------------------------------------------------
+    def _messages(self, buf, msgs: list, now: float) -> None:
+        """Framed messages (scan_messages) of buf. A report of a described tracker we deliver
+        takes the short way; everything else (descriptions, undescribed ids, other types)
+        goes through _handle with its payload copied."""
+        wanted = self._wanted
+        for sender, mtype, t, off, n in msgs:
+            name = wanted.get(sender) if mtype == self._pq_type else None
+            if name is not None:
+                self._report(name, buf, off, n, t, now)
+            else:
+                self._handle(sender, mtype, t, bytes(buf[off:off + n]), now)
+
     def _handle(self, sender: int, mtype: int, t: float, payload: bytes, now: float) -> None:
         if mtype < 0:
             if mtype in (w.SENDER_DESCRIPTION, w.TYPE_DESCRIPTION):
@@ -194,7 +210,7 @@ class VrpnSource(Source):
                 except w.WireError as e:
                     self.rejects.reject(e.reason, f"description of id {sender}")
                     return
-                (self.senders if mtype == w.SENDER_DESCRIPTION else self.types)[sender] = name
+                self._describe(mtype, sender, name)
                 if self._pending:
                     self._retry_pending(now)
             return  # UDP/log descriptions and other system messages need no action here
@@ -206,11 +222,29 @@ class VrpnSource(Source):
             return
         if self.types[mtype] != w.POS_QUAT_NAME:
             return  # velocity, acceleration, pings: not used
-        name = self.senders[sender]
-        if name == w.CONTROL_SENDER or (self.names is not None and name not in self.names):
-            return
+        name = self._wanted.get(sender)
+        if name is not None:
+            self._report(name, payload, 0, len(payload), t, now)
+
+    def _describe(self, mtype: int, ident: int, name: str) -> None:
+        """A sender or type description: (re)names the id; keeps the short-way tables."""
+        if mtype == w.SENDER_DESCRIPTION:
+            self.senders[ident] = name
+            if name != w.CONTROL_SENDER and (self.names is None or name in self.names):
+                self._wanted[ident] = name
+            else:
+                self._wanted.pop(ident, None)
+        else:
+            self.types[ident] = name
+            if name == w.POS_QUAT_NAME:
+                self._pq_type = ident
+            elif self._pq_type == ident:
+                self._pq_type = None
+
+    def _report(self, name: str, buf, off: int, n: int, t: float, now: float) -> None:
+        """A Pos_Quat report of tracker `name`: the newest per body of this read is kept."""
         try:
-            sensor, pos, quat = w.decode_pos_quat(payload)
+            sensor, pos, quat = w.decode_pos_quat(buf, off, n)
         except w.WireError as e:
             self.rejects.reject(e.reason, f"tracker {name!r}")
             return

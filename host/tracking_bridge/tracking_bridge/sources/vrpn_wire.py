@@ -47,19 +47,24 @@ def frame(sender: int, mtype: int, payload: bytes, t: float = 0.0, seq: int = 0)
     return HEADER.pack(HEADER_SIZE + len(payload), sec, usec, sender, mtype, seq) + payload + b"\0" * pad
 
 
-def split_messages(buf) -> tuple[list[tuple[int, int, float, bytes]], int]:
-    """-> ([(sender, type, time s, payload)], bytes consumed) for the complete messages in buf;
-    an incomplete tail is left unconsumed. A length field outside [24, 64000] raises
-    WireError("bad_header"): the stream can no longer be framed."""
+def scan_messages(buf) -> tuple[list[tuple[int, int, float, int, int]], int]:
+    """-> ([(sender, type, time s, payload offset, payload length)], bytes consumed) for the
+    complete messages in buf; an incomplete tail is left unconsumed. Payloads are not copied
+    (a Pos_Quat body is unpacked in place). A length field outside [24, 64000] raises
+    WireError("bad_header") carrying the messages framed before it in `.framed` and their
+    end in `.used`: the stream can no longer be framed after that point."""
     out, pos, end = [], 0, len(buf)
+    unpack = HEADER.unpack_from
     while end - pos >= HEADER_SIZE:
-        length, sec, usec, sender, mtype, _seq = HEADER.unpack_from(buf, pos)
+        length, sec, usec, sender, mtype, _seq = unpack(buf, pos)
         if length < HEADER_SIZE or length > MAX_MESSAGE:
-            raise WireError("bad_header", f"length field {length}")
+            err = WireError("bad_header", f"length field {length}")
+            err.framed, err.used = out, pos
+            raise err
         total = HEADER_SIZE + ((length - HEADER_SIZE + 7) & ~7)
         if end - pos < total:
             break
-        out.append((sender, mtype, sec + usec * 1e-6, bytes(buf[pos + HEADER_SIZE:pos + length])))
+        out.append((sender, mtype, sec + usec * 1e-6, pos + HEADER_SIZE, length - HEADER_SIZE))
         pos += total
     return out, pos
 
@@ -74,10 +79,13 @@ def decode_name(payload: bytes) -> str:
     return payload[4:4 + n].split(b"\0", 1)[0].decode("utf-8", "replace")
 
 
-def decode_pos_quat(payload: bytes) -> tuple[int, tuple, tuple]:
-    """-> (sensor, (x, y, z) m, (qx, qy, qz, qw)). The second int is alignment padding that
-    stock servers fill with the sensor number again; it is not checked."""
-    if len(payload) != POS_QUAT.size:
-        raise WireError("bad_pos_quat_length", f"{len(payload)} bytes, expected 64")
-    sensor, _pad, x, y, z, qx, qy, qz, qw = POS_QUAT.unpack(payload)
+def decode_pos_quat(buf, offset: int = 0, length: int | None = None) -> tuple[int, tuple, tuple]:
+    """The Pos_Quat body at buf[offset:offset + length] (default: all of buf) -> (sensor,
+    (x, y, z) m, (qx, qy, qz, qw)). The second int is alignment padding that stock servers
+    fill with the sensor number again; it is not checked."""
+    if length is None:
+        length = len(buf) - offset
+    if length != POS_QUAT.size:
+        raise WireError("bad_pos_quat_length", f"{length} bytes, expected 64")
+    sensor, _pad, x, y, z, qx, qy, qz, qw = POS_QUAT.unpack_from(buf, offset)
     return sensor, (x, y, z), (qx, qy, qz, qw)
