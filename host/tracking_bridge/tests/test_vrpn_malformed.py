@@ -44,11 +44,12 @@ def test_bad_cookie_rejected_then_good_server(rejects):
 
 
 def test_bad_length_field_forces_a_clean_reconnect(rejects):
-    broken = [desc(-1, 1, "T"), desc(-2, 4, PQ), struct.pack("!iiiiii", 10, 0, 0, 1, 4, 0)]
+    # the report framed before the bad header in the same segment is still delivered
+    broken = [desc(-1, 1, "T"), desc(-2, 4, PQ) + pos_quat(1, 4, 4.0) + struct.pack("!iiiiii", 10, 0, 0, 1, 4, 0)]
     good = [desc(-1, 2, "T"), desc(-2, 3, PQ), pos_quat(2, 3, 5.0)]
-    got, src = run_client(ScriptedServer([broken, good]), rejects, 1)
+    got, src = run_client(ScriptedServer([broken, good]), rejects, 2)
     assert rejects.counts["bad_header"] == 1
-    assert [p.pos[0] for p in got] == [5.0] and src.connects == 2
+    assert [p.pos[0] for p in got] == [4.0, 5.0] and src.connects == 2
 
 
 def test_wrong_pos_quat_length_and_bad_description_are_skipped(rejects):

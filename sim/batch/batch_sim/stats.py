@@ -86,3 +86,55 @@ def fit_cubic(x, y) -> Fit:
     f = Fit("cubic", [float(v) for v in c], 0.0)
     f.r2 = _r2(y, f(x))
     return f
+
+
+@dataclass
+class Comparison:
+    """Two samples of one quantity (e.g. time to complete by the full stack and by the batch
+    simulator): difference of means b - a with its 95 % Welch interval, and a two-sided
+    permutation test of the difference of means (exact when the label splits are few)."""
+    n_a: int
+    n_b: int
+    mean_a: float
+    mean_b: float
+    diff: float          # mean_b - mean_a
+    diff_ci95: float     # half-width, Welch-Satterthwaite degrees of freedom
+    p_value: float       # share of label permutations with |difference| >= the observed one
+    exact: bool          # every permutation enumerated (else a seeded Monte Carlo draw)
+
+
+def compare(a: list[float], b: list[float], max_exact: int = 20000, draws: int = 20000,
+            seed: int = 0) -> Comparison:
+    """a, b: finite values, at least two each (None and non-finite are dropped)."""
+    import itertools
+
+    xa = np.asarray([v for v in a if v is not None and math.isfinite(v)], dtype=float)
+    xb = np.asarray([v for v in b if v is not None and math.isfinite(v)], dtype=float)
+    na, nb = len(xa), len(xb)
+    if na < 2 or nb < 2:
+        raise ValueError(f"compare needs two values on each side, got {na} and {nb}")
+    diff = float(xb.mean() - xa.mean())
+    va, vb = float(xa.var(ddof=1)) / na, float(xb.var(ddof=1)) / nb
+    if va + vb > 0:
+        df = (va + vb) ** 2 / (va ** 2 / (na - 1) + vb ** 2 / (nb - 1))
+        d = max(1, int(df))  # rounded down: the wider interval
+        ci = (_T95[d - 1] if d <= len(_T95) else 1.960) * math.sqrt(va + vb)
+    else:
+        ci = 0.0
+    pooled = np.concatenate([xa, xb])
+    total = float(pooled.sum())
+    observed = abs(diff) - 1e-9 * max(1.0, abs(diff))  # ties count as "as extreme"
+
+    def extreme(idx) -> bool:
+        sa = float(pooled[list(idx)].sum())
+        return abs((total - sa) / nb - sa / na) >= observed
+
+    exact = math.comb(na + nb, na) <= max_exact
+    if exact:
+        hits = sum(extreme(idx) for idx in itertools.combinations(range(na + nb), na))
+        p = hits / math.comb(na + nb, na)
+    else:
+        rng = np.random.default_rng(seed)
+        hits = sum(extreme(rng.permutation(na + nb)[:na]) for _ in range(draws))
+        p = (hits + 1) / (draws + 1)
+    return Comparison(na, nb, float(xa.mean()), float(xb.mean()), diff, ci, p, exact)

@@ -38,3 +38,24 @@ def test_cubic_fit_is_exact_on_a_cubic():
     ys = [2 * x ** 3 - x + 7 for x in xs]
     f = stats.fit_cubic(xs, ys)
     assert f(6) == pytest.approx(2 * 216 - 6 + 7)
+
+
+def test_compare_on_hand_worked_samples():
+    # Separated samples of 3 and 3: only the 2 extreme splits of C(6,3) = 20 are as extreme.
+    c = stats.compare([1.0, 2.0, 3.0], [11.0, 12.0, 13.0])
+    assert c.exact and c.diff == pytest.approx(10.0)
+    assert c.p_value == pytest.approx(2 / 20)
+    # Welch: both variances 1, se = sqrt(1/3 + 1/3), df = 4 -> t = 2.776
+    assert c.diff_ci95 == pytest.approx(2.776 * math.sqrt(2 / 3))
+    same = stats.compare([1.0, 2.0, 3.0, 4.0], [4.0, 3.0, 2.0, 1.0])
+    assert same.diff == pytest.approx(0.0) and same.p_value == pytest.approx(1.0)
+
+
+def test_compare_large_samples_use_seeded_draws_and_refuse_tiny_ones():
+    a = [float(v) for v in range(20)]
+    b = [v + 30.0 for v in a]
+    c = stats.compare(a, b)
+    assert not c.exact and c.p_value < 0.001
+    assert stats.compare(a, b).p_value == c.p_value  # seeded
+    with pytest.raises(ValueError):
+        stats.compare([1.0], [1.0, 2.0])

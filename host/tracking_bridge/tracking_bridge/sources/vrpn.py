@@ -164,6 +164,7 @@ class VrpnSource(Source):
                         msgs, used = w.scan_messages(buf)
                     except w.WireError as e:  # cannot be framed any more: reconnect
                         self._messages(buf, e.framed, now)
+                        self._flush()  # what came before the bad header is delivered
                         raise
                     self._messages(buf, msgs, now)
                     del buf[:used]

@@ -1,0 +1,129 @@
+"""Do the two ways of running a mission agree? (A benchmark, not a test.) The same configuration
+and seeds run through the full stack (`epuck-mas sim`: processes, ptys, Zenoh) and through the
+batch simulator; prints each way's statistics of time to complete and distance driven, the
+difference of the means with its 95 % interval and a permutation test, and plots both samples.
+
+    python tools/mas/bench/agreement.py [--robots 3] [--seeds 1-5] [--time-scale 4] [--out runs/agreement]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from batch_sim import stats  # noqa: E402
+from batch_sim.mission import MissionSpec, run_mission  # noqa: E402
+from hil_stub.world.loader import default_world  # noqa: E402
+
+QUANTITIES = (("time_to_complete_s", "time to complete (mission s)"),
+              ("total_distance_cm", "distance driven, all robots (cm)"))
+
+
+def seeds_arg(text: str) -> list[int]:
+    lo, _, hi = text.partition("-")
+    return list(range(int(lo), int(hi or lo) + 1))
+
+
+def full_stack(robots: int, seed: int, a, out: str) -> dict:
+    run_dir = os.path.join(out, f"full_seed{seed}")
+    t0 = time.monotonic()
+    rc = subprocess.call([sys.executable, "-m", "mas_cli", "sim", "--robots", str(robots), "--seed", str(seed),
+                          "--completion", str(a.completion), "--time-scale", str(a.time_scale),
+                          "--time-limit", str(a.time_limit), "--run-dir", run_dir, "--quiet"])
+    metrics, lag = {}, None
+    if os.path.exists(os.path.join(run_dir, "metrics.json")):
+        with open(os.path.join(run_dir, "metrics.json"), encoding="utf-8") as f:
+            metrics = json.load(f)
+    if os.path.exists(os.path.join(run_dir, "summary.json")):
+        with open(os.path.join(run_dir, "summary.json"), encoding="utf-8") as f:
+            lag = json.load(f).get("world_max_lag_s")
+    return {"way": "full", "seed": seed, "rc": rc, "wall_s": round(time.monotonic() - t0, 1),
+            "world_max_lag_s": lag, "time_to_complete_s": metrics.get("time_to_complete_s"),
+            "total_distance_cm": metrics.get("total", {}).get("distance_cm")}
+
+
+def batch(robots: int, seed: int, a) -> dict:
+    t0 = time.monotonic()
+    r = run_mission(MissionSpec(world=default_world(), robots=robots, seed=seed, completion=a.completion,
+                                time_limit_s=a.time_limit))
+    return {"way": "batch", "seed": seed, "rc": 0 if r.completed else 1, "wall_s": round(time.monotonic() - t0, 1),
+            "world_max_lag_s": None, "time_to_complete_s": r.time_to_complete_s,
+            "total_distance_cm": r.total_distance_cm}
+
+
+def plot(rows: list[dict], comparisons: dict, path: str, title: str) -> None:
+    fig, axes = plt.subplots(1, len(QUANTITIES), figsize=(9, 4))
+    for ax, (key, label) in zip(axes, QUANTITIES):
+        for i, way in enumerate(("full", "batch")):
+            ys = [r[key] for r in rows if r["way"] == way and r[key] is not None]
+            s = stats.summarise(ys)
+            ax.plot([i] * len(ys), ys, "o", alpha=0.6, color=f"C{i}")
+            if s.n > 1:
+                ax.errorbar([i + 0.15], [s.mean], yerr=[s.ci95], fmt="_", color="k", capsize=6, markersize=14)
+        ax.set_xticks([0, 1], ["full stack", "batch"])
+        ax.set_xlim(-0.5, 1.5)
+        ax.set_ylabel(label)
+        c = comparisons.get(key)
+        if c:
+            ax.set_title(f"difference {c.diff:+.0f} +/- {c.diff_ci95:.0f}, p = {c.p_value:.2f}", fontsize=9)
+        ax.grid(True, axis="y", alpha=0.3)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--robots", type=int, default=3)
+    ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("1-5"), help="e.g. 1-5")
+    ap.add_argument("--completion", type=float, default=0.75)
+    ap.add_argument("--time-scale", type=float, default=4.0, help="of the full-stack runs")
+    ap.add_argument("--time-limit", type=float, default=1800.0, help="mission s per run")
+    ap.add_argument("--out", default="runs/agreement")
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    rows = []
+    total = 2 * len(a.seeds)
+    for seed in a.seeds:
+        for way in ("full", "batch"):
+            r = full_stack(a.robots, seed, a, a.out) if way == "full" else batch(a.robots, seed, a)
+            rows.append(r)
+            ttc = r["time_to_complete_s"]
+            print(f"[{len(rows)}/{total}] {way:5} seed {seed}: time to complete "
+                  f"{'-' if ttc is None else f'{ttc:.1f} s'}, distance {r['total_distance_cm'] or 0:.0f} cm, "
+                  f"wall {r['wall_s']} s" + (f", world lag {r['world_max_lag_s']} s" if way == "full" else ""),
+                  flush=True)
+    with open(os.path.join(a.out, "agreement.json"), "w", encoding="utf-8") as f:
+        json.dump(rows, f, indent=2)
+    comparisons = {}
+    print(f"\n{a.robots} robots, thesis arena, {a.completion:.0%} completion, seeds {a.seeds[0]}-{a.seeds[-1]}")
+    print(f"{'quantity':20} {'way':6} {'n':>3} {'mean':>9} {'sd':>8} {'95% ci':>8}")
+    for key, _label in QUANTITIES:
+        samples = {w: [r[key] for r in rows if r["way"] == w] for w in ("full", "batch")}
+        for w, ys in samples.items():
+            s = stats.summarise(ys)
+            print(f"{key:20} {w:6} {s.n:3d} {s.mean:9.1f} {s.sd:8.1f} {s.ci95:8.1f}")
+        try:
+            c = comparisons[key] = stats.compare(samples["full"], samples["batch"])
+        except ValueError as e:
+            print(f"{key:20} not compared: {e}")
+            continue
+        print(f"{key:20} batch - full = {c.diff:+.1f} +/- {c.diff_ci95:.1f} (95 %), permutation p = "
+              f"{c.p_value:.3f}{'' if c.exact else ' (sampled)'}")
+    figure = os.path.join(a.out, "agreement.png")
+    plot(rows, comparisons, figure, f"full stack vs batch: {a.robots} robots, seeds {a.seeds[0]}-{a.seeds[-1]}")
+    print(f"plot: {figure}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
