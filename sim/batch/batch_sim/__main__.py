@@ -30,6 +30,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--completion", type=float, default=0.75, help="explored fraction to complete (default 0.75)")
     ap.add_argument("--time-limit", type=float, default=1800.0, help="mission seconds before a run gives up")
     ap.add_argument("--no-camera", action="store_true", help="no camera frames (faster)")
+    ap.add_argument("--camera-hz", type=float, default=2.5,
+                    help="camera frames per mission second per robot, at most the 10 Hz control rate "
+                         "(default 2.5, the Bluetooth link's rate; a full-stack run at x4 gets about 1.1)")
     ap.add_argument("--workers", type=int, help="parallel worker processes (default: cores)")
     ap.add_argument("--out", default=None, help="output folder (default studies/<date-time>)")
 
@@ -48,12 +51,16 @@ def run(a: argparse.Namespace) -> int:
     except ValueError as e:
         print(f"batch_sim: {e}", file=sys.stderr)
         return 2
+    if not 0 < a.camera_hz <= 10.0:
+        print(f"batch_sim: --camera-hz must be in (0, 10], got {a.camera_hz:g}", file=sys.stderr)
+        return 2
     if not robots or not seeds or any(n < 1 for n in robots):
         print("batch_sim: need at least one robot count >= 1 and one seed", file=sys.stderr)
         return 2
     out = a.out or f"studies/{time.strftime('%Y%m%d-%H%M%S')}"
     study = Study(world_file=a.world, robots=robots, seeds=seeds, sweep=sweep, completion=a.completion,
-                  time_limit_s=a.time_limit, camera=not a.no_camera)
+                  time_limit_s=a.time_limit, camera=not a.no_camera,
+                  camera_every=max(1, round(10.0 / a.camera_hz)))
     t0 = time.monotonic()
 
     def progress(done, total, row):

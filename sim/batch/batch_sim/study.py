@@ -23,6 +23,7 @@ class Study:
     completion: float = 0.75
     time_limit_s: float = 1800.0
     camera: bool = True
+    camera_every: int = 4          # control steps per camera frame (4 at 10 Hz: 2.5 Hz)
 
 
 def _configs(study: Study) -> list[dict]:
@@ -34,13 +35,14 @@ def _configs(study: Study) -> list[dict]:
     return out
 
 
-def _one(job: tuple[str | None, dict, int, float, float, bool]) -> dict:
+def _one(job: tuple[str | None, dict, int, float, float, bool, int]) -> dict:
     from hil_stub.world.loader import default_world, load_world
-    world_file, conf, seed, completion, limit, camera = job
+    world_file, conf, seed, completion, limit, camera, camera_every = job
     world = load_world(world_file) if world_file else default_world()
     ctrl = {k: v for k, v in conf.items() if k != "robots"}
     r = run_mission(MissionSpec(world=world, robots=conf["robots"], seed=seed, completion=completion,
-                                time_limit_s=limit, camera=camera, controller=ctrl))
+                                time_limit_s=limit, camera=camera, camera_every=camera_every,
+                                controller=ctrl))
     return {**conf, "seed": seed, "completed": r.completed, "time_to_complete_s": r.time_to_complete_s,
             "mission_time_s": r.mission_time_s, "explored_fraction": r.explored_fraction,
             "total_distance_cm": r.total_distance_cm, "wheel_ratio": r.wheel_ratio,
@@ -51,7 +53,7 @@ def _one(job: tuple[str | None, dict, int, float, float, bool]) -> dict:
 def run_study(study: Study, out_dir: str, workers: int | None = None, progress=None) -> list[dict]:
     """Run every configuration x seed; returns the rows (also written to out_dir)."""
     os.makedirs(out_dir, exist_ok=True)
-    jobs = [(study.world_file, c, s, study.completion, study.time_limit_s, study.camera)
+    jobs = [(study.world_file, c, s, study.completion, study.time_limit_s, study.camera, study.camera_every)
             for c in _configs(study) for s in study.seeds]
     rows: list[dict] = []
     workers = workers or min(len(jobs), os.cpu_count() or 1)

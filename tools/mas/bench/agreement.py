@@ -37,7 +37,8 @@ def full_stack(robots: int, seed: int, a, out: str) -> dict:
     t0 = time.monotonic()
     rc = subprocess.call([sys.executable, "-m", "mas_cli", "sim", "--robots", str(robots), "--seed", str(seed),
                           "--completion", str(a.completion), "--time-scale", str(a.time_scale),
-                          "--time-limit", str(a.time_limit), "--run-dir", run_dir, "--quiet"])
+                          "--time-limit", str(a.time_limit), "--run-dir", run_dir, "--quiet"]
+                         + (["--no-camera"] if a.no_camera else []))
     metrics, lag = {}, None
     if os.path.exists(os.path.join(run_dir, "metrics.json")):
         with open(os.path.join(run_dir, "metrics.json"), encoding="utf-8") as f:
@@ -53,7 +54,7 @@ def full_stack(robots: int, seed: int, a, out: str) -> dict:
 def batch(robots: int, seed: int, a) -> dict:
     t0 = time.monotonic()
     r = run_mission(MissionSpec(world=default_world(), robots=robots, seed=seed, completion=a.completion,
-                                time_limit_s=a.time_limit))
+                                time_limit_s=a.time_limit, camera=not a.no_camera))
     return {"way": "batch", "seed": seed, "rc": 0 if r.completed else 1, "wall_s": round(time.monotonic() - t0, 1),
             "world_max_lag_s": None, "time_to_complete_s": r.time_to_complete_s,
             "total_distance_cm": r.total_distance_cm}
@@ -88,6 +89,7 @@ def main() -> int:
     ap.add_argument("--completion", type=float, default=0.75)
     ap.add_argument("--time-scale", type=float, default=4.0, help="of the full-stack runs")
     ap.add_argument("--time-limit", type=float, default=1800.0, help="mission s per run")
+    ap.add_argument("--no-camera", action="store_true", help="both ways without cameras")
     ap.add_argument("--out", default="runs/agreement")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
@@ -105,10 +107,16 @@ def main() -> int:
     with open(os.path.join(a.out, "agreement.json"), "w", encoding="utf-8") as f:
         json.dump(rows, f, indent=2)
     comparisons = {}
-    print(f"\n{a.robots} robots, thesis arena, {a.completion:.0%} completion, seeds {a.seeds[0]}-{a.seeds[-1]}")
+    setup = (f"{a.robots} robots, thesis arena, {a.completion:.0%} completion, seeds {a.seeds[0]}-{a.seeds[-1]}, "
+             f"full stack at x{a.time_scale:g}, {'no cameras' if a.no_camera else 'cameras on'}")
+    print(f"\n{setup}")
     print(f"{'quantity':20} {'way':6} {'n':>3} {'mean':>9} {'sd':>8} {'95% ci':>8}")
+    failed = [f"{r['way']} seed {r['seed']}" for r in rows if r["rc"] != 0]
+    if failed:
+        print(f"left out (did not complete): {', '.join(failed)}")
+    ok = [r for r in rows if r["rc"] == 0]
     for key, _label in QUANTITIES:
-        samples = {w: [r[key] for r in rows if r["way"] == w] for w in ("full", "batch")}
+        samples = {w: [r[key] for r in ok if r["way"] == w] for w in ("full", "batch")}
         for w, ys in samples.items():
             s = stats.summarise(ys)
             print(f"{key:20} {w:6} {s.n:3d} {s.mean:9.1f} {s.sd:8.1f} {s.ci95:8.1f}")
@@ -120,7 +128,7 @@ def main() -> int:
         print(f"{key:20} batch - full = {c.diff:+.1f} +/- {c.diff_ci95:.1f} (95 %), permutation p = "
               f"{c.p_value:.3f}{'' if c.exact else ' (sampled)'}")
     figure = os.path.join(a.out, "agreement.png")
-    plot(rows, comparisons, figure, f"full stack vs batch: {a.robots} robots, seeds {a.seeds[0]}-{a.seeds[-1]}")
+    plot(ok, comparisons, figure, f"full stack vs batch: {setup}")
     print(f"plot: {figure}")
     return 0
 
