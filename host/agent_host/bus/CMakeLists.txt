@@ -37,8 +37,7 @@ add_library(agent_bus STATIC
   src/error.cpp
   src/publisher.cpp
   src/queryable.cpp
-  src/session.cpp
-  src/subscriber.cpp)
+  src/session.cpp)
 target_include_directories(agent_bus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(agent_bus PUBLIC zenoh_shim)
 add_dependencies(agent_bus zenoh_shim_cargo)

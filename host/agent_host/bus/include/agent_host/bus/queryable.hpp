@@ -1,21 +1,18 @@
-// Serving queries (Queryable, move-only, callback on zenoh's threads, safe destruction as for
-// Subscriber) and the replies a get collects.
+// Serving queries (Queryable: move-only, callback on zenoh's threads, safe destruction, see
+// CallbackHandle) and the replies a get collects.
 #pragma once
 
-#include <atomic>
 #include <cstdint>
 #include <functional>
-#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "agent_host/bus/bytes.hpp"
+#include "agent_host/bus/callback_handle.hpp"
 #include "agent_host/bus/zenoh_shim.h"
 
 namespace agent::bus {
-
-class Session;
 
 // A query being served; valid only inside the queryable's callback.
 class Query {
@@ -48,32 +45,6 @@ struct Reply {
 
 using ReplyHandler = std::function<void(std::string_view key, Bytes payload, bool is_error)>;
 
-class Queryable {
- public:
-  Queryable() = default;
-  Queryable(Queryable&& other) noexcept;
-  Queryable& operator=(Queryable&& other) noexcept;
-  Queryable(const Queryable&) = delete;
-  Queryable& operator=(const Queryable&) = delete;
-  ~Queryable();
-
-  std::uint64_t handler_errors() const noexcept;
-  const std::string& key() const noexcept { return key_; }
-  bool valid() const noexcept { return handle_ != nullptr; }
-  void reset() noexcept;
-
-  struct State {
-    QueryHandler handler;
-    std::atomic<std::uint64_t> errors{0};
-  };
-
- private:
-  friend class Session;
-  Queryable(zshim_queryable* handle, std::unique_ptr<State> state, std::string key)
-      : handle_(handle), state_(std::move(state)), key_(std::move(key)) {}
-  zshim_queryable* handle_ = nullptr;
-  std::unique_ptr<State> state_;
-  std::string key_;
-};
+using Queryable = CallbackHandle<zshim_queryable, QueryHandler, &zshim_queryable_undeclare>;
 
 }  // namespace agent::bus
