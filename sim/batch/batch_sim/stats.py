@@ -2,6 +2,7 @@
 of time to complete versus number of agents (power law and cubic)."""
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -106,8 +107,6 @@ class Comparison:
 def compare(a: list[float], b: list[float], max_exact: int = 20000, draws: int = 20000,
             seed: int = 0) -> Comparison:
     """a, b: finite values, at least two each (None and non-finite are dropped)."""
-    import itertools
-
     xa = np.asarray([v for v in a if v is not None and math.isfinite(v)], dtype=float)
     xb = np.asarray([v for v in b if v is not None and math.isfinite(v)], dtype=float)
     na, nb = len(xa), len(xb)
