@@ -97,19 +97,9 @@ def hil_control_path(lines: list[str]) -> str | None:
 
 def hil_status(path: str, timeout: float = 1.0) -> dict | None:
     """The HIL stub's status over its control socket (sim time, lag behind the mission clock)."""
+    from hil_stub.control import send_command
     try:
-        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
-            s.settimeout(timeout)
-            s.connect(path)
-            s.sendall(b"status\n")
-            buf = b""
-            while not buf.endswith(b"\n"):
-                chunk = s.recv(65536)
-                if not chunk:
-                    break
-                buf += chunk
-        import json
-        return json.loads(buf)
+        return send_command(path, "status", timeout)
     except (OSError, ValueError):
         return None
 

@@ -45,6 +45,7 @@ class Source(abc.ABC):
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._sink: Sink | None = None
+        self._socks: list = []  # sockets the backend opened; _wake closes them all
 
     def start(self, sink: Sink) -> None:
         self._sink = sink
@@ -62,7 +63,16 @@ class Source(abc.ABC):
         self.connected.clear()
 
     def _wake(self) -> None:
-        """Unblock the thread (close sockets); sources override when they block."""
+        """Unblock the thread: closing its sockets ends any blocking call on them."""
+        self._close_all()
+
+    def _close_all(self) -> None:
+        socks, self._socks = self._socks, []
+        for s in socks:
+            try:
+                s.close()
+            except OSError:
+                pass
 
     def _run_guarded(self) -> None:
         import logging

@@ -38,21 +38,9 @@ class NatNetSource(Source):
         self.modeldef_requests = 0
         self.frames = 0
         self.superseded = 0  # frames skipped because a newer one was already queued
-        self._socks: list[socket.socket] = []
         self._last_modeldef_req = 0.0
         self._silent = False  # already warned that the stream went quiet
         self._modeldef_wanted = False
-
-    def _wake(self) -> None:
-        self._close_all()
-
-    def _close_all(self) -> None:
-        socks, self._socks = self._socks, []
-        for s in socks:
-            try:
-                s.close()
-            except OSError:
-                pass
 
     # ---- connection loop -------------------------------------------------------------------
     def run(self) -> None:

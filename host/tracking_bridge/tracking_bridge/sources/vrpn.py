@@ -40,7 +40,6 @@ class VrpnSource(Source):
         self.server_version = ""
         self.superseded = 0  # reports replaced by a newer one of the same body in one read
         self._failure_logged = -1e9
-        self._socks: list[socket.socket] = []
         self._reset_tables()
 
     def _reset_tables(self) -> None:
@@ -77,17 +76,6 @@ class VrpnSource(Source):
                 self._close_all()
                 self._reset_tables()
             self._stop.wait(self.retry)
-
-    def _wake(self) -> None:
-        self._close_all()
-
-    def _close_all(self) -> None:
-        socks, self._socks = self._socks, []
-        for s in socks:
-            try:
-                s.close()
-            except OSError:
-                pass
 
     def _session(self) -> None:
         udp = None
