@@ -12,6 +12,19 @@ namespace agent_host::control::detail {
 
 namespace {
 
+// 32 occupancy levels with the dropped cells (level 255, or visited more than n times when
+// gating) set to level 0, whose charge is 0. V > n  <=>  max(V, n + 1) == V on unsigned bytes.
+inline __m256i gated_levels(const unsigned char* occ, const unsigned char* visits, bool gate,
+                            __m256i b255, __m256i bn1) {
+  const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(occ));
+  __m256i drop = _mm256_cmpeq_epi8(b, b255);
+  if (gate) {
+    const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(visits));
+    drop = _mm256_or_si256(drop, _mm256_cmpeq_epi8(_mm256_max_epu8(v, bn1), v));
+  }
+  return _mm256_andnot_si256(drop, b);
+}
+
 inline double hsum(__m256 v) {
   __m128 lo = _mm256_castps256_ps128(v);
   __m128 hi = _mm256_extractf128_ps(v, 1);
@@ -154,20 +167,13 @@ float charge_plane_avx2(const unsigned char* occ, const unsigned char* visits, i
   const __m256 vc = _mm256_set1_ps(c);
   const __m256 v254 = _mm256_set1_ps(254.0f);
   const __m256i b255 = _mm256_set1_epi8(static_cast<char>(0xFF));
-  // V > n  <=>  max(V, n + 1) == V, on unsigned bytes; n >= 255 never gates (V saturates).
+  // n >= 255 never gates (V saturates at 255).
   const bool gate = visits != nullptr && coverage < 255;
   const __m256i bn1 = _mm256_set1_epi8(static_cast<char>(gate ? coverage + 1 : 0));
   __m256 vmax = _mm256_setzero_ps();
   long k = 0;
   for (; k + 32 <= n; k += 32) {
-    // Dropped cells (level 255, or gated by visits) become level 0, whose charge is 0.
-    __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(occ + k));
-    __m256i drop = _mm256_cmpeq_epi8(b, b255);
-    if (gate) {
-      const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(visits + k));
-      drop = _mm256_or_si256(drop, _mm256_cmpeq_epi8(_mm256_max_epu8(v, bn1), v));
-    }
-    b = _mm256_andnot_si256(drop, b);
+    const __m256i b = gated_levels(occ + k, gate ? visits + k : nullptr, gate, b255, bn1);
     const __m128i lo = _mm256_castsi256_si128(b), hi = _mm256_extracti128_si256(b, 1);
     const __m256 c0 = charge8(lo, vc, v254, quadratic);
     const __m256 c1 = charge8(_mm_srli_si128(lo, 8), vc, v254, quadratic);
@@ -219,13 +225,7 @@ int tent_levels_avx2(const unsigned char* occ, const unsigned char* visits, int 
   __m256i vmax = _mm256_setzero_si256();
   long k = 0;
   for (; k + 32 <= n; k += 32) {
-    __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(occ + k));
-    __m256i drop = _mm256_cmpeq_epi8(b, b255);
-    if (gate) {
-      const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(visits + k));
-      drop = _mm256_or_si256(drop, _mm256_cmpeq_epi8(_mm256_max_epu8(v, bn1), v));
-    }
-    b = _mm256_andnot_si256(drop, b);
+    const __m256i b = gated_levels(occ + k, gate ? visits + k : nullptr, gate, b255, bn1);
     const __m256i t = _mm256_min_epu8(b, _mm256_subs_epu8(b254, b));
     vmax = _mm256_max_epu8(vmax, t);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + k), t);
