@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import RejectedInput
+
 VERSION = 1
 NO_ROBOT = 0xFFFF
 MAX_MAP_CELLS = 2048 * 2048
@@ -33,13 +35,8 @@ ENCODING_RAW, ENCODING_ZLIB = 0, 1
 PLANE_OCCUPANCY, PLANE_VISITS = 1, 2
 
 
-class DecodeError(ValueError):
+class DecodeError(RejectedInput):
     """A rejected payload: `reason` is one of REASONS (count by it), `detail` is for the log."""
-
-    def __init__(self, reason: str, detail: str = ""):
-        super().__init__(f"{reason}: {detail}" if detail else reason)
-        self.reason = reason
-        self.detail = detail
 
 
 class EncodeError(ValueError):

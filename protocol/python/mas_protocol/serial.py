@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import RejectedInput
+
 BANNER = (b"\x0c\x07WELCOME to the SerCom protocol on e-Puck\r\n"
           b"the EPFL education robot type \"H\" for help\r\n")
 # Ends any binary batch (even inside a 4-byte argument) and any ASCII line (serial.md §7).
@@ -32,13 +34,8 @@ _GETTER_FMT = {"a": "<hhh", "A": "<fff", "E": "<hh", "M": "<hhh", "N": "<8h", "O
 GREY, RGB565 = 0, 1
 
 
-class SerialError(ValueError):
+class SerialError(RejectedInput):
     """Bytes the codec refuses: `reason` is one of REASONS, `detail` says what was wrong."""
-
-    def __init__(self, reason: str, detail: str = ""):
-        super().__init__(f"{reason}: {detail}" if detail else reason)
-        self.reason = reason
-        self.detail = detail
 
 
 def cmd_byte(letter: str) -> int:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass, field
 
+from mas_protocol.errors import RejectedInput
+
 NAT_CONNECT, NAT_SERVERINFO, NAT_REQUEST, NAT_RESPONSE = 0, 1, 2, 3
 NAT_REQUEST_MODELDEF, NAT_MODELDEF, NAT_FRAMEOFDATA = 4, 5, 7
 NAT_KEEPALIVE, NAT_UNRECOGNIZED_REQUEST = 10, 100
@@ -16,10 +18,8 @@ LABELED_MARKER_SIZE = 26         # id, pos, size, params, residual (3.0+)
 HIRES = struct.Struct("<IIdQQQ")  # timecode, subframe, timestamp s, 3 x hi-res ticks
 
 
-class ParseError(ValueError):
-    def __init__(self, reason: str, detail: str = ""):
-        super().__init__(f"{reason}: {detail}" if detail else reason)
-        self.reason, self.detail = reason, detail
+class ParseError(RejectedInput):
+    """Malformed NatNet input; `reason` is the rejection counter's key."""
 
 
 class Reader:

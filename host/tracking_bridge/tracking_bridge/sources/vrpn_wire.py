@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import struct
 
+from mas_protocol.errors import RejectedInput
+
 MAGIC = b"vrpn: ver. "
 MAJOR = b"07."              # peers must match up to the last '.'; the minor may differ
 COOKIE_SIZE = 24            # 16-char magic, two spaces, log-mode digit, NUL padding
@@ -18,13 +20,8 @@ SENDER_DESCRIPTION, TYPE_DESCRIPTION, UDP_DESCRIPTION = -1, -2, -3
 MAX_NAME = 100              # vrpn_CNAME_LENGTH
 
 
-class WireError(ValueError):
+class WireError(RejectedInput):
     """Malformed VRPN input; `reason` is the rejection counter's key."""
-
-    def __init__(self, reason: str, detail: str = ""):
-        super().__init__(f"{reason}: {detail}" if detail else reason)
-        self.reason = reason
-        self.detail = detail
 
 
 def make_cookie(version: str = OUR_VERSION) -> bytes:
