@@ -8,16 +8,12 @@
 
 #include "cli.hpp"
 #include "config.hpp"
+#include "config_testing.hpp"
 
 using namespace agent_host::app;
+using config_testing::joined;
 
 namespace {
-
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += x + "\n";
-  return s;
-}
 
 CommandLine run(std::vector<const char*> args) {
   args.insert(args.begin(), "agent_host");

@@ -2,20 +2,11 @@
 // errors are reported with the file, line and key name.
 #include <gtest/gtest.h>
 
-
 #include "config.hpp"
+#include "config_testing.hpp"
 
 using namespace agent_host::app;
-
-namespace {
-
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += x + "\n";
-  return s;
-}
-
-}  // namespace
+using config_testing::joined;
 
 TEST(Config, GoodFileSetsEveryKindOfValue) {
   AgentConfig c;
