@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ac = pytest.importorskip(
-    "agent_core", reason="agent_core not built: cmake --build build --target agent_core (output build/python)")
+from mas_components import require_module  # noqa: E402
+
+ac = require_module("agent_core")
 
 _NP_PATH = Path(__file__).resolve().parents[2] / "host" / "agent_host" / "bench" / "planner_numpy.py"
 _spec = importlib.util.spec_from_file_location("planner_numpy", _NP_PATH)

@@ -5,7 +5,9 @@ import os
 
 import pytest
 
-pytest.importorskip("agent_core", reason="agent_core bindings not built (run scripts/setup)")
+from mas_components import require_module  # noqa: E402
+
+require_module("agent_core")
 
 from batch_sim.__main__ import add_arguments, run  # noqa: E402
 

@@ -4,7 +4,9 @@ import os
 
 import pytest
 
-agent_core = pytest.importorskip("agent_core", reason="agent_core bindings not built (run scripts/setup)")
+from mas_components import require_module  # noqa: E402
+
+agent_core = require_module("agent_core")
 
 from batch_sim.mission import MissionSpec, run_mission  # noqa: E402
 from hil_stub.world.loader import load_world  # noqa: E402

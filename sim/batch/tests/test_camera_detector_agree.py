@@ -4,7 +4,9 @@ import math
 
 import pytest
 
-ac = pytest.importorskip("agent_core", reason="agent_core bindings not built (run scripts/setup)")
+from mas_components import require_module  # noqa: E402
+
+ac = require_module("agent_core")
 
 from hil_stub.sensors.camera import Camera  # noqa: E402
 from hil_stub.sensors.scene import Scene  # noqa: E402

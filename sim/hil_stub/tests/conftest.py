@@ -1,5 +1,5 @@
-"""Fixtures for the HIL stub tests: import paths and a running stub per test (skipped, with the
-reason, while the firmware host library is not built)."""
+"""Fixtures for the HIL stub tests: import paths and a running stub per test. Without the firmware
+host library the tests that need it fail with an error naming it (never a skip)."""
 from __future__ import annotations
 
 import sys
@@ -21,7 +21,8 @@ def firmware():
     try:
         return load_library()
     except FirmwareMissing as e:
-        pytest.skip(str(e))
+        pytest.fail(f"missing component: the firmware host library (make -C firmware/epuck_dspic "
+                    f"hostlib, or run scripts/setup): {e}", pytrace=False)
 
 
 @pytest.fixture
