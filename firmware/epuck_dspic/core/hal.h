@@ -58,6 +58,16 @@ void hal_cam_configure(epk_port *p, const epk_cam_window *w);
  * order: row-major, top row first). The buffer belongs to the port until capture_done. */
 void hal_cam_capture_start(epk_port *p, uint8_t *dst, uint16_t len);
 uint8_t hal_cam_capture_done(epk_port *p);
+/* How the sensor is mounted on this robot. Images are sent as the sensor delivers them (the
+ * firmware never rotates); a client rotates them by the opposite angle to see them upright.
+ * Angles are the sensor's turn seen from behind the robot, counter-clockwise positive. */
+enum {
+    EPK_CAM_UPRIGHT = 0,        /* not turned */
+    EPK_CAM_TURNED_90 = 1,      /* turned +90 degrees: rotate images by -90 to show them upright */
+    EPK_CAM_TURNED_270 = 2,     /* turned -90 degrees: rotate images by +90 */
+    EPK_CAM_TURNED_180 = 3      /* upside down */
+};
+uint8_t hal_camera_orientation(epk_port *p);    /* one of EPK_CAM_*; fixed after boot */
 
 /* ---- Reset ---- */
 /* Jump to the bootloader (dsPIC RESET; never returns there). The host port records it. */

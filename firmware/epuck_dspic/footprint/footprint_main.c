@@ -24,6 +24,7 @@ uint16_t hal_hw_version(epk_port *p) { (void)p; return 0xffffu; }
 void hal_cam_configure(epk_port *p, const epk_cam_window *w) { (void)p; sink = w->size; }
 void hal_cam_capture_start(epk_port *p, uint8_t *dst, uint16_t len) { (void)p; dst[0] = (uint8_t)len; }
 uint8_t hal_cam_capture_done(epk_port *p) { (void)p; return 1; }
+uint8_t hal_camera_orientation(epk_port *p) { (void)p; return 0; }
 void hal_reset(epk_port *p) { (void)p; }
 void hal_irq_disable(epk_port *p) { (void)p; }
 void hal_irq_enable(epk_port *p) { (void)p; }

@@ -89,18 +89,40 @@ uint8_t hal_selector(epk_port *p)
     return (uint8_t)((PORTG >> 6) & 0xFu);
 }
 
+/* One word of program memory by table read (the data EEPROM sits at 0x7FF000-0x7FFFFE). */
+static uint16_t prog_word(uint16_t page, uint16_t offset)
+{
+    uint16_t v = 0xFFFFu;
+#ifdef __XC16__
+    uint16_t saved = TBLPAG;
+    TBLPAG = page;
+    __asm__ volatile("tblrdl [%1], %0" : "=r"(v) : "r"(offset));
+    TBLPAG = saved;
+#elif defined(EPK_DSPIC_SIM)
+    v = epk_sim_prog_word(page, offset);
+#else
+    (void)page;
+    (void)offset;
+#endif
+    return v;
+}
+
 /* The last data-EEPROM word, program-space address 0x7FFFFE. */
 uint16_t hal_hw_version(epk_port *p)
 {
-    uint16_t v = 0xFFFFu;
     (void)p;
-#ifdef __XC16__
-    {
-        uint16_t saved = TBLPAG;
-        TBLPAG = 0x7Fu;
-        __asm__ volatile("tblrdl [%1], %0" : "=r"(v) : "r"(0xFFFEu));
-        TBLPAG = saved;
+    return prog_word(0x7Fu, 0xFFFEu);
+}
+
+/* Camera mounting: bits 15:14 of the word at 0x7FFFFE, as GCtronic's wiki documents them
+ * (11 none, 01 turned 90 degrees, 10 turned -90 degrees). 00 is undocumented: read as upright.
+ * The stock library reads the low two bits of the same word instead; see README. */
+uint8_t hal_camera_orientation(epk_port *p)
+{
+    (void)p;
+    switch ((prog_word(0x7Fu, 0xFFFEu) >> 14) & 3u) {
+    case 1u: return EPK_CAM_TURNED_90;
+    case 2u: return EPK_CAM_TURNED_270;
+    default: return EPK_CAM_UPRIGHT;
     }
-#endif
-    return v;
 }

@@ -43,6 +43,10 @@ typedef void (*epuck_host_frame_fn)(void *user, const epuck_host_cam_req *req, u
                                     size_t dst_len);
 /* NULL fn: mid-grey test pattern (grey 0x80; RGB565 0x8410, bytes 84 10). */
 void epuck_host_set_camera(epuck_host *h, epuck_host_frame_fn fn, void *user);
+/* Camera mounting the firmware reports (hal_camera_orientation): 0 upright (default), 1 turned
+ * +90 degrees, 2 turned -90, 3 turned 180 (core/hal.h EPK_CAM_*). Returns 0, or -1 (and
+ * changes nothing) for any other value. The frame callback still fills the image as sent. */
+int epuck_host_set_camera_orientation(epuck_host *h, uint8_t orientation);
 
 /* side 0 left, 1 right: signed steps the coils executed (forward positive), counted from the
  * phase patterns since epuck_host_new; never wraps and is not reset by power_on, so deltas

@@ -20,6 +20,7 @@ struct epk_port {
     epuck_host_frame_fn cam_fn;
     void *cam_user;
     epk_cam_window cam;
+    uint8_t cam_orientation;
     uint8_t reset_flag;
     int irq_depth;
 };
@@ -147,6 +148,11 @@ uint8_t hal_cam_capture_done(epk_port *p)
     return 1;                   /* the frame source fills the buffer synchronously */
 }
 
+uint8_t hal_camera_orientation(epk_port *p)
+{
+    return p->cam_orientation;
+}
+
 void hal_reset(epk_port *p)
 {
     p->reset_flag = 1;
@@ -261,6 +267,14 @@ void epuck_host_set_camera(epuck_host *h, epuck_host_frame_fn fn, void *user)
 {
     h->port.cam_fn = fn;
     h->port.cam_user = user;
+}
+
+int epuck_host_set_camera_orientation(epuck_host *h, uint8_t orientation)
+{
+    if (orientation > EPK_CAM_TURNED_180)
+        return -1;
+    h->port.cam_orientation = orientation;
+    return 0;
 }
 
 int64_t epuck_host_motor_steps(const epuck_host *h, int side)
