@@ -30,7 +30,7 @@ def handshake(sock, server):
     assert read_exact(sock, 24) == b"vrpn: ver. 07.38  0\0\0\0\0\0"
     sock.sendall(b"vrpn: ver. 07.33  0".ljust(24, b"\0"))
     senders, types = {}, {}
-    while len(types) < 6:
+    while len(types) < 7:
         _length, ident, mtype, body, _t = read_message(sock)
         (n,) = struct.unpack_from("!i", body)
         name = body[4:4 + n]

@@ -4,15 +4,20 @@ Speaks what a stock vrpn_server speaks: a TCP listener and a UDP socket on one p
 "lob" datagram answered by a TCP connect back, plain TCP clients, the 24-byte cookie, sender and
 type descriptions (also mid-stream), the client's UDP description, and `vrpn_Tracker Pos_Quat`
 reports (64-byte big-endian bodies) over TCP or, once the client described a UDP port, over UDP
-with several messages per datagram.
+with several messages per datagram. Like every stock device it answers a client's
+`vrpn_Base ping_message` for one of its trackers with a `vrpn_Base pong_message` from that
+tracker (vrpn_BaseClass: a client pings when it starts and after a drop, then every second until
+a pong arrives; after 3 s it warns "No response from server", after 10 s it reports errors).
 """
 from __future__ import annotations
 
+import math
 import select
 import socket
 import struct
 import threading
 import time
+from collections import Counter
 
 MAGIC_PREFIX = b"vrpn: ver. 07."  # peers must agree up to the last '.'; minor may differ
 COOKIE_SIZE = 24
@@ -22,17 +27,20 @@ VELOCITY = struct.Struct("!ii3d4dd")  # sensor, pad, vel[3], vel_quat[4], vel_qu
 SENDER_DESCRIPTION, TYPE_DESCRIPTION, UDP_DESCRIPTION = -1, -2, -3
 UDP_BUFLEN = 1472  # vrpn_CONNECTION_UDP_BUFLEN
 # Types a stock tracker server registers, in its order; ids are positions in this list.
-TYPE_NAMES = ["vrpn_Base ping_message", "vrpn_Base pong_message", "vrpn_Tracker Pos_Quat",
-              "vrpn_Tracker Velocity", "vrpn_Tracker Acceleration", "vrpn_Tracker To_Room"]
+PING_NAME, PONG_NAME, TEXT_NAME = "vrpn_Base ping_message", "vrpn_Base pong_message", "vrpn_Base text_message"
+TYPE_NAMES = [PING_NAME, PONG_NAME, "vrpn_Tracker Pos_Quat", "vrpn_Tracker Velocity",
+              "vrpn_Tracker Acceleration", "vrpn_Tracker To_Room", TEXT_NAME]
+CONTROL_SENDER = "VRPN Control"  # the connection's own sender: not a device, never pinged
+MAX_NAME = 100  # vrpn_CNAME_LENGTH
+TEXT_HEAD = struct.Struct("!II")  # text message: severity (0 normal, 1 warning, 2 error), level
 
 
 def frame(sender: int, mtype: int, payload: bytes, t: float, seq: int = 0) -> bytes:
     """One framed message: length counts the header and the unpadded payload; the payload is
-    zero-padded to a multiple of 8."""
-    sec = int(t)
-    usec = int(round((t - sec) * 1e6))
-    if usec >= 1_000_000:
-        sec, usec = sec + 1, usec - 1_000_000
+    zero-padded to a multiple of 8. The time is truncated to the microsecond, never rounded up:
+    a report must not carry a time later than the instant it describes."""
+    sec = math.floor(t)
+    usec = min(math.floor((t - sec) * 1e6), 999_999)
     pad = (-len(payload)) % 8
     return HEADER.pack(COOKIE_SIZE + len(payload), sec, usec, sender, mtype, seq) + payload + b"\0" * pad
 
@@ -40,6 +48,17 @@ def frame(sender: int, mtype: int, payload: bytes, t: float, seq: int = 0) -> by
 def name_payload(name: str) -> bytes:
     raw = name.encode() + b"\0"
     return struct.pack("!i", len(raw)) + raw
+
+
+def decode_name(payload: bytes) -> str | None:
+    """A peer's sender/type description (int32 length with the NUL, then the name), or None
+    when malformed."""
+    if len(payload) < 5:
+        return None
+    (n,) = struct.unpack_from("!i", payload)
+    if n < 1 or n > MAX_NAME + 1 or 4 + n > len(payload):
+        return None
+    return payload[4:4 + n].split(b"\0", 1)[0].decode("utf-8", "replace")
 
 
 class _Client:
@@ -53,23 +72,36 @@ class _Client:
         self.buf = b""
         self.connected = False  # cookie received and checked
         self.udp_addr: tuple | None = None
+        self.senders: dict[int, str] = {}  # the client's own ids -> names (its descriptions)
+        self.types: dict[int, str] = {}
         self.lock = threading.Lock()
         self.seq = 0
 
 
 class VrpnServer:
     """Serves trackers by name. Positions in metres, quaternions (x, y, z, w), times in seconds
-    of the server clock (epoch by default). `version` is the cookie's XX.YY."""
+    of the server clock: `clock()` (default time.time, epoch as a stock server) stamps reports
+    given no time, descriptions and pongs. `version` is the cookie's XX.YY.
+
+    Figures: `pings` counts what clients' pings got ({"answered", "unknown_sender"}: a ping for a
+    tracker this server does not serve stays unanswered, as on a stock server); `client_texts`
+    counts the text messages clients sent us by severity ({"normal", "warning", "error"}): an
+    upstream client sends its "No response from server" warnings to the server too."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 3883, version: str = "07.38",
-                 send_velocity: bool = False, id_base: int = 0):
+                 send_velocity: bool = False, id_base: int = 0, clock=time.time):
         self.host = host
+        self.clock = clock
         self.id_base = id_base  # shifts tracker and type ids, as another server build would
         self._want_port = port
         self.version = version
         self.send_velocity = send_velocity
         self.port = 0
-        self.rejected = {"bad_cookie": 0, "bad_lob": 0, "bad_frame": 0}
+        self.rejected = {"bad_cookie": 0, "bad_lob": 0, "bad_frame": 0, "bad_description": 0,
+                         "bad_text": 0}
+        self.pings: Counter = Counter()
+        self.client_texts: Counter = Counter()
+        self.last_client_text: str | None = None
         self._senders: dict[str, int] = {"VRPN Control": 0}
         self._clients: list[_Client] = []
         self._lock = threading.Lock()
@@ -145,7 +177,7 @@ class VrpnServer:
             sid = len(self._senders) + self.id_base
             self._senders[name] = sid
             clients = [c for c in self._clients if c.connected]
-        msg = frame(sid, SENDER_DESCRIPTION, name_payload(name), time.time())
+        msg = frame(sid, SENDER_DESCRIPTION, name_payload(name), self.clock())
         for c in clients:
             self._send_tcp(c, msg)
         return sid
@@ -161,7 +193,7 @@ class VrpnServer:
             sid = self._senders.get(name)
             if sid is None:
                 sid = self.add_tracker(name)
-            t = time.time() if t is None else t
+            t = self.clock() if t is None else t
             msgs.append((sid, self.id_base + 2, POS_QUAT.pack(sensor, sensor, *pos, *quat), t))
             if self.send_velocity:
                 msgs.append((sid, self.id_base + 3, VELOCITY.pack(sensor, sensor, 0, 0, 0, 0, 0, 0, 1, 0.0), t))
@@ -300,9 +332,41 @@ class VrpnServer:
                 ip = payload.split(b"\0", 1)[0].decode("ascii", "replace") or c.peer[0]
                 if 0 < sender < 65536:
                     c.udp_addr = (ip, sender)
+            elif mtype in (SENDER_DESCRIPTION, TYPE_DESCRIPTION):
+                name = decode_name(payload)
+                if name is None:
+                    self.rejected["bad_description"] += 1
+                else:
+                    (c.senders if mtype == SENDER_DESCRIPTION else c.types)[sender] = name
+            elif mtype >= 0:
+                self._client_message(c, sender, mtype, payload)
+
+    def _client_message(self, c: _Client, sender: int, mtype: int, payload: bytes) -> None:
+        """A user message from a client, named through the client's own descriptions."""
+        kind = c.types.get(mtype)
+        if kind == PING_NAME:
+            name = c.senders.get(sender)
+            with self._lock:
+                sid = self._senders.get(name) if name != CONTROL_SENDER else None
+            if sid is None:
+                self.pings["unknown_sender"] += 1
+                return
+            self.pings["answered"] += 1
+            with c.lock:
+                c.seq += 1
+                pong = frame(sid, self.id_base + TYPE_NAMES.index(PONG_NAME), b"", self.clock(), c.seq)
+            self._send_tcp(c, pong)  # reliable class of service: always TCP
+        elif kind == TEXT_NAME:
+            if len(payload) < TEXT_HEAD.size + 1:
+                self.rejected["bad_text"] += 1
+                return
+            severity, _level = TEXT_HEAD.unpack_from(payload)
+            text = payload[TEXT_HEAD.size:].split(b"\0", 1)[0].decode("utf-8", "replace")
+            self.client_texts[{0: "normal", 1: "warning", 2: "error"}.get(severity, "other")] += 1
+            self.last_client_text = text
 
     def _send_descriptions(self, c: _Client) -> None:
-        now = time.time()
+        now = self.clock()
         msgs = []
         if not c.tcp_only:
             msgs.append(frame(self.port, UDP_DESCRIPTION, self.host.encode() + b"\0", now))
