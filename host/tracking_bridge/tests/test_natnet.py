@@ -78,3 +78,25 @@ def test_unicast_keepalive_keeps_the_subscription(rejects):
         finally:
             src.stop()
     assert srv.keepalives >= 8
+
+
+def test_frame_times_count_from_the_server_start_and_give_the_system_latency(rejects):
+    """Motive's frame time is seconds since it started, not epoch; Transmit - CameraMidExposure
+    (hi-res ticks) is the latency inside the mocap system, which the source keeps."""
+    now = [1.7e9]
+    with NatNetServer(command_port=0, data_port=0, version=(4, 1), multicast_group=None,
+                      clock=lambda: now[0]) as srv:
+        srv.set_bodies([(1, "A")])
+        src, got = _run(srv, rejects)
+        try:
+            now[0] += 2.5
+            srv.send_frame(1, [(1, (0, 0, 0), (0, 0, 0, 1), True)])        # sent now: 2.5 s up
+            assert wait_for(lambda: len(got) == 1)
+            first = src.latency
+            srv.send_frame(2, [(1, (0, 0, 0), (0, 0, 0, 1), True)], timestamp=3.0, transmit=3.125)
+            assert wait_for(lambda: len(got) == 2)
+        finally:
+            src.stop()
+    assert [p.source_time for p in got] == [2.5, 3.0]
+    assert 0 < first < 0.001                              # the server's own processing time
+    assert src.latency == pytest.approx(0.125, abs=1e-6)

@@ -38,6 +38,7 @@ class NatNetSource(Source):
         self.modeldef_requests = 0
         self.frames = 0
         self.superseded = 0  # frames skipped because a newer one was already queued
+        self.latency: float | None = None  # s inside the mocap system, newest frame (see Frame)
         self._last_modeldef_req = 0.0
         self._silent = False  # already warned that the stream went quiet
         self._modeldef_wanted = False
@@ -101,6 +102,7 @@ class NatNetSource(Source):
                 last_data = now
                 fr, recv = newest
                 names, t = self.names, fr.timestamp
+                self.latency = fr.system_latency(self.info.clock_hz)
                 self._sink([RawPose(names.get(bid), bid, pos, quat, valid, t, recv)
                             for bid, pos, quat, valid in fr.bodies])
             if self._modeldef_wanted:

@@ -110,6 +110,18 @@ class Frame:
     bodies: list = field(default_factory=list)  # (id, (x,y,z), (qx,qy,qz,qw), valid)
     timestamp: float = 0.0                       # s since the server software started
     models_changed: bool = False
+    # Hi-res server ticks (NAT_SERVERINFO's clock_hz per second; 0 = not measured):
+    mid_exposure: int = 0                        # cameras' mid-exposure (Ethernet cameras only)
+    data_received: int = 0                       # camera data reached the server
+    transmit: int = 0                            # the frame left the server
+
+    def system_latency(self, clock_hz: int) -> float | None:
+        """Seconds from mid-exposure (else from data received) to transmit, inside the mocap
+        system (NatNet SDK "latency measurements"); None when the frame does not say."""
+        start = self.mid_exposure or self.data_received
+        if clock_hz <= 0 or not start or not self.transmit or self.transmit < start:
+            return None
+        return (self.transmit - start) / clock_hz
 
 
 def parse_frame(p: bytes, version: tuple[int, int]) -> Frame:
@@ -146,7 +158,7 @@ def parse_frame(p: bytes, version: tuple[int, int]) -> Frame:
                 r.i32()
                 for _ in range(r.count(4)):
                     r.take(4 * r.count(4))
-    _tc, _sub, fr.timestamp, _mid, _recv, _tx = r.unpack(HIRES)
+    _tc, _sub, fr.timestamp, fr.mid_exposure, fr.data_received, fr.transmit = r.unpack(HIRES)
     # 4.1+ adds a precision timestamp (8 bytes) before params; for 4.0 the SDK copies disagree,
     # so there the remaining length decides. params (int16) and end-of-data (int32) close it.
     if v41 or (version[0] == 4 and r.end - r.pos in (10, 14)):

@@ -4,9 +4,17 @@ Command socket: NAT_CONNECT -> NAT_SERVERINFO, NAT_REQUEST_MODELDEF -> NAT_MODEL
 names and streaming ids), NAT_KEEPALIVE keeps a unicast client subscribed. Frames of data go to
 the multicast group (loopback interface) and/or to each live unicast client's command address.
 All packets are little-endian `uint16 message id, uint16 byte count, payload`.
+
+Time, as Motive sends it: every time field counts from the server's start on the server's clock
+(`clock`, seconds; default time.monotonic). A frame's `fTimestamp` is the seconds since start of
+the moment the frame describes; the hi-res ticks (CLOCK_HZ per second, announced in
+NAT_SERVERINFO) are CameraMidExposure (that moment), CameraDataReceived and Transmit (when the
+frame left), so Transmit - CameraMidExposure is the latency inside the mocap system (NatNet SDK
+"latency measurements"). NAT_ECHORESPONSE answers with the server's ticks at reply time.
 """
 from __future__ import annotations
 
+import math
 import socket
 import struct
 import threading
@@ -17,6 +25,8 @@ NAT_REQUEST_MODELDEF, NAT_MODELDEF, NAT_FRAMEOFDATA = 4, 5, 7
 NAT_KEEPALIVE, NAT_ECHOREQUEST, NAT_ECHORESPONSE, NAT_UNRECOGNIZED_REQUEST = 10, 12, 13, 100
 DEFAULT_GROUP = "239.255.42.99"
 CLOCK_HZ = 10_000_000  # high-resolution tick frequency announced in NAT_SERVERINFO
+CAMERA_TO_HOST_S = 0.0002  # CameraMidExposure -> CameraDataReceived (capped by Transmit)
+PROCESSING_S = 0.0004      # default CameraMidExposure -> Transmit when the caller gives no send time
 MARKERS_PER_BODY = 3   # markers emitted around each body, so parsers must skip real sections
 RIGID_BODY = struct.Struct("<i3f4ffh")  # id, pos m, quat x,y,z,w, mean error m, params (bit0 valid)
 LABELED_MARKER = struct.Struct("<i3ffhf")  # id, pos, size, params, residual (3.0+)
@@ -36,7 +46,8 @@ class NatNetServer:
 
     def __init__(self, host: str = "127.0.0.1", command_port: int = 1510, data_port: int = 1511,
                  version: tuple[int, int] = (4, 1), multicast_group: str | None = DEFAULT_GROUP,
-                 client_timeout: float = 5.0, app_version: tuple[int, int, int, int] = (3, 1, 0, 0)):
+                 client_timeout: float = 5.0, app_version: tuple[int, int, int, int] = (3, 1, 0, 0),
+                 clock=time.monotonic):
         if not (3, 0) <= tuple(version[:2]) < (5, 0):
             raise ValueError(f"NatNet version {version} not served (3.x and 4.x only)")
         self.host = host
@@ -57,10 +68,12 @@ class NatNetServer:
         self._thread: threading.Thread | None = None
         self._cmd: socket.socket | None = None
         self._out: socket.socket | None = None
-        self._t0 = time.monotonic()
+        self._clock = clock
+        self._t0 = clock()
 
     # ---- lifecycle -------------------------------------------------------------------------
     def start(self) -> "NatNetServer":
+        self._t0 = self._clock()  # the server's time counts from here
         cmd = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         cmd.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         cmd.bind((self.host, self._want_command_port))
@@ -97,6 +110,17 @@ class NatNetServer:
     def __exit__(self, *exc):
         self.stop()
 
+    def uptime(self) -> float:
+        """Seconds since the server started, on its clock."""
+        return self._clock() - self._t0
+
+    def set_clock(self, clock) -> None:
+        """Moves the server onto another clock (e.g. the mission clock) without a jump in
+        uptime at this instant."""
+        up = self.uptime()
+        self._clock = clock
+        self._t0 = clock() - up
+
     @property
     def clients(self) -> list[tuple]:
         """Unicast clients currently subscribed (heard from within client_timeout)."""
@@ -112,10 +136,14 @@ class NatNetServer:
             self._bodies = [(int(i), str(n)) for i, n in bodies]
 
     def send_frame(self, frame_no: int, bodies=(), models_changed: bool = False,
-                   timestamp: float | None = None) -> int:
-        """bodies: [(id, (x, y, z), (qx, qy, qz, qw), valid)]. Returns the datagrams sent."""
-        ts = time.monotonic() - self._t0 if timestamp is None else timestamp
-        data = packet(NAT_FRAMEOFDATA, self._frame_payload(frame_no, list(bodies), models_changed, ts))
+                   timestamp: float | None = None, transmit: float | None = None) -> int:
+        """bodies: [(id, (x, y, z), (qx, qy, qz, qw), valid)]. timestamp: seconds since the
+        server started of the moment the frame describes (default: now); transmit: seconds since
+        start when it is sent (default: timestamp + PROCESSING_S, never before timestamp).
+        Returns the datagrams sent."""
+        ts = self.uptime() if timestamp is None else timestamp
+        tx = ts + PROCESSING_S if transmit is None else max(transmit, ts)
+        data = packet(NAT_FRAMEOFDATA, self._frame_payload(frame_no, list(bodies), models_changed, ts, tx))
         sent = 0
         if self.multicast_group:
             try:
@@ -139,7 +167,8 @@ class NatNetServer:
         """A data section: count, then (4.1+) the byte count of what follows."""
         return struct.pack("<i", count) + (struct.pack("<i", len(body)) if self._v41() else b"") + body
 
-    def _frame_payload(self, frame_no: int, bodies, models_changed: bool, ts: float) -> bytes:
+    def _frame_payload(self, frame_no: int, bodies, models_changed: bool, ts: float,
+                       tx: float | None = None) -> bytes:
         names = dict(self._bodies)
         msets, rbs, labeled = b"", b"", b""
         for bid, pos, quat, valid in bodies:
@@ -159,10 +188,12 @@ class NatNetServer:
         out += self._section(len(bodies) * MARKERS_PER_BODY, labeled)
         out += self._section(0, b"")                       # force plates
         out += self._section(0, b"")                       # devices
-        ticks = int(ts * CLOCK_HZ)
-        out += struct.pack("<IIdQQQ", 0, 0, ts, ticks, ticks + 2000, ticks + 4000)
-        if self._v41():
-            out += struct.pack("<II", int(ts), int((ts % 1.0) * 2**32))
+        mid, tx_ticks = _ticks(ts), _ticks(ts + PROCESSING_S if tx is None else tx)
+        received = min(_ticks(ts + CAMERA_TO_HOST_S), tx_ticks)
+        out += struct.pack("<IIdQQQ", 0, 0, ts, mid, received, tx_ticks)
+        if self._v41():   # precision timestamp: whole seconds and 2^-32 fractions of fTimestamp
+            secs = math.floor(max(ts, 0.0))
+            out += struct.pack("<II", secs, min(int((max(ts, 0.0) - secs) * 2**32), 2**32 - 1))
         out += struct.pack("<hi", 0x02 if models_changed else 0, 0)
         return out
 
@@ -239,11 +270,16 @@ class NatNetServer:
         elif msg_id == NAT_REQUEST:
             self._cmd.sendto(packet(NAT_RESPONSE, struct.pack("<i", 0)), addr)
         elif msg_id == NAT_ECHOREQUEST:
-            self._cmd.sendto(packet(NAT_ECHORESPONSE, payload[:8] + struct.pack("<Q", int(
-                (time.monotonic() - self._t0) * CLOCK_HZ))), addr)
+            self._cmd.sendto(packet(NAT_ECHORESPONSE, payload[:8] + struct.pack("<Q", _ticks(
+                self.uptime()))), addr)
         else:
             self.rejected += 1
             self._cmd.sendto(packet(NAT_UNRECOGNIZED_REQUEST, b""), addr)
+
+
+def _ticks(seconds: float) -> int:
+    """Hi-res ticks of a time since start (never negative, never rounded up)."""
+    return max(0, math.floor(seconds * CLOCK_HZ))
 
 
 def multicast_loopback_works(group: str = DEFAULT_GROUP) -> bool:
