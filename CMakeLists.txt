@@ -21,3 +21,4 @@ set(MAS_PYTHON_OUT ${CMAKE_BINARY_DIR}/python)
 
 add_subdirectory(protocol/cpp)
 add_subdirectory(host/agent_host)
+add_subdirectory(sim/hil_stub/native)

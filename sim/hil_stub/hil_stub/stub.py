@@ -1,10 +1,16 @@
 """The running world: one sim thread steps physics (fixed dt), every firmware, the links, IR and
 mocap, paced so sim time = time_scale x wall time on the shared mission clock
-(mas_protocol.clock.MissionClock, protocol/bus.md "Clock"). Stub is the Python API."""
+(mas_protocol.clock.MissionClock, protocol/bus.md "Clock"). Stub is the Python API.
+
+The per-step work runs in the native world (hil_stub.native, C++) by default: the sim thread
+hands it chunks of steps (at most IO_MAX_SIM_S, split at mocap samples) with the GIL released,
+then services the ptys, bootloaders and mocap in Python. world_impl="python" runs the
+reference Python models step by step instead (tests and the benchmark compare the two)."""
 from __future__ import annotations
 
 import copy
 import math
+import os
 import random
 import tempfile
 import threading
@@ -41,7 +47,11 @@ class Stub:
                  boot_window: float | None = None, firmware_lib: str | None = None,
                  pace: bool = True, clock: MissionClock | None = None, log=None,
                  bus_connect: str | None = None, bus_config: str | None = None, bus_prefix: str = "mas",
-                 bus: bool = False):
+                 bus: bool = False, world_impl: str | None = None):
+        world_impl = world_impl or os.environ.get("MAS_HIL_WORLD", "native")
+        if world_impl not in ("native", "python"):
+            raise ValueError("world_impl: 'native' or 'python'")
+        self.world_impl = world_impl
         self.world = copy.deepcopy(world) if world is not None else default_world()
         if robots is not None:
             if robots < len(self.world.robots):
@@ -70,9 +80,14 @@ class Stub:
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.scene = Scene(self.world)
-        self.collider = Collider(self.scene, self.world.physics.robot_radius)
-        self.ir = IrSensors(self.world, self.scene)
-        self.camera = Camera(self.world, self.scene)
+        self.native = None
+        if world_impl == "native":
+            from . import native
+            self.native = native.build(self.world)
+        else:
+            self.collider = Collider(self.scene, self.world.physics.robot_radius)
+            self.ir = IrSensors(self.world, self.scene)
+            self.camera = Camera(self.world, self.scene)
         self.dt = self.world.physics.dt
         self.ticks = VirtualEpuck.ticks_for(self.dt)
         self.t = 0.0                 # sim seconds since start
@@ -93,7 +108,8 @@ class Stub:
     # --- life cycle ---------------------------------------------------------------------
     def start(self) -> "Stub":
         for i, spec in enumerate(self.world.robots):
-            r = VirtualEpuck(spec, self.world, self.run_dir, self.seed * 1000 + i, self._render, self.firmware_lib)
+            r = VirtualEpuck(spec, self.world, self.run_dir, self.seed * 1000 + i, self._render, self.firmware_lib,
+                             native=self.native)
             self.robots.append(r)
         sinks = []
         if self.vrpn_port is not None:
@@ -174,8 +190,11 @@ class Stub:
                     end = self.t + chunk
                 with self.lock:
                     n = max(1, int(round((end - self.t) / self.dt)))
-                    for _ in range(n):
-                        self._step()
+                    if self.native is not None:
+                        self._run_native(n)
+                    else:
+                        for _ in range(n):
+                            self._step()
                     for r in self.robots:
                         r.io(self.t)
                         if r.flash.completed != self._completed[r.id]:
@@ -186,6 +205,23 @@ class Stub:
             self.error = e
             self.log(f"hil_stub: sim thread failed: {e!r}")
             raise
+
+    def _run_native(self, n: int) -> None:
+        """n physics steps in the native world, stopping for every mocap sample due."""
+        from .native import poses
+        w = self.native
+        while n > 0:
+            done, resets = w.run(n, self.mocap.next_t)
+            n -= done
+            self.steps = w.steps
+            self.t = w.t
+            by_robot: dict[int, list[float]] = {}
+            for i, tr in resets:
+                by_robot.setdefault(i, []).append(tr)
+            for i, r in enumerate(self.robots):
+                r.after_steps(self.t, by_robot.get(i, ()))
+            if self.mocap.due(self.t):
+                self.mocap.sample(self.t, poses(w))
 
     def _step(self) -> None:
         self.steps += 1
@@ -242,6 +278,7 @@ class Stub:
                     if v < 0 or (k != "latency_ms" and v > 1) or not math.isfinite(v):
                         raise ValueError(f"{k}: out of range")
                 setattr(f, k, v)
+            self.robot(rid).faults_changed()
             return dict(vars(f))
 
     def freeze(self, rid: int, frozen: bool = True) -> None:
@@ -274,7 +311,7 @@ class Stub:
 
     def power_cycle(self, rid: int) -> None:
         with self.lock:
-            self.robot(rid).boot.start(self.t)
+            self.robot(rid).enter_bootloader(self.t)
 
     def flash_log(self, rid: int) -> dict:
         with self.lock:

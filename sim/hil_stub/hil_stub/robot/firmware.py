@@ -41,6 +41,7 @@ def load_library(path: str | Path | None = None):
     if not p.exists():
         raise FirmwareMissing(f"firmware host library not found at {p}: run `make -C firmware/epuck_dspic hostlib`")
     lib = C.CDLL(str(p))
+    lib.path = p
     H = C.c_void_p
     sig = {
         "epuck_host_new": (H, []), "epuck_host_free": (None, [H]), "epuck_host_power_on": (None, [H]),
@@ -72,6 +73,7 @@ class Firmware:
 
     def __init__(self, render=None, lib_path=None):
         self.lib = load_library(lib_path)
+        self.path = self.lib.path         # the native world drives the same library
         self.h = self.lib.epuck_host_new()
         if not self.h:
             raise MemoryError("epuck_host_new failed")

@@ -1,6 +1,8 @@
 """One virtual e-puck: the real firmware core (host port) wired to its body in the world, its
 paced and faulted serial link behind a pty, and the Tiny bootloader it passes through on every
-power-on and reset. step() is called once per physics step by the stub's sim thread."""
+power-on and reset. With the Python world, step() is called once per physics step by the stub's
+sim thread; with the native world (hil_stub.native) the link, firmware stepping and drive run
+in native code and the stub calls after_steps() once per chunk of steps for the bootloader."""
 from __future__ import annotations
 
 import json
@@ -21,20 +23,32 @@ ACC_REST = (2048, 2048, 2848)   # raw 12-bit, flat on the floor: 0 g on x, y; ~8
 
 class VirtualEpuck:
     def __init__(self, spec: m.Robot, world: m.World, run_dir: Path | None, seed: int,
-                 renderer, lib_path=None):
+                 renderer, lib_path=None, native=None):
         self.spec = spec
         self.id = spec.id
         self.name = spec.name
         self.rng = random.Random(seed)
         self.nprng = np.random.default_rng(seed)
-        self.body = Body(*spec.start)
         self.drive = Drive(spec.odometry or world.odometry, self.rng)
         self.faults = m.Faults(**vars(spec.faults or world.faults))
-        self.link = Link(world.link.baud, world.link.bits_per_byte, self.faults, self.rng)
+        self.native = None                # (native world, robot index) with the native world
+        if native is None:
+            self.body = Body(*spec.start)
+            self.link = Link(world.link.baud, world.link.bits_per_byte, self.faults, self.rng)
+        else:
+            from ..native import NativeBody, NativeLink
+            w, d = native, self.drive
+            i = w.add_robot(*spec.start, d.dR, d.dL, d.dB, list(spec.colour),
+                            world.link.baud / world.link.bits_per_byte, seed)
+            self.native = (w, i)
+            self.body = NativeBody(w, i)
+            self.link = NativeLink(w, i, self.faults)
         self.flash = FlashLog()
         self.boot = TinyBootloader(world.link.boot_window, world.link.byte_timeout, self.flash)
         self._renderer = renderer     # (robot, request dict) -> wire bytes
         self.fw = Firmware(render=self._render, lib_path=lib_path)
+        if self.native:                     # frames are rendered natively from now on
+            self.native[0].attach_firmware(self.native[1], str(self.fw.path), self.fw.h.value)
         self.fw.set_selector(spec.selector)
         self.fw.set_acc(*ACC_REST)
         self.pty = PtyPort(run_dir / f"robot{spec.id}.tty" if run_dir else None)
@@ -45,17 +59,34 @@ class VirtualEpuck:
         self.boots = 0
         self.resets = 0
         self.render_errors = 0
-        self.frames = 0
+        self._frames = 0
+
+    @property
+    def frames(self) -> int:
+        """Camera frames rendered for this robot's firmware."""
+        return self.native[0].frames(self.native[1]) if self.native else self._frames
 
     # --- life cycle ---------------------------------------------------------------------
     def start(self, t: float) -> str:
         """Power-on: pty up, bootloader window, then the firmware boots."""
         dev = self.pty.open()
-        self.boot.start(t)
+        self.enter_bootloader(t)
         return dev
+
+    def enter_bootloader(self, t: float) -> None:
+        """Power-on or reset: the Tiny bootloader's window starts at sim time t."""
+        self.boot.start(t)
+        if self.native:
+            self.native[0].enter_bootloader(self.native[1])
+
+    def faults_changed(self) -> None:
+        if self.native:
+            self.link.push_faults()
 
     def close(self) -> None:
         self.pty.close()
+        if self.native:
+            self.native[0].detach_firmware(self.native[1])
         self.fw.close()
 
     def _boot_firmware(self) -> None:
@@ -64,11 +95,13 @@ class VirtualEpuck:
         self.fw.set_acc(*ACC_REST)
         self._last_steps = self.fw.steps()
         self.boots += 1
+        if self.native:
+            self.native[0].firmware_booted(self.native[1])
 
     def _render(self, req: dict) -> bytes:
         try:
             data = self._renderer(self, req)
-            self.frames += 1
+            self._frames += 1
             return data
         except Exception:           # a renderer bug must not take the firmware down
             self.render_errors += 1
@@ -124,6 +157,30 @@ class VirtualEpuck:
             if len(out) < budget and boot.state == "off":
                 out += self.fw.uart_out(budget - len(out))
         link.from_robot(out, t, budget)
+
+    # --- native world: once per chunk of physics steps ------------------------------------
+    def after_steps(self, t: float, resets: list[float]) -> None:
+        """Bootloader work for the chunk ending at t: firmware resets seen in the chunk (their
+        sim times), bytes the bootloader received, its replies and its timeout."""
+        w, i = self.native
+        if self.faults.frozen:              # firmware and bootloader halt alike
+            return
+        for tr in resets:
+            self.resets += 1
+            self.boot.start(tr)
+        if not w.in_bootloader(i):
+            return
+        boot_now = False
+        for b in w.take_boot_rx(i):
+            reply, boot_now = self.boot.feed(b, t)
+            if reply:
+                w.push_boot_tx(i, bytes(reply))
+            if boot_now:
+                break
+        if not boot_now:
+            boot_now = self.boot.poll(t)
+        if boot_now:
+            self._boot_firmware()
 
     def set_ir(self, readings: list[tuple[int, int]]) -> None:
         for i, (amb, refl) in enumerate(readings):

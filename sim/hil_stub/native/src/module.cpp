@@ -1,0 +1,172 @@
+// module.cpp: hil_world, the Python binding of the native world (pybind11). run() releases
+// the GIL, so the stub's servers and control socket keep running while the world steps.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "world.hpp"
+
+namespace py = pybind11;
+using namespace hil;
+
+namespace {
+Rgb rgb(py::sequence s)
+{
+    if (py::len(s) != 3)
+        throw py::value_error("a colour is 3 numbers");
+    return {s[0].cast<double>(), s[1].cast<double>(), s[2].cast<double>()};
+}
+
+py::bytes as_bytes(const std::vector<uint8_t> &v)
+{
+    return py::bytes(reinterpret_cast<const char *>(v.data()), v.size());
+}
+}  // namespace
+
+PYBIND11_MODULE(hil_world, m)
+{
+    m.doc() = "Native world of the HIL stub and the batch simulator (sim/hil_stub/native)";
+    py::class_<World>(m, "World")
+        .def(py::init<double, double, int>(), py::arg("dt"), py::arg("robot_radius"), py::arg("ticks_per_step"))
+        .def("add_box", [](World &w, double x, double z, double cos_rot, double sin_rot, double hx, double hz,
+                           double height, py::sequence colour, double reflect) {
+            Solid s;
+            s.x = x; s.z = z; s.c = cos_rot; s.s = sin_rot; s.hx = hx; s.hz = hz;
+            s.height = height; s.colour = rgb(colour); s.reflect = reflect;
+            w.add_solid(s);
+        })
+        .def("add_circle", [](World &w, double x, double z, double r, double height, py::sequence colour,
+                              double reflect) {
+            Solid s;
+            s.circle = true; s.x = x; s.z = z; s.r = r; s.height = height; s.colour = rgb(colour);
+            s.reflect = reflect;
+            w.add_solid(s);
+        })
+        .def("set_ir", [](World &w, double noise, double noise_near, double ambient, double ambient_noise,
+                          int rays, double aperture, double fade_to, double rate_hz) {
+            if (!(rate_hz > 0) || rays < 1 || !(fade_to > 7.0))
+                throw py::value_error("ir: rate_hz > 0, rays >= 1 and fade_to > 7 cm");
+            w.set_ir({noise, noise_near, ambient, ambient_noise, rays, aperture, fade_to, rate_hz});
+        })
+        .def("set_camera", [](World &w, double hfov, double height, double noise, double robot_height,
+                              py::sequence floor, double checker, py::sequence checker_colour,
+                              py::sequence background) {
+            w.set_camera({hfov, height, noise, robot_height},
+                         {rgb(floor), checker, rgb(checker_colour), rgb(background)});
+        })
+        .def("add_robot", [](World &w, double x, double z, double phi, double dR, double dL, double dB,
+                             py::sequence colour, double link_rate, uint64_t seed) {
+            RobotSetup s;
+            s.start = {x, z, phi}; s.drive = {dR, dL, dB}; s.colour = rgb(colour);
+            s.link_rate = link_rate; s.seed = seed;
+            return w.add_robot(s);
+        })
+        .def("attach_firmware", &World::attach_firmware)
+        .def("detach_firmware", &World::detach_firmware)
+        .def("run", [](World &w, int n, double stop_at) {
+            std::vector<ResetEvent> resets;
+            int done;
+            {
+                py::gil_scoped_release release;
+                done = w.run(n, stop_at, resets);
+            }
+            py::list ev;
+            for (const auto &e : resets)
+                ev.append(py::make_tuple(e.robot, e.t));
+            return py::make_tuple(done, ev);
+        }, "Step up to n physics steps, stopping after the step that reaches stop_at (sim s). "
+           "Returns (steps done, [(robot index, sim time of a firmware reset)]).")
+        .def_property_readonly("t", &World::t)
+        .def_property_readonly("steps", &World::steps)
+        .def("__len__", &World::size)
+        .def("pose", [](World &w, int i) {
+            const Body &b = w.body(i);
+            return py::make_tuple(b.x, b.z, b.phi);
+        })
+        .def("poses", [](World &w) {
+            py::array_t<double> a({static_cast<py::ssize_t>(w.size()), static_cast<py::ssize_t>(3)});
+            auto v = a.mutable_unchecked<2>();
+            for (int i = 0; i < w.size(); i++) {
+                const Body &b = w.bodies()[i];
+                v(i, 0) = b.x; v(i, 1) = b.z; v(i, 2) = b.phi;
+            }
+            return a;
+        })
+        .def("set_pose", [](World &w, int i, double x, double z, double phi) { w.body(i) = {x, z, phi}; })
+        .def("from_host", [](World &w, int i, py::bytes data, double t) {
+            std::string s = data;
+            w.link(i).from_host(reinterpret_cast<const uint8_t *>(s.data()), s.size(), t);
+        })
+        .def("to_host", [](World &w, int i, double t) {
+            std::vector<uint8_t> out;
+            w.link(i).to_host(t, out);
+            return as_bytes(out);
+        })
+        .def("link_clear", [](World &w, int i) { w.link(i).clear(); })
+        .def("set_faults", [](World &w, int i, double corrupt, double drop, double latency_ms,
+                              const std::string &direction, bool frozen) {
+            if (direction != "tx" && direction != "rx" && direction != "both")
+                throw py::value_error("direction: one of tx, rx, both");
+            Faults &f = w.link(i).faults;
+            f.corrupt_rate = corrupt; f.drop_rate = drop; f.latency_ms = latency_ms;
+            f.rx = direction != "tx"; f.tx = direction != "rx"; f.frozen = frozen;
+        })
+        .def("link_stats", [](World &w, int i) {
+            const LinkStats &s = w.link(i).stats;
+            py::dict d;
+            d["to_robot"] = s.to_robot; d["to_host"] = s.to_host;
+            d["corrupted"] = s.corrupted; d["dropped"] = s.dropped;
+            return d;
+        })
+        .def("in_bootloader", [](World &w, int i) { return w.mode(i) == Mode::Boot; })
+        .def("enter_bootloader", &World::enter_bootloader)
+        .def("firmware_booted", &World::firmware_booted)
+        .def("take_boot_rx", [](World &w, int i) { return as_bytes(w.take_boot_rx(i)); })
+        .def("push_boot_tx", [](World &w, int i, py::bytes data) {
+            std::string s = data;
+            w.push_boot_tx(i, reinterpret_cast<const uint8_t *>(s.data()), s.size());
+        })
+        .def("frames", &World::frames)
+        .def("advance", &World::advance, "Move robot i by (fractional) wheel steps (batch).")
+        .def("drive", [](World &w, py::sequence speeds, double dt, int substeps) {
+            // speeds: (left, right) steps/s per robot, held for substeps x dt; returns the
+            // distance each wheel covered (cm) per robot, as [(left, right)].
+            const int n = w.size();
+            if (static_cast<int>(py::len(speeds)) != n)
+                throw py::value_error("drive: one (left, right) pair per robot");
+            std::vector<std::pair<double, double>> sp(n);
+            for (int k = 0; k < n; k++) {
+                py::sequence p = speeds[k];
+                sp[k] = {p[0].cast<double>(), p[1].cast<double>()};
+            }
+            std::vector<std::pair<double, double>> dist(n, {0.0, 0.0});
+            for (int s = 0; s < substeps; s++) {
+                for (int k = 0; k < n; k++) {
+                    const double sl = sp[k].first * dt, sr = sp[k].second * dt;
+                    w.advance(k, sl, sr);
+                    dist[k].first += sl * kCmPerStep;
+                    dist[k].second += sr * kCmPerStep;
+                }
+                w.resolve();
+            }
+            return dist;
+        })
+        .def("resolve", &World::resolve)
+        .def("ir", [](World &w, int i, bool noise) {
+            const IrReading r = w.ir(i, noise);
+            py::list out;
+            for (int s = 0; s < 8; s++)
+                out.append(py::make_tuple(r.ambient[s], r.reflected[s]));
+            return out;
+        }, py::arg("i"), py::arg("noise") = true)
+        .def("render", [](World &w, int i, int width, int height, int zoom, int x0, int y0, bool noise) {
+            if (width < 1 || height < 1 || width > 640 || height > 480)
+                throw py::value_error("render: window must fit the 640 x 480 sensor");
+            std::vector<uint8_t> rgb;
+            w.render(i, {width, height, zoom, x0, y0}, noise, rgb);
+            py::array_t<uint8_t> a({height, width, 3});
+            std::copy(rgb.begin(), rgb.end(), a.mutable_data());
+            return a;
+        }, py::arg("i"), py::arg("width") = 40, py::arg("height") = 40, py::arg("zoom") = 8,
+           py::arg("x0") = -1, py::arg("y0") = -1, py::arg("noise") = true);
+}
