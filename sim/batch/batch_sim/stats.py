@@ -88,9 +88,11 @@ def survival(times: list[float], completed: list[bool], limit: float) -> Surviva
     if np.any(t[~e] < limit - 1e-9) or np.any(t > limit + 1e-9):
         raise ValueError("every censored run must be stopped at the time limit, and no run after it")
     n, k = len(t), int(e.sum())
-    kmf = KaplanMeierFitter().fit(t, event_observed=e, alpha=0.05)
-    lo_hi = median_survival_times(kmf.confidence_interval_).iloc[0]
-    rmst, var = restricted_mean_survival_time(kmf, t=limit, return_variance=True)
+    with warnings.catch_warnings():    # quad's IntegrationWarning on a step function: harmless here
+        warnings.simplefilter("ignore")
+        kmf = KaplanMeierFitter().fit(t, event_observed=e, alpha=0.05)
+        lo_hi = median_survival_times(kmf.confidence_interval_).iloc[0]
+        rmst, var = restricted_mean_survival_time(kmf, t=limit, return_variance=True)
     # lifelines gives the variance of min(T, limit) itself; the mean of n runs has var / (n - 1)
     # with the unbiased estimate, and a Student quantile on n - 1 degrees of freedom.
     half = float(ss.t.ppf(0.975, n - 1) * math.sqrt(max(float(var), 0.0) / (n - 1))) if n > 1 else float("nan")

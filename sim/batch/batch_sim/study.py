@@ -1,12 +1,18 @@
-"""Parametric studies: a grid of configurations (robots x controller settings) times seeds, run
-in parallel worker processes, written as CSV and JSON with per-configuration statistics and the
-thesis's plots (time and distance versus agents and versus cell/agent charge ratio)."""
+"""Parametric studies: worlds (world files and generated layouts) x robot counts x controller
+settings x seeds. Runs go to local worker processes or to a Dask cluster; each finished run is
+written at once to runs/<key>.json, keyed by everything that determines it (world content,
+configuration, seed), so an interrupted study resumes where it stopped. At the end: runs.csv,
+summary.json (Table 3 over completed runs, censored time-to-complete statistics, fits) and plots.
+"""
 from __future__ import annotations
 
 import csv
+import hashlib
 import itertools
 import json
 import os
+import subprocess
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 
@@ -15,8 +21,21 @@ from .mission import MissionSpec, run_mission
 
 
 @dataclass
+class WorldRef:
+    """One world of a study. `family` groups the statistics: a layout class ("maze") pools its
+    layouts, a world file is its own family (its file name without the suffix)."""
+    name: str                  # "thesis_arena", "maze-3"
+    family: str
+    file: str                  # the copy inside the study folder (worlds/ or layouts/), relative to it
+    sha256: str                # of that file's bytes
+    source: str | None = None  # the world file as given
+    layout_class: str | None = None
+    layout_seed: int | None = None
+
+
+@dataclass
 class Study:
-    world_file: str | None
+    worlds: list[WorldRef]
     robots: list[int]
     seeds: list[int]
     sweep: dict[str, list[float]] = field(default_factory=dict)   # controller param -> values
@@ -24,6 +43,69 @@ class Study:
     time_limit_s: float = 1800.0
     camera: bool = True
     camera_every: int = 4          # control steps per camera frame (4 at 10 Hz: 2.5 Hz)
+
+
+@dataclass
+class Job:
+    key: str
+    world: WorldRef
+    world_text: str            # the world file, parsed on the worker (no shared disk needed)
+    conf: dict                 # {"robots": n, <sweep param>: value, ...}
+    seed: int
+    completion: float
+    time_limit_s: float
+    camera: bool
+    camera_every: int
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def prepare_worlds(world_files: list[str], layout_specs: list[str], out_dir: str) -> list[WorldRef]:
+    """Copy each world file into out_dir/worlds/, generate and write each layout into
+    out_dir/layouts/; default (neither given): the thesis arena. Raises ValueError (WorldError)
+    naming a bad file or spec."""
+    from hil_stub.world import layouts
+    from hil_stub.world.loader import default_world_path, load_world
+
+    if not world_files and not layout_specs:
+        world_files = [str(default_world_path())]
+    refs: list[WorldRef] = []
+    names: set[str] = set()
+    for path in world_files:
+        load_world(path)                                   # validates; raises WorldError
+        with open(path, "rb") as f:
+            data = f.read()
+        base, ext = os.path.splitext(os.path.basename(path))
+        name, k = base, 2
+        while name in names:
+            name, k = f"{base}_{k}", k + 1
+        names.add(name)
+        rel = os.path.join("worlds", name + ext)
+        _write(os.path.join(out_dir, rel), data)
+        refs.append(WorldRef(name, name, rel, _sha(data), source=path))
+    for spec in layout_specs:
+        for cls, seeds in layouts.parse_spec(spec):
+            for s in seeds:
+                lay = layouts.generate(cls, s)
+                if lay.name in names:
+                    continue
+                names.add(lay.name)
+                data = layouts.to_toml(lay).encode()
+                rel = os.path.join("layouts", lay.name + ".toml")
+                _write(os.path.join(out_dir, rel), data)
+                refs.append(WorldRef(lay.name, cls, rel, _sha(data), layout_class=cls, layout_seed=s))
+    return refs
+
+
+def _write(path: str, data: bytes) -> None:
+    """Atomic: a study killed mid-write leaves the old file or none, never half of one."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
 
 
 def _configs(study: Study) -> list[dict]:
@@ -35,51 +117,197 @@ def _configs(study: Study) -> list[dict]:
     return out
 
 
-def _one(job: tuple[str | None, dict, int, float, float, bool, int]) -> dict:
-    from hil_stub.world.loader import default_world, load_world
-    world_file, conf, seed, completion, limit, camera, camera_every = job
-    world = load_world(world_file) if world_file else default_world()
-    ctrl = {k: v for k, v in conf.items() if k != "robots"}
-    r = run_mission(MissionSpec(world=world, robots=conf["robots"], seed=seed, completion=completion,
-                                time_limit_s=limit, camera=camera, camera_every=camera_every,
+def jobs(study: Study, out_dir: str) -> list[Job]:
+    out = []
+    for w in study.worlds:
+        with open(os.path.join(out_dir, w.file), encoding="utf-8") as f:
+            text = f.read()
+        for c in _configs(study):
+            for s in study.seeds:
+                ident = {"world_sha256": w.sha256, "conf": c, "seed": s, "completion": study.completion,
+                         "time_limit_s": study.time_limit_s, "camera": study.camera,
+                         "camera_every": study.camera_every}
+                key = _sha(json.dumps(ident, sort_keys=True).encode())[:20]
+                out.append(Job(key, w, text, c, s, study.completion, study.time_limit_s, study.camera,
+                               study.camera_every))
+    return out
+
+
+def run_job(job: Job) -> dict:
+    """One run, on whichever process or machine gets it; returns its row."""
+    import tomllib
+
+    from hil_stub.world.loader import world_from_dict
+    t0 = time.monotonic()
+    text = job.world_text
+    world = world_from_dict(json.loads(text) if job.world.file.endswith(".json") else tomllib.loads(text))
+    ctrl = {k: v for k, v in job.conf.items() if k != "robots"}
+    r = run_mission(MissionSpec(world=world, robots=job.conf["robots"], seed=job.seed, completion=job.completion,
+                                time_limit_s=job.time_limit_s, camera=job.camera, camera_every=job.camera_every,
                                 controller=ctrl))
-    return {**conf, "seed": seed, "completed": r.completed, "time_to_complete_s": r.time_to_complete_s,
+    return {"family": job.world.family, "world": job.world.name, **job.conf, "seed": job.seed,
+            "completed": r.completed, "time_to_complete_s": r.time_to_complete_s,
             "mission_time_s": r.mission_time_s, "explored_fraction": r.explored_fraction,
             "total_distance_cm": r.total_distance_cm, "wheel_ratio": r.wheel_ratio,
             "prox_detections": r.prox_detections, "image_detections": r.image_detections,
-            "explored_curve": r.explored_curve}
+            "wall_s": round(time.monotonic() - t0, 3), "key": job.key, "explored_curve": r.explored_curve}
 
 
-def run_study(study: Study, out_dir: str, workers: int | None = None, progress=None) -> list[dict]:
-    """Run every configuration x seed; returns the rows (also written to out_dir)."""
-    os.makedirs(out_dir, exist_ok=True)
-    jobs = [(study.world_file, c, s, study.completion, study.time_limit_s, study.camera, study.camera_every)
-            for c in _configs(study) for s in study.seeds]
-    rows: list[dict] = []
-    workers = workers or min(len(jobs), os.cpu_count() or 1)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futs = [pool.submit(_one, j) for j in jobs]
-        for f in as_completed(futs):
-            rows.append(f.result())
-            if progress:
-                progress(len(rows), len(jobs), rows[-1])
-    rows.sort(key=lambda r: (r["robots"], *(r.get(k, 0) for k in sorted(study.sweep)), r["seed"]))
+def finished_runs(out_dir: str) -> dict[str, dict]:
+    """Rows already in out_dir/runs/, by key. A file that does not parse is left to be redone."""
+    d = os.path.join(out_dir, "runs")
+    done = {}
+    if os.path.isdir(d):
+        for name in os.listdir(d):
+            if not name.endswith(".json"):
+                continue
+            try:
+                with open(os.path.join(d, name), encoding="utf-8") as f:
+                    row = json.load(f)
+                done[row["key"]] = row
+            except (OSError, ValueError, KeyError, TypeError):
+                continue
+    return done
+
+
+class _Local:
+    """Worker processes on this machine."""
+
+    def __init__(self, workers: int):
+        self.pool = ProcessPoolExecutor(max_workers=workers)
+
+    def submit(self, job):
+        return self.pool.submit(run_job, job)
+
+    def as_completed(self, futs):
+        return as_completed(futs)
+
+    def close(self, cancel: bool):
+        self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
+
+
+class _Dask:
+    """A Dask distributed scheduler; its workers need this repository's Python packages and the
+    agent_core bindings importable (source scripts/env.sh before `dask worker`)."""
+
+    def __init__(self, address: str):
+        from distributed import Client
+        try:
+            self.client = Client(address, timeout="10s")
+        except (OSError, TimeoutError) as e:
+            raise ValueError(f"cannot reach the Dask scheduler at {address}: {e}") from None
+
+    def submit(self, job):
+        return self.client.submit(run_job, job, pure=False)
+
+    def as_completed(self, futs):
+        from distributed import as_completed as dask_completed
+        return dask_completed(futs)
+
+    def close(self, cancel: bool):
+        self.client.close()
+
+
+def run_study(study: Study, out_dir: str, workers: int | None = None, progress=None,
+              scheduler: str | None = None) -> list[dict]:
+    """Run every world x configuration x seed not already in out_dir/runs/; returns all the
+    study's rows (also written to out_dir). `progress(done, total, row, resumed)` after each run."""
+    os.makedirs(os.path.join(out_dir, "runs"), exist_ok=True)
+    _write(os.path.join(out_dir, "study.json"), json.dumps(asdict(study), indent=2).encode())
+    todo = jobs(study, out_dir)
+    done = finished_runs(out_dir)
+    rows = [done[j.key] for j in todo if j.key in done]
+    resumed = len(rows)
+    pending = [j for j in todo if j.key not in done]
+    if progress and resumed:
+        progress(resumed, len(todo), None, resumed)
+    if pending:
+        ex = _Dask(scheduler) if scheduler else _Local(workers or min(len(pending), os.cpu_count() or 1))
+        cancel = True
+        try:
+            futs = [ex.submit(j) for j in pending]
+            for f in ex.as_completed(futs):
+                text = json.dumps(f.result())
+                row = json.loads(text)          # as a resumed study reads it back
+                _write(os.path.join(out_dir, "runs", f"{row['key']}.json"), text.encode())
+                rows.append(row)
+                if progress:
+                    progress(len(rows), len(todo), row, resumed)
+            cancel = False
+        finally:
+            ex.close(cancel)
+    rows.sort(key=lambda r: (r["family"], r["world"], r["robots"], *(r.get(k, 0) for k in sorted(study.sweep)),
+                             r["seed"]))
     write_outputs(study, rows, out_dir)
     return rows
 
 
+def _group_keys(study: Study) -> list[str]:
+    return ["family", "robots", *sorted(study.sweep)]
+
+
 def summarise_rows(study: Study, rows: list[dict]) -> list[dict]:
-    keys = ["robots", *sorted(study.sweep)]
+    """Per family x configuration: Table 3 over completed runs (n, and the censored count
+    beside it) and the censored statistics over every run."""
+    keys = _group_keys(study)
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
         groups.setdefault(tuple(r[k] for k in keys), []).append(r)
     out = []
     for g, rs in sorted(groups.items()):
-        t = stats.summarise([r["time_to_complete_s"] for r in rs])
-        d = stats.summarise([r["total_distance_cm"] for r in rs])
-        out.append({**dict(zip(keys, g)), "runs": len(rs), "completed": sum(r["completed"] for r in rs),
-                    "time": asdict(t), "distance": asdict(d)})
+        done = [r for r in rs if r["completed"]]
+        censored = [r for r in rs if not r["completed"]]
+        limit = max([r["mission_time_s"] for r in censored], default=study.time_limit_s)
+        surv = stats.survival([r["time_to_complete_s"] if r["completed"] else r["mission_time_s"] for r in rs],
+                              [r["completed"] for r in rs], limit)
+        out.append({**dict(zip(keys, g)), "runs": len(rs), "completed": len(done), "censored": len(censored),
+                    "time": asdict(stats.summarise([r["time_to_complete_s"] for r in done])),
+                    "distance": asdict(stats.summarise([r["total_distance_cm"] for r in done])),
+                    "survival": asdict(surv)})
     return out
+
+
+def fit_rows(study: Study, rows: list[dict]) -> list[dict]:
+    """Time against agents per family (and sweep setting): AFT fits over every run, and the
+    thesis's power-law and cubic fits through the completed runs' means (which leave the
+    censored runs out, and say how many)."""
+    sweep = sorted(study.sweep)
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["family"], *(r[k] for k in sweep)), []).append(r)
+    out = []
+    for g, rs in sorted(groups.items()):
+        counts = sorted({r["robots"] for r in rs})
+        if len(counts) < 2:
+            continue
+        fit: dict = {"family": g[0], **dict(zip(sweep, g[1:]))}
+        times = [r["time_to_complete_s"] if r["completed"] else r["mission_time_s"] for r in rs]
+        for kind in ("weibull", "lognormal"):
+            try:
+                f = stats.fit_aft([r["robots"] for r in rs], times, [r["completed"] for r in rs], kind)
+                fit[f"{kind}_aft"] = {**asdict(f), "text": f.describe()}
+            except ValueError as e:
+                fit[f"{kind}_aft"] = {"error": str(e)}
+        means = [(n, stats.summarise([r["time_to_complete_s"] for r in rs if r["robots"] == n and r["completed"]]))
+                 for n in counts]
+        means = [(n, s.mean) for n, s in means if s.n]
+        excluded = sum(not r["completed"] for r in rs)
+        if len(means) >= 3:
+            xs, ys = zip(*means)
+            note = f"through the means of completed runs only; {excluded} censored runs excluded"
+            fit["power"] = f"{stats.fit_power(xs, ys).describe()} ({note})"
+            fit["cubic"] = f"{stats.fit_cubic(xs, ys).describe()} ({note})"
+        fit["censored_excluded_from_power_and_cubic"] = excluded
+        out.append(fit)
+    return out
+
+
+def _commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=os.path.dirname(os.path.abspath(__file__)),
+                              capture_output=True, text=True, timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
 
 
 def write_outputs(study: Study, rows: list[dict], out_dir: str) -> None:
@@ -89,12 +317,9 @@ def write_outputs(study: Study, rows: list[dict], out_dir: str) -> None:
         w.writeheader()
         w.writerows(rows)
     summary = summarise_rows(study, rows)
-    fits = {}
-    by_n = [(s["robots"], s["time"]["mean"]) for s in summary if s["time"]["n"]]
-    if len({n for n, _ in by_n}) >= 3 and not study.sweep:
-        xs, ys = zip(*by_n)
-        fits = {"power": stats.fit_power(xs, ys).describe(), "cubic": stats.fit_cubic(xs, ys).describe()}
+    fits = fit_rows(study, rows)
     with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump({"study": asdict(study), "configurations": summary, "fits": fits}, f, indent=2)
+        json.dump({"study": asdict(study), "commit": _commit(), "configurations": summary, "fits": fits}, f,
+                  indent=2)
     from .plots import plot_study
-    plot_study(study, rows, summary, out_dir)
+    plot_study(study, rows, summary, fits, out_dir)
