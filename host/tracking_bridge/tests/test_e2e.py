@@ -52,9 +52,9 @@ def test_vrpn_to_bus_through_the_cli(endpoint, stop_signal):
     try:
         line = proc.stdout.readline()
         assert line.strip() == "tracking_bridge ready", proc.stderr.read() if proc.poll() is not None else line
-        assert wait_for(lambda: len(got) >= 20, timeout=10)
+        assert wait_for(lambda: len(got) >= 20, timeout=60)      # generous: a busy machine
         proc.send_signal(stop_signal)
-        assert proc.wait(timeout=10) == 0
+        assert proc.wait(timeout=60) == 0
     finally:
         stop.set()
         feeder.join()

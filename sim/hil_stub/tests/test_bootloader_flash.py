@@ -1,9 +1,9 @@
-"""A flash session against the Tiny bootloader emulation, as epuckupload runs it."""
+"""A flash session against the Tiny bootloader emulation, as epuckupload runs it. Boot times are
+bracketed in sim time (hil_helpers.wait_boot), never measured on the wall clock."""
 import json
 import os
-import time
 
-from hil_helpers import BANNER, ask, open_robot
+from hil_helpers import ask, boots, open_robot, read_banner, wait_boot
 from hil_stub.robot.bootloader import row_packet
 
 
@@ -26,7 +26,7 @@ def test_flash_session_writes_the_expected_rows_then_boots(make_stub):
     port.write(bad)
     assert port.read(1) == b"N"
     port.write(bytes([0x05, 0x00, 0x00, 0xFF]))      # success light 5 x 13.4 ms, then boot
-    assert port.read_until(BANNER).endswith(BANNER)
+    read_banner(port)
     log = st.flash_log(1)
     assert log["rows"] == {f"0x{a:06X}": d.hex() for a, d in rows().items()}
     assert (log["packets_ok"], log["packets_bad"], log["completed"]) == (3, 1, 1)
@@ -37,17 +37,22 @@ def test_flash_session_writes_the_expected_rows_then_boots(make_stub):
 
 
 def test_bootloader_exits_on_a_stray_byte_or_a_timeout(make_stub):
-    st = make_stub(boot_window=1.1)
+    window = 2.0
+    st = make_stub(boot_window=window)
     port = open_robot(st)
     assert ask(port, b"R") == [b"r\r\n"]
-    t0 = time.monotonic()
+    t_stray, n = boots(st)
     port.write(b"V")                                 # not 0xC1: straight to the firmware
-    assert port.read_until(BANNER).endswith(BANNER) and time.monotonic() - t0 < 0.5
+    _, seen = wait_boot(st, 1, n)
+    read_banner(port)
+    assert seen - t_stray < window - 0.1             # booted by the byte, not by the window
+    t_before_reset, n = boots(st)
     assert ask(port, b"R") == [b"r\r\n"]
-    t0 = time.monotonic()
-    port.timeout = 3
-    assert port.read_until(BANNER).endswith(BANNER)
-    assert 1.0 < time.monotonic() - t0 < 2.0         # ~1.1 s listening window
+    t_after_reset = st.sim_time()                    # the reset lies between these two
+    not_yet, seen = wait_boot(st, 1, n)
+    read_banner(port)
+    # ~window s listening: not booted before it ends, booted right after
+    assert seen - t_before_reset >= window - 0.01 and not_yet - t_after_reset < window + 0.01
     port.write(b"\xC1")                              # too late: the firmware ignores it
     st.wait_sim(0.1)
     assert st.flash_log(1)["sessions"] == 0
@@ -62,7 +67,6 @@ def test_byte_timeout_inside_a_packet_boots_the_firmware(make_stub):
     port.write(b"\xC1")
     assert port.read(2) == b"qK"
     port.write(row_packet(0x40, bytes(96))[:50])      # half a packet, then silence
-    port.timeout = 3
-    assert port.read_until(BANNER).endswith(BANNER)
+    read_banner(port)
     assert st.flash_log(1)["rows"] == {}
     port.close()

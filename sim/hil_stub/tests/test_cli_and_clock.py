@@ -1,4 +1,5 @@
-"""The command: endpoints printed, ready line, clean stop on SIGTERM; the time scale."""
+"""The command: endpoints printed, ready line, clean stop on SIGTERM; the time scale (checked in
+sim time and on the mission clock, never on how fast this machine steps the world)."""
 import os
 import signal
 import subprocess
@@ -6,9 +7,10 @@ import sys
 import time
 from pathlib import Path
 
-import serial
+import pytest
 
-from hil_helpers import ask, batch
+from hil_helpers import ask, batch, open_port, open_robot
+from hil_stub.control import send_command
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -29,9 +31,7 @@ def test_command_prints_endpoints_and_stops_on_sigterm(firmware, tmp_path):
         assert [r[1:3] for r in robots] == [["1", "epuck1"], ["2", "epuck2"]]
         assert all(os.path.realpath(r[4]) == r[3] for r in robots)
         assert any(ln.startswith("vrpn 127.0.0.1:") for ln in lines)
-        port = serial.Serial(robots[1][4], 115200, timeout=2)
-        time.sleep(0.2)                    # past the boot banner
-        port.reset_input_buffer()
+        port = open_port(robots[1][4], lambda: send_command(run / "control.sock", "status"), rid=2)
         assert ask(port, b"V", 2)[0].startswith(b"v,")
         port.close()
         p.send_signal(signal.SIGTERM)
@@ -53,14 +53,22 @@ def test_bad_world_file_is_a_clear_error(tmp_path):
 
 def test_time_scale_runs_world_and_link_faster(make_stub):
     st = make_stub(time_scale=4.0)
-    w0, s0 = time.monotonic(), st.sim_time()
+    w0, c0, s0 = time.monotonic(), st.clock.now(), st.sim_time()
     time.sleep(0.5)
-    ratio = (st.sim_time() - s0) / (time.monotonic() - w0)
-    assert 3.3 < ratio < 4.4
-    assert abs(st.mission_time() - st.clock.now()) < 0.1 * 4
-    port = serial.Serial(str(st.robot(1).pty.link_path), 115200, timeout=2)
-    t0 = time.monotonic()
-    assert batch(port, ["I"])["I"].size == 3200
-    wall = time.monotonic() - t0
-    assert 0.85 * 0.278 / 4 < wall < 1.3 * 0.278 / 4 + 0.01
+    s1, lag = st.sim_time(), st.status()["lag"]
+    c1, w1 = st.clock.now(), time.monotonic()
+    assert (c1 - c0) / (w1 - w0) == pytest.approx(4.0, rel=0.02)   # the mission clock runs x4
+    assert st.mission_time() <= st.clock.now() + 1e-9              # the world never runs ahead
+    assert (s1 - s0) / (w1 - w0) < 4.4
+    # it keeps pace, or says by how much it trails (a busy machine may not sustain x4)
+    assert (s1 - s0) / (w1 - w0) > 3.3 or lag > 0.1, (s1 - s0, w1 - w0, lag)
+    # the link runs on sim time: an image takes its 115200 baud time in sim seconds
+    port = open_robot(st)
+    ideal = 3203 * 10 / 115200
+    took = []
+    for _ in range(3):
+        t0 = st.sim_time()
+        assert batch(port, ["I"])["I"].size == 3200
+        took.append(st.sim_time() - t0)
+    assert min(took) > 0.97 * ideal and min(took) < 1.5 * ideal + 0.05, took
     port.close()

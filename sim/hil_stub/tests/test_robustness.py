@@ -1,25 +1,26 @@
 """Garbage from a client never stops a virtual robot; other J windows render as requested."""
 import math
 import random
-import time
 
 import numpy as np
 
 from hil_stub.world.loader import default_world
 from mas_protocol.serial import RESYNC
 
-from hil_helpers import BANNER, ask, batch, open_robot
+from hil_helpers import ask, batch, open_robot, read_banner, wait_quiet
+
 
 def test_garbage_then_resync_keeps_the_robot_alive(make_stub):
     st = make_stub(robots=2)
     port = open_robot(st)
     rng = random.Random(4)
+    to_robot = wait_quiet(st.status)["link"]["to_robot"]
     for _ in range(5):
         port.write(bytes(rng.randrange(256) for _ in range(300)))
-        time.sleep(0.05)
+        st.wait_sim(0.05)
     port.write(RESYNC)
-    time.sleep(0.3)
-    port.reset_input_buffer()
+    wait_quiet(st.status, to_robot=to_robot + 5 * 300 + len(RESYNC), settle=0.2)
+    port.reset_input_buffer()                  # the replies to the garbage
     assert ask(port, b"S") == [b"s\r\n"]
     assert ask(port, b"V", 2)[0].startswith(b"v,")
     assert st.error is None and st.robot(2).boots == 1
@@ -35,8 +36,7 @@ def test_garbage_packets_in_the_bootloader_get_n_and_nothing_is_stored(make_stub
     junk = bytes([0x10, 0x20, 0x30, 0x60]) + bytes(range(97))     # 101 bytes, bad checksum
     port.write(junk * 2)
     assert port.read(2) == b"NN"
-    port.timeout = 3
-    assert port.read_until(BANNER).endswith(BANNER)              # byte timeout, then boot
+    read_banner(port)                                            # byte timeout, then boot
     assert st.flash_log(1)["rows"] == {} and st.flash_log(1)["packets_bad"] == 2
     port.close()
 

@@ -1,22 +1,28 @@
-"""A client on a virtual e-puck's pty sees the firmware's protocol at the real link rate."""
+"""A client on a virtual e-puck's pty sees the firmware's protocol at the real link rate (timed
+in sim time, so a busy machine changes nothing)."""
 import os
-import time
 
-from hil_helpers import BANNER, ask, batch, open_robot
+from hil_helpers import BANNER, ask, batch, boots, open_robot, wait_quiet
 
 
 def test_power_on_banner_then_version_and_help_in_ascii(make_stub):
     st = make_stub(boot_window=0.3)
     link = st.robot(1).pty.link_path
     assert os.path.realpath(link) == st.robot(1).pty.device and link.name == "robot1.tty"
-    port = open_robot(st, banner=False)
-    t0 = time.monotonic()
-    assert port.read_until(BANNER).endswith(BANNER)
-    assert time.monotonic() - t0 > 0.2           # silent while the bootloader listens
+    port = open_robot(st)
+    t0, n = boots(st)
+    st.power_cycle(1)
+    heard = b""
+    while boots(st)[1] == n:                     # silent while the bootloader listens
+        heard += port.read(port.in_waiting)
+        assert not heard or st.sim_time() >= t0 + 0.3, heard
+    heard += port.read(len(BANNER) - len(heard))
+    assert heard == BANNER                       # then the banner, and only it
     v = ask(port, b"V", 2)
     assert v[0].startswith(b"v,Version") and v[1].startswith(b"HW version:")
+    to_robot = wait_quiet(st.status)["link"]["to_robot"]
     port.write(b"H\r")
-    time.sleep(0.3)
+    wait_quiet(st.status, to_robot=to_robot + 2, settle=0.2)
     help_text = port.read(port.in_waiting)
     assert help_text.count(b"\r\n") >= 2 and b"Version" in help_text
     port.close()
@@ -40,11 +46,11 @@ def test_image_reply_takes_as_long_as_at_115200_baud(make_stub):
     st = make_stub()
     port = open_robot(st)
     durations = []
-    for _ in range(3):
-        t0 = time.monotonic()
+    for _ in range(5):
+        t0 = st.sim_time()
         img = batch(port, ["I"])["I"]
-        durations.append(time.monotonic() - t0)
+        durations.append(st.sim_time() - t0)     # sim time: contains the whole reply
         assert (img.mode, img.width, img.height, img.size) == (1, 40, 40, 3200)
     ideal = 3203 * 10 / 115200
-    assert abs(min(durations) - ideal) / ideal < 0.10, durations
+    assert min(durations) >= 0.99 * ideal and min(durations) < 1.10 * ideal, durations
     port.close()
