@@ -3,7 +3,6 @@ from the pinged tracker's sender, for the trackers it serves only. An upstream-s
 (upstream_vrpn_client.py: vrpn_BaseClass's ping cycle, five remotes per device like
 vrpn_print_devices) sees no "No response from server" over 30 s; pinging a device the server
 does not serve reproduces the warnings and errors upstream prints."""
-import select
 import socket
 import struct
 import time
@@ -11,6 +10,7 @@ import time
 import pytest
 
 from hil_stub.mocap import VrpnServer
+from mocap_helpers import run_until
 from upstream_vrpn_client import UpstreamClient, describe, frame
 
 
@@ -21,17 +21,6 @@ def read_exact(sock, n: int) -> bytes:
         assert chunk, "server closed"
         out += chunk
     return out
-
-
-def run_until(clients, cond, timeout: float) -> bool:
-    end = time.time() + timeout
-    while time.time() < end:
-        for c in clients:
-            c.mainloop()
-        if cond():
-            return True
-        select.select([c.sock for c in clients], [], [], 0.01)
-    return cond()
 
 
 def test_a_ping_for_a_served_tracker_gets_a_pong_from_that_tracker():

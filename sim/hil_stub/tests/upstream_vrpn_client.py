@@ -56,10 +56,12 @@ class UpstreamClient:
     every object start a new ping cycle that long after its last pong, so a long run keeps
     sampling the server rather than pinging only at start (upstream pings only at start and
     after drops). Figures per device: warnings, errors, pongs (Counters), pong_waits (s, ping
-    cycle start -> pong); reports [(name, message time, receive wall time)]."""
+    cycle start -> pong); reports [(name, message time, receive time)], the receive time read
+    from `now` (default the wall clock; pass the mission clock's now in a scaled run)."""
 
     def __init__(self, host: str, port: int, devices: list[str], objects: int = 5,
-                 recheck: float | None = None):
+                 recheck: float | None = None, now=time.time):
+        self.now = now
         self.sock = socket.create_connection((host, port), timeout=5.0)
         self.sock.setblocking(False)
         self.devices = devices
@@ -110,7 +112,7 @@ class UpstreamClient:
             if not data:
                 raise ConnectionError("server closed the connection")
             self._buf += data
-        recv = time.time()
+        recv = self.now()   # after the read: every message in it arrived before this
         if not self._cookie_ok:
             if len(self._buf) < 24:
                 return
@@ -132,12 +134,13 @@ class UpstreamClient:
     def _dispatch(self, sender: str | None, kind: str | None, t: float, recv: float) -> None:
         if kind == PONG:
             self.pongs[sender] += 1
+            now = time.time()
             for r in self.remotes:   # handle_pong is registered for (pong type, device sender)
                 if r.device == sender and r.unanswered:
                     r.unanswered = False
                     r.flatline = False
-                    self.pong_waits.append(recv - r.first_ping)
-                    self._last_pong[sender] = recv
+                    self.pong_waits.append(now - r.first_ping)
+                    self._last_pong[sender] = now
         elif kind == POS_QUAT:
             self.reports.append((sender, t, recv))
 
