@@ -62,8 +62,10 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("batch", help="parametric studies in the batch simulator (no ptys, no bus)",
                        description="Run a grid of configurations x seeds in the batch simulator, which "
                        "steps the HIL world models, the state server's map engine and the agent host's "
-                       "controller library in lockstep; writes runs.csv, summary.json (Table 3 "
-                       "statistics, curve fits) and plots.")
+                       "controller library in lockstep, over world files and generated layouts, on local "
+                       "processes or a Dask cluster; writes one file per run (an interrupted study resumes), "
+                       "runs.csv, summary.json (completion rate, Kaplan-Meier median and restricted mean with "
+                       "runs stopped at the limit as censored, Table 3 over completed runs, fits) and plots.")
     from batch_sim.__main__ import add_arguments, run as run_batch
     add_arguments(b)
     b.set_defaults(func=run_batch)
