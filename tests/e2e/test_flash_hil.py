@@ -9,12 +9,13 @@ import time
 
 import pytest
 
-from e2e_helpers import REPO, mas_command
+from e2e_helpers import REPO, WALL_DEADLINE, mas_command
 
 HERE = os.path.dirname(__file__)
 sys.path.insert(0, os.path.join(REPO, "tools", "mas", "tests"))
 from hexgen import make_hex, program  # noqa: E402
 
+from hil_stub.control import send_command  # noqa: E402
 from mas_cli import hexfile  # noqa: E402
 
 
@@ -25,7 +26,7 @@ def hil(tmp_path):
                              "--run-dir", str(run), "--time-scale", "1"],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     link = None
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + WALL_DEADLINE
     while time.monotonic() < deadline:
         line = proc.stdout.readline()
         if not line:
@@ -42,7 +43,7 @@ def hil(tmp_path):
 
 def _flash(hex_path, link, *extra):
     return subprocess.run(mas_command("flash", str(hex_path), link, "--quiet", "--reset-wait", "15", *extra),
-                          cwd=REPO, capture_output=True, text=True, timeout=120)
+                          cwd=REPO, capture_output=True, text=True, timeout=300)
 
 
 def test_flash_writes_exactly_the_rows_of_the_hex(tmp_path, hil):
@@ -53,7 +54,7 @@ def test_flash_writes_exactly_the_rows_of_the_hex(tmp_path, hil):
     assert r.returncode == 0, r.stdout + r.stderr
     expected = {row.pc: row.data for row in hexfile.build_rows(hexfile.parse_hex(hex_path.read_text()), robot_id=7)}
     dump = run / "robot1.flash.json"
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + WALL_DEADLINE         # the dump is written by the HIL's sim thread
     while time.monotonic() < deadline and not (dump.exists() and json.loads(dump.read_text())["completed"]):
         time.sleep(0.1)
     log = json.loads(dump.read_text())
@@ -71,5 +72,6 @@ def test_flash_refuses_hex_overlapping_bootloader(tmp_path, hil):
     r = _flash(hex_path, link)
     assert r.returncode == 2
     assert "overlaps the bootloader" in r.stderr
-    time.sleep(1.0)
+    # refused before the port was opened: the robot saw no bootloader session
+    assert send_command(run / "control.sock", "flash 1")["sessions"] == 0
     assert not (run / "robot1.flash.json").exists()

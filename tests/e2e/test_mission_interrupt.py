@@ -3,13 +3,12 @@ folder is complete (records, summary saying it was interrupted)."""
 import json
 import os
 import signal
-import time
 
 import pytest
 
-from e2e_helpers import start_mission
+from e2e_helpers import WALL_DEADLINE, Mission, mission_wall_budget
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(mission_wall_budget() + 120)]
 
 
 def _alive(pid: int) -> bool:
@@ -22,15 +21,11 @@ def _alive(pid: int) -> bool:
 
 def test_ctrl_c_stops_robots_and_processes_and_keeps_records(tmp_path, mas_env):
     run = tmp_path / "run"
-    proc = start_mission(run, mas_env, "--completion", "0.95")
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (run / "pids.json").exists():
-        time.sleep(0.2)
-    pids = json.loads((run / "pids.json").read_text())
-    time.sleep(3)
-    proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=120)
-    assert proc.returncode == 1, out[-2000:]
+    mission = Mission(run, mas_env, "--completion", "0.95")
+    pids = mission.wait_running()            # the mission loop runs, both agents drive their robots
+    mission.proc.send_signal(signal.SIGINT)
+    rc, out = mission.finish(timeout=WALL_DEADLINE)
+    assert rc == 1, out[-2000:]
     assert "interrupted" in out
     summary = json.loads((run / "summary.json").read_text())
     assert summary["result"].startswith("interrupted")
