@@ -130,3 +130,13 @@ def test_a_start_inside_a_box_is_reported():
     w = world_from_dict({"boxes": [{"centre": [60, 60]}], "robots": []})
     w.robots = [_robot(60, 60)]
     assert "robots[0] starts where a robot does not fit" in reach.check(w).problems
+
+
+def test_command_writes_layout_files_that_load(tmp_path, capsys):
+    assert layouts.main(["rooms:2", "--out", str(tmp_path), "--png", str(tmp_path / "l.png")]) == 0
+    for s in (1, 2):
+        back = load_world(tmp_path / f"rooms-{s}.toml")
+        assert layouts.world_table(back) == layouts.world_table(_gen("rooms", s).world)
+    assert (tmp_path / "l.png").stat().st_size > 1000
+    assert layouts.main(["hall:2"]) == 2
+    assert "unknown class 'hall'" in capsys.readouterr().err

@@ -10,6 +10,9 @@ Classes, roughly from easy to hard:
 - corridors: long walls forming a winding corridor with dead-end branches;
 - maze: a maze on a coarse grid (many dead ends, a few loops).
 Units: cm; angles in the model are radians, whole degrees when drawn.
+
+    python -m hil_stub.world.layouts maze:3 --out worlds/   # maze-1.toml .. maze-3.toml
+    python -m hil_stub.world.layouts open:1 clutter:1 rooms:1 corridors:1 maze:1 --png layouts.png
 """
 from __future__ import annotations
 
@@ -308,3 +311,65 @@ def to_toml(layout: Layout) -> str:
     head = (f"# Generated layout: class {layout.cls}, seed {layout.seed} "
             f"(hil_stub.world.layouts.generate('{layout.cls}', {layout.seed})). Units: cm, degrees.\n\n")
     return head + tomli_w.dumps(world_table(layout.world))
+
+
+def draw(items: list[Layout], path: str) -> None:
+    """One panel per layout, seen from above (walls black, boxes tan, targets dark, starts green)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Polygon
+
+    fig, axes = plt.subplots(1, len(items), figsize=(1.6 * len(items), 3.6), squeeze=False)
+    for ax, lay in zip(axes[0], items):
+        w = lay.world
+        ax.set_xlim(0, w.arena.width)
+        ax.set_ylim(0, w.arena.length)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(lay.name, fontsize=8)
+        for wl in w.walls:
+            ax.plot([wl.a[0], wl.b[0]], [wl.a[1], wl.b[1]], "k-", lw=1.5)
+        for b in w.boxes:
+            ax.add_patch(Polygon(b.corners(), color="tan"))
+        for c in w.cylinders:
+            ax.add_patch(Circle(c.centre, c.diameter / 2, color=[v / 255 for v in c.colour]))
+        for r in w.robots:
+            ax.add_patch(Circle(r.start[:2], 3.5, color="green"))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m hil_stub.world.layouts",
+                                 description="Write generated layouts as world files, or draw them.")
+    ap.add_argument("layouts", nargs="+", metavar="CLASS:K", help="e.g. maze:3 or rooms:2-4")
+    ap.add_argument("--out", help="folder for the world files (<class>-<seed>.toml)")
+    ap.add_argument("--png", help="draw the layouts side by side into this image")
+    a = ap.parse_args(argv)
+    try:
+        items = [generate(cls, s) for spec in a.layouts for cls, seeds in parse_spec(spec) for s in seeds]
+    except ValueError as e:
+        print(f"layouts: {e}", file=__import__("sys").stderr)
+        return 2
+    if a.out:
+        import os
+        os.makedirs(a.out, exist_ok=True)
+        for lay in items:
+            with open(os.path.join(a.out, f"{lay.name}.toml"), "w", encoding="utf-8") as f:
+                f.write(to_toml(lay))
+            print(os.path.join(a.out, f"{lay.name}.toml"))
+    if a.png:
+        draw(items, a.png)
+        print(a.png)
+    if not a.out and not a.png:
+        for lay in items:
+            print(to_toml(lay))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
