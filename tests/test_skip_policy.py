@@ -55,13 +55,13 @@ def _pytest(tmp_path: Path, allowed: str, *extra: str) -> subprocess.CompletedPr
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
     return subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-p", "mas_skip_policy",
                            "-c", str(tmp_path / "pytest.ini"), "--rootdir", str(tmp_path),
-                           "--allowed-skips", str(tmp_path / "allowed.txt"), *extra, str(tmp_path)],
+                           f"--allowed-skips={tmp_path / 'allowed.txt'}", *extra, str(tmp_path)],
                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
 
 
 def test_an_unlisted_skip_fails_the_run_and_is_named(tmp_path):
     report = tmp_path / "skips.json"
-    r = _pytest(tmp_path, "", "--skip-report", str(report))
+    r = _pytest(tmp_path, "", f"--skip-report={report}")
     assert r.returncode == 1, r.stdout + r.stderr
     assert "UNLISTED SKIP test_sample.py::test_needs_a_component: component X not built" in r.stdout
     assert "UNLISTED SKIP test_sample.py::test_known_bug: xfail: known bug" in r.stdout
