@@ -27,7 +27,7 @@ FW_WARN := $(WARN) -Wconversion
 CFLAGS ?= -O2 -g
 HOST_CFLAGS := $(FW_WARN) $(CFLAGS) -fPIC -Icore -Ihal/host
 
-.PHONY: all hostlib test bench dspic-check hex footprint fuzz clean
+.PHONY: all hostlib test dspic-sim-test bench dspic-check hex footprint fuzz clean
 all: hostlib
 
 # ---- host port library (tests, fuzzer, HIL stub) ----
@@ -47,8 +47,15 @@ $(B)/tests/run_tests: $(TEST_SRC) $(wildcard tests/*.h) $(B)/host/libepuck_fw_ho
 	@mkdir -p $(dir $@)
 	$(CC) $(WARN) $(CFLAGS) -Icore -Ihal/host -Itests -DEPK_VECTORS='"$(VECTORS)"' \
 	    $(TEST_SRC) $(B)/host/libepuck_fw_host.a -lm -o $@
-test: $(B)/tests/run_tests
-	@$(B)/tests/run_tests
+# Both runners; the last line sums them (scripts/test reads it).
+test: $(B)/tests/run_tests $(B)/tests_dspic/run_dspic_tests
+	@$(B)/tests/run_tests > $(B)/tests/last.log 2>&1; h=$$?; cat $(B)/tests/last.log; \
+	 $(B)/tests_dspic/run_dspic_tests > $(B)/tests_dspic/last.log 2>&1; d=$$?; \
+	 sed 's/^C: /dsPIC port on simulated registers: /' $(B)/tests_dspic/last.log; \
+	 cat $(B)/tests/last.log $(B)/tests_dspic/last.log | awk \
+	     '/^C: [0-9]+ passed, [0-9]+ failed$$/ { p += $$2; f += $$4 } \
+	      END { printf "C: %d passed, %d failed\n", p, f }'; \
+	 [ $$h -eq 0 ] && [ $$d -eq 0 ]
 
 # ---- benchmark: simulation speed of the host port ----
 $(B)/bench/bench_host: bench/bench_host.c $(B)/host/libepuck_fw_host.a
@@ -68,6 +75,22 @@ dspic-check:
 	@$(CC) $(WARN) -O2 -DEPK_DSPIC_CHECK -Icore -Ihal/dspic hal/dspic/check/sfr_space.c \
 	    $(B)/dspic-check/*.o -lm -o $(B)/dspic-check/port_link_check
 	@echo "dspic-check: $(words $(DSPIC_SRC)) port sources + $(words $(CORE_SRC)) core sources compile cleanly and link (every hal.h function implemented)"
+
+# ---- dsPIC port on the host against simulated registers (hal/dspic_sim, tests_dspic) ----
+# The port's own C files and the core, built with -DEPK_DSPIC_SIM: every SFR access goes to
+# the harness. Part of `test`; `dspic-sim-test` runs them alone.
+SIM_SRC := $(wildcard hal/dspic_sim/*.c)
+SIM_TEST_SRC := $(wildcard tests_dspic/*.c)
+SIM_FW_OBJ := $(patsubst %.c,$(B)/tests_dspic/fw/%.o,$(CORE_SRC) $(DSPIC_SRC))
+$(B)/tests_dspic/fw/%.o: %.c $(CORE_HDR) $(wildcard hal/dspic/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(FW_WARN) $(CFLAGS) -DEPK_DSPIC_SIM -Icore -Ihal/dspic -c $< -o $@
+$(B)/tests_dspic/run_dspic_tests: $(SIM_FW_OBJ) $(SIM_SRC) $(SIM_TEST_SRC) tests/t_main.c \
+	    $(wildcard hal/dspic_sim/*.h tests_dspic/*.h) tests/t.h
+	$(CC) $(WARN) $(CFLAGS) -DEPK_DSPIC_SIM -Icore -Ihal/dspic -Ihal/dspic_sim -Itests \
+	    $(SIM_SRC) $(SIM_TEST_SRC) tests/t_main.c $(SIM_FW_OBJ) -lm -o $@
+dspic-sim-test: $(B)/tests_dspic/run_dspic_tests
+	@$(B)/tests_dspic/run_dspic_tests
 
 # ---- dsPIC port: the real build with Microchip XC16 ----
 XC16_FLAGS := -mcpu=30F6014A -std=c99 -Wall -Wextra -Werror -O1 -Icore -Ihal/dspic

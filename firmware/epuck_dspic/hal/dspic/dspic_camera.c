@@ -1,117 +1,146 @@
-/* dspic_camera.c: the camera (PO3030K/PO6030K on I2C 0xDC, 8-bit parallel bus on RD8-15):
- * presence check by its id registers, and a polled capture that takes the window and the
- * subsampling from the sensor's full-array stream (VSYNC frames, HREF lines, PCLK bytes). */
+/* dspic_camera.c: frame capture by interrupts. Timer5 counts VSYNC (T5CK) and interrupts on
+ * the next frame start; it then arms Timer4, which counts HREF (T4CK) and interrupts on the
+ * first kept line and on every kept line after it. The line interrupt reads the line's bytes
+ * from RD8..RD15, one per PCLK rising edge, keeps the wanted ones and returns: its length is
+ * one line's window (the widest default, 40 px RGB at zoom 8, is 160 bytes x CAM_BYTE_TCY =
+ * 260 us). No DMA exists on the dsPIC30F, so that line is the one long interrupt; it runs at
+ * IPL_CAMERA so nothing delays its start. */
 #include "dspic_port.h"
 
-#define I2C_GUARD 5000u
-#define FRAME_GUARD 2000000UL
+#define PCLK_GUARD 64u                 /* polls of PCLK before a line counts as lost */
+#define FRAME_TIMEOUT_TICKS 5000u      /* 0.5 s: a sensor that stopped gives a black frame */
 
-static epk_cam_window win;
-
-static uint8_t i2c_wait(uint16_t bits)
-{
-    uint16_t guard = I2C_GUARD;
-    while ((I2CCON & bits) && --guard)
-        ;
-    return (uint8_t)(guard != 0);
-}
-
-static uint8_t i2c_send(uint8_t b)
-{
-    uint16_t guard = I2C_GUARD;
-    I2CTRN = b;
-    while ((I2CSTAT & I2CSTAT_TRSTAT) && --guard)
-        ;
-    return (uint8_t)(guard && !(I2CSTAT & I2CSTAT_ACKSTAT));
-}
-
-/* One register read; 0 on a missing or silent device. */
-static uint8_t cam_read(uint8_t reg, uint8_t *val)
-{
-    uint8_t ok;
-    I2CCON |= I2CCON_SEN;
-    ok = i2c_wait(I2CCON_SEN) && i2c_send(CAM_I2C_ADDR) && i2c_send(reg);
-    I2CCON |= I2CCON_RSEN;
-    ok = (uint8_t)(ok && i2c_wait(I2CCON_RSEN) && i2c_send(CAM_I2C_ADDR | 1u));
-    if (ok) {
-        I2CCON |= I2CCON_RCEN;
-        ok = i2c_wait(I2CCON_RCEN);
-        *val = (uint8_t)I2CRCV;
-        I2CCON |= I2CCON_ACKDT | I2CCON_ACKEN;     /* NACK: last byte */
-        ok = (uint8_t)(ok && i2c_wait(I2CCON_ACKEN));
-    }
-    I2CCON |= I2CCON_PEN;
-    (void)i2c_wait(I2CCON_PEN);
-    return ok;
-}
+static uint8_t cam_configured;
+static volatile uint8_t cap_failed;
 
 void dspic_camera_init(void)
 {
-    uint8_t hi = 0, lo = 0;
-    uint32_t d;
+    uint16_t d;
+    T4CON = 0;
+    T5CON = 0;
+    IEC1 &= (uint16_t)~(IRQ1_T4 | IRQ1_T5);
+    IPC5 = (uint16_t)((IPC5 & ~((7u << IPC5_T4IP_SHIFT) | (7u << IPC5_T5IP_SHIFT))) |
+                      (IPL_CAMERA << IPC5_T4IP_SHIFT) | (IPL_CAMERA << IPC5_T5IP_SHIFT));
     LATC &= (uint16_t)~CAM_RESET_BIT;                 /* reset pulse */
     for (d = 0; d < 1000u; d++)
         __asm__ volatile("" ::: "memory");
     LATC |= CAM_RESET_BIT;
-    I2CBRG = (uint16_t)(FCY / 100000UL - FCY / 1111111UL - 1u);   /* 100 kHz */
-    I2CCON = I2CCON_I2CEN;
-    g_port.cam_present = (uint8_t)(cam_read(0, &hi) && cam_read(1, &lo) &&
-                                   (hi == 0x30u || hi == 0x60u || hi == 0x80u) && lo == 0x30u);
+    dspic_i2c_init();
+    g_port.cam_sensor = dspic_sensor_identify(&g_port.cam_id);
+    g_port.cam_done = 1;
 }
 
+/* Command loop (the core never reconfigures while a frame is being captured). */
 void hal_cam_configure(epk_port *p, const epk_cam_window *w)
 {
-    (void)p;
-    win = *w;
+    p->cam_win = *w;
+    cam_configured = (uint8_t)(p->cam_sensor != CAM_NONE &&
+                               dspic_sensor_configure(p->cam_sensor, w, &p->cap));
 }
 
-static uint8_t wait_level(uint16_t bit, uint8_t high)
+static void stop_capture(void)
 {
-    uint32_t guard = FRAME_GUARD;
-    while ((uint8_t)((PORTC & bit) != 0) != high)
-        if (--guard == 0)
+    IEC1 &= (uint16_t)~(IRQ1_T4 | IRQ1_T5);
+    T4CON = 0;
+    T5CON = 0;
+    IFS1 &= (uint16_t)~(IRQ1_T4 | IRQ1_T5);
+}
+
+void hal_cam_capture_start(epk_port *p, uint8_t *dst, uint16_t len)
+{
+    dspic_capture *c = &p->cap;
+    stop_capture();
+    c->dst = dst;
+    c->len = len;
+    c->pos = 0;
+    c->rows_left = p->cam_win.height;
+    c->started_tick = p->ticks;
+    cap_failed = 0;
+    p->cam_done = 0;
+    if (!cam_configured) {
+        cap_failed = 1;                 /* no camera: a black frame */
+        p->cam_done = 1;
+        return;
+    }
+    TMR5 = 0;
+    PR5 = 0;                            /* interrupt on the next VSYNC edge */
+    IEC1 |= IRQ1_T5;
+    T5CON = (uint16_t)(TCON_TON | TCON_TCS);
+}
+
+/* ISR context, frame start: hand over to the line counter. */
+EPK_ISR(_T5Interrupt)
+{
+    dspic_capture *c = &g_port.cap;
+    T5CON = 0;
+    IEC1 &= (uint16_t)~IRQ1_T5;
+    IFS1 &= (uint16_t)~IRQ1_T5;
+    TMR4 = 0;
+    PR4 = (uint16_t)(c->first_line - 1u);
+    IFS1 &= (uint16_t)~IRQ1_T4;
+    IEC1 |= IRQ1_T4;
+    T4CON = (uint16_t)(TCON_TON | TCON_TCS);
+}
+
+/* ISR context, a kept line has started: read it first, book-keeping after. */
+EPK_ISR(_T4Interrupt)
+{
+    dspic_capture *c = &g_port.cap;
+    uint8_t *d = c->dst + c->pos;
+    uint16_t n = c->line_bytes;
+    uint8_t bpp = c->bpp, group = (uint8_t)(c->bpp * (1u + c->skip_px)), g = 0;
+    uint8_t lost = 0;
+    while (n--) {
+        uint16_t pins, guard = PCLK_GUARD;
+        while (!((pins = PORTC) & CAM_PCLK_BIT))
+            if (!--guard)
+                break;
+        if (!guard || !(pins & CAM_HREF_BIT)) {
+            lost = 1;                   /* no pixel clock, or the line ended early */
+            break;
+        }
+        if (g < bpp)
+            *d++ = (uint8_t)(PORTD >> 8);
+        if (++g == group)
+            g = 0;
+        guard = PCLK_GUARD;
+        while ((PORTC & CAM_PCLK_BIT) && --guard)
+            ;
+    }
+    IFS1 &= (uint16_t)~IRQ1_T4;
+    PR4 = (uint16_t)(c->line_step - 1u);
+    c->pos = (uint16_t)(d - c->dst);
+    if (lost || --c->rows_left == 0 || c->pos >= c->len) {
+        IEC1 &= (uint16_t)~IRQ1_T4;
+        T4CON = 0;
+        cap_failed = lost;
+        g_port.cam_done = 1;
+    }
+}
+
+/* Command loop: finishes a frame (black where nothing arrived) or gives up on a silent
+ * sensor after FRAME_TIMEOUT_TICKS. */
+uint8_t hal_cam_capture_done(epk_port *p)
+{
+    dspic_capture *c = &p->cap;
+    if (!p->cam_done) {
+        uint32_t waited;
+        hal_irq_disable(p);
+        waited = p->ticks - c->started_tick;
+        hal_irq_enable(p);
+        if (waited < FRAME_TIMEOUT_TICKS)
             return 0;
+        stop_capture();
+        cap_failed = 1;
+        p->cam_done = 1;
+    }
+    if (cap_failed) {
+        if (cam_configured)
+            p->cam_sync_errors++;
+        while (c->pos < c->len)
+            c->dst[c->pos++] = 0;
+        cap_failed = 0;
+    }
     return 1;
 }
 
-/* Blocking capture of one frame (the command loop waits for it anyway; interrupts go on). */
-void hal_cam_capture_start(epk_port *p, uint8_t *dst, uint16_t len)
-{
-    uint16_t bpp = win.mode ? 2u : 1u;
-    uint16_t line, col, out = 0;
-    uint16_t y_end = (uint16_t)(win.y0 + win.height * win.zoom);
-    uint16_t x_end = (uint16_t)(win.x0 + win.width * win.zoom);
-    p->cam_done = 0;
-    if (!p->cam_present || !wait_level(CAM_VSYNC_BIT, 1) || !wait_level(CAM_VSYNC_BIT, 0))
-        goto blank;
-    for (line = 0; line < y_end; line++) {
-        uint8_t keep = (uint8_t)(line >= (uint16_t)win.y0 &&
-                                 (line - (uint16_t)win.y0) % win.zoom == 0);
-        if (!wait_level(CAM_HREF_BIT, 1))
-            goto blank;
-        for (col = 0; col < x_end; col++) {
-            uint16_t b;
-            uint8_t take = (uint8_t)(keep && col >= (uint16_t)win.x0 &&
-                                     (col - (uint16_t)win.x0) % win.zoom == 0);
-            for (b = 0; b < bpp; b++) {
-                if (!wait_level(CAM_PCLK_BIT, 1))
-                    goto blank;
-                if (take && out < len)
-                    dst[out++] = (uint8_t)(PORTD >> 8);
-                if (!wait_level(CAM_PCLK_BIT, 0))
-                    goto blank;
-            }
-        }
-        if (!wait_level(CAM_HREF_BIT, 0))
-            goto blank;
-    }
-blank:
-    while (out < len)
-        dst[out++] = 0;                 /* no camera or lost sync: a black frame */
-    p->cam_done = 1;
-}
-
-uint8_t hal_cam_capture_done(epk_port *p)
-{
-    return p->cam_done;
-}

@@ -1,5 +1,5 @@
-/* dspic_io.c: motor phase outputs, IR LED pulses, the 12-bit ADC, LEDs, selector and the
- * hardware version word of the data EEPROM. */
+/* dspic_io.c: motor phase outputs, IR LED pulses, LEDs, selector, and the words of the data
+ * EEPROM: hardware version and camera mounting. */
 #include "dspic_port.h"
 
 static const uint16_t ring_bit[8] = {
@@ -19,11 +19,6 @@ void dspic_io_init(void)
     TRISF &= (uint16_t)~((1u << 7) | (1u << 8));
     LATG &= (uint16_t)~3u;
     TRISG = (uint16_t)((TRISG & ~3u) | (0xFu << 6));
-    ADPCFG = 0x0003u;                   /* AN2-AN15 analog (mics, accelerometer, IR) */
-    ADCON1 = ADCON1_SSRC_AUTO;          /* integer result, manual sample start */
-    ADCON2 = 0;                         /* AVdd/AVss references, one channel */
-    ADCON3 = (uint16_t)((2u << 8) | 19u);   /* SAMC 2 TAD; TAD = 10 Tcy = 678 ns */
-    ADCON1 |= ADCON1_ADON;
 }
 
 /* ISR context. */
@@ -44,26 +39,6 @@ void hal_ir_led(epk_port *p, uint8_t pair, uint8_t on)
     case 2: LATG = on ? (uint16_t)(LATG | 1u) : (uint16_t)(LATG & ~1u); break;
     default: LATG = on ? (uint16_t)(LATG | 2u) : (uint16_t)(LATG & ~2u); break;
     }
-}
-
-/* ISR context: one conversion, about 11 us. */
-uint16_t hal_adc_read(epk_port *p, uint8_t channel)
-{
-    uint16_t an;
-    uint16_t guard = 2000u;
-    (void)p;
-    if (channel < 8u)
-        an = (uint16_t)(8u + channel);
-    else if (channel <= EPK_ADC_ACC_Z)
-        an = (uint16_t)(5u + channel - EPK_ADC_ACC_X);
-    else
-        return 0;
-    ADCHS = an;
-    ADCON1 &= (uint16_t)~ADCON1_DONE;
-    ADCON1 |= ADCON1_SAMP;
-    while (!(ADCON1 & ADCON1_DONE) && --guard)
-        ;
-    return (uint16_t)(ADCBUF0 & 0x0FFFu);
 }
 
 void hal_leds(epk_port *p, uint16_t mask)

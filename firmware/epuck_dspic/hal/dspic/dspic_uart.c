@@ -8,7 +8,7 @@ void dspic_uart_init(void)
     U1BRG = (uint16_t)(FCY / (16u * BAUD) - 1u);   /* 7 */
     U1STA = 0;                          /* RX interrupt per byte; TX when a slot frees */
     IPC2 = (uint16_t)((IPC2 & ~((7u << IPC2_U1RXIP_SHIFT) | (7u << IPC2_U1TXIP_SHIFT))) |
-                      (6u << IPC2_U1RXIP_SHIFT) | (5u << IPC2_U1TXIP_SHIFT));
+                      (IPL_UART_RX << IPC2_U1RXIP_SHIFT) | (IPL_UART_TX << IPC2_U1TXIP_SHIFT));
     IFS0 &= (uint16_t)~(IRQ0_U1RX | IRQ0_U1TX);
     IEC0 |= IRQ0_U1RX;
     U1MODE = UMODE_UARTEN;
@@ -21,8 +21,10 @@ EPK_ISR(_U1RXInterrupt)
     IFS0 &= (uint16_t)~IRQ0_U1RX;
     while (U1STA & USTA_URXDA)
         (void)epk_isr_uart_rx(&g_epk, (uint8_t)U1RXREG);
-    if (U1STA & USTA_OERR)
-        U1STA &= (uint16_t)~USTA_OERR;  /* hardware FIFO overrun: resume reception */
+    if (U1STA & USTA_OERR) {            /* hardware FIFO overrun: a byte is lost */
+        g_port.uart_overruns++;
+        U1STA &= (uint16_t)~USTA_OERR;  /* resume reception */
+    }
 }
 
 /* ISR context: move queued bytes into the 4-deep hardware FIFO. */
