@@ -113,6 +113,10 @@ def run(a: argparse.Namespace) -> int:
     except (KeyError, ValueError) as e:
         print(f"batch_sim: {e}", file=sys.stderr)
         return 2
+    except ImportError as e:          # a Dask worker without this repository's packages or bindings
+        print(f"batch_sim: a worker cannot import {e.name or e}: start the workers after "
+              f"`source scripts/env.sh` on a machine set up with scripts/setup", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"\ninterrupted: finished runs are kept in {out}/runs; the same command resumes", file=sys.stderr)
         return 130

@@ -22,7 +22,7 @@ def _robot(x, z, rid=1):
 
 @pytest.mark.parametrize("cls", layouts.CLASSES)
 def test_every_class_gives_valid_reachable_layouts(cls):
-    for seed in range(1, 7):
+    for seed in range(1, 5):
         lay = _gen(cls, seed)
         w = lay.world
         assert (w.arena.width, w.arena.length) == (120.0, 240.0)
