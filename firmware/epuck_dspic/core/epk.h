@@ -12,7 +12,14 @@
 #define EPK_OUT_SIZE 3600u     /* reply buffer: one full image + every other getter once */
 #define EPK_CAL_SAMPLES 64u    /* readings per sensor averaged by K */
 #define EPK_SPEED_MAX 1000     /* steps/s */
-#define EPK_WD_DEFAULT_MS 2000u
+#define EPK_WD_DEFAULT_MS 0u      /* command watchdog off at power-on, as stock (serial.md 5.3) */
+
+/* Streaming (serial.md §9). */
+#define EPK_ST_RATE_MIN 20u       /* sensor packets per second */
+#define EPK_ST_RATE_MAX 100u
+#define EPK_ST_CHUNK_MAX 1024u    /* image bytes per chunk packet */
+#define EPK_ST_REPLY_BASE (3u + EPK_IMG_MAX) /* replies while streaming: out[3459..3600) */
+#define EPK_ST_AHEAD 512u         /* bytes the core leaves queued in the port at most */
 
 /* Parser states (serial.md §2-4). */
 enum { EPK_P_IDLE, EPK_P_LINE, EPK_P_DISCARD, EPK_P_BIN_CMD, EPK_P_BIN_ARGS };
@@ -32,6 +39,33 @@ typedef struct {
     uint32_t unknown;          /* unknown ASCII commands + skipped binary command bytes */
     uint32_t reply_overflow;   /* getters dropped: reply buffer full */
 } epk_counters;
+
+/* Streaming state (epk_stream.c). Times are ticks of 100 us, 16-bit, compared wrap-safe. */
+typedef struct {
+    volatile uint16_t now;     /* ISR: tick counter */
+    uint8_t active;            /* packets flow */
+    uint8_t start_rate, start_flags, start_pending;  /* -'s' parsed, applied when idle */
+    uint8_t rate, flags;       /* in effect */
+    uint8_t stop_pending;      /* rate 0 received: final info packet, then normal mode */
+    uint8_t info_pending;      /* an info packet is owed (start, new rate, camera window) */
+    uint8_t leaving;           /* the packet being sent is the last one */
+    uint8_t seq;               /* of the next packet */
+    uint16_t period;           /* ticks between sensor packets */
+    uint16_t due;              /* tick of the next sensor packet */
+    uint16_t last_now;         /* tick of the last credit update */
+    uint16_t credit;           /* wire time banked, 1/1000 byte (1152 per tick at 115200 8N1) */
+    uint16_t tx_cap;           /* largest hal_uart_tx_space seen: the port's queue when empty */
+    /* Packet being sent: head[] (header and small payloads), then out[body..body+body_len),
+     * then the CRC. */
+    uint8_t sending;
+    uint8_t head[20];
+    uint8_t head_len, head_pos, crc_pos;
+    uint16_t body, body_len, body_pos;
+    uint16_t crc;
+    /* Camera frame being streamed: the -'I' reply bytes in out[0..frame_len). */
+    uint8_t capturing;
+    uint16_t frame_len, frame_off;  /* frame_len 0: no frame held */
+} epk_stream;
 
 typedef struct epk_ctx {
     epk_port *port;
@@ -84,6 +118,8 @@ typedef struct epk_ctx {
     volatile uint8_t wd_kick;  /* loop -> ISR: a valid command arrived */
     volatile uint8_t wd_fire;  /* ISR -> loop: timeout elapsed */
     uint32_t wd_trips;
+
+    epk_stream st;
 
     epk_counters err;
     uint8_t reset_pending;

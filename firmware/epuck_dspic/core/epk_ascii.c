@@ -209,7 +209,7 @@ void epk_ascii_dispatch(epk_ctx *c)
         reply_letter(c, "u,0,0,0");
         break;
     case 'V':
-        reply_letter(c, "v,Version 1.0.0 epuck-mas sercom");
+        reply_letter(c, "v,Version 1.1.0 epuck-mas sercom");
         epk_out_str(c, "HW version: ");
         epk_out_hex(c, hal_hw_version(c->port));
         epk_out_crlf(c);

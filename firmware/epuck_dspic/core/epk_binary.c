@@ -8,7 +8,7 @@ uint8_t epk_bin_args(uint8_t letter)
     case 'D': case 'P': return 4;
     case 'L': return 2;
     case 'W': return 3;
-    case 'x': return 2;
+    case 'x': case 's': return 2;
     case 'a': case 'A': case 'E': case 'I': case 'M': case 'N':
     case 'O': case 'Q': case 'u': case 'y':
         return 0;
@@ -128,6 +128,9 @@ void epk_bin_exec(epk_ctx *c)
         break;                  /* no I2C extension fitted: arguments consumed */
     case 'x':
         epk_wd_set(c, (uint16_t)arg16(c, 0));
+        break;
+    case 's':
+        epk_stream_command(c, c->bin_args[0], c->bin_args[1]);
         break;
     case 'y':
         if ((p = epk_out_reserve(c, 6)) != 0) {

@@ -16,6 +16,7 @@ static void apply(epk_ctx *c, uint8_t mode, uint16_t w, uint16_t h, uint16_t zoo
     c->cam.y0 = y0;
     c->cam.size = (uint16_t)((uint32_t)w * h * (mode ? 2u : 1u));
     hal_cam_configure(c->port, &c->cam);
+    epk_stream_camera_changed(c);
 }
 
 static void boot_default(epk_ctx *c)
@@ -63,7 +64,12 @@ void epk_cam_set(epk_ctx *c, int32_t mode, int32_t w, int32_t h, int32_t zoom,
 
 void epk_cam_capture(epk_ctx *c)
 {
-    uint8_t *p = epk_out_reserve(c, (uint16_t)(3u + c->cam.size));
+    uint8_t *p;
+    if (c->st.active) {
+        c->err.unknown++;       /* the stream carries the frames (serial.md 9) */
+        return;
+    }
+    p = epk_out_reserve(c, (uint16_t)(3u + c->cam.size));
     if (!p)
         return;
     p[0] = c->cam.mode;

@@ -32,6 +32,7 @@ void epk_power_on(epk_ctx *c)
     epk_sensors_reset(c);
     epk_cam_reset(c);
     epk_wd_reset(c);
+    epk_stream_reset(c);
     c->leds = 0;
     hal_leds(c->port, 0);
     epk_out_str(c, banner);
@@ -69,6 +70,7 @@ void epk_isr_tick(epk_ctx *c)
     epk_motors_isr(c);
     epk_sensors_isr(c);
     epk_wd_isr(c);
+    c->st.now = (uint16_t)(c->st.now + 1u);
 }
 
 void epk_request_reset(epk_ctx *c)
@@ -90,7 +92,7 @@ void epk_poll(epk_ctx *c)
     epk_cam_poll(c);
     epk_cal_poll(c);
     epk_out_drain(c);
-    if (c->reset_pending && !c->out_sending && !hal_uart_tx_busy(c->port)) {
+    if (c->reset_pending && !c->out_sending && !c->st.active && !hal_uart_tx_busy(c->port)) {
         epk_motors_set_speed(c, 0, 0);
         hal_motor_phase(c->port, 0, 0);
         hal_motor_phase(c->port, 1, 0);
@@ -103,6 +105,7 @@ void epk_poll(epk_ctx *c)
         c->rx_tail = (uint8_t)(c->rx_tail + 1u);
         epk_parse_byte(c, b);
     }
+    epk_stream_poll(c);
     epk_out_drain(c);
 }
 

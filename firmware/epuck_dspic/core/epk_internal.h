@@ -62,6 +62,14 @@ void epk_wd_set(epk_ctx *c, uint16_t ms);
 void epk_wd_isr(epk_ctx *c);
 void epk_wd_poll(epk_ctx *c);
 
+/* Streaming (epk_stream.c). */
+void epk_stream_reset(epk_ctx *c);
+void epk_stream_command(epk_ctx *c, uint8_t rate, uint8_t flags);   /* -'s' */
+void epk_stream_poll(epk_ctx *c);      /* command loop: schedule and send packets */
+void epk_stream_camera_changed(epk_ctx *c);
+uint16_t epk_crc16(uint16_t crc, const uint8_t *p, uint16_t n);  /* CRC-16/CCITT-FALSE step */
+uint8_t epk_cam_orientation(epk_ctx *c);
+
 void epk_request_reset(epk_ctx *c);
 
 #endif

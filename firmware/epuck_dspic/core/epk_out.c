@@ -90,8 +90,8 @@ void epk_out_commit(epk_ctx *c)
 void epk_out_drain(epk_ctx *c)
 {
     uint16_t n, space;
-    if (!c->out_sending)
-        return;
+    if (!c->out_sending || c->st.active)
+        return;                 /* while streaming, replies leave framed (epk_stream.c) */
     n = (uint16_t)(c->out_len - c->out_pos);
     space = hal_uart_tx_space(c->port);
     if (n > space)

@@ -74,10 +74,10 @@ TEST(ascii_misc_commands)
 {
     epuck_host *h = r_boot();
     CHECK_ASCII(h, "T,2\r", "t\r\n");
-    CHECK_ASCII(h, "V\r", "v,Version 1.0.0 epuck-mas sercom\r\nHW version: FFFF\r\n");
+    CHECK_ASCII(h, "V\r", "v,Version 1.1.0 epuck-mas sercom\r\nHW version: FFFF\r\n");
     CHECK_ASCII(h, "J,0,20,10,2\r", "j\r\n");
     CHECK_ASCII(h, "I\r", "i,0,20,10,2,200\r\n");
-    CHECK_ASCII(h, "#W\r", "#w,2000,0\r\n");
+    CHECK_ASCII(h, "#W\r", "#w,0,0\r\n");
     CHECK_ASCII(h, "#e\r", "#e,0,0,0,0\r\n");
     CHECK_ASCII(h, "G\r", "z,Command not found\r\n");
     CHECK_ASCII(h, "#x\r", "z,Command not found\r\n");

@@ -16,7 +16,7 @@ TEST(binary_getters)
     static const uint8_t o[] = { 0xb1, 0 };
     static const uint8_t o_r[16] = { 0xe8, 3, 0xe8, 3, 0xe8, 3, 0xe8, 3,
                                      0xe8, 3, 0xe8, 3, 0xff, 0x0f, 0, 0 };
-    static const uint8_t y[] = { 0x87, 0 }, y_r[] = { 0xd0, 0x07, 0, 0, 0, 0 };
+    static const uint8_t y[] = { 0x87, 0 }, y_r[] = { 0, 0, 0, 0, 0, 0 };   /* off at boot */
     unsigned i;
     epuck_host_set_acc(h, 2000, 2100, 2900);
     for (i = 0; i < 6; i++)

@@ -10,7 +10,7 @@ TEST(parser_line_endings_and_case)
     CHECK_ASCII(h, "c\n", "c,0\r\n");
     CHECK_ASCII(h, "C\r\n", "c,0\r\n");
     CHECK_ASCII(h, "\r\n\r\nC\r", "c,0\r\n");
-    CHECK_ASCII(h, "V\n", "v,Version 1.0.0 epuck-mas sercom\r\nHW version: FFFF\r\n");
+    CHECK_ASCII(h, "V\n", "v,Version 1.1.0 epuck-mas sercom\r\nHW version: FFFF\r\n");
     CHECK_ASCII(h, "D, 7 ,-8\r", "d\r\n");
     CHECK_ASCII(h, "E\r", "e,7,-8\r\n");
     CHECK_ASCII(h, "D,12x,5\r", "d\r\n");       /* malformed field: it and the rest 0 */
@@ -51,14 +51,17 @@ TEST(parser_garbage_then_resync)
         uint8_t b;
         seed = seed * 1103515245u + 12345u;
         b = (uint8_t)(seed >> 16);
-        r_send(h, &b, 1);
+        (void)epuck_host_uart_in(h, &b, 1);     /* a full ring drops it, as a real line */
         epuck_host_run(h, 1);
         (void)epuck_host_uart_out(h, (uint8_t[64]){ 0 }, 64);
         if (epuck_host_reset_requested(h))
             epuck_host_power_on(h);     /* random bytes may well contain "R\r" */
     }
-    r_send(h, "\0\0\0\0\0\r", 6);
+    /* the resync of serial.md 7, with the stop-streaming command: random bytes may well
+     * have started a stream (-'s' r f) */
+    r_send(h, "\0\0\0\0\0\r\x8d\0\0\0", 10);
     (void)r_run_read(h, 3000 * MS, &n);         /* let any K or image finish */
+    CHECK_INT(epuck_host_stream_rate(h), 0);
     CHECK_ASCII(h, "S\r", "s\r\n");
     CHECK_ASCII(h, "C\r", "c,0\r\n");
     CHECK(r_exchange(h, junk, sizeof junk, none, 0));   /* half a -'D' completed by zeros */

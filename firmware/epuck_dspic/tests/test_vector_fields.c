@@ -6,6 +6,7 @@
 #include "t.h"
 #include "vecfile.h"
 #include "epk_internal.h"
+#include "stream_rx.h"
 
 static int reply_size(char letter)
 {
@@ -22,12 +23,12 @@ static int reply_size(char letter)
 static const char *check_bin_req(const vec_t *v)
 {
     char cmds[256] = "", want[256] = "", key[8];
-    long args[5][64];
-    int nargs[5] = { 0 }, used[5] = { 0 }, k;
-    static const char setters[] = "DLPWx";
+    long args[6][64];
+    int nargs[6] = { 0 }, used[6] = { 0 }, k;
+    static const char setters[] = "DLPWxs";
     size_t i = 0;
     int terminated = 0;
-    for (k = 0; k < 5; k++) {
+    for (k = 0; k < 6; k++) {
         snprintf(key, sizeof key, "args_%c", setters[k] | 0x20);
         nargs[k] = vec_ints(v, key, args[k], 64);
     }
@@ -61,7 +62,7 @@ static const char *check_bin_req(const vec_t *v)
     }
     if (!vec_field(v, "cmds", want, sizeof want) || strcmp(want, cmds) != 0)
         return "cmds differ";
-    for (k = 0; k < 5; k++)
+    for (k = 0; k < 6; k++)
         if (used[k] != nargs[k])
             return "args left over";
     if (vec_ints(v, "terminated", args[0], 1) != 1 || args[0][0] != terminated)
@@ -156,6 +157,88 @@ static const char *check_ascii_reply(const vec_t *v)
     return pos == v->n ? "" : "extra bytes";
 }
 
+static const char *type_name(uint8_t t)
+{
+    static const char *const names[] = { "", "sensors", "image", "info", "reply" };
+    return t >= 1 && t <= 4 ? names[t] : "?";
+}
+
+static int field_is(const vec_t *v, const char *key, long want)
+{
+    long x;
+    return vec_ints(v, key, &x, 1) == 1 && x == want;
+}
+
+/* One packet: header, CRC, the listed fields, and the core's CRC agrees with the test's. */
+static const char *check_stream_pkt(const vec_t *v)
+{
+    srx_packet p;
+    char type[16];
+    long x[8];
+    uint8_t again[1200];
+    const char *why = srx_check(v->data, v->n, &p);
+    int16_t prox[8];
+    int i;
+    if (*why)
+        return why;
+    if (epk_crc16(0xffffu, v->data, (uint16_t)(v->n - 2)) != srx_crc16(v->data, v->n - 2))
+        return "core CRC differs";
+    if (!vec_field(v, "type", type, sizeof type) || strcmp(type, type_name(p.type)) != 0 ||
+        !field_is(v, "seq", p.seq) || !field_is(v, "len", p.len))
+        return "header fields differ";
+    if (p.type == SRX_SENSORS && p.len >= 12) {
+        srx_prox(p.payload, prox);
+        if (vec_ints(v, "prox", x, 8) != 8)
+            return "no prox";
+        for (i = 0; i < 8; i++)
+            if (x[i] != prox[i])
+                return "prox differs";
+    }
+    if (p.type == SRX_SENSORS && (p.len == 4 || p.len == 16) &&
+        (vec_ints(v, "steps", x, 2) != 2 ||
+         x[0] != (int16_t)(p.payload[p.len - 4] | p.payload[p.len - 3] << 8) ||
+         x[1] != (int16_t)(p.payload[p.len - 2] | p.payload[p.len - 1] << 8)))
+        return "steps differ";
+    if (p.type == SRX_INFO &&
+        (!field_is(v, "rate", p.payload[1]) || !field_is(v, "flags", p.payload[2]) ||
+         !field_is(v, "frame_bytes", p.payload[8] | p.payload[9] << 8) ||
+         !field_is(v, "orientation", p.payload[10])))
+        return "info differs";
+    if (p.type == SRX_IMAGE &&
+        (!field_is(v, "offset", p.payload[0] | p.payload[1] << 8) ||
+         !field_is(v, "data_len", p.len - 2) || !field_is(v, "byte0", p.payload[2])))
+        return "image differs";
+    if (srx_encode(p.type, p.seq, p.payload, p.len, again) != v->n || memcmp(again, v->data, v->n))
+        return "re-encoding differs";
+    return "";
+}
+
+/* Whole packets back to back, of the listed types and sequence numbers. */
+static const char *check_stream(const vec_t *v)
+{
+    srx rx;
+    srx_packet p;
+    long seqs[64];
+    char types[512], got[512] = "";
+    int n = 0, want;
+    memset(&rx, 0, sizeof rx);
+    want = vec_ints(v, "seqs", seqs, 64);
+    if (!srx_feed(&rx, v->data, v->n))
+        return "too long";
+    while (srx_next(&rx, &p)) {
+        if (n >= want || seqs[n] != p.seq)
+            return "seqs differ";
+        snprintf(got + strlen(got), sizeof got - strlen(got), "%s%s", n ? "," : "",
+                 type_name(p.type));
+        n++;
+    }
+    if (rx.n || rx.skipped || n != want || !field_is(v, "packets", n))
+        return "not whole packets";
+    if (!vec_field(v, "types", types, sizeof types) || strcmp(types, got) != 0)
+        return "types differ";
+    return "";
+}
+
 TEST(vectors_fields_match_bytes)
 {
     vec_t *v;
@@ -173,6 +256,10 @@ TEST(vectors_fields_match_bytes)
             why = check_bin_reply(&v[i]);
         else if (strcmp(v[i].message, "serial.ascii.reply") == 0)
             why = check_ascii_reply(&v[i]);
+        else if (strcmp(v[i].message, "serial.stream.pkt") == 0)
+            why = check_stream_pkt(&v[i]);
+        else if (strcmp(v[i].message, "serial.stream") == 0)
+            why = check_stream(&v[i]);
         else
             continue;
         checked++;

@@ -1,11 +1,29 @@
-/* test_watchdog.c: the command watchdog extension: trips after the timeout with motors
- * running, never for a client polling faster, configurable and off at 0. */
+/* test_watchdog.c: the command watchdog extension: off at power-on as on a stock robot (a
+ * client that sets a speed once keeps driving), trips after the timeout once armed, never for
+ * a client polling faster, configurable and off at 0. */
 #include "t.h"
 #include "harness.h"
 
-TEST(watchdog_trips_after_default_timeout)
+TEST(watchdog_off_at_power_on_stock_client_keeps_driving)
 {
     epuck_host *h = r_boot();
+    static const uint8_t d[] = { 0xbc, 0x2c, 0x01, 0x2c, 0x01, 0 };   /* -'D' 300 300 */
+    CHECK_ASCII(h, "#W\r", "#w,0,0\r\n");
+    CHECK_ASCII(h, "D,300,300\r", "d\r\n");
+    epuck_host_run(h, 10000 * MS);                 /* 10 s without a word */
+    CHECK_INT(epuck_host_motor_speed(h, 0), 300);
+    CHECK_INT(epuck_host_motor_speed(h, 1), 300);
+    r_send(h, d, sizeof d);                        /* binary, as ROS epuck_driver */
+    epuck_host_run(h, 10000 * MS);
+    CHECK_INT(epuck_host_motor_speed(h, 0), 300);
+    CHECK_INT(epuck_host_watchdog_trips(h), 0);
+    epuck_host_free(h);
+}
+
+TEST(watchdog_trips_after_timeout_once_armed)
+{
+    epuck_host *h = r_boot();
+    CHECK_ASCII(h, "#W,2000\r", "#w,2000,0\r\n");
     CHECK_ASCII(h, "D,300,300\r", "d\r\n");
     epuck_host_run(h, 1970 * MS);                  /* 20 ms already ran in the exchange */
     CHECK_INT(epuck_host_motor_speed(h, 0), 300);
@@ -22,6 +40,7 @@ TEST(watchdog_polling_client_never_trips)
 {
     epuck_host *h = r_boot();
     int i;
+    CHECK_ASCII(h, "#W,2000\r", "#w,2000,0\r\n");
     CHECK_ASCII(h, "D,300,300\r", "d\r\n");
     for (i = 0; i < 20; i++) {                     /* 1 Hz polling, binary getter */
         static const uint8_t e[2] = { 0xbb, 0 }, want[4] = { 0x2c, 1, 0x2c, 1 };
@@ -48,6 +67,18 @@ TEST(watchdog_configurable_and_off)
     epuck_host_run(h, 10000 * MS);
     CHECK_INT(epuck_host_motor_speed(h, 0), 300);
     CHECK_ASCII(h, "#W,70000\r", "#w,65535,1\r\n");  /* saturated */
+    epuck_host_free(h);
+}
+
+TEST(watchdog_off_again_after_reboot)
+{
+    epuck_host *h = r_boot();
+    CHECK_ASCII(h, "#W,500\r", "#w,500,0\r\n");
+    epuck_host_power_on(h);
+    epuck_host_run(h, 10);
+    while (epuck_host_uart_out(h, (uint8_t[128]){ 0 }, 128))
+        ;
+    CHECK_ASCII(h, "#W\r", "#w,0,0\r\n");
     epuck_host_free(h);
 }
 

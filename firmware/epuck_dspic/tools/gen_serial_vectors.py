@@ -11,7 +11,7 @@ OUT = HERE.parents[2] / "protocol" / "vectors" / "serial.vec"
 
 TOK = {"cr": b"\r", "lf": b"\n", "nul": b"\0"}
 GETTER = {"a": 6, "A": 12, "E": 4, "M": 6, "N": 16, "O": 16, "Q": 4, "u": 6, "y": 6}
-SETTER = {"D": 4, "L": 2, "P": 4, "W": 3, "x": 2}
+SETTER = {"D": 4, "L": 2, "P": 4, "W": 3, "x": 2, "s": 2}
 NUMERIC = {"a": 3, "c": 1, "e": 2, "i": 5, "m": 3, "n": 8, "o": 8, "q": 2, "u": 3,
            "#w": 2, "#e": 4}
 
@@ -40,7 +40,7 @@ HELP = [
     "#W[,#]          Command watchdog timeout ms (0=off), trips",
     "#E              Error counters",
 ]
-VERSION = ["v,Version 1.0.0 epuck-mas sercom", "HW version: FFFF"]
+VERSION = ["v,Version 1.1.0 epuck-mas sercom", "HW version: FFFF"]
 K_LINES = ["k, Starting calibration - Remove any object in sensors range",
            "k, Calibration finished"]
 
@@ -181,7 +181,7 @@ def bin_req(cmds, args, terminated=True):
         out += bytes([256 - ord(c)])
         if c in SETTER:
             n = SETTER[c]
-            a = used[c][:{"D": 2, "P": 2, "L": 2, "W": 3, "x": 1}[c]]
+            a = used[c][:{"D": 2, "P": 2, "L": 2, "W": 3, "x": 1, "s": 2}[c]]
             del used[c][:len(a)]
             if c in "DP":
                 out += i16(*a)
@@ -219,6 +219,158 @@ def image(mode, w, h, pix):
 
 def ramp(n):
     return bytes(k & 0xff for k in range(n))
+
+
+# ------------------------------------------------------------------ streaming (serial.md §9)
+ST_SENSORS, ST_IMAGE, ST_INFO, ST_REPLY = 1, 2, 3, 4
+ST_NAMES = {ST_SENSORS: "sensors", ST_IMAGE: "image", ST_INFO: "info", ST_REPLY: "reply"}
+
+
+def crc16_ccitt(data):
+    """CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF, no reflection, no final xor."""
+    crc = 0xFFFF
+    for b in data:
+        crc ^= b << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return crc
+
+
+assert crc16_ccitt(b"123456789") == 0x29B1
+
+
+def packet(ptype, seq, payload):
+    head = bytes([0xA0 | ptype, seq & 0xFF]) + struct.pack("<H", len(payload)) + payload
+    return head + struct.pack("<H", crc16_ccitt(head))
+
+
+def pack12(values):
+    out = b""
+    for a, b in zip(values[0::2], values[1::2]):
+        a, b = min(a, 4095), min(b, 4095)
+        out += bytes([a & 0xFF, (a >> 8) | ((b & 0xF) << 4), b >> 4])
+    return out
+
+
+def sensors_payload(prox_values=None, steps=None):
+    return (pack12(prox_values) if prox_values is not None else b"") + \
+        (i16(*steps) if steps is not None else b"")
+
+
+def info_payload(rate, flags, mode, w, h, frame_bytes, orient=0):
+    return bytes([1, rate, flags, mode]) + struct.pack("<HHH", w, h, frame_bytes) + bytes([orient])
+
+
+def image_payload(offset, data):
+    return struct.pack("<H", offset) + data
+
+
+def pkt_fields(ptype, seq, payload):
+    f = {"type": ST_NAMES[ptype], "seq": seq, "len": len(payload)}
+    if ptype == ST_SENSORS:
+        if len(payload) in (12, 16):
+            v = payload[:12]
+            f["prox"] = [v[3 * k] | (v[3 * k + 1] & 0xF) << 8 if j == 0 else
+                         (v[3 * k + 1] >> 4) | v[3 * k + 2] << 4
+                         for k in range(4) for j in (0, 1)]
+        if len(payload) in (4, 16):
+            f["steps"] = list(struct.unpack("<hh", payload[-4:]))
+    elif ptype == ST_INFO:
+        ver, rate, flags, mode = payload[:4]
+        w, h, fb = struct.unpack("<HHH", payload[4:10])
+        f.update(version=ver, rate=rate, flags=flags, mode=mode, width=w, height=h,
+                 frame_bytes=fb, orientation=payload[10])
+    elif ptype == ST_IMAGE:
+        f.update(offset=struct.unpack("<H", payload[:2])[0], data_len=len(payload) - 2,
+                 byte0=payload[2])
+    else:
+        f["data_len"] = len(payload)
+        if payload.endswith(b"\r\n"):
+            f["line1"] = payload.split(b"\r\n", 1)[0].decode("latin-1")
+    return f
+
+
+def stream_pkt(name, ptype, seq, payload, **extra):
+    vec(name, "serial.stream.pkt", packet(ptype, seq, payload), **pkt_fields(ptype, seq, payload),
+        **extra)
+
+
+def stream_seq(name, packets, x_req):
+    """A reply made of whole packets: types and seqs listed, bytes = the packets in order."""
+    data = b"".join(packet(*p) for p in packets)
+    vec(name, "serial.stream", data, packets=len(packets),
+        types=",".join(ST_NAMES[p[0]] for p in packets), seqs=[p[1] for p in packets],
+        x_req=x_req)
+
+
+def camera_stream_bytes(ticks, frame, rate, flags, mode, w, h):
+    """What a camera-only stream sends in `ticks` ticks after the one that parsed the start:
+    the wire's byte rate (1.152 bytes per 100 us tick, remainder carried) over the packets
+    info, then frame after frame, each one chunk (frames here are below 1024 bytes)."""
+    fb = len(frame)
+    out = packet(ST_INFO, 0, info_payload(rate, flags, mode, w, h, fb))
+    seq, k = 1, 0
+    need = (ticks - 1) * 1152 // 1000
+    while len(out) < need:
+        out += packet(ST_IMAGE, seq, image_payload(0, frame))
+        seq, k = seq + 1, k + 1
+    return out[:need]
+
+
+def stream_vectors(n_ir):
+    comment("Streaming extension (serial.md §9): -'s' rate flags; packets [0xA0|type][seq][len]"
+            "[payload][crc]")
+    p = prox(IR)
+    binary("stream_start_sensors", ["s"], {"s": [20, 3]}, meta={**n_ir, "x_wait_ms": 120})
+    lines.pop()                     # the reply is a stream, not a binary reply
+    names.discard("stream_start_sensors_r")
+    sp = sensors_payload(p, [0, 0])
+    stream_seq("stream_start_sensors_r",
+               [(ST_INFO, 0, info_payload(20, 3, 1, 40, 40, 0)), (ST_SENSORS, 1, sp),
+                (ST_SENSORS, 2, sp), (ST_SENSORS, 3, sp)], "stream_start_sensors")
+    binary("stream_stop", ["s"], {"s": [0, 0]}, meta={"x_setup": "stream_start_sensors"})
+    lines.pop()
+    names.discard("stream_stop_r")
+    stream_seq("stream_stop_r", [(ST_INFO, 4, info_payload(0, 3, 1, 40, 40, 0))], "stream_stop")
+    ascii("stream_framed_reply", "#W,500", None, meta={"x_setup": "stream_start_sensors"})
+    lines.pop()
+    names.discard("stream_framed_reply_r")
+    stream_seq("stream_framed_reply_r", [(ST_REPLY, 4, b"#w,500,0\r\n")], "stream_framed_reply")
+    ascii("stream_v_after_stop", "V", VERSION, meta={"x_setup": "stream_start_sensors,stream_stop"})
+    binary("stream_stop_idle", ["s"], {"s": [0, 0]})           # not streaming: no effect
+    binary("stream_start_camera", ["s"], {"s": [30, 4]},
+           meta={"x_setup": "ascii_j_tiny_grey", "x_cam": "ramp", "x_wait_ms": 30})
+    lines.pop()
+    names.discard("stream_start_camera_r")
+    frame = image(0, 16, 8, ramp(128))
+    vec("stream_start_camera_r", "serial.raw.reply",
+        camera_stream_bytes(300, frame, 30, 4, 0, 16, 8), x_req="stream_start_camera")
+
+    comment("Streaming packets one by one (codecs decode and re-encode; no firmware exchange)")
+    stream_pkt("pkt_sensors", ST_SENSORS, 7, sensors_payload(p, [-5, 1234]))
+    stream_pkt("pkt_sensors_max", ST_SENSORS, 255, sensors_payload([4095, 0] * 4, [32767, -32768]))
+    stream_pkt("pkt_sensors_prox_only", ST_SENSORS, 0, sensors_payload(p))
+    stream_pkt("pkt_sensors_steps_only", ST_SENSORS, 1, sensors_payload(None, [100, -100]))
+    stream_pkt("pkt_info_start", ST_INFO, 0, info_payload(20, 7, 1, 40, 40, 3203))
+    stream_pkt("pkt_info_rotated", ST_INFO, 0, info_payload(50, 7, 0, 40, 40, 1603, 1))
+    stream_pkt("pkt_info_stopped", ST_INFO, 42, info_payload(0, 7, 1, 40, 40, 0))
+    stream_pkt("pkt_image_first", ST_IMAGE, 3, image_payload(0, image(1, 40, 40, b"") +
+                                                             bytes([0xf8, 0x1f] * 270)))
+    stream_pkt("pkt_image_mid", ST_IMAGE, 9, image_payload(3203 - 545, bytes(range(256)) * 2 +
+                                                            bytes(33)))
+    stream_pkt("pkt_image_last_byte", ST_IMAGE, 10, image_payload(3202, b"\x55"))
+    stream_pkt("pkt_reply", ST_REPLY, 77, b"#w,500,0\r\n")
+    good = packet(ST_SENSORS, 7, sensors_payload(p, [-5, 1234]))
+    vec("pkt_bad_crc", "serial.stream.pkt", good[:-1] + bytes([good[-1] ^ 1]), reject="bad_crc")
+    vec("pkt_bad_sync", "serial.stream.pkt", bytes([0xB1]) + good[1:], reject="bad_header")
+    vec("pkt_bad_type", "serial.stream.pkt", packet(9, 0, b"ab"), reject="bad_header")
+    vec("pkt_bad_sensor_len", "serial.stream.pkt", packet(ST_SENSORS, 0, b"\0" * 10),
+        reject="bad_size")
+    vec("pkt_bad_info_len", "serial.stream.pkt", packet(ST_INFO, 0, b"\1" * 10), reject="bad_size")
+    vec("pkt_image_too_long", "serial.stream.pkt",
+        packet(ST_IMAGE, 0, image_payload(0, b"\0" * 1025)), reject="bad_size")
+    vec("pkt_truncated", "serial.stream.pkt", good[:-3], reject="truncated")
+    vec("pkt_surplus", "serial.stream.pkt", good + b"\0", reject="bad_size")
 
 
 def main():
@@ -274,12 +426,16 @@ def main():
     ascii("ascii_v", "V", VERSION)
 
     comment("ASCII mode: extensions (command watchdog, error counters)")
-    ascii("ascii_wd_read", "#W", ["#w,2000,0"])
+    ascii("ascii_wd_read", "#W", ["#w,0,0"])
     ascii("ascii_wd_set", "#W,500", ["#w,500,0"])
+    ascii("ascii_wd_2000", "#W,2000", ["#w,2000,0"])
     ascii("ascii_wd_off", "#w,0", ["#w,0,0"])
     ascii("ascii_wd_trip", "#W", ["#w,2000,1"],
-          meta={"x_setup": "ascii_d_neg", "x_run_ms": 2100})
-    ascii("ascii_e_after_trip", "E", ["e,0,0"], meta={"x_setup": "ascii_d_neg", "x_run_ms": 2100})
+          meta={"x_setup": "ascii_wd_2000,ascii_d_neg", "x_run_ms": 2100})
+    ascii("ascii_e_after_trip", "E", ["e,0,0"],
+          meta={"x_setup": "ascii_wd_2000,ascii_d_neg", "x_run_ms": 2100})
+    ascii("ascii_e_stock_keeps_driving", "E", ["e,-200,1500"],
+          meta={"x_setup": "ascii_d_neg", "x_run_ms": 5000})
     ascii("ascii_wd_off_no_trip", "#W", ["#w,0,0"],
           meta={"x_setup": "ascii_wd_off,ascii_d_neg", "x_run_ms": 2500})
     ascii("ascii_e_poll", "E", ["e,0,0"], meta={"x_wait_ms": 400})
@@ -353,8 +509,8 @@ def main():
 
     comment("Binary mode: extensions (-'x' set watchdog, -'y' read it)")
     binary("bin_wd_set", ["x"], {"x": [500]})
-    binary("bin_wd_read_boot", ["y"], reply=struct.pack("<HI", 2000, 0),
-           rfields={"watchdog": [2000, 0]})
+    binary("bin_wd_read_boot", ["y"], reply=struct.pack("<HI", 0, 0),
+           rfields={"watchdog": [0, 0]})
     binary("bin_wd_read_set", ["y"], reply=struct.pack("<HI", 500, 0),
            rfields={"watchdog": [500, 0]}, meta={"x_setup": "bin_wd_set"})
     binary("bin_wd_trip", ["y", "E"], reply=struct.pack("<HI", 500, 1) + i16(0, 0),
@@ -409,6 +565,8 @@ def main():
     ascii("ascii_j_tiny_rgb", "J,1,4,2,8", ["j"])
     ascii("ascii_j_tiny_grey", "J,0,16,8,4", ["j"])
 
+    stream_vectors(n_ir)
+
     comment("Malformed replies (codecs must reject them; no firmware exchange)")
     vec("bad_bin_reply_short", "serial.bin.reply", b"\0" * 15, cmds="N", reject="bad_size")
     vec("bad_bin_reply_long", "serial.bin.reply", b"\0" * 5, cmds="Q", reject="bad_size")
@@ -449,9 +607,20 @@ HEADER = """\
 #                       as big-endian u16 in RGB565, u8 in grey), floor (M), prox (N),
 #                       ambient (O), steps (Q), mic (u), watchdog=timeout_ms,trips (y).
 #   serial.raw.req/.reply  bytes with no decoded fields (garbage, resync); codecs skip them.
+#   serial.stream.pkt   one streaming packet (serial.md §9): type (sensors image info reply),
+#                       seq, len (payload bytes) and by type: prox (8 x 12-bit), steps (i16 x2);
+#                       version rate flags mode width height frame_bytes orientation (info);
+#                       offset data_len byte0 (image: data_len bytes of the frame from
+#                       offset, byte0 the first); data_len and, for a text reply, line1
+#                       (its first line without CR LF) (reply).
+#   serial.stream       whole packets back to back: packets=N, types, seqs (each packet must
+#                       decode; the concatenation of their encodings is the bytes).
+#   -'s' (streaming start/stop) is a binary setter: args_s = rate, flags (2 x u8).
 # reject=<reason>: the codec must refuse the bytes: bad_command (unknown command letter or
-#   code), truncated (bytes end inside arguments), too_long (line over 63 bytes),
-#   no_terminator, bad_size (reply length does not match cmds), bad_format (bad reply text).
+#   code), truncated (bytes end inside arguments or a packet), too_long (line over 63 bytes),
+#   no_terminator, bad_size (reply length does not match cmds; packet length wrong for its
+#   type or bytes after it), bad_format (bad reply text), bad_header (packet sync nibble or
+#   type), bad_crc (packet checksum).
 #
 # Keys starting with x_ drive the firmware test (firmware/epuck_dspic/tests) and are not
 # decoded by codecs. Each request is one exchange on a freshly booted robot (banner drained):

@@ -58,6 +58,9 @@ uint16_t epuck_host_leds(const epuck_host *h);  /* bit i = LED i: 0..7 ring, 8 b
 /* 1 once after the firmware executed R (emulate the bootloader, then call power_on). */
 int epuck_host_reset_requested(epuck_host *h);
 uint32_t epuck_host_watchdog_trips(const epuck_host *h);
+uint16_t epuck_host_watchdog_ms(const epuck_host *h);   /* command watchdog timeout, 0 off */
+/* Streaming (serial.md 9): 0 off, else the sensor packet rate in Hz. */
+unsigned epuck_host_stream_rate(const epuck_host *h);
 
 #ifdef __cplusplus
 }

@@ -308,3 +308,13 @@ uint32_t epuck_host_watchdog_trips(const epuck_host *h)
 {
     return h->ctx.wd_trips;
 }
+
+uint16_t epuck_host_watchdog_ms(const epuck_host *h)
+{
+    return h->ctx.wd_timeout_ms;
+}
+
+unsigned epuck_host_stream_rate(const epuck_host *h)
+{
+    return h->ctx.st.active ? h->ctx.st.rate : 0u;
+}
