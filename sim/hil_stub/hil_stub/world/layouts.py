@@ -21,6 +21,8 @@ import random
 from dataclasses import dataclass
 
 from . import model as m
+from .geometry import _grow as grow
+from .geometry import _polys_overlap as polys_overlap
 from .geometry import layout_problems, point_box_distance, point_segment_distance, start_problems
 from .reach import check
 
@@ -84,8 +86,14 @@ def _add_box(w: m.World, rng: random.Random, clearance: float, x: float, z: floa
     # passes within 1 cm of one of them).
     if not all(_clear_of_walls(w, px, pz, clearance) for px, pz in _edge_points(b)):
         return False
-    trial = m.World(arena=w.arena, boxes=w.boxes + [b], cylinders=w.cylinders)
-    if layout_problems(trial, clearance):
+    # The checks of layout_problems(world + b, clearance) that involve b (the rest already hold).
+    gb = grow(b, clearance / 2)
+    for o in w.boxes:
+        go = grow(o, clearance / 2)
+        if math.dist(b.centre, o.centre) < gb.bound_radius + go.bound_radius and \
+                polys_overlap(gb.corners(), go.corners()):
+            return False
+    if any(point_box_distance(*c.centre, b) < c.diameter / 2 + clearance for c in w.cylinders):
         return False
     w.boxes.append(b)
     return True
