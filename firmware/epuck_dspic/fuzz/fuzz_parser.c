@@ -1,6 +1,7 @@
-/* fuzz_parser.c: libFuzzer target over the command parser through the host port. The input
- * is split into chunks fed to the UART with simulated time in between; invariants of the
- * host API are checked, and ASan/UBSan catch out-of-bounds or undefined behaviour. */
+/* fuzz_parser.c: libFuzzer target over the command parser and the streaming state (-'s')
+ * through the host port. The input is split into chunks fed to the UART with simulated time
+ * in between; invariants of the host API are checked (a stream never leaves more than its
+ * look-ahead queued), and ASan/UBSan catch out-of-bounds or undefined behaviour. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -48,7 +49,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     epuck_host *h = epuck_host_new();
     size_t i = 0;
-    unsigned s;
+    unsigned s, streaming;
     if (!h)
         return 0;
     epuck_host_set_camera(h, frame, NULL);
@@ -66,7 +67,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (epuck_host_uart_in(h, data + i, len) > (len < room ? room : len))
             abort();
         i += len;
+        streaming = epuck_host_stream_rate(h);
         epuck_host_run(h, ticks);
+        if (streaming && epuck_host_stream_rate(h) && epuck_host_tx_pending(h) > 512u)
+            abort();                    /* EPK_ST_AHEAD: the stream paces itself */
+        if (epuck_host_stream_rate(h) > 100u)
+            abort();
         drain(h);
         if (epuck_host_rx_space(h) > 64 || epuck_host_motor_speed(h, 0) > 1000 ||
             epuck_host_motor_speed(h, 0) < -1000 || epuck_host_leds(h) > 0x3ff)
@@ -74,14 +80,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (epuck_host_reset_requested(h))
             epuck_host_power_on(h);
     }
-    /* whatever came in, the robot must answer a resync + command afterwards */
-    send_all(h, "\0\0\0\0\0\r", 6);
+    /* whatever came in, the robot must answer a resync (with stop-streaming) + command */
+    send_all(h, "\0\0\0\0\0\r\x8d\0\0\0", 10);
     for (s = 0; s < 120; s++) {         /* a K in progress finishes within ~1 s */
         epuck_host_run(h, 100);
         drain(h);
-        if (epuck_host_rx_space(h) == 64)
+        if (epuck_host_rx_space(h) == 64 && !epuck_host_stream_rate(h))
             break;
     }
+    if (epuck_host_stream_rate(h))
+        abort();                        /* the stop did not stop the stream */
     epuck_host_run(h, 1);               /* an R whose reply just left resets now */
     if (epuck_host_reset_requested(h))
         epuck_host_power_on(h);
