@@ -5,7 +5,8 @@
  * Timing: TAD = 10 Tcy (678 ns), 1 TAD sampling + 14 TAD conversion = 10.2 us a channel,
  * 112 us a scan. A value is at most two scans (224 us) old when the tick reads it; the core
  * reads an IR sensor lit 300 us after switching its LED on, so the lit reading was sampled
- * at least 76 us after the LED went on, and the ambient one before. */
+ * at least 76 us after the LED went on, and the ambient one before. A camera line that delays
+ * the tick which switches the LED on shortens that (README: figures). */
 #include "dspic_port.h"
 
 #define SCAN_FIRST_AN 5u

@@ -76,6 +76,7 @@ static uint16_t ir_amb[8], ir_ref[8], acc[3] = {2048, 2048, 2848};
 static uint64_t led_on_since[4];       /* 0 = off */
 static uint64_t slot_conv_t[16], slot_led[16], cache_conv_t[16], cache_led[16];
 static uint64_t ir_min_age = UINT64_MAX;
+static uint32_t ir_lit_reads, ir_lit_young;
 
 /* ---- motors, program memory ---- */
 static sim_phase_event *phases;
@@ -286,16 +287,14 @@ static void sync_writes(void)
         rx_oerr = 0;
     sim_shadow[A_U1STA / 2] = v;
     /* ADC */
-    old = sim_shadow[A_ADCON1 / 2];
     v = R(A_ADCON1);
-    if ((v & 0x8000u) && (v & (1u << 2)) && !adc_on) {
+    if ((v & 0x8000u) && (v & (1u << 2)) && !adc_on) {   /* ADON and ASAM */
         adc_on = 1;
         adc_slot = adc_scan_i = 0;
         adc_next = sim_t + adc_conv_tcy();
     }
     if (!(v & 0x8000u))
         adc_on = 0;
-    (void)old;
     sim_shadow[A_ADCON1 / 2] = v;
     /* motors */
     v = R(A_LATD);
@@ -331,6 +330,8 @@ static void sync_writes(void)
                                        ? cache_conv_t[slot] - led_on_since[p] : 0;
                     if (age < ir_min_age)
                         ir_min_age = age;
+                    ir_lit_reads++;
+                    ir_lit_young += age < SIM_US(70);
                 }
                 led_on_since[p] = 0;
             }
@@ -486,6 +487,7 @@ void sim_reset(void)
     adc_on = 0;
     memset(led_on_since, 0, sizeof led_on_since);
     ir_min_age = UINT64_MAX;
+    ir_lit_reads = ir_lit_young = 0;
     phases_n = 0;
     prog_n = 0;
     adc_waits = cpu_resets = 0;
@@ -597,4 +599,10 @@ uint32_t sim_cpu_resets(void)
 uint64_t sim_ir_min_lit_age(void)
 {
     return ir_min_age;
+}
+
+void sim_ir_lit_counts(uint32_t *reads, uint32_t *young)
+{
+    *reads = ir_lit_reads;
+    *young = ir_lit_young;
 }

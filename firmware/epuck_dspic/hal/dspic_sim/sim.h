@@ -70,9 +70,11 @@ const sim_phase_event *sim_phases(size_t *n);
 const sim_irq_stats *sim_stats(void);
 uint32_t sim_adc_waits(void);          /* ADC DONE polls made inside an interrupt */
 uint32_t sim_cpu_resets(void);
-/* Shortest time from an IR LED switching on to a lit conversion the tick then used... the
- * harness logs, per IR conversion, how long its LED had been on (0 = off). */
-uint64_t sim_ir_min_lit_age(void);     /* shortest LED-on age of a conversion read while lit */
+/* IR timing: when an LED switches off (the tick has just read its lit sensors), how long
+ * that LED had been on when the conversions the tick read were sampled (0: before it went
+ * on). The shortest such age, and how many lit readings there were / were under 70 us. */
+uint64_t sim_ir_min_lit_age(void);
+void sim_ir_lit_counts(uint32_t *reads, uint32_t *young);
 
 /* The port's pixel timing as the sensor model decodes it from the clock registers. */
 uint32_t sim_sensor_byte_tcy(void);
