@@ -15,7 +15,8 @@ BANNER = (b"\x0c\x07WELCOME to the SerCom protocol on e-Puck\r\n"
 # Ends any binary batch (even inside a 4-byte argument) and any ASCII line (serial.md §7).
 RESYNC = b"\x00" * 5 + b"\r"
 MAX_LINE = 63
-REASONS = ("bad_command", "truncated", "too_long", "no_terminator", "bad_size", "bad_format")
+REASONS = ("bad_command", "truncated", "too_long", "no_terminator", "bad_size", "bad_format",
+           "bad_header", "bad_crc")
 
 ASCII_COMMANDS = frozenset("ABCDEFHIJKLMNOPQRSTUV") | {"#W", "#E"}
 # Reply letter -> number of integers on the line (serial.md §3).
@@ -25,7 +26,7 @@ ASCII_NUMERIC = {"a": 3, "c": 1, "e": 2, "i": 5, "m": 3, "n": 8, "o": 8, "q": 2,
 ASCII_REPLY_LINES = {"H": 23, "K": 2, "V": 2}
 
 # Binary setters: letter -> struct format of the argument bytes (little-endian).
-BIN_SETTERS = {"D": "<hh", "L": "<BB", "P": "<hh", "W": "<BBB", "x": "<H"}
+BIN_SETTERS = {"D": "<hh", "L": "<BB", "P": "<hh", "W": "<BBB", "x": "<H", "s": "<BB"}
 # Binary getters: letter -> reply bytes ("I" is 3 + image size).
 BIN_GETTERS = {"a": 6, "A": 12, "E": 4, "I": None, "M": 6, "N": 16, "O": 16, "Q": 4, "u": 6,
                "y": 6}
@@ -393,3 +394,133 @@ class StepUnwrapper:
     def reset(self, raw: int | None = None) -> None:
         self._last = raw
         self.total = 0 if raw is None else raw
+
+
+# ------------------------------------------------------------------ streaming (serial.md §9)
+ST_SENSORS, ST_IMAGE, ST_INFO, ST_REPLY = 1, 2, 3, 4
+ST_NAMES = {ST_SENSORS: "sensors", ST_IMAGE: "image", ST_INFO: "info", ST_REPLY: "reply"}
+ST_PROX, ST_STEPS, ST_CAMERA = 1, 2, 4          # -'s' flags
+ST_CHUNK_MAX = 1024
+ST_REPLY_MAX = 141
+
+
+def crc16_ccitt(data: bytes, crc: int = 0xFFFF) -> int:
+    """CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF, no reflection, no final xor."""
+    for b in data:
+        crc ^= b << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return crc
+
+
+def stream_command(rate: int, flags: int = ST_PROX | ST_STEPS | ST_CAMERA) -> bytes:
+    """-'s' rate flags 00: start (rate 20..100 Hz) or, with rate 0, stop streaming."""
+    return encode_batch([("s", rate, flags)])
+
+
+def _len_ok(ptype: int, n: int) -> bool:
+    if ptype == ST_SENSORS:
+        return n in (0, 4, 12, 16)
+    if ptype == ST_INFO:
+        return n == 11
+    if ptype == ST_IMAGE:
+        return 2 < n <= 2 + ST_CHUNK_MAX
+    if ptype == ST_REPLY:
+        return 1 <= n <= ST_REPLY_MAX
+    return False
+
+
+@dataclass
+class StreamPacket:
+    """One streaming packet: type ST_*, seq u8, payload bytes."""
+    type: int
+    seq: int
+    payload: bytes
+
+    def encode(self) -> bytes:
+        head = bytes([0xA0 | self.type, self.seq & 0xFF]) + struct.pack("<H", len(self.payload))
+        head += self.payload
+        return head + struct.pack("<H", crc16_ccitt(head))
+
+    # type-specific views
+    def prox(self) -> list[int]:
+        v = self.payload[:12]
+        out = []
+        for k in range(4):
+            out += [v[3 * k] | (v[3 * k + 1] & 0x0F) << 8, (v[3 * k + 1] >> 4) | v[3 * k + 2] << 4]
+        return out
+
+    def fields(self) -> dict:
+        f = {"type": ST_NAMES[self.type], "seq": self.seq, "len": len(self.payload)}
+        p = self.payload
+        if self.type == ST_SENSORS:
+            if len(p) in (12, 16):
+                f["prox"] = self.prox()
+            if len(p) in (4, 16):
+                f["steps"] = list(struct.unpack("<hh", p[-4:]))
+        elif self.type == ST_INFO:
+            f.update(zip(("version", "rate", "flags", "mode"), p[:4]))
+            f.update(zip(("width", "height", "frame_bytes"), struct.unpack("<HHH", p[4:10])))
+            f["orientation"] = p[10]
+        elif self.type == ST_IMAGE:
+            f.update(offset=struct.unpack("<H", p[:2])[0], data_len=len(p) - 2, byte0=p[2])
+        else:
+            f["data_len"] = len(p)
+            if p.endswith(b"\r\n"):
+                f["line1"] = p.split(b"\r\n", 1)[0].decode("latin-1")
+        return f
+
+
+def _check_header(data: bytes) -> tuple[int, int]:
+    if len(data) < 4:
+        raise SerialError("truncated", "a packet header is 4 bytes")
+    ptype, n = data[0] & 0x0F, data[2] | data[3] << 8
+    if data[0] & 0xF0 != 0xA0 or ptype not in ST_NAMES:
+        raise SerialError("bad_header", f"byte {data[0]:#04x} is not a packet start")
+    if not _len_ok(ptype, n):
+        raise SerialError("bad_size", f"{ST_NAMES[ptype]} packet of {n} payload bytes")
+    return ptype, n
+
+
+def decode_packet(data: bytes) -> StreamPacket:
+    """Exactly one packet (strict: nothing after it)."""
+    ptype, n = _check_header(data)
+    if len(data) < n + 6:
+        raise SerialError("truncated", f"packet wants {n + 6} bytes, has {len(data)}")
+    if len(data) > n + 6:
+        raise SerialError("bad_size", f"{len(data) - n - 6} bytes after the packet")
+    if crc16_ccitt(data[:n + 4]) != (data[n + 4] | data[n + 5] << 8):
+        raise SerialError("bad_crc", "checksum mismatch")
+    return StreamPacket(ptype, data[1], bytes(data[4:n + 4]))
+
+
+class StreamReceiver:
+    """Finds packets in a byte stream: skips bytes until a plausible header, waits for the
+    whole packet, and on a bad checksum drops one byte and hunts again (so a corrupted or lost
+    byte costs the packets it touched, not the stream). Counts what it refused."""
+
+    def __init__(self):
+        self.buf = bytearray()
+        self.bad_crc = 0
+        self.skipped = 0
+
+    def feed(self, data: bytes) -> list[StreamPacket]:
+        self.buf += data
+        out = []
+        while len(self.buf) >= 4:
+            try:
+                _, n = _check_header(bytes(self.buf[:4]))
+            except SerialError:
+                del self.buf[0]
+                self.skipped += 1
+                continue
+            if len(self.buf) < n + 6:
+                break
+            try:
+                out.append(decode_packet(bytes(self.buf[:n + 6])))
+                del self.buf[:n + 6]
+            except SerialError:
+                self.bad_crc += 1
+                del self.buf[0]
+                self.skipped += 1
+        return out

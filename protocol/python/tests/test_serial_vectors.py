@@ -11,7 +11,8 @@ from mas_protocol import serial, vectors
 ALL = [v for v in vectors.load_named("serial.vec") if not v.message.startswith("serial.raw.")]
 GOOD = [v for v in ALL if v.reject is None]
 BAD = [v for v in ALL if v.reject is not None]
-_ARG_KEYS = {"D": "args_d", "L": "args_l", "P": "args_p", "W": "args_w", "x": "args_x"}
+_ARG_KEYS = {"D": "args_d", "L": "args_l", "P": "args_p", "W": "args_w", "x": "args_x",
+             "s": "args_s"}
 _REPLY_KEYS = {"a": "acc", "E": "speeds", "M": "floor", "N": "prox", "O": "ambient",
                "Q": "steps", "u": "mic", "y": "watchdog"}
 
@@ -26,10 +27,22 @@ def decode(vec):
         return serial.decode_batch(vec.data)
     if kind == "serial.bin.reply":
         return serial.decode_bin_reply(vec.data, vec.fields.get("cmds", ""))
+    if kind == "serial.stream.pkt":
+        return serial.decode_packet(vec.data)
+    if kind == "serial.stream":
+        rx = serial.StreamReceiver()
+        packets = rx.feed(vec.data)
+        assert not rx.buf and rx.skipped == 0, vec.where
+        return packets
     raise AssertionError(f"{vec.where}: unknown message type {kind}")
 
 
 def fields_of(msg) -> dict:
+    if isinstance(msg, serial.StreamPacket):
+        return msg.fields()
+    if isinstance(msg, list) and msg and isinstance(msg[0], serial.StreamPacket):
+        return {"packets": len(msg), "types": ",".join(serial.ST_NAMES[p.type] for p in msg),
+                "seqs": [p.seq for p in msg]}
     if isinstance(msg, serial.AsciiRequest):
         f = {"text": msg.text, "cmd": msg.cmd, "term": msg.term, "lead": msg.lead}
         if msg.args:
@@ -77,8 +90,9 @@ def mismatches(vec, msg) -> list[str]:
 
 def test_file_has_every_message_type_and_rejects():
     assert {v.message for v in GOOD} == {"serial.ascii.req", "serial.ascii.reply",
-                                         "serial.bin.req", "serial.bin.reply"}
-    assert {v.message for v in BAD} == {v.message for v in GOOD}
+                                         "serial.bin.req", "serial.bin.reply",
+                                         "serial.stream.pkt", "serial.stream"}
+    assert {v.message for v in BAD} == {v.message for v in GOOD} - {"serial.stream"}
 
 
 @pytest.mark.parametrize("vec", GOOD, ids=[v.name for v in GOOD])
@@ -87,6 +101,8 @@ def test_good_vector_decodes_and_reencodes(vec):
     assert mismatches(vec, msg) == [], vec.where
     if vec.message == "serial.bin.reply":
         assert serial.encode_bin_reply(msg) == vec.data
+    elif vec.message == "serial.stream":
+        assert b"".join(p.encode() for p in msg) == vec.data
     else:
         assert msg.encode() == vec.data, vec.where
 
@@ -122,3 +138,24 @@ def test_altered_vector_fails_the_comparison():
     req = next(v for v in GOOD if v.name == "bin_chain")
     wrong = vectors.Vector(req.name, req.message, req.data, {**req.fields, "args_d": [100, -99]})
     assert len(mismatches(wrong, decode(wrong))) == 1
+
+
+def test_stream_receiver_finds_packets_after_corrupted_and_lost_bytes():
+    pkts = [v for v in GOOD if v.message == "serial.stream.pkt"]
+    stream = b"".join(v.data for v in pkts) * 3
+    damaged = bytearray(stream)
+    damaged[len(stream) // 3] ^= 0x10                       # a flipped bit
+    del damaged[2 * len(stream) // 3: 2 * len(stream) // 3 + 7]   # lost bytes
+    rx = serial.StreamReceiver()
+    got = []
+    for k in range(0, len(damaged), 13):                   # arbitrary splits
+        got += rx.feed(bytes(damaged[k:k + 13]))
+    assert rx.bad_crc + rx.skipped > 0
+    assert len(got) >= 3 * len(pkts) - 3
+    assert all(p.encode() in stream for p in got)
+    assert serial.crc16_ccitt(b"123456789") == 0x29B1
+
+
+def test_stream_command_bytes():
+    assert serial.stream_command(20, 7) == bytes([0x8D, 20, 7, 0])
+    assert serial.stream_command(0, 0) == bytes([0x8D, 0, 0, 0])
