@@ -1,15 +1,21 @@
-"""Benchmark (prints figures, not a test): simulated seconds per wall second of the HIL stub for
-1, 5 and 10 robots with every robot's camera in use, and the camera frames per second the link
-sustains. The stub runs as its own process (python -m hil_stub) with a huge time scale so it
-runs as fast as it can; one pyserial client thread per robot requests 40x40 RGB565 images
-back to back while the robot drives.
+"""Benchmark (prints figures, not a test): how fast the HIL stub's world runs, native world and
+Python reference side by side, and how fast the batch simulator runs.
 
-    python sim/hil_stub/bench/bench_stub.py [--seconds 6] [--robots 1,5,10]
+1. Unpaced: the stub (python -m hil_stub, its own process) at a huge time scale, every robot's
+   camera streaming (one client asks each robot for 40x40 RGB565 images back to back while it
+   drives): simulated s per wall s and per CPU s of the stub, for 1, 3, 6, 12, 24 robots.
+2. Paced: the default mission's set-up (6 robots, cameras streaming) at x10 on the mission
+   clock: the world's largest lag behind the clock, sampled every 0.1 s.
+3. Batch: 3-robot batch missions (thesis arena, cameras on), runs per wall minute and the
+   simulated-time factor per CPU core.
+
+    python sim/hil_stub/bench/bench_stub.py [--seconds 5] [--robots 1,3,6,12,24] [--impl native,python]
 """
 from __future__ import annotations
 
 import argparse
 import os
+import selectors
 import subprocess
 import sys
 import tempfile
@@ -17,26 +23,52 @@ import threading
 import time
 from pathlib import Path
 
-import serial
-
 ROOT = Path(__file__).resolve().parents[3]
-sys.path[:0] = [str(ROOT / "sim/hil_stub"), str(ROOT / "protocol/python")]
 from hil_stub.control import send_command  # noqa: E402
 
+IMG_REQ = b"\xb7\x00"
 IMG_REPLY = 3 + 40 * 40 * 2
 
 
-def client(path: str, stop: threading.Event, frames: list, idx: int) -> None:
-    port = serial.Serial(path, 115200, timeout=5)
+def image_clients(paths: list[str], stop: threading.Event, frames: list[int]) -> None:
+    """One thread, every robot: set a speed, then ask for images back to back."""
+    sel = selectors.DefaultSelector()
+    fds = []
+    for i, p in enumerate(paths):
+        fd = os.open(p, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        fds.append(fd)
+        sel.register(fd, selectors.EVENT_READ, i)
     time.sleep(0.3)
-    port.reset_input_buffer()
-    port.write(b"D,300,250\r")
-    port.readline()
+    for fd in fds:                       # drop the boot banner, then drive in an arc
+        try:
+            while os.read(fd, 65536):
+                pass
+        except BlockingIOError:
+            pass
+        os.write(fd, b"D,300,250\r")
+    time.sleep(0.2)
+    pending = [0] * len(fds)
+    for i, fd in enumerate(fds):
+        try:
+            while os.read(fd, 65536):
+                pass
+        except BlockingIOError:
+            pass
+        os.write(fd, IMG_REQ)
     while not stop.is_set():
-        port.write(b"\xb7\x00")
-        if len(port.read(IMG_REPLY)) == IMG_REPLY:
-            frames[idx] += 1
-    port.close()
+        for key, _ in sel.select(timeout=0.2):
+            i = key.data
+            try:
+                data = os.read(key.fd, 65536)
+            except (BlockingIOError, OSError):
+                continue
+            pending[i] += len(data)
+            if pending[i] >= IMG_REPLY:
+                pending[i] = 0
+                frames[i] += 1
+                os.write(key.fd, IMG_REQ)
+    for fd in fds:
+        os.close(fd)
 
 
 def cpu_seconds(pid: int) -> float:
@@ -45,12 +77,12 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def run(n: int, seconds: float, scale: float) -> tuple[float, float, float]:
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "sim/hil_stub"), str(ROOT / "protocol/python")]))
+def run_stub(n: int, seconds: float, scale: float, impl: str) -> dict:
     with tempfile.TemporaryDirectory() as run_dir:
         p = subprocess.Popen([sys.executable, "-m", "hil_stub", "--robots", str(n), "--vrpn-port", "0",
-                              "--time-scale", str(scale), "--boot-window", "0.01", "--run-dir", run_dir],
-                             stdout=subprocess.PIPE, text=True, env=env)
+                              "--time-scale", str(scale), "--boot-window", "0.01", "--run-dir", run_dir,
+                              "--world-impl", impl],
+                             stdout=subprocess.PIPE, text=True)
         try:
             paths = []
             for line in p.stdout:
@@ -61,38 +93,68 @@ def run(n: int, seconds: float, scale: float) -> tuple[float, float, float]:
             sock = Path(run_dir) / "control.sock"
             stop = threading.Event()
             frames = [0] * n
-            threads = [threading.Thread(target=client, args=(pth, stop, frames, i)) for i, pth in enumerate(paths)]
-            for t in threads:
-                t.start()
-            time.sleep(0.5)
+            th = threading.Thread(target=image_clients, args=(paths, stop, frames))
+            th.start()
+            time.sleep(1.0)
             f0, s0, w0 = sum(frames), send_command(sock, "status")["sim_time"], time.monotonic()
             c0 = cpu_seconds(p.pid)
-            time.sleep(seconds)
+            lag = 0.0
+            while time.monotonic() - w0 < seconds:
+                time.sleep(0.1)
+                lag = max(lag, send_command(sock, "status")["lag"])
             f1, s1, w1 = sum(frames), send_command(sock, "status")["sim_time"], time.monotonic()
             c1 = cpu_seconds(p.pid)
             stop.set()
-            for t in threads:
-                t.join(timeout=10)
+            th.join(timeout=10)
             sim = s1 - s0
-            return sim / (w1 - w0), sim / max(c1 - c0, 1e-3), (f1 - f0) / sim / n
+            return {"speed": sim / (w1 - w0), "per_cpu": sim / max(c1 - c0, 1e-3),
+                    "fps": (f1 - f0) / max(sim, 1e-9) / n, "lag": lag}
         finally:
             p.terminate()
             p.wait(timeout=10)
 
 
+def batch_figures(runs: int) -> tuple[float, float]:
+    """Runs per wall minute and simulated s per CPU s of 3-robot batch missions."""
+    from batch_sim.mission import MissionSpec, run_mission
+    from hil_stub.world.loader import default_world
+    w0, c0, sim = time.monotonic(), time.process_time(), 0.0
+    for seed in range(1, runs + 1):
+        res = run_mission(MissionSpec(world=default_world(), robots=3, seed=seed, time_limit_s=600))
+        sim += res.mission_time_s
+    wall, cpu = time.monotonic() - w0, time.process_time() - c0
+    return runs / wall * 60, sim / cpu
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seconds", type=float, default=6.0)
-    ap.add_argument("--robots", default="1,5,10")
+    ap.add_argument("--seconds", type=float, default=5.0, help="wall seconds measured per set-up")
+    ap.add_argument("--robots", default="1,3,6,12,24")
+    ap.add_argument("--impl", default="native,python", help="world implementations to compare")
+    ap.add_argument("--paced-scale", type=float, default=10.0)
+    ap.add_argument("--paced-robots", type=int, default=6)
+    ap.add_argument("--batch-runs", type=int, default=3, help="0 skips the batch figures")
     a = ap.parse_args()
-    print(f"ideal camera rate on a 115200 8N1 link: {11520 / IMG_REPLY:.2f} frames/s per robot (40x40 RGB565)")
+    impls = a.impl.split(",")
+    print(f"link limit: {11520 / IMG_REPLY:.2f} frames/s per robot (40x40 RGB565 on 115200 8N1)")
     print(f"load average before: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print("unpaced, cameras streaming: sim s per wall s (per CPU s of the stub), frames per sim s per robot")
+    print("robots  " + "  ".join(f"{i:>28s}" for i in impls))
     for n in (int(x) for x in a.robots.split(",")):
-        speed, per_cpu, fps = run(n, a.seconds, scale=1000.0)
-        print(f"{n:2d} robots, camera in use: {speed:6.2f} sim s per wall s ({per_cpu:6.2f} per CPU s "
-              f"of the stub), {fps:.2f} frames per sim s per robot")
-    speed, per_cpu, fps = run(1, a.seconds, scale=1.0)
-    print(f" 1 robot paced at x1: {speed:.3f} sim s per wall s, {fps:.2f} frames/s sustained")
+        cells = []
+        for impl in impls:
+            r = run_stub(n, a.seconds, 1e4, impl)
+            cells.append(f"{r['speed']:7.2f} ({r['per_cpu']:7.2f}) {r['fps']:5.2f} f/s")
+        print(f"{n:6d}  " + "  ".join(f"{c:>28s}" for c in cells), flush=True)
+    for impl in impls:
+        r = run_stub(a.paced_robots, a.seconds, a.paced_scale, impl)
+        print(f"paced x{a.paced_scale:g}, {a.paced_robots} robots, cameras streaming, {impl}: "
+              f"{r['speed']:.2f} sim s per wall s, largest world lag {r['lag'] * 1000:.0f} ms, "
+              f"{r['fps']:.2f} frames/s per robot", flush=True)
+    if a.batch_runs:
+        per_min, factor = batch_figures(a.batch_runs)
+        print(f"batch, 3 robots, thesis arena, cameras on: {per_min:.1f} runs per wall minute, "
+              f"{factor:.0f}x real time per CPU core")
 
 
 if __name__ == "__main__":

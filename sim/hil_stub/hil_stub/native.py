@@ -7,8 +7,6 @@ tests compare the two (tests/test_native_world.py) and `Stub(world_impl="python"
 runs on them."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from .robot.link import LinkStats
 from .world import model as m
 
@@ -64,16 +62,17 @@ class NativeBody:
     phi = property(lambda self: self._get(2), lambda self, v: self._set(2, v))
 
 
-@dataclass
 class Pose:
-    x: float
-    z: float
-    phi: float
+    """A snapshot of one robot's pose: x, z cm, phi rad."""
+    __slots__ = ("x", "z", "phi")
+
+    def __init__(self, x: float, z: float, phi: float):
+        self.x, self.z, self.phi = x, z, phi
 
 
 def poses(w) -> list[Pose]:
     """A snapshot of every robot's pose (mocap samples read this once per frame)."""
-    return [Pose(float(a), float(b), float(c)) for a, b, c in w.poses()]
+    return [Pose(*p) for p in w.poses()]
 
 
 class NativeLink:

@@ -12,6 +12,7 @@ import copy
 import math
 import os
 import random
+import select
 import tempfile
 import threading
 import time
@@ -104,6 +105,8 @@ class Stub:
         self.lag = 0.0               # how far sim time trails the mission clock (sim s)
         self._next_ir = 0.0
         self._completed = {}
+        self._polled: tuple[int, ...] | None = None
+        self._poller = None
 
     # --- life cycle ---------------------------------------------------------------------
     def start(self) -> "Stub":
@@ -195,8 +198,12 @@ class Stub:
                     else:
                         for _ in range(n):
                             self._step()
+                    readable = self._readable()
+                    if self.native is not None:
+                        self._io_native(readable)
                     for r in self.robots:
-                        r.io(self.t)
+                        if self.native is None:
+                            r.io(self.t, r.pty.master in readable)
                         if r.flash.completed != self._completed[r.id]:
                             self._completed[r.id] = r.flash.completed
                             r.write_flash_dump()
@@ -206,20 +213,50 @@ class Stub:
             self.log(f"hil_stub: sim thread failed: {e!r}")
             raise
 
+    def _readable(self) -> set[int]:
+        """Pty masters with bytes from the host: one poll for all robots (a failed read per
+        robot per chunk cost more than the world's steps)."""
+        fds = tuple(r.pty.master for r in self.robots if r.pty.up)
+        if fds != self._polled:
+            self._poller = select.poll()
+            for fd in fds:
+                self._poller.register(fd, select.POLLIN)
+            self._polled = fds
+        return {fd for fd, _ in self._poller.poll(0)}
+
+    def _io_native(self, readable: set[int]) -> None:
+        """The ptys' bytes in and out for every robot in one native call."""
+        t = self.t
+        inbound = []
+        for i, r in enumerate(self.robots):
+            if not r.pty.up:
+                if r.reopen_at is not None and t >= r.reopen_at:
+                    r.reopen_at = None
+                    r.pty.open()
+            elif r.pty.master in readable:
+                data = r.pty.read()
+                if data:
+                    inbound.append((i, data))
+        for i, data in self.native.exchange(inbound, t):
+            pty = self.robots[i].pty
+            if pty.up:                  # nobody connected: what the robot sends is lost
+                pty.write(data)
+
     def _run_native(self, n: int) -> None:
         """n physics steps in the native world, stopping for every mocap sample due."""
         from .native import poses
         w = self.native
         while n > 0:
-            done, resets = w.run(n, self.mocap.next_t)
+            done, resets, booting = w.run(n, self.mocap.next_t)
             n -= done
             self.steps = w.steps
             self.t = w.t
-            by_robot: dict[int, list[float]] = {}
-            for i, tr in resets:
-                by_robot.setdefault(i, []).append(tr)
-            for i, r in enumerate(self.robots):
-                r.after_steps(self.t, by_robot.get(i, ()))
+            if resets or booting:
+                by_robot: dict[int, list[float]] = {}
+                for i, tr in resets:
+                    by_robot.setdefault(i, []).append(tr)
+                for i in set(booting) | set(by_robot):
+                    self.robots[i].after_steps(self.t, by_robot.get(i, ()))
             if self.mocap.due(self.t):
                 self.mocap.sample(self.t, poses(w))
 

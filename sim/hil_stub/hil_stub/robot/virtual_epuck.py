@@ -186,8 +186,9 @@ class VirtualEpuck:
         for i, (amb, refl) in enumerate(readings):
             self.fw.set_ir(i, amb, refl)
 
-    def io(self, t: float) -> None:
-        """Exchange bytes with the pty; reopen it after a hang-up when due."""
+    def io(self, t: float, readable: bool = True) -> None:
+        """Exchange bytes with the pty (read only when `readable`, i.e. poll said so); reopen
+        it after a hang-up when due."""
         if not self.pty.up:
             if self.reopen_at is not None and t >= self.reopen_at:
                 self.reopen_at = None
@@ -195,7 +196,7 @@ class VirtualEpuck:
             else:
                 self.link.to_host(t)   # nobody connected: what the robot sends is lost
                 return
-        data = self.pty.read()
+        data = self.pty.read() if readable else b""
         if data:
             self.link.from_host(data, t)
         out = self.link.to_host(t)

@@ -70,12 +70,16 @@ PYBIND11_MODULE(hil_world, m)
                 py::gil_scoped_release release;
                 done = w.run(n, stop_at, resets);
             }
-            py::list ev;
+            py::list ev, booting;
             for (const auto &e : resets)
                 ev.append(py::make_tuple(e.robot, e.t));
-            return py::make_tuple(done, ev);
+            for (int i = 0; i < w.size(); i++)
+                if (w.mode(i) == Mode::Boot)
+                    booting.append(i);
+            return py::make_tuple(done, ev, booting);
         }, "Step up to n physics steps, stopping after the step that reaches stop_at (sim s). "
-           "Returns (steps done, [(robot index, sim time of a firmware reset)]).")
+           "Returns (steps done, [(robot index, sim time of a firmware reset)], [indices of the "
+           "robots in their bootloader]).")
         .def_property_readonly("t", &World::t)
         .def_property_readonly("steps", &World::steps)
         .def("__len__", &World::size)
@@ -84,14 +88,11 @@ PYBIND11_MODULE(hil_world, m)
             return py::make_tuple(b.x, b.z, b.phi);
         })
         .def("poses", [](World &w) {
-            py::array_t<double> a({static_cast<py::ssize_t>(w.size()), static_cast<py::ssize_t>(3)});
-            auto v = a.mutable_unchecked<2>();
-            for (int i = 0; i < w.size(); i++) {
-                const Body &b = w.bodies()[i];
-                v(i, 0) = b.x; v(i, 1) = b.z; v(i, 2) = b.phi;
-            }
-            return a;
-        })
+            py::list out;
+            for (const Body &b : w.bodies())
+                out.append(py::make_tuple(b.x, b.z, b.phi));
+            return out;
+        }, "[(x, z, phi)] of every robot, in robot order")
         .def("set_pose", [](World &w, int i, double x, double z, double phi) { w.body(i) = {x, z, phi}; })
         .def("from_host", [](World &w, int i, py::bytes data, double t) {
             std::string s = data;
@@ -101,6 +102,23 @@ PYBIND11_MODULE(hil_world, m)
             std::vector<uint8_t> out;
             w.link(i).to_host(t, out);
             return as_bytes(out);
+        })
+        .def("exchange", [](World &w, py::list inbound, double t) {
+            // inbound: [(robot index, bytes from the host)]; returns [(robot index, bytes due
+            // to the host by t)] for every robot that has some: one call per chunk for all robots.
+            for (auto item : inbound) {
+                py::tuple p = item.cast<py::tuple>();
+                std::string s = p[1].cast<py::bytes>();
+                w.link(p[0].cast<int>()).from_host(reinterpret_cast<const uint8_t *>(s.data()), s.size(), t);
+            }
+            py::list out;
+            std::vector<uint8_t> buf;
+            for (int i = 0; i < w.size(); i++) {
+                w.link(i).to_host(t, buf);
+                if (!buf.empty())
+                    out.append(py::make_tuple(i, as_bytes(buf)));
+            }
+            return out;
         })
         .def("link_clear", [](World &w, int i) { w.link(i).clear(); })
         .def("set_faults", [](World &w, int i, double corrupt, double drop, double latency_ms,
