@@ -48,6 +48,7 @@ int bin_arg_count(char letter) {
     case 'L': return 2;            // led index, state
     case 'W': return 3;            // I2C module, register, value (consumed, no effect on ours)
     case 'x': return 2;            // watchdog timeout, u16 ms (extension)
+    case 's': return 2;            // streaming rate Hz, flags (extension, serial.md 9)
     case 'a': case 'A': case 'E': case 'M': case 'N': case 'O': case 'Q': case 'u': case 'I':
     case 'y':
       return 0;

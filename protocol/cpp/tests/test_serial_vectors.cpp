@@ -7,10 +7,12 @@
 #include <sstream>
 
 #include "mas_protocol/serial.hpp"
+#include "mas_protocol/serial_stream.hpp"
 #include "mas_protocol/vectors.hpp"
 
 using namespace mas::serial;
 using mas::vectors::Vector;
+using mas::serial::stream::Packet;
 
 namespace {
 
@@ -104,7 +106,7 @@ void check_bin_req(const Vector& v, Problems& p) {
     else if (c.letter == 'x') a.push_back(c.args[0] | (c.args[1] << 8));
     else a.insert(a.end(), c.args.begin(), c.args.end());
   }
-  for (char l : {'D', 'L', 'P', 'W', 'x'}) {
+  for (char l : {'D', 'L', 'P', 'W', 'x', 's'}) {
     const std::string key = std::string("args_") + static_cast<char>(std::tolower(l));
     if (v.has(key) != (args.count(l) != 0)) p.push_back(key + " presence differs");
     else if (v.has(key)) same_list(p, v, key, args[l]);
@@ -154,6 +156,78 @@ void check_bin_reply(const Vector& v, Problems& p) {
   if (!again || again.value() != v.bytes) p.push_back("re-encoding differs");
 }
 
+void check_stream_pkt(const Vector& v, Problems& p) {
+  namespace st = mas::serial::stream;
+  auto r = st::decode_packet(v.bytes.data(), v.bytes.size());
+  if (auto why = v.reject()) {
+    if (r) p.push_back("accepted a reject vector");
+    else if (r.error().reason != *why) p.push_back("rejected as " + r.error().reason + ", want " + *why);
+    return;
+  }
+  if (!r) return p.push_back("rejected: " + r.error().reason + " " + r.error().detail);
+  if (st::to_string(r->type) != v.as_string("type")) p.push_back(std::string("type ") + st::to_string(r->type));
+  same(p, "seq", r->seq, v.as_int("seq"));
+  same(p, "len", r->payload.size(), v.as_int("len"));
+  Bytes again;
+  switch (r->type) {
+    case st::Type::Sensors: {
+      const auto s = st::sensors(r.value());
+      if (s.prox) same_list(p, v, "prox", *s.prox);
+      if (s.steps) same_list(p, v, "steps", *s.steps);
+      if (v.has("prox") != s.prox.has_value() || v.has("steps") != s.steps.has_value()) p.push_back("fields present differ");
+      again = st::encode(st::encode_sensors(r->seq, s));
+      break;
+    }
+    case st::Type::Info: {
+      const auto i = st::info(r.value());
+      same(p, "version", i.version, v.as_int("version"));
+      same(p, "rate", i.rate, v.as_int("rate"));
+      same(p, "flags", i.flags, v.as_int("flags"));
+      same(p, "mode", i.mode, v.as_int("mode"));
+      same(p, "width", i.width, v.as_int("width"));
+      same(p, "height", i.height, v.as_int("height"));
+      same(p, "frame_bytes", i.frame_bytes, v.as_int("frame_bytes"));
+      same(p, "orientation", i.orientation, v.as_int("orientation"));
+      again = st::encode(st::encode_info(r->seq, i));
+      break;
+    }
+    case st::Type::Image:
+      same(p, "offset", r->payload[0] | (r->payload[1] << 8), v.as_int("offset"));
+      same(p, "data_len", r->payload.size() - 2, v.as_int("data_len"));
+      same(p, "byte0", r->payload[2], v.as_int("byte0"));
+      again = st::encode(r.value());
+      break;
+    case st::Type::Reply: {
+      same(p, "data_len", r->payload.size(), v.as_int("data_len"));
+      const std::string text(r->payload.begin(), r->payload.end());
+      if (v.has("line1") && text.substr(0, text.find("\r\n")) != v.as_string("line1")) p.push_back("line1 differs");
+      again = st::encode(r.value());
+      break;
+    }
+  }
+  if (again != v.bytes) p.push_back("re-encoding differs");
+}
+
+void check_stream(const Vector& v, Problems& p) {
+  namespace st = mas::serial::stream;
+  st::Receiver rx;
+  rx.feed(v.bytes.data(), v.bytes.size());
+  std::string types;
+  std::vector<int64_t> seqs;
+  Bytes again;
+  while (auto pk = rx.next()) {
+    types += (types.empty() ? "" : ",") + std::string(st::to_string(pk->type));
+    seqs.push_back(pk->seq);
+    const auto b = st::encode(*pk);
+    again.insert(again.end(), b.begin(), b.end());
+  }
+  if (rx.buffered() || rx.skipped()) p.push_back("not whole packets");
+  same(p, "packets", seqs.size(), v.as_int("packets"));
+  if (types != v.as_string("types")) p.push_back("types " + types);
+  same_list(p, v, "seqs", seqs);
+  if (again != v.bytes) p.push_back("re-encoding differs");
+}
+
 // All problems of one vector; empty when it conforms. Raw byte vectors carry no fields.
 Problems check(const Vector& v) {
   Problems p;
@@ -162,6 +236,8 @@ Problems check(const Vector& v) {
     else if (v.message == "serial.ascii.reply") check_ascii_reply(v, p);
     else if (v.message == "serial.bin.req") check_bin_req(v, p);
     else if (v.message == "serial.bin.reply") check_bin_reply(v, p);
+    else if (v.message == "serial.stream.pkt") check_stream_pkt(v, p);
+    else if (v.message == "serial.stream") check_stream(v, p);
     else if (v.message != "serial.raw.req" && v.message != "serial.raw.reply") p.push_back("unknown message " + v.message);
   } catch (const std::exception& e) {  // a listed field missing or of the wrong type
     p.push_back(std::string("field error: ") + e.what());
@@ -188,6 +264,9 @@ TEST(SerialVectors, EveryVectorDecodesReencodesOrIsRejected) {
   }
   EXPECT_GT(checked["serial.bin.reply (reject)"], 0);
   EXPECT_GT(checked["serial.ascii.req (reject)"], 0);
+  EXPECT_GT(checked["serial.stream.pkt"], 10);
+  EXPECT_GT(checked["serial.stream.pkt (reject)"], 5);
+  EXPECT_GT(checked["serial.stream"], 2);
   for (const auto& [m, n] : checked) std::cout << "  " << m << ": " << n << "\n";
 }
 
@@ -199,6 +278,7 @@ TEST(SerialVectors, AnAlteredVectorFails) {
       {"q,32767,-32768\" letter=\"q\" values=32767,-32768", "q,32767,-32768\" letter=\"q\" values=32767,-32767"},
       {"bin_i_rgb_r | serial.bin.reply | 01 28 28 f8*3200", "bin_i_rgb_r | serial.bin.reply | 01 28 28 f0 f8*3199"},
       {"ascii_unknown | serial.ascii.req | 47 0d", "ascii_unknown | serial.ascii.req | 41 0d"},  // now accepted
+      {"pkt_reply | serial.stream.pkt | a4 4d", "pkt_reply | serial.stream.pkt | a4 4e"},  // CRC no longer fits
   };
   for (const auto& [from, to] : edits) {
     const auto at = text.find(from);
@@ -209,4 +289,31 @@ TEST(SerialVectors, AnAlteredVectorFails) {
     for (const auto& v : mas::vectors::parse_text(altered, "altered")) failing += check(v).empty() ? 0 : 1;
     EXPECT_EQ(failing, 1u) << "edit not caught: " << to;
   }
+}
+
+TEST(SerialStream, ReceiverFindsPacketsAgainAfterCorruptedAndLostBytes) {
+  namespace st = mas::serial::stream;
+  EXPECT_EQ(st::crc16(reinterpret_cast<const uint8_t*>("123456789"), 9), 0x29B1);
+  Bytes wire;
+  for (int k = 0; k < 30; ++k) {
+    st::Sensors s;
+    s.prox = std::array<int16_t, 8>{1, 2, 3, 4, 5, 6, 7, static_cast<int16_t>(k)};
+    s.steps = std::array<int16_t, 2>{static_cast<int16_t>(k), -1};
+    const auto a = st::encode(st::encode_sensors(static_cast<uint8_t>(2 * k), s));
+    Packet img{st::Type::Image, static_cast<uint8_t>(2 * k + 1), Bytes(300, static_cast<uint8_t>(0xA2))};
+    const auto b = st::encode(img);
+    wire.insert(wire.end(), a.begin(), a.end());
+    wire.insert(wire.end(), b.begin(), b.end());
+  }
+  wire[700] ^= 0x04;                                 // a flipped bit
+  wire.erase(wire.begin() + 3000, wire.begin() + 3009);  // lost bytes
+  st::Receiver rx;
+  unsigned good = 0;
+  for (std::size_t i = 0; i < wire.size(); i += 17) {
+    rx.feed(wire.data() + i, std::min<std::size_t>(17, wire.size() - i));
+    while (rx.next()) ++good;
+  }
+  EXPECT_GE(good, 56u);   // 60 sent, at most two per damage lost
+  EXPECT_LT(good, 60u);
+  EXPECT_GE(rx.seq_gaps(), 2u);
 }
