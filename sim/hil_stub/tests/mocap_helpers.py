@@ -13,7 +13,7 @@ def run_until(clients, cond, timeout: float) -> bool:
             c.mainloop()
         if cond():
             return True
-        select.select([c.sock for c in clients], [], [], 0.01)
+        select.select([s for c in clients for s in c.socks], [], [], 0.01)
     return cond()
 
 

@@ -23,11 +23,13 @@ def read_exact(sock, n: int) -> bytes:
     return out
 
 
-def test_a_ping_for_a_served_tracker_gets_a_pong_from_that_tracker():
+@pytest.mark.parametrize("transport", ["udp", "tcp"])
+def test_a_ping_for_a_served_tracker_gets_a_pong_from_that_tracker(transport):
     with VrpnServer(port=0) as server:
         server.add_tracker("epuck1")
         server.add_tracker("epuck2")
-        c = UpstreamClient("127.0.0.1", server.port, ["epuck2", "Tracker0"], objects=2)
+        c = UpstreamClient("127.0.0.1", server.port, ["epuck2", "Tracker0"], objects=2,
+                           transport=transport)
         try:
             assert run_until([c], lambda: c.pongs["epuck2"] >= 1, timeout=5.0)
             run_until([c], lambda: False, timeout=0.3)
@@ -89,24 +91,28 @@ def test_malformed_client_descriptions_are_counted_and_the_connection_survives()
 
 @pytest.mark.slow
 def test_upstream_clients_see_no_no_response_over_30_s(make_stub):
-    """Three robots streaming; the served client re-checks every second (a new ping cycle one
-    second after each pong), so the whole 30 s is sampled. The control client pings a device
-    the server does not serve and must get upstream's warnings (from 3 s) and errors (from
-    10 s), five objects at once, which the server receives as text messages."""
+    """Three robots streaming; the served clients (vrpn_print_devices' default UDP transport,
+    and plain TCP) re-check every second (a new ping cycle one second after each pong), so the
+    whole 30 s is sampled. The control client pings a device the server does not serve and
+    must get upstream's warnings (from 3 s) and errors (from 10 s), five objects at once, which
+    the server receives as text messages."""
     st = make_stub(robots=3, vrpn_port=0)
     host, port = st.vrpn_endpoint().split(":")
     names = [r.name for r in st.robots]
-    served = UpstreamClient(host, int(port), names, objects=5, recheck=1.0)
+    served = [UpstreamClient(host, int(port), names, objects=5, recheck=1.0, transport=t)
+              for t in ("udp", "tcp")]
     silent = UpstreamClient(host, int(port), ["Tracker0"], objects=5)
     try:
-        run_until([served, silent], lambda: False, timeout=30.0)
+        run_until(served + [silent], lambda: False, timeout=30.0)
+        assert st.vrpn.udp_client_count == 1
     finally:
-        served.close()
-        silent.close()
-    assert sum(served.warnings.values()) == 0 and sum(served.errors.values()) == 0
-    assert all(served.pongs[n] >= 10 for n in names), served.pongs
-    assert max(served.pong_waits) < 3.0
-    assert {name for name, _t, _r in served.reports} == set(names)   # the stream went on
+        for c in served + [silent]:
+            c.close()
+    for c in served:
+        assert sum(c.warnings.values()) == 0 and sum(c.errors.values()) == 0
+        assert all(c.pongs[n] >= 10 for n in names), c.pongs
+        assert max(c.pong_waits) < 3.0
+        assert {name for name, _t, _r in c.reports} == set(names)   # the stream went on
     assert silent.warnings["Tracker0"] >= 5 and silent.errors["Tracker0"] >= 5
     assert st.vrpn.client_texts["warning"] == silent.warnings["Tracker0"]
     assert st.vrpn.client_texts["error"] == silent.errors["Tracker0"]

@@ -13,7 +13,6 @@ timers, so a client thread that was starved never mistakes its own delay for a s
 """
 from __future__ import annotations
 
-import select
 import socket
 import struct
 import time
@@ -51,19 +50,25 @@ class Remote:
 
 
 class UpstreamClient:
-    """Connects over TCP (`tcp://host:port`), describes its senders and types (its own ids, in
-    an order unlike the server's), and runs `objects` remotes per device. `recheck` (s) makes
-    every object start a new ping cycle that long after its last pong, so a long run keeps
-    sampling the server rather than pinging only at start (upstream pings only at start and
-    after drops). Figures per device: warnings, errors, pongs (Counters), pong_waits (s, ping
-    cycle start -> pong); reports [(name, message time, receive time)], the receive time read
-    from `now` (default the wall clock; pass the mission clock's now in a scaled run)."""
+    """Connects like upstream: transport "udp" (the default name form `Tracker0@host`: a UDP
+    "lob" datagram asks the server to connect back to our TCP listener, re-sent every 2 s until
+    it does; we then describe a UDP port and reports arrive there, pongs still over TCP) or
+    "tcp" (`tcp://host:port`). Describes its senders and types (its own ids, in an order unlike
+    the server's), and runs `objects` remotes per device. `recheck` (s) makes every object start
+    a new ping cycle that long after its last pong, so a long run keeps sampling the server
+    rather than pinging only at start (upstream pings only at start and after drops). Figures
+    per device: warnings, errors, pongs (Counters), pong_waits (s, ping cycle start -> pong);
+    reports [(name, message time, receive time)], the receive time read from `now` (default the
+    wall clock; pass the mission clock's now in a scaled run)."""
 
     def __init__(self, host: str, port: int, devices: list[str], objects: int = 5,
-                 recheck: float | None = None, now=time.time):
+                 recheck: float | None = None, now=time.time, transport: str = "tcp"):
+        if transport not in ("tcp", "udp"):
+            raise ValueError(f"transport must be tcp or udp, got {transport!r}")
         self.now = now
-        self.sock = socket.create_connection((host, port), timeout=5.0)
-        self.sock.setblocking(False)
+        self.udp: socket.socket | None = None
+        self.sock = self._connect_back(host, port) if transport == "udp" else \
+            socket.create_connection((host, port), timeout=5.0)
         self.devices = devices
         self.recheck = recheck
         # our ids: 0 "VRPN Control", then the devices; types in our own order
@@ -78,15 +83,44 @@ class UpstreamClient:
         self._last_pong: dict[str, float] = {}
         self._buf = b""
         self._cookie_ok = False
-        out = COOKIE + describe(0, -1, "VRPN Control")
+        out = COOKIE
+        if transport == "udp":
+            self.udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.udp.bind(("127.0.0.1", 0))
+            self.udp.setblocking(False)
+            out += frame(self.udp.getsockname()[1], -3, b"127.0.0.1\0", time.time())
+        out += describe(0, -1, "VRPN Control")
         out += b"".join(describe(i, -1, n) for n, i in self.my_sender.items())
         out += b"".join(describe(i, -2, n) for n, i in self.my_type.items())
-        self.sock.setblocking(True)
         self.sock.sendall(out)
         self.sock.setblocking(False)
 
+    @staticmethod
+    def _connect_back(host: str, port: int) -> socket.socket:
+        listener = socket.create_server(("127.0.0.1", 0))
+        lob = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            listener.settimeout(2.0)
+            for _ in range(5):
+                lob.sendto(f"127.0.0.1 {listener.getsockname()[1]}".encode() + b"\0", (host, port))
+                try:
+                    sock, _peer = listener.accept()
+                    sock.settimeout(5.0)
+                    return sock
+                except socket.timeout:
+                    continue
+            raise ConnectionError("the server never connected back")
+        finally:
+            lob.close()
+            listener.close()
+
+    @property
+    def socks(self) -> list[socket.socket]:
+        return [self.sock] + ([self.udp] if self.udp else [])
+
     def close(self) -> None:
-        self.sock.close()
+        for sk in self.socks:
+            sk.close()
 
     def _send(self, data: bytes) -> None:
         self.sock.setblocking(True)
@@ -112,24 +146,37 @@ class UpstreamClient:
             if not data:
                 raise ConnectionError("server closed the connection")
             self._buf += data
-        recv = self.now()   # after the read: every message in it arrived before this
+        datagrams = []
+        while self.udp is not None:
+            try:
+                datagrams.append(self.udp.recv(65536))
+            except (BlockingIOError, InterruptedError):
+                break
+        recv = self.now()   # after the reads: every message in them arrived before this
         if not self._cookie_ok:
             if len(self._buf) < 24:
                 return
             assert self._buf.startswith(b"vrpn: ver. 07."), self._buf[:24]
             self._buf, self._cookie_ok = self._buf[24:], True
-        while len(self._buf) >= 24:
-            length, sec, usec, sender, mtype, _ = HEADER.unpack_from(self._buf)
+        self._buf = self._messages(self._buf, recv)
+        for d in datagrams:            # several framed messages per datagram
+            self._messages(d, recv)
+
+    def _messages(self, buf: bytes, recv: float) -> bytes:
+        """Handles the complete messages in buf; returns the incomplete rest."""
+        while len(buf) >= 24:
+            length, sec, usec, sender, mtype, _ = HEADER.unpack_from(buf)
             total = 24 + ((length - 24 + 7) & ~7)
-            if len(self._buf) < total:
+            if len(buf) < total:
                 break
-            payload, self._buf = self._buf[24:length], self._buf[total:]
+            payload, buf = buf[24:length], buf[total:]
             if mtype in (-1, -2):
                 (n,) = struct.unpack_from("!i", payload)
                 (self.peer_senders if mtype == -1 else self.peer_types)[sender] = payload[4:4 + n - 1].decode()
             elif mtype >= 0:
                 self._dispatch(self.peer_senders.get(sender), self.peer_types.get(mtype),
                                sec + usec * 1e-6, recv)
+        return buf
 
     def _dispatch(self, sender: str | None, kind: str | None, t: float, recv: float) -> None:
         if kind == PONG:
@@ -166,10 +213,3 @@ class UpstreamClient:
                     self.warnings[r.device] += 1
                     self._text(r, WARNING, waited, "No response from server for >= 3 seconds", now)
 
-    def run(self, seconds: float, period: float = 0.01) -> None:
-        """Mainloops for `seconds` of wall time, waiting on the socket between them."""
-        end = time.time() + seconds
-        while time.time() < end:
-            self.mainloop()
-            select.select([self.sock], [], [], period)
-        self.mainloop()

@@ -48,6 +48,8 @@ class VrpnSink:
     def __init__(self, server, clock=None):
         self.server = server
         self.hold = Hold(clock) if clock is not None else None
+        if clock is not None:
+            server.clock = clock.now   # descriptions and pongs on the reports' clock too
 
     def add(self, names: list[str]) -> None:
         for n in names:
