@@ -56,12 +56,12 @@ class VrpnSink:
             self.server.add_tracker(n)
 
     def send(self, frame: list, stamp: float) -> None:
-        items = [(name, pos, quat, 0) for name, pos, quat, ok in frame if ok]
-        if not items:
+        tracked = [(name, pos, quat) for name, pos, quat, ok in frame if ok]
+        if not tracked:
             return
         if self.hold:
             stamp = self.hold.until(stamp)
-        self.server.report_many([(name, pos, quat, stamp, sensor) for name, pos, quat, sensor in items])
+        self.server.report_many([(name, pos, quat, stamp, 0) for name, pos, quat in tracked])
 
 
 class NatNetSink:
