@@ -34,9 +34,12 @@ def coverage_count(visits: np.ndarray, fraction: float) -> int:
     need = int(math.ceil(flat.size * fraction - 1e-9))
     if need <= 0:
         return int(flat.max(initial=0))
-    # The need-th largest visit count: exactly `need` cells (or more) are at or above it.
+    # The need-th largest visit count: exactly `need` cells (or more) are at or above it, i.e.
+    # the kth smallest. Counts are small integers, so a histogram finds it in one pass
+    # (np.partition took 1.3 ms a step on the 120 x 240 map, most of a batch step).
     kth = flat.size - need
-    return int(np.partition(flat, kth)[kth])
+    below = np.cumsum(np.bincount(flat.astype(np.intp, copy=False)))
+    return int(np.searchsorted(below, kth, side="right"))
 
 
 def cell_charge(p: np.ndarray, q_max: float = 1.0) -> np.ndarray:

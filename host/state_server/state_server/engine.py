@@ -119,9 +119,10 @@ class MapEngine:
 
     # --- the step -----------------------------------------------------------------------
     def step(self, poses: list[tuple[int, float, float]] | None = None,
-             now: float | None = None) -> StepResult:
+             now: float | None = None, summary: bool = True) -> StepResult:
         """Run one server step. `poses` overrides the latest-pose table (journal replay and
-        the batch simulator pass them explicitly)."""
+        the batch simulator pass them explicitly). summary=False leaves the map means (mean
+        occupancy, charge, visits: the metrics records) NaN, which the batch does not use."""
         self.step_count += 1
         if poses is None:
             poses = self.footprint_poses(now)
@@ -155,12 +156,13 @@ class MapEngine:
         if self.completed_step is None and self.explored > self.threshold_cells:
             self.completed_step = self.step_count
             completed_now = True
-        charge = coverage.gated_charge(g.p, g.visits, self.coverage_n)
+        nan = float("nan")
         return StepResult(
             step=self.step_count, explored=self.explored,
             explored_fraction=self.explored / self.total_cells, coverage_n=self.coverage_n,
-            mean_occupancy=float(g.p.mean()), mean_charge=float(charge.mean()),
-            mean_visits=float(g.visits.mean()), footprints=applied_fp,
+            mean_occupancy=float(g.p.mean()) if summary else nan,
+            mean_charge=float(coverage.gated_charge(g.p, g.visits, self.coverage_n).mean()) if summary else nan,
+            mean_visits=float(g.visits.mean()) if summary else nan, footprints=applied_fp,
             observations=applied_obs, fill=fill, completed_now=completed_now)
 
     @property

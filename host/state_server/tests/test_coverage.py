@@ -43,3 +43,15 @@ def test_charge_is_a_tent_with_visit_gating():
     assert coverage.cell_charge(p).tolist() == [0.0, 0.5, 1.0, 0.5, 0.0]
     q = coverage.gated_charge(p, np.array([0, 1, 2, 3, 4]), n=2)
     assert q.tolist() == [0.0, 0.5, 1.0, 0.0, 0.0]
+
+
+def test_coverage_count_is_the_need_th_largest_count_on_random_maps():
+    """Property: n equals the need-th largest visit count found by sorting."""
+    import math
+    rng = np.random.default_rng(7)
+    for _ in range(500):
+        v = rng.integers(0, rng.integers(1, 300), size=(rng.integers(1, 30), rng.integers(1, 30))).astype(np.uint16)
+        frac = float(rng.uniform(0.0, 1.0))
+        need = int(math.ceil(v.size * frac - 1e-9))
+        want = int(v.max()) if need <= 0 else int(np.sort(v.ravel())[::-1][need - 1])
+        assert coverage.coverage_count(v, frac) == want

@@ -1,5 +1,7 @@
-"""One batch mission: world physics and sensors (hil_stub), map engine (state_server) and the
-hybrid controller (agent_core, the C++ library) stepped in lockstep at the control rate."""
+"""One batch mission: world physics and sensors (the HIL's native world, hil_stub.native), map
+engine (state_server) and the hybrid controller (agent_core, the C++ library) stepped in
+lockstep at the control rate. world_impl="python" runs the HIL's Python reference models
+instead (tests compare the two)."""
 from __future__ import annotations
 
 import copy
@@ -37,6 +39,7 @@ class MissionSpec:
     controller: dict = field(default_factory=dict)   # overrides, e.g. {"planner.charge.q_max": 0.5}
     server_cfg: server_config.Config | None = None
     record_every: int = 10            # control steps between explored-cells samples
+    world_impl: str = "native"        # "native" (hil_world) or "python" (the reference models)
 
 
 @dataclass
@@ -96,6 +99,68 @@ def controller_params(overrides: dict, rows: int, cols: int, cell: float):
     return p
 
 
+class NativePhysics:
+    """The batch's world: the HIL's native world without firmware."""
+
+    def __init__(self, world: m.World, drives: list[Drive], seed: int):
+        from hil_stub import native
+        self.w = native.build(world)
+        for i, (r, d) in enumerate(zip(world.robots, drives)):
+            self.w.add_robot(*r.start, d.dR, d.dL, d.dB, list(r.colour), native.link_rate(world), seed * 1000 + i)
+        self.bodies = self.poses()
+
+    def poses(self):
+        from hil_stub.native import poses
+        return poses(self.w)
+
+    def ir(self, k: int) -> list[int]:
+        return [refl for _amb, refl in self.w.ir(k)]
+
+    def render(self, k: int) -> np.ndarray:
+        return self.w.render(k)
+
+    def drive(self, speeds, dt: float, substeps: int):
+        return self.w.drive(speeds, dt, substeps)
+
+
+class PythonPhysics:
+    """The same through the HIL's Python reference models (slow; for comparisons)."""
+
+    def __init__(self, world: m.World, drives: list[Drive], seed: int):
+        self.world, self.drives = world, drives
+        scene = Scene(world)
+        self.collider = Collider(scene, world.physics.robot_radius)
+        self.ir_model = IrSensors(world, scene)
+        self.cam = Camera(world, scene)
+        self.nprng = np.random.default_rng(seed)
+        self.bodies = [Body(*r.start) for r in world.robots]
+        self.ids = [r.id for r in world.robots]
+
+    def poses(self):
+        return self.bodies
+
+    def ir(self, k: int) -> list[int]:
+        b = self.bodies[k]
+        others = [(o.x, o.z) for j, o in enumerate(self.bodies) if j != k]
+        return [refl for _amb, refl in self.ir_model.read(b.x, b.z, b.phi, others, self.nprng, key=self.ids[k])]
+
+    def render(self, k: int) -> np.ndarray:
+        b = self.bodies[k]
+        others = [(o.x, o.z, self.world.robots[j].colour) for j, o in enumerate(self.bodies) if j != k]
+        return self.cam.render(b.x, b.z, b.phi, others, 40, 40, 8, -1, -1, self.nprng)
+
+    def drive(self, speeds, dt: float, substeps: int):
+        dist = [[0.0, 0.0] for _ in self.bodies]
+        for _ in range(substeps):
+            for k, (b, d) in enumerate(zip(self.bodies, self.drives)):
+                sl, sr = speeds[k][0] * dt, speeds[k][1] * dt
+                d.advance(b, sl, sr)
+                dist[k][0] += sl * CM_PER_STEP
+                dist[k][1] += sr * CM_PER_STEP
+            self.collider.resolve(self.bodies)
+        return dist
+
+
 def run_mission(spec: MissionSpec) -> MissionResult:
     world = copy.deepcopy(spec.world)
     rng = random.Random(spec.seed)
@@ -109,13 +174,14 @@ def run_mission(spec: MissionSpec) -> MissionResult:
     engine = MapEngine(cfg)
     rows, cols, cell = cfg.arena.rows, cfg.arena.cols, cfg.arena.cell_cm
 
-    scene = Scene(world)
-    collider = Collider(scene, world.physics.robot_radius)
-    ir = IrSensors(world, scene)
-    cam = Camera(world, scene)
-    nprng = np.random.default_rng(spec.seed)
-    bodies = [Body(*r.start) for r in world.robots]
     drives = [Drive(r.odometry or world.odometry, rng) for r in world.robots]
+    if spec.world_impl == "native":
+        physics = NativePhysics(world, drives, spec.seed)
+    elif spec.world_impl == "python":
+        physics = PythonPhysics(world, drives, spec.seed)
+    else:
+        raise ValueError("world_impl: 'native' or 'python'")
+    bodies = physics.bodies
     ids = [r.id for r in world.robots]
     params = controller_params(spec.controller, rows, cols, cell)
     ctrls = [ac.HybridController(params) for _ in ids]
@@ -136,16 +202,14 @@ def run_mission(spec: MissionSpec) -> MissionResult:
         occ = quantise(engine.grid.p)
         vis = np.minimum(engine.grid.visits, 255).astype(np.uint8)
         speeds = []
+        bodies = physics.poses()
         for k, rid in enumerate(ids):
             b = bodies[k]
-            others = [(o.x, o.z) for j, o in enumerate(bodies) if j != k]
-            readings = ir.read(b.x, b.z, b.phi, others, nprng, key=rid)
-            irv = [refl for _amb, refl in readings]     # the firmware's prox = ambient - lit
+            irv = physics.ir(k)                     # the firmware's prox = ambient - lit
             peers = [ac.Peer(ids[j], ac.Pose2(o.x, o.z, o.phi), agent_q) for j, o in enumerate(bodies) if j != k]
             dets = None
             if spec.camera and step % spec.camera_every == k % spec.camera_every:
-                view = cam.render(b.x, b.z, b.phi, [(o.x, o.z, world.robots[j].colour) for j, o in enumerate(bodies) if j != k],
-                                  40, 40, 8, -1, -1, nprng)
+                view = physics.render(k)
                 dets = list(ac.detect_targets(view, det_params).targets)
             out = ctrls[k].step(irv, ac.Pose2(b.x, b.z, b.phi), 0.0, True, peers, occ, vis, cell, 0.0, 0.0,
                                 engine.coverage_n, dets)
@@ -156,14 +220,11 @@ def run_mission(spec: MissionSpec) -> MissionResult:
                 img += s == 2
             if entries:
                 engine.queue_observation(rid, entries)
-        for _ in range(spec.substeps):
-            for k in range(n):
-                sl, sr = speeds[k][0] * sub, speeds[k][1] * sub
-                drives[k].advance(bodies[k], sl, sr)
-                dist_l[k] += sl * CM_PER_STEP
-                dist_r[k] += sr * CM_PER_STEP
-            collider.resolve(bodies)
-        res = engine.step(poses=[(rid, b.x, b.z) for rid, b in zip(ids, bodies)])
+        for k, (dl, dr) in enumerate(physics.drive(speeds, sub, spec.substeps)):
+            dist_l[k] += dl
+            dist_r[k] += dr
+        bodies = physics.poses()
+        res = engine.step(poses=[(rid, b.x, b.z) for rid, b in zip(ids, bodies)], summary=False)
         if step % spec.record_every == 0:
             curve.append((step * dt, res.explored_fraction))
             for rid, b in zip(ids, bodies):
