@@ -118,12 +118,12 @@ class Stub:
         if self.vrpn_port is not None:
             from .mocap import VrpnServer
             self.vrpn = VrpnServer(host=self.host, port=self.vrpn_port).start()
-            sinks.append(AsyncSink(VrpnSink(self.vrpn)))
+            sinks.append(AsyncSink(VrpnSink(self.vrpn, clock=self.clock)))
         if self.natnet_port is not None:
             from .mocap import NatNetServer
             self.natnet = NatNetServer(host=self.host, command_port=self.natnet_port, data_port=0,
                                        multicast_group=self.natnet_multicast).start()
-            sinks.append(AsyncSink(NatNetSink(self.natnet)))
+            sinks.append(AsyncSink(NatNetSink(self.natnet, clock=self.clock)))
         self.mission0 = self.clock.now()
         self.sinks = sinks
         self.mocap = MocapStreamer(self.world, [r.name for r in self.robots], sinks, self.seed, self.mission0)

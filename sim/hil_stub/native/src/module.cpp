@@ -177,6 +177,14 @@ PYBIND11_MODULE(hil_world, m)
                 out.append(py::make_tuple(r.ambient[s], r.reflected[s]));
             return out;
         }, py::arg("i"), py::arg("noise") = true)
+        .def("render_wire", [](World &w, int i, int mode, bool noise) {
+            std::vector<uint8_t> rgb;
+            w.render(i, {40, 40, 8, -1, -1}, noise, rgb);
+            std::vector<uint8_t> out(rgb.size() / 3 * (mode ? 2 : 1));
+            Camera::to_wire(rgb, mode, out.data(), out.size());
+            return as_bytes(out);
+        }, "The default 40x40 window as the firmware sends it: grey (mode 0) or RGB565 big-endian (1).",
+           py::arg("i"), py::arg("mode") = 1, py::arg("noise") = true)
         .def("render", [](World &w, int i, int width, int height, int zoom, int x0, int y0, bool noise) {
             if (width < 1 || height < 1 || width > 640 || height > 480)
                 throw py::value_error("render: window must fit the 640 x 480 sensor");
