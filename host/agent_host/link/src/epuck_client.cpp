@@ -62,12 +62,21 @@ bool EpuckClient::connect() {
     port_.close();
     return false;
   }
+  camera_off_.clear();
+  if (fw_.has_streaming() && opt_.stream_rate_hz > 0 && !start_stream()) {
+    port_.close();
+    return false;
+  }
   if (connected_once_) ++counters_.reconnects;
   connected_once_ = true;
   return true;
 }
 
-void EpuckClient::close() { port_.close(); }
+void EpuckClient::close() {
+  port_.close();
+  streaming_ = false;
+  rx_.clear();
+}
 
 void EpuckClient::on_hangup(Io st) {
   if (st != Io::HangUp && st != Io::Error) return;
@@ -78,10 +87,14 @@ void EpuckClient::on_hangup(Io st) {
 
 void EpuckClient::resync() {
   ++counters_.resyncs;
-  counters_.garbage_bytes += port_.drain(std::min<Clock::duration>(opt_.drain_quiet, milliseconds(20)), opt_.drain_limit);
+  // A streaming robot never goes quiet: the first drain is short, the stop below ends it.
+  counters_.garbage_bytes += port_.drain(std::min<Clock::duration>(opt_.drain_quiet, milliseconds(20)),
+                                         std::min<Clock::duration>(opt_.drain_limit, milliseconds(300)));
   // Five zeros: up to four can be swallowed as the arguments of a pending D/P, the fifth ends
-  // the batch; in ASCII mode a leading 0x00 is ignored. '\r' then ends any partial line.
-  static const uint8_t seq[] = {0, 0, 0, 0, 0, '\r'};
+  // the batch; in ASCII mode a leading 0x00 is ignored. '\r' then ends any partial line. Then
+  // -'s' 0 0 stops a stream our firmware may still send (a host that died while streaming);
+  // stock firmware skips the unknown byte and the 0x00 ends that batch.
+  static const uint8_t seq[] = {0, 0, 0, 0, 0, '\r', 0x8d, 0, 0, 0};
   const Io st = port_.write_all(seq, sizeof seq, Clock::now() + opt_.reply_timeout);
   if (st != Io::Ok) {
     on_hangup(st);
@@ -310,8 +323,136 @@ std::optional<ser::Image> EpuckClient::fetch_strip() {
   return std::move(partial_);
 }
 
+bool EpuckClient::start_stream() {
+  namespace st = ser::stream;
+  const uint8_t flags = static_cast<uint8_t>(st::kProx | st::kSteps | (opt_.camera ? st::kCamera : 0));
+  const auto rate = static_cast<uint8_t>(std::clamp<unsigned>(opt_.stream_rate_hz, st::kRateMin, st::kRateMax));
+  rx_.clear();
+  const Io w = port_.write_all(st::start_command(rate, flags), Clock::now() + opt_.reply_timeout);
+  if (w != Io::Ok) {
+    error_ = std::string("cannot start streaming: ") + to_string(w);
+    on_hangup(w);
+    return false;
+  }
+  const auto deadline = Clock::now() + opt_.line_timeout;
+  uint8_t buf[512];
+  while (Clock::now() < deadline) {
+    std::size_t got = 0;
+    const Io r = port_.read_some(buf, sizeof buf, deadline, &got);
+    if (r == Io::HangUp || r == Io::Error) {
+      on_hangup(r);
+      return false;
+    }
+    rx_.feed(buf, got);
+    while (auto p = rx_.next()) {
+      if (p->type != st::Type::Info) continue;
+      info_ = st::info(*p);
+      if (info_.rate == 0) continue;
+      streaming_ = true;
+      last_packet_ = Clock::now();
+      frames_.set_frame_bytes(info_.frame_bytes);
+      if (opt_.camera && info_.frame_bytes == 0) camera_off_ = "the firmware streams no camera frames";
+      if (opt_.camera && info_.frame_bytes != opt_.camera_config.image_bytes())
+        camera_off_ = "streamed frames of " + std::to_string(info_.frame_bytes) + " bytes, want " +
+                      std::to_string(opt_.camera_config.image_bytes());
+      return true;
+    }
+  }
+  ++counters_.timeouts;
+  error_ = "firmware " + fw_.version + " did not start streaming (no info packet)";
+  return false;
+}
+
+void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample>* sample,
+                              std::optional<ser::Image>* image) {
+  namespace st = ser::stream;
+  ++counters_.packets;
+  const bool gap = rx_.seq_gaps() + rx_.bad_crc() > counters_.bad_packets;
+  counters_.bad_packets = rx_.seq_gaps() + rx_.bad_crc();
+  switch (p.type) {
+    case st::Type::Sensors: {
+      const auto s = st::sensors(p);
+      if (!s.prox || !s.steps) return;
+      Sample out;
+      out.prox = *s.prox;
+      out.steps_left = left_.update((*s.steps)[0]);
+      out.steps_right = right_.update((*s.steps)[1]);
+      out.time = Clock::now();
+      last_packet_ = out.time;
+      ++counters_.polls;
+      last_ = out;
+      *sample = out;
+      return;
+    }
+    case st::Type::Image: {
+      auto img = frames_.add(p, gap);
+      counters_.bad_images = frames_.dropped();
+      if (img) {
+        ++counters_.images;
+        *image = std::move(img);
+      }
+      return;
+    }
+    case st::Type::Info:
+      info_ = st::info(p);
+      if (info_.rate == 0) streaming_ = false;  // the robot stopped streaming (not asked to)
+      frames_.set_frame_bytes(info_.frame_bytes);
+      return;
+    case st::Type::Reply:
+      return;  // replies to our setters do not exist; an ASCII reply is not awaited
+  }
+}
+
+bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optional<Sample>* sample,
+                            std::optional<ser::Image>* image, bool send_speeds) {
+  if (!port_.is_open() || !streaming_) return false;
+  if (send_speeds) {
+    ser::BinRequest req;
+    req.set_speeds(clamp_speed(cmd.left), clamp_speed(cmd.right));
+    const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
+    if (w != Io::Ok) {
+      if (w == Io::Timeout) ++counters_.timeouts;
+      error_ = std::string("cannot send speeds: ") + to_string(w);
+      on_hangup(w);
+      return false;
+    }
+  }
+  uint8_t buf[1024];
+  for (;;) {
+    std::size_t got = 0;
+    const Io r = port_.read_some(buf, sizeof buf, until, &got);
+    if (r == Io::HangUp || r == Io::Error) {
+      on_hangup(r);
+      return false;
+    }
+    rx_.feed(buf, got);
+    while (auto p = rx_.next()) take_packet(*p, sample, image);
+    counters_.garbage_bytes = rx_.skipped();
+    if (!streaming_) {
+      error_ = "the robot stopped streaming (rebooted?)";
+      return false;
+    }
+    if (r == Io::Timeout || Clock::now() >= until) return true;
+  }
+}
+
 bool EpuckClient::stop() {
   if (!port_.is_open()) return false;
+  if (streaming_) {  // zero speeds, stop the stream, then the stock stop below
+    ser::BinRequest zero;
+    zero.set_speeds(0, 0);
+    ser::Bytes b = ser::encode(zero);
+    const auto s = ser::stream::stop_command();
+    b.insert(b.end(), s.begin(), s.end());
+    const Io w = port_.write_all(b, Clock::now() + opt_.reply_timeout);
+    streaming_ = false;
+    if (w != Io::Ok) {
+      on_hangup(w);
+      return false;
+    }
+    counters_.garbage_bytes += port_.drain(opt_.drain_quiet, opt_.drain_limit);
+    rx_.clear();
+  }
   ser::BinRequest req;
   req.set_speeds(0, 0);
   const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);

@@ -105,8 +105,59 @@ bool Link::poll_into(WheelSpeeds cmd, StepResult& out) {
 // Greedy schedule for the rest of the step: a strip is started only if it ends before the next
 // step's poll and leaves room for a poll within the proximity-gap bound; a mid-step poll is
 // inserted when stopping now would make the next step's poll too late.
+std::string Link::camera_off_reason() const {
+  if (!opt_.client.camera) return "";
+  if (!client_.camera_off_reason().empty()) return client_.camera_off_reason();
+  if (images_blocked_)
+    return "image strips cannot fit between polls within the proximity bound (poll round trip " +
+           std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(client_.predicted_poll()).count()) +
+           " ms wall): stock firmware, no streaming";
+  return "";
+}
+
+// Streaming: send the speeds and take what arrived; the newest sensor sample is this step's.
+void Link::stream_poll(WheelSpeeds cmd, StepResult& out) {
+  ++out.polls;
+  std::optional<Sample> s;
+  std::optional<mas::serial::Image> img;
+  if (!client_.stream_io(cmd, Clock::now(), &s, &img)) {
+    lost(client_.is_open() ? client_.last_error() : "device lost: " + client_.last_error());
+    client_.close();
+    return;
+  }
+  if (!s) s = pending_sample_;
+  pending_sample_.reset();
+  if (img) out.image = std::move(img);
+  if (s) {
+    failures_ = 0;
+    note_poll(s->time);
+    out.sample = s;
+    return;
+  }
+  if (client_.stream_silence() > opt_.client.reply_timeout && ++failures_ >= opt_.failures_to_reconnect)
+    lost(std::to_string(failures_) + " steps without a sensor packet");
+}
+
 void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_image, StepResult& out) {
-  if (!opt_.client.camera || stopped_ || !out.sample) return;
+  if (stopped_ || state_ != LinkState::Up) return;
+  if (client_.streaming()) {  // read packets until the next step; nothing to schedule
+    std::optional<Sample> s;
+    std::optional<mas::serial::Image> img;
+    if (!client_.stream_io(cmd, next_step - opt_.margin, &s, &img, false)) {
+      lost(client_.last_error());
+      client_.close();
+      out.state = state_;
+      return;
+    }
+    if (s) {
+      note_poll(s->time);
+      pending_sample_ = s;
+    }
+    if (img && start_image && !out.image) out.image = std::move(img);
+    out.state = state_;
+    return;
+  }
+  if (!opt_.client.camera || !out.sample) return;
   if (!start_image && !client_.image_in_progress()) return;
   const auto gap = opt_.max_prox_gap;
   // A measured strip that cannot fit between two polls: use thinner strips from the next image.
@@ -178,8 +229,10 @@ StepResult Link::poll_step(WheelSpeeds cmd) {
     backoff_ = opt_.backoff_min;
     state_ = LinkState::Up;
     images_blocked_ = false;  // the camera was set up afresh: measure again
+    pending_sample_.reset();
   }
-  poll_into(cmd, out);
+  if (client_.streaming()) stream_poll(cmd, out);
+  else poll_into(cmd, out);
   out.state = state_;
   return out;
 }

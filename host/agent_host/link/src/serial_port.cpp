@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <cstring>
 
 namespace agent::link {
@@ -162,6 +163,19 @@ Io SerialPort::read_exact(uint8_t* out, std::size_t n, Clock::time_point deadlin
   }
   if (got) *got = done;
   return done == n ? Io::Ok : st;
+}
+
+Io SerialPort::read_some(uint8_t* out, std::size_t max, Clock::time_point deadline, std::size_t* got) {
+  *got = 0;
+  if (buf_.size() == head_) {
+    const Io st = fill(deadline);
+    if (st != Io::Ok) return st;
+  }
+  const std::size_t take = std::min(max, buf_.size() - head_);
+  std::memcpy(out, buf_.data() + head_, take);
+  head_ += take;
+  *got = take;
+  return Io::Ok;
 }
 
 Io SerialPort::read_line(std::string& line, Clock::time_point deadline, std::size_t max) {

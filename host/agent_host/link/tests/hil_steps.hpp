@@ -12,10 +12,12 @@ using namespace std::chrono_literals;
 
 namespace agent::link::testing {
 
-inline LinkOptions opts(const std::string& dev, bool camera) {
+// stream: false exercises the polling path (what stock firmware gets) against our firmware.
+inline LinkOptions opts(const std::string& dev, bool camera, bool stream = false) {
   LinkOptions o;
   o.client.device = dev;
   o.client.camera = camera;
+  o.client.stream_rate_hz = stream ? 20 : 0;
   o.backoff_min = 100ms;
   return o;
 }

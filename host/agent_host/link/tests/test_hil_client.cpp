@@ -17,10 +17,12 @@ using namespace std::chrono_literals;
 
 namespace {
 
+// The polling path (what stock firmware gets), exercised against our firmware's core.
 ClientOptions opts(const std::string& dev, bool camera = false) {
   ClientOptions o;
   o.device = dev;
   o.camera = camera;
+  o.stream_rate_hz = 0;
   return o;
 }
 

@@ -207,6 +207,8 @@ struct FirmwareInfo {
   std::optional<uint16_t> hw;    // HW version word, when reported
   // Capabilities derived from the kind (protocol/serial.md "Extensions").
   bool has_watchdog() const { return kind == FirmwareKind::Ours; }
+  // Streaming (-'s', protocol/serial.md 9): ours from version 1.1 on.
+  bool has_streaming() const { return kind == FirmwareKind::Ours && version.rfind("Version 1.0.", 0) != 0; }
   bool has_set_steps() const { return kind != FirmwareKind::BTcom; }
   // J,m,w,h,z,x1,y1: ours, GCtronic 1.2.2, Webots 1.5; BTcom and Webots 1.4 parse 4 values.
   bool j_takes_origin() const {

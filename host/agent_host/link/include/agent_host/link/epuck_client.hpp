@@ -11,6 +11,7 @@
 #include "agent_host/link/serial_port.hpp"
 #include "agent_host/link/step_counter.hpp"
 #include "mas_protocol/serial.hpp"
+#include "mas_protocol/serial_stream.hpp"
 
 namespace agent::link {
 
@@ -37,6 +38,8 @@ struct LinkCounters {
   uint64_t reconnects = 0;    // successful connects after the first
   uint64_t images = 0;        // complete images received
   uint64_t bad_images = 0;    // strips rejected (size/header), image dropped
+  uint64_t packets = 0;       // streaming packets received
+  uint64_t bad_packets = 0;   // streaming packets refused (CRC) or lost (sequence gaps)
   uint64_t errors() const { return timeouts + garbage + hangups + reconnects; }
 };
 
@@ -58,6 +61,9 @@ struct ClientOptions {
   double time_scale = 1.0;
   // Our firmware's command watchdog (stops the motors if no command arrives): period in ms, 0 off.
   uint16_t watchdog_ms = 500;
+  // Streaming with our firmware (protocol/serial.md 9): sensor packets per robot second
+  // (20..100); 0 polls as with stock firmware.
+  unsigned stream_rate_hz = 20;
 };
 
 class EpuckClient {
@@ -96,6 +102,20 @@ class EpuckClient {
   // Zero speeds (binary D then ASCII S). Best effort: false if the robot did not confirm.
   bool stop();
 
+  // Streaming (our firmware 1.1+): connect() starts it when stream_rate_hz > 0.
+  bool streaming() const { return streaming_; }
+  const mas::serial::stream::Info& stream_info() const { return info_; }
+  // Sends the speeds (a binary setter, no reply), then takes every packet that has arrived,
+  // waiting until `until` (wall clock) for more. Returns the newest sensor sample that arrived
+  // in this call; a completed camera frame goes to *image. False when the link failed (hang-up,
+  // the stream stopped); a quiet call is not a failure (see stream_silence()).
+  bool stream_io(WheelSpeeds cmd, Clock::time_point until, std::optional<Sample>* sample,
+                 std::optional<mas::serial::Image>* image, bool send_speeds = true);
+  // Wall time since the last sensor packet.
+  Clock::duration stream_silence() const { return Clock::now() - last_packet_; }
+  // Why the camera does not run although it was asked for (empty when it runs).
+  const std::string& camera_off_reason() const { return camera_off_; }
+
   // Sends the resynchronisation sequence: drain, 0x00 x5 (ends any binary batch, covers a
   // pending argument), '\r' (ends any ASCII line), drain again.
   void resync();
@@ -113,6 +133,9 @@ class EpuckClient {
   bool window_strip(unsigned strip);
   void on_hangup(Io st);
   bool plausible(const mas::serial::BinReply& r, Clock::time_point t) const;
+  bool start_stream();
+  void take_packet(const mas::serial::stream::Packet& p, std::optional<Sample>* sample,
+                   std::optional<mas::serial::Image>* image);
 
   ClientOptions opt_;
   SerialPort port_;
@@ -135,6 +158,13 @@ class EpuckClient {
   Estimate measured_;
   unsigned measured_n_ = 0;
   void reset_strip_estimate();
+  // Streaming.
+  bool streaming_ = false;
+  mas::serial::stream::Info info_{};
+  mas::serial::stream::Receiver rx_;
+  mas::serial::stream::FrameAssembler frames_;
+  Clock::time_point last_packet_{};
+  std::string camera_off_;
 };
 
 }  // namespace agent::link

@@ -74,11 +74,17 @@ class Link {
   // True once even one-row strips were measured too slow for max_prox_gap: images then come
   // only when the relaxed estimate lets a strip through (the link's round trip is too long).
   bool images_blocked() const { return images_blocked_; }
+  // True while the robot streams (our firmware): no poll round trips, images in the gaps.
+  bool streaming() const { return client_.streaming(); }
+  // Why the camera is not running although it was asked for; empty while it runs.
+  std::string camera_off_reason() const;
   Clock::duration backoff() const { return backoff_; }
   const EpuckClient& client() const { return client_; }
 
  private:
   bool poll_into(WheelSpeeds cmd, StepResult& out);
+  void stream_poll(WheelSpeeds cmd, StepResult& out);
+  std::optional<Sample> pending_sample_;  // streamed while fill_step waited
   void lost(const std::string& why);
   void note_poll(Clock::time_point t);
 

@@ -42,6 +42,9 @@ class SerialPort {
   }
   // Reads exactly n bytes (buffered bytes first); `got` reports how many arrived.
   Io read_exact(uint8_t* out, std::size_t n, Clock::time_point deadline, std::size_t* got = nullptr);
+  // Reads what is there, waiting until `deadline` for at least one byte; `got` reports how
+  // many (Ok when at least one arrived).
+  Io read_some(uint8_t* out, std::size_t max, Clock::time_point deadline, std::size_t* got);
   // Reads one line ended by '\n' (a preceding '\r' is stripped) of at most `max` bytes. On a
   // timeout `line` holds the partial line, which is consumed.
   Io read_line(std::string& line, Clock::time_point deadline, std::size_t max = 256);

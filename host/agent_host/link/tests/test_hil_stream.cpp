@@ -1,0 +1,118 @@
+// Streaming against the real firmware core behind a pty (protocol/serial.md 9): our firmware
+// is detected and streams, frames arrive with no poll in the loop, a dead host's robot stops
+// (the watchdog our host arms), a stock-style client keeps driving, a stale stream is stopped
+// by the next host's resync.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <thread>
+
+#include "agent_host/link/link.hpp"
+#include "hil_steps.hpp"
+#include "pty_robot.hpp"
+
+using namespace agent::link;
+using agent::link::testing::PtyRobot;
+using agent::link::testing::opts;
+using agent::link::testing::run_steps;
+
+namespace {
+
+unsigned stream_rate(PtyRobot& r) {
+  return r.with([](epuck_host* h) { return epuck_host_stream_rate(h); });
+}
+
+}  // namespace
+
+TEST(HilStream, OurFirmwareStreamsSensorsAndFramesWithoutPolls) {
+  PtyRobot robot;
+  Link link(opts(robot.device(), true, true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  EXPECT_TRUE(link.streaming());
+  EXPECT_TRUE(link.firmware().has_streaming());
+  EXPECT_EQ(stream_rate(robot), 20u);
+  EXPECT_EQ(link.client().stream_info().frame_bytes, 3203);
+  EXPECT_EQ(link.client().stream_info().orientation, 0);
+  robot.take_received();
+  unsigned samples = 0, images = 0, steps = 0;
+  const unsigned late = run_steps(link, 100ms, 4s, [&](const StepResult& r) {
+    ++steps;
+    samples += r.sample ? 1 : 0;
+    images += r.image ? 1 : 0;
+    if (r.image) EXPECT_EQ(r.image->pixels.size(), 3200u);
+  });
+  EXPECT_TRUE(link.camera_off_reason().empty()) << link.camera_off_reason();
+  EXPECT_GE(samples + late, steps - 1);
+  // 3.4 frames per second of wire; generous for a loaded machine
+  EXPECT_GE(images + 2 * late + 2 * robot.stalls(), 8u) << "late " << late << " stalls " << robot.stalls();
+  EXPECT_GE(link.counters().polls, 60u);  // sensor packets: 20 per second
+  EXPECT_EQ(link.counters().bad_packets, 0u);
+  // the host sent only speeds: no getter byte (-'N' 0xb2, -'Q' 0xaf, -'I' 0xb7)
+  for (uint8_t b : robot.take_received()) EXPECT_TRUE(b != 0xb2 && b != 0xaf && b != 0xb7) << int(b);
+  EXPECT_EQ(robot.motor_speed(0), 100);
+  ASSERT_TRUE(link.shutdown()) << link.last_error();
+  EXPECT_EQ(stream_rate(robot), 0u);
+  EXPECT_EQ(robot.motor_speed(0), 0);
+}
+
+TEST(HilStream, OurHostsRobotStopsWhenTheHostDies) {
+  PtyRobot robot;
+  ClientOptions o = opts(robot.device(), false, true).client;
+  o.watchdog_ms = 500;
+  {
+    EpuckClient c(o);
+    ASSERT_TRUE(c.connect()) << c.last_error();
+    EXPECT_EQ(robot.with([](epuck_host* h) { return epuck_host_watchdog_ms(h); }), 500);
+    std::optional<Sample> s;
+    std::optional<mas::serial::Image> img;
+    ASSERT_TRUE(c.stream_io({300, 300}, Clock::now() + 100ms, &s, &img));
+    EXPECT_TRUE(s.has_value());
+    std::this_thread::sleep_for(100ms);
+    EXPECT_EQ(robot.motor_speed(0), 300);
+    c.close();  // the host dies: no stop, no further command
+  }
+  std::this_thread::sleep_for(1200ms);
+  EXPECT_EQ(robot.motor_speed(0), 0);
+  EXPECT_EQ(robot.with([](epuck_host* h) { return epuck_host_watchdog_trips(h); }), 1u);
+}
+
+TEST(HilStream, AStockStyleClientThatSetsASpeedOnceKeepsDriving) {
+  PtyRobot robot;
+  SerialPort port;
+  ASSERT_TRUE(port.open(robot.device())) << port.last_error();
+  port.drain(50ms, 2s);  // the banner
+  const std::string d = "D,250,250\r";
+  ASSERT_EQ(port.write_all(reinterpret_cast<const uint8_t*>(d.data()), d.size(), Clock::now() + 1s), Io::Ok);
+  std::string line;
+  ASSERT_EQ(port.read_line(line, Clock::now() + 1s), Io::Ok);
+  EXPECT_EQ(line, "d");
+  std::this_thread::sleep_for(3s);  // a stock robot has no watchdog: it keeps driving
+  EXPECT_EQ(robot.motor_speed(0), 250);
+  EXPECT_EQ(robot.with([](epuck_host* h) { return epuck_host_watchdog_trips(h); }), 0u);
+}
+
+TEST(HilStream, TheNextHostStopsAStaleStreamAndStreamsAgain) {
+  PtyRobot robot;
+  const ClientOptions o = opts(robot.device(), true, true).client;
+  {
+    EpuckClient first(o);
+    ASSERT_TRUE(first.connect()) << first.last_error();
+    first.close();  // died while the robot streams
+  }
+  std::this_thread::sleep_for(200ms);
+  EXPECT_EQ(stream_rate(robot), 20u);
+  EpuckClient second(o);
+  ASSERT_TRUE(second.connect()) << second.last_error();
+  EXPECT_TRUE(second.streaming());
+  EXPECT_EQ(second.firmware().kind, mas::serial::FirmwareKind::Ours);
+}
+
+TEST(HilStream, StreamingOffPollsAsWithStockFirmware) {
+  PtyRobot robot;
+  Link link(opts(robot.device(), false, false));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  EXPECT_FALSE(link.streaming());
+  EXPECT_EQ(stream_rate(robot), 0u);
+  const auto r = link.step({0, 0}, Clock::now() + 100ms);
+  EXPECT_TRUE(r.sample.has_value());
+}
