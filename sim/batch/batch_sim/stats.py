@@ -174,8 +174,10 @@ def fit_aft(robots, times, completed, kind: str = "weibull") -> AftFit:
 
     n_ = np.asarray(robots, dtype=float)
     e = np.asarray(completed, dtype=bool)
-    if len(set(n_.tolist())) < 2 or e.sum() < 2:
-        raise ValueError("an AFT fit needs two robot counts and two completed runs")
+    if len(set(n_[e].tolist())) < 2:
+        # With completions at one robot count only the exponent is not determined (the
+        # likelihood keeps rising as b runs off to infinity).
+        raise ValueError("an AFT fit needs completed runs at two robot counts or more")
     fitter, scale = {"weibull": (WeibullAFTFitter, "lambda_"), "lognormal": (LogNormalAFTFitter, "mu_")}[kind]
     df = pd.DataFrame({"T": np.asarray(times, dtype=float), "E": e, "logN": np.log(n_)})
     try:
@@ -189,6 +191,8 @@ def fit_aft(robots, times, completed, kind: str = "weibull") -> AftFit:
         raise ValueError(f"{kind} AFT fit did not converge: {err}") from None
     if not all(math.isfinite(v) for v in (a, b, lo, hi)):
         raise ValueError(f"{kind} AFT fit did not converge (non-finite estimate or interval)")
+    if hi - lo > 10.0:
+        raise ValueError(f"{kind} AFT fit: the data do not determine the exponent (95 % CI {lo:.3g} to {hi:.3g})")
     return AftFit(kind, len(df), int((~e).sum()), a, b, (lo, hi), float(f.AIC_))
 
 

@@ -128,3 +128,14 @@ def test_aft_fit_uses_censored_runs_and_recovers_the_exponent(kind):
 def test_aft_fit_refuses_a_single_robot_count():
     with pytest.raises(ValueError, match="two robot counts"):
         stats.fit_aft([3, 3, 3], [100.0, 120.0, 130.0], [True, True, True])
+
+
+@pytest.mark.parametrize("kind", ["lognormal", "weibull"])
+def test_aft_fit_refuses_completions_at_one_robot_count(kind):
+    # Every 1- and 2-robot run stopped at 900 s, the 3-robot runs completed: the exponent is
+    # not determined (a fit would report an absurd power with an interval of thousands).
+    robots = [1, 1, 2, 2, 3, 3, 3, 3]
+    times = [900.0, 900.0, 900.0, 900.0, 470.0, 390.0, 650.0, 560.0]
+    done = [False] * 4 + [True] * 4
+    with pytest.raises(ValueError, match="two robot counts"):
+        stats.fit_aft(robots, times, done, kind)
