@@ -1,10 +1,14 @@
 // Link figures against the firmware core behind a pty (prints, asserts nothing): poll gaps
 // while 40x40 RGB565 images stream (median, p99, max), images per second, poll round trip,
-// and the cost of one resynchronisation. Usage: agent_link_bench [seconds] [time_scale]
+// and the cost of one resynchronisation. Usage:
+//   agent_link_bench [seconds] [time_scale] [stream|poll] [latency_ms]
+// stream (default): our firmware's streaming mode; poll: the request/reply path of stock
+// firmware. latency_ms delays the robot's bytes one way (a Bluetooth link adds 10-40 ms).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -29,8 +33,11 @@ double pct(std::vector<double> v, double q) {
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
   const double scale = argc > 2 ? std::atof(argv[2]) : 1.0;
-  testing::PtyRobot robot(scale);
+  const bool stream = !(argc > 3 && std::string(argv[3]) == "poll");
+  const int latency = argc > 4 ? std::atoi(argv[4]) : 0;
+  testing::PtyRobot robot(scale, std::chrono::milliseconds(latency));
   LinkOptions o;
+  o.client.stream_rate_hz = stream ? 20 : 0;
   o.client.device = robot.device();
   o.client.time_scale = scale;
   o.max_prox_gap = std::chrono::duration_cast<Clock::duration>(90ms / scale);
@@ -42,7 +49,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   const auto period = std::chrono::duration_cast<Clock::duration>(100ms / scale);
-  std::vector<double> gaps, rtts;
+  std::vector<double> gaps, rtts, ages;
   std::optional<Clock::time_point> last;
   unsigned images = 0, steps = 0;
   auto next = Clock::now();
@@ -53,6 +60,7 @@ int main(int argc, char** argv) {
     StepResult r = link.poll_step({100, 100});
     if (r.sample) {
       rtts.push_back(ms(r.sample->time - t0));
+      ages.push_back(ms(t0 - r.sample->time) * scale + (stream ? 0.0 : ms(r.sample->time - t0) * scale));
       if (last) gaps.push_back(ms(r.sample->time - *last));
     }
     link.fill_step({100, 100}, next, true, r);
@@ -61,11 +69,17 @@ int main(int argc, char** argv) {
     ++steps;
     std::this_thread::sleep_until(next);
   }
-  std::printf("time scale %.1f, %u steps of %.1f ms wall, %u strips of an image\n", scale, steps, ms(period),
-              link.client().strips_per_image());
-  std::printf("images: %u (%.2f per mission second)\n", images, images / (seconds * scale));
-  std::printf("poll round trip ms: median %.2f p99 %.2f\n", pct(rtts, 0.5), pct(rtts, 0.99));
-  std::printf("step-to-step proximity gap ms (wall): median %.1f p99 %.1f max %.1f; late polls %llu, fixture stalls %u\n",
+  std::printf("%s, time scale %.1f, latency %d ms, %u steps of %.1f ms wall, %u strips of an image\n",
+              link.streaming() ? "streaming" : "polling", scale, latency, steps, ms(period), link.client().strips_per_image());
+  const auto& c = link.counters();
+  std::printf("images: %u used by the steps, %llu received (%.2f per mission second, wire allows %.2f)\n", images,
+              static_cast<unsigned long long>(c.images), c.images / (seconds * scale), 11520.0 / 3203.0);
+  std::printf("sensor samples %llu (%.1f per mission second), bad packets %llu\n",
+              static_cast<unsigned long long>(c.polls), c.polls / (seconds * scale),
+              static_cast<unsigned long long>(c.bad_packets));
+  std::printf("proximity age when a step uses it, mission ms: median %.1f p99 %.1f\n", pct(ages, 0.5), pct(ages, 0.99));
+  if (!link.streaming()) std::printf("poll round trip ms: median %.2f p99 %.2f\n", pct(rtts, 0.5), pct(rtts, 0.99));
+  std::printf("step-to-step proximity gap ms (wall): median %.1f p99 %.1f; largest gap between samples %.1f; late %llu, fixture stalls %u\n",
               pct(gaps, 0.5), pct(gaps, 0.99), ms(link.worst_prox_gap()),
               static_cast<unsigned long long>(link.late_polls()), robot.stalls());
   // One resynchronisation: noise in front of a poll.

@@ -378,6 +378,7 @@ void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample
       out.steps_left = left_.update((*s.steps)[0]);
       out.steps_right = right_.update((*s.steps)[1]);
       out.time = Clock::now();
+      if (last_) stream_gap_ = std::max(stream_gap_, out.time - last_->time);
       last_packet_ = out.time;
       ++counters_.polls;
       last_ = out;

@@ -77,6 +77,7 @@ void Link::lost(const std::string& why) {
 }
 
 void Link::note_poll(Clock::time_point t) {
+  if (last_poll_ && t <= *last_poll_) return;  // the same streamed sample seen again
   if (last_poll_) {
     const auto gap = t - *last_poll_;
     worst_gap_ = std::max(worst_gap_, gap);

@@ -111,6 +111,8 @@ class EpuckClient {
   // the stream stopped); a quiet call is not a failure (see stream_silence()).
   bool stream_io(WheelSpeeds cmd, Clock::time_point until, std::optional<Sample>* sample,
                  std::optional<mas::serial::Image>* image, bool send_speeds = true);
+  // Largest wall time between two consecutive sensor packets.
+  Clock::duration stream_worst_gap() const { return stream_gap_; }
   // Wall time since the last sensor packet.
   Clock::duration stream_silence() const { return Clock::now() - last_packet_; }
   // Why the camera does not run although it was asked for (empty when it runs).
@@ -164,6 +166,7 @@ class EpuckClient {
   mas::serial::stream::Receiver rx_;
   mas::serial::stream::FrameAssembler frames_;
   Clock::time_point last_packet_{};
+  Clock::duration stream_gap_{};
   std::string camera_off_;
 };
 

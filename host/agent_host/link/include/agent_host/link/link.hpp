@@ -4,6 +4,7 @@
 // lost.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -66,7 +67,7 @@ class Link {
   const mas::serial::FirmwareInfo& firmware() const { return client_.firmware(); }
   const std::string& last_error() const { return error_; }
   // Largest gap between consecutive good polls seen so far (wall clock).
-  Clock::duration worst_prox_gap() const { return worst_gap_; }
+  Clock::duration worst_prox_gap() const { return std::max(worst_gap_, client_.stream_worst_gap()); }
   // Polls that came more than stale_after after the previous one (the proximity went stale).
   uint64_t late_polls() const { return late_polls_; }
   // Times the strips were made thinner because a measured strip did not fit the gap.
