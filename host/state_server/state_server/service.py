@@ -8,6 +8,7 @@ caller of run()) is the only writer of the grid, and readers from callbacks take
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -26,6 +27,7 @@ from .mcap_log import McapRecorder
 from .records import RunRecords, build_metrics
 
 log = logging.getLogger("state_server")
+LIVE_REPORT_MIN_WALL_S = 10.0   # wall s between live metrics screens (the final one is always drawn)
 SEQ_RESTART_GAP = 1000   # a backward seq jump larger than this is a restarted publisher
 
 
@@ -315,11 +317,19 @@ class StateServer:
             self.records.snapshot(self.engine, now)
             self.write_metrics(now)      # a killed server still leaves recent metrics
         if rc.report_every_steps and r.step % rc.report_every_steps == 0:
-            self._report_async(f"metrics-step-{r.step:06d}")
+            # The live metrics screen is for people watching: drawn at most once per
+            # LIVE_REPORT_MIN_WALL_S of wall time (matplotlib costs ~0.5 CPU s a figure, which
+            # at x10 every 100 steps was most of the server's CPU). series.csv keeps every step.
+            wall = time.monotonic()
+            if wall - self._last_live_report >= LIVE_REPORT_MIN_WALL_S:
+                self._last_live_report = wall
+                self._report_async(f"metrics-step-{r.step:06d}")
         return r
 
     def _checkpoint_meta(self) -> dict:
         return dict(self.meta, map_seq=self._map_seq)
+
+    _last_live_report = -math.inf
 
     def _report_async(self, name: str) -> None:
         if self._report_thread is not None and self._report_thread.is_alive():
