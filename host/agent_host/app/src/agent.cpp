@@ -31,6 +31,7 @@ lk::LinkOptions link_options(const AgentConfig& c) {
   o.client.camera_config.zoom = static_cast<uint16_t>(c.camera_zoom);
   o.client.strip_rows = static_cast<unsigned>(c.strip_rows);
   o.client.watchdog_ms = static_cast<uint16_t>(c.watchdog_ms);
+  o.client.stream_rate_hz = static_cast<unsigned>(c.stream_rate_hz);
   o.client.time_scale = c.time_scale;
   o.backoff_min = std::chrono::milliseconds(c.backoff_min_ms);
   o.backoff_max = std::chrono::milliseconds(c.backoff_max_ms);
@@ -82,7 +83,10 @@ bool Agent::start(const std::atomic<bool>& stop) {
   }
   const auto& fw = link_.firmware();
   log_info(std::string("robot firmware: ") + mas::serial::to_string(fw.kind) + " '" + fw.version + "'" +
-           (fw.has_watchdog() ? ", command watchdog " + std::to_string(cfg_.watchdog_ms) + " ms" : ", no watchdog (stock)"));
+           (fw.has_watchdog() ? ", command watchdog " + std::to_string(cfg_.watchdog_ms) + " ms" : ", no watchdog (stock)") +
+           (link_.streaming() ? ", streaming " + std::to_string(link_.client().stream_info().rate) + " Hz"
+                              : ", polling"));
+  warn_camera_off();
   try {
     zb::SessionOptions so;
     so.config_file = cfg_.zenoh_config;
@@ -219,9 +223,11 @@ void Agent::step(double now, Clock::time_point next_wall) {
     const double rtt_ms = std::chrono::duration<double, std::milli>(link_.client().predicted_poll()).count() * cfg_.time_scale;
     log_warn("camera off: image strips cannot fit between polls within link.max_prox_gap_ms = " +
              std::to_string(cfg_.max_prox_gap_ms) + " ms on this link (poll round trip " +
-             std::to_string(static_cast<int>(rtt_ms + 0.5)) + " ms of mission time); raise link.max_prox_gap_ms"
+             std::to_string(static_cast<int>(rtt_ms + 0.5)) + " ms of mission time; " +
+             mas::serial::to_string(link_.firmware().kind) + " firmware, no streaming); raise link.max_prox_gap_ms"
              " (e.g. 250) to get images at the cost of older proximity");
   }
+  if (!link_.images_blocked()) warn_camera_off();
   if (r.image) {
     pending_image_ = std::move(r.image);
     ++totals_.images;
@@ -250,6 +256,13 @@ void Agent::step(double now, Clock::time_point next_wall) {
   last_link_ = r.state;
   last_snap_ = snap;
   publish_telemetry(now, out, r.state, own);
+}
+
+void Agent::warn_camera_off() {
+  const std::string why = link_.camera_off_reason();
+  if (why.empty() || why == warned_camera_) return;
+  warned_camera_ = why;
+  log_warn("camera off: " + why);
 }
 
 void Agent::publish_telemetry(double now, const control::ControllerOutputs& out, lk::LinkState ls,

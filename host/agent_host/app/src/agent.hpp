@@ -40,6 +40,7 @@ class Agent {
   };
 
   void step(double now, lk::Clock::time_point next_wall);
+  void warn_camera_off();  // once per reason: "camera off: <why>" (tools/mas prints it)
   void publish_telemetry(double now, const control::ControllerOutputs& out, lk::LinkState ls,
                          const std::optional<mas::bus::Pose>& own);
   void publish_heartbeat(double now, uint8_t state);
@@ -70,6 +71,7 @@ class Agent {
   double start_mission_ = 0, next_heartbeat_ = 0, next_image_ = 0;
   lk::Clock::time_point next_status_{};
   uint64_t bus_errors_ = 0;
+  std::string warned_camera_;
   bool warned_images_ = false;
   double pose_age_ = -1;
   InboxSnapshot last_snap_;

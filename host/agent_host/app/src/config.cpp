@@ -249,6 +249,7 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
       real("link.connect_timeout_s", "at start-up, keep trying to reach the robot this long (RFCOMM set-up, booting robot), wall s", c.connect_timeout_s, 0, 600),
       integer("link.reply_timeout_ms", "wall ms to wait for a binary reply before resynchronising", c.reply_timeout_ms, 10, 10000),
       integer("link.watchdog_ms", "our firmware's command watchdog, ms (0 off; stock firmware has none)", c.watchdog_ms, 0, 65535),
+      integer("link.stream_rate_hz", "our firmware streams sensor packets at this rate, per mission second (20..100); 0 polls as with stock firmware", c.stream_rate_hz, 0, 100),
       integer("link.backoff_min_ms", "first reconnect delay after the link is lost, wall ms", c.backoff_min_ms, 10, 60000),
       integer("link.backoff_max_ms", "longest reconnect delay (doubling stops here), wall ms", c.backoff_max_ms, 10, 600000),
       integer("link.failures_to_reconnect", "consecutive failed polls that declare the link lost", c.failures_to_reconnect, 1, 100),
@@ -399,6 +400,8 @@ std::vector<std::string> validate(const AgentConfig& cfg) {
   if (cfg.camera_width * cfg.camera_height * (cfg.camera_grey ? 1 : 2) > 3456)
     e.push_back("camera: image over 3456 bytes (the firmware's buffer); reduce width, height or use grey");
   const double period_ms = 1000.0 / cfg.rate_hz;
+  if (cfg.stream_rate_hz > 0 && cfg.stream_rate_hz < 20)
+    e.push_back("link.stream_rate_hz must be 0 (poll) or 20..100");
   if (cfg.camera && cfg.max_prox_gap_ms > period_ms * 4)
     e.push_back("link.max_prox_gap_ms is more than four control periods: proximity would go stale");
   if (auto m = control::validate(cfg.controller); !m.empty()) e.push_back("controller: " + m);
