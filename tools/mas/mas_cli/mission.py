@@ -12,6 +12,7 @@ import threading
 import time
 
 from . import components as C
+from . import timescale
 from .supervisor import Component, ComponentError, Supervisor
 
 
@@ -42,9 +43,10 @@ def add_sim_parser(sub) -> None:
     s.add_argument("--robots", type=int, default=3, help="number of robots (1..6 on the thesis arena; default 3)")
     s.add_argument("--world", default=None, help="world file (default: the thesis arena)")
     s.add_argument("--random-world", action="store_true", help="generate a random valid layout from --seed")
-    s.add_argument("--time-scale", type=float, default=4.0,
-                   help="simulated seconds per wall second (default 4: what 2 cores sustain for 3 robots with "
-                   "cameras; the tool warns when the world cannot keep up)")
+    s.add_argument("--time-scale", default="auto",
+                   help="simulated seconds per wall second, or 'auto' (default): the highest scale this machine "
+                   "sustains with margin, measured at start-up (see mas_cli/timescale.py); the tool warns "
+                   "when the world cannot keep up")
     s.add_argument("--seed", type=int, default=1, help="random seed of the world and sensor noise (default 1)")
     _common(s)
     s.set_defaults(func=run_sim)
@@ -178,15 +180,36 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
         signal.signal(signal.SIGINT, old)
         if not args.quiet:
             print()
+        mission_s = max(clock.now() - clock.origin, 1e-6)
+        cpu = _component_cpu(sup)
         prog.close()
         order = list(agents.values()) + [c for c in reversed(sup.components) if c not in agents.values()]
         sup.stop_all(order)
     wall = time.monotonic() - wall0
-    return _summary(run_dir, reason, wall, dropped, robots, max_lag if hil_control else None)
+    usage = {"time_scale": getattr(args, "time_scale", 1.0),
+             "cpu_per_mission_s": {k: round(v / mission_s, 4) for k, v in cpu.items()}}
+    usage["cpu_per_mission_s"]["total"] = round(sum(cpu.values()) / mission_s, 4)
+    return _summary(run_dir, reason, wall, dropped, robots, max_lag if hil_control else None, usage)
+
+
+def _component_cpu(sup: Supervisor) -> dict[str, float]:
+    """CPU seconds (user + system) each running component has used, from /proc."""
+    out = {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for c in sup.components:
+        if not c.alive():
+            continue
+        try:
+            with open(f"/proc/{c.proc.pid}/stat", encoding="ascii") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        out[c.name] = out.get(c.name, 0.0) + (int(fields[11]) + int(fields[12])) / tick
+    return out
 
 
 def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], robots: list[int],
-             max_lag: float | None = None) -> int:
+             max_lag: float | None = None, usage: dict | None = None) -> int:
     metrics_path = os.path.join(run_dir, "metrics.json")
     metrics = {}
     if os.path.exists(metrics_path):
@@ -196,6 +219,8 @@ def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], ro
                "dropped": {str(k): v for k, v in dropped.items()}}
     if max_lag is not None:
         summary["world_max_lag_s"] = round(max_lag, 3)
+    if usage:
+        summary.update(usage)
     with open(os.path.join(run_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump({**summary, "metrics": metrics}, f, indent=2)
     print(f"mission {reason}; wall time {wall:.1f} s; run folder {run_dir}")
@@ -213,7 +238,26 @@ def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], ro
                   f"{r.get('image_detections', 0)}" + (f", left/right wheel ratio {ratio:.3f}" if ratio else ""))
     for rid, why in dropped.items():
         print(f"  robot {rid} dropped out: {why}")
+    for rid in robots:
+        why = _camera_off(run_dir, rid)
+        if why:
+            print(f"  robot {rid}: CAMERA OFF: {why}")
     return 0 if reason == "completed" else 1
+
+
+def _camera_off(run_dir: str, rid: int) -> str | None:
+    """The reason the agent host logged for running without its camera ("camera off: ..."),
+    or None when it did not."""
+    path = os.path.join(run_dir, "logs", f"agent_host_{rid}.log")
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            for line in f:
+                at = line.find("camera off: ")
+                if at >= 0:
+                    return line[at + len("camera off: "):].strip()
+    except OSError:
+        pass
+    return None
 
 
 def _write_pids(run_dir: str, sup: Supervisor) -> None:
@@ -235,6 +279,17 @@ def run_sim(args) -> int:
     if not 1 <= args.robots <= 20:
         print("epuck-mas sim: --robots must be 1..20", file=sys.stderr)
         return 2
+    try:
+        fixed = timescale.parse(str(args.time_scale))
+    except ValueError as e:
+        print(f"epuck-mas sim: {e}", file=sys.stderr)
+        return 2
+    if fixed is None:
+        choice = timescale.choose(args.robots, camera=not args.no_camera)
+        args.time_scale = choice.scale
+        print(f"time scale x{choice.scale:g} chosen at start-up ({choice.reason})", flush=True)
+    else:
+        args.time_scale = fixed
     run_dir = _new_run_dir(args)
     clock = MissionClock(scale=args.time_scale, origin=time.time())
     env = clock.env()
