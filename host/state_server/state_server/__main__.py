@@ -2,7 +2,9 @@
 report RUN_DIR` regenerates the report PNGs of a run folder.
 
 Exit status: 0 after a clean stop (signal, completion with --exit-on-complete, time limit),
-1 when the bus cannot be opened, 2 for a bad command line or configuration.
+1 when the bus cannot be opened, 2 for a bad command line, configuration or run folder, 3 when
+the run folder could not be written during the run (disk full, read-only: the mission was
+aborted; metrics.json went to the fallback folder printed on stdout).
 """
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import logging
 import signal
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 from mas_protocol import zsession
@@ -58,11 +61,19 @@ def _report_main(argv: list[str]) -> int:
         print(f"error: run folder not found: {a.run_dir}", file=sys.stderr)
         return 2
     from . import report
+    from .records import RunFolderError, load_run_info
     try:
+        load_run_info(a.run_dir)
         for p in report.regenerate(a.run_dir, a.name):
             print(p)
-    except (FileNotFoundError, config_mod.ConfigError) as e:
+    except (FileNotFoundError, config_mod.ConfigError, RunFolderError) as e:
         print(f"error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"error: cannot write the report of {a.run_dir}: {e.strerror or e}", file=sys.stderr)
+        return 2
+    except (ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:   # a corrupt snapshot or series
+        print(f"error: {a.run_dir}: corrupt records: {e}", file=sys.stderr)
         return 2
     return 0
 
@@ -93,7 +104,11 @@ def main(argv: list[str] | None = None) -> int:
                          argv=argv)
     try:
         server = StateServer(cfg, opts)
-    except (ValueError, RuntimeError, OSError) as e:
+    except OSError as e:
+        where = f" ({e.filename})" if e.filename and str(e.filename) != str(run_dir) else ""
+        print(f"error: cannot use the run folder {run_dir}: {e.strerror or e}{where}", file=sys.stderr)
+        return 2
+    except (ValueError, RuntimeError) as e:
         print(f"error: cannot resume the run folder {run_dir}: {e}", file=sys.stderr)
         return 2
     try:
@@ -109,6 +124,10 @@ def main(argv: list[str] | None = None) -> int:
         reason = server.run()
     finally:
         server.close()
+    if server.disk_error is not None:
+        where = f"metrics written to {server.fallback_path}" if server.fallback_path else "no metrics written"
+        print(f"state_server stopped: disk error: {server.disk_error}; mission aborted; {where}", flush=True)
+        return 3
     print(f"state_server stopped: {reason or 'stop'}; run folder {run_dir}", flush=True)
     return 0
 

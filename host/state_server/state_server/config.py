@@ -107,6 +107,9 @@ class RecordsConfig:
     mcap: bool = True
     mcap_grid_hz: float = 1.0        # foxglove.Grid copies of the map in the MCAP file
     mcap_map_hz: float = 2.0         # raw map payloads recorded (the map is ~90 % of the bytes)
+    mcap_max_payload_bytes: int = 65536  # longer payloads are not recorded (counted)
+    queue_jobs: int = 20000          # writes waiting for the disk; beyond, dropped and counted
+    queue_mb: float = 64.0           # bytes waiting for the disk, MB
 
 
 @dataclass
@@ -211,8 +214,10 @@ def _validate(c: Config) -> None:
         _check(getattr(r, k) >= 0, f"records.{k}", "must be >= 0 (0 = off)")
     _check(r.fsync in ("always", "interval", "never"), "records.fsync",
            "must be 'always', 'interval' or 'never'")
-    for k in ("fsync_interval_s", "mcap_grid_hz", "mcap_map_hz"):
+    for k in ("fsync_interval_s", "mcap_grid_hz", "mcap_map_hz", "queue_mb"):
         _check(getattr(r, k) > 0, f"records.{k}", "must be > 0")
+    _check(r.mcap_max_payload_bytes >= 1024, "records.mcap_max_payload_bytes", "must be >= 1024")
+    _check(r.queue_jobs >= 100, "records.queue_jobs", "must be >= 100")
 
 
 def from_dict(data: dict[str, Any]) -> Config:

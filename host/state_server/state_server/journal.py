@@ -178,11 +178,16 @@ class Journal:
         with no observation pending (the service does it right after a step, under its lock)."""
         if engine.pending:
             raise RuntimeError("checkpoint with pending observations would lose them")
+        self.checkpoint_arrays(engine.state_arrays(), meta)
+
+    def checkpoint_arrays(self, arrays: dict, meta: dict) -> None:
+        """checkpoint() from a copy of the engine state taken between steps (the service's
+        writer thread writes it while the engine goes on)."""
         nxt = self.generation + 1
         tmp = self.folder / "checkpoint.tmp.npz"
         with open(tmp, "wb") as f:
             np.savez_compressed(f, generation=np.array(nxt), meta=np.array(json.dumps(meta)),
-                                **engine.state_arrays())
+                                **arrays)
             f.flush()
             os.fsync(f.fileno())
         old = self.log_path()

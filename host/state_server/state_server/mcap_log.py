@@ -64,11 +64,17 @@ def _yaw(phi: float) -> dict:
 
 
 class McapRecorder:
-    """Thread-safe writer; log times are mission-clock nanoseconds."""
+    """Thread-safe writer; log times are mission-clock nanoseconds. Bounded: a raw payload
+    longer than max_payload bytes is not recorded, nor a message on a new topic once
+    max_channels topics exist; both are counted in `skipped` (by "too_large", "channels")."""
 
-    def __init__(self, path: str | Path, frame: str = "arena"):
+    def __init__(self, path: str | Path, frame: str = "arena", max_payload: int = 64 * 1024,
+                 max_channels: int = 512):
         self.path = Path(path)
         self.frame = frame
+        self.max_payload = max_payload
+        self.max_channels = max_channels
+        self.skipped: dict[str, int] = {"too_large": 0, "channels": 0}
         self._f = open(self.path, "wb")
         # Small chunks: a SIGKILL loses at most the open chunk (readers recover the rest).
         self._w = Writer(self._f, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
@@ -79,10 +85,12 @@ class McapRecorder:
         self._seq: dict[int, int] = {}
         self._closed = False
 
-    def _channel(self, topic: str, schema: str | None) -> int:
+    def _channel(self, topic: str, schema: str | None) -> int | None:
         ch = self._channels.get(topic)
         if ch is not None:
             return ch
+        if len(self._channels) >= self.max_channels:
+            return None
         if schema is None:
             ch = self._w.register_channel(topic=topic, message_encoding=RAW_ENCODING, schema_id=0)
         else:
@@ -100,6 +108,9 @@ class McapRecorder:
             if self._closed:
                 return
             ch = self._channel(topic, schema)
+            if ch is None:
+                self.skipped["channels"] += 1
+                return
             seq = self._seq.get(ch, 0)
             self._seq[ch] = seq + 1
             ns = int(max(t, 0.0) * 1e9)
@@ -107,6 +118,10 @@ class McapRecorder:
 
     def raw(self, key: str, payload: bytes, t: float) -> None:
         """A bus payload exactly as it travelled, on the channel named by its key."""
+        if len(payload) > self.max_payload:
+            with self._lock:
+                self.skipped["too_large"] += 1
+            return
         self._write(key, None, bytes(payload), t)
 
     def pose(self, robot_id: int, x_cm: float, z_cm: float, heading: float, t: float) -> None:

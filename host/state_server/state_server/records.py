@@ -36,6 +36,56 @@ def _atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+class RunFolderError(ValueError):
+    """A run folder whose records cannot be read; the message names the file."""
+
+
+def snapshot_state(engine: MapEngine) -> dict[str, Any]:
+    """What a map snapshot holds, copied, so it can be written while the engine goes on."""
+    return {"p": engine.grid.p.copy(), "visits": engine.grid.visits.copy(),
+            "step": engine.step_count, "coverage_n": engine.coverage_n, "cell_cm": engine.grid.cell}
+
+
+def fallback_dir(run_dir: str | Path) -> Path:
+    """Where records go when the run folder cannot be written (disk full, read-only): a folder
+    in the system temp directory named after the run folder. The integration tool computes the
+    same path, so the server's metrics.json and the tool's summary.json end up side by side."""
+    import hashlib
+    import tempfile
+    full = os.path.abspath(os.fspath(run_dir))
+    tag = hashlib.sha1(full.encode("utf-8", "surrogateescape")).hexdigest()[:8]
+    name = os.path.basename(full.rstrip(os.sep)) or "run"
+    return Path(tempfile.gettempdir()) / "epuck-mas-fallback" / f"{name}-{tag}"
+
+
+def write_fallback(run_dir: str | Path, filename: str, text: str) -> Path:
+    """Write one file into fallback_dir(run_dir); returns its path (OSError if that fails too)."""
+    d = fallback_dir(run_dir)
+    d.mkdir(parents=True, exist_ok=True)
+    path = d / filename
+    _atomic_write(path, text)
+    return path
+
+
+def load_run_info(run_dir: str | Path) -> dict[str, Any]:
+    """run.json of a run folder; RunFolderError when it is missing, unreadable or not a JSON
+    object (a corrupt run folder must not yield an empty report)."""
+    path = Path(run_dir) / "run.json"
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise RunFolderError(f"not a run folder (no run.json): {run_dir}") from None
+    except OSError as e:
+        raise RunFolderError(f"cannot read {path}: {e.strerror}") from None
+    try:
+        info = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as e:
+        raise RunFolderError(f"{path} is corrupt (not JSON: {e})") from None
+    if not isinstance(info, dict):
+        raise RunFolderError(f"{path} is corrupt (a JSON {type(info).__name__}, not an object)")
+    return info
+
+
 class _CsvAppender:
     def __init__(self, path: Path, fields: list[str]):
         new = not path.exists() or path.stat().st_size == 0
@@ -98,11 +148,15 @@ class RunRecords:
                              for rid, x, z, h in poses])
 
     def snapshot(self, engine: MapEngine, stamp: float) -> Path:
-        path = self.dir / "snapshots" / f"map-{engine.step_count:06d}.npz"
-        np.savez_compressed(path, p=engine.grid.p, visits=engine.grid.visits,
-                            step=np.array(engine.step_count), stamp=np.array(stamp),
-                            coverage_n=np.array(engine.coverage_n),
-                            cell_cm=np.array(engine.grid.cell))
+        return self.snapshot_arrays(snapshot_state(engine), stamp)
+
+    def snapshot_arrays(self, state: dict[str, Any], stamp: float) -> Path:
+        """Write a snapshot from snapshot_state() (a copy taken between steps)."""
+        path = self.dir / "snapshots" / f"map-{int(state['step']):06d}.npz"
+        np.savez_compressed(path, p=state["p"], visits=state["visits"],
+                            step=np.array(state["step"]), stamp=np.array(stamp),
+                            coverage_n=np.array(state["coverage_n"]),
+                            cell_cm=np.array(state["cell_cm"]))
         return path
 
     def write_metrics(self, metrics: dict[str, Any]) -> None:

@@ -2,12 +2,17 @@
 (reject, count, log once per reason per interval), the step loop on the mission clock, map and
 event publication, the queryables for late joiners, journal, run records, MCAP and reports.
 
-Threads: Zenoh callbacks only validate, journal and queue under `_lock`; the step loop (the
-caller of run()) is the only writer of the grid, and readers from callbacks take `_lock`.
+Threads: Zenoh callbacks only validate and queue under `_lock`; the step loop (the caller of
+run()) is the only writer of the grid, and readers from callbacks take `_lock`. Neither touches
+the disk: journal, run records and MCAP are write jobs on the recorder's bounded queue
+(recorder.py), run in order by its writer thread, dropped and counted when the queue is full.
+A disk error (ENOSPC, EROFS ...) stops recording and aborts the mission.
 """
 from __future__ import annotations
 
+import json
 import logging
+import os
 import math
 import threading
 import time
@@ -24,11 +29,16 @@ from .config import Config
 from .engine import StepResult
 from .journal import Journal
 from .mcap_log import McapRecorder
-from .records import RunRecords, build_metrics
+from .recorder import DiskError, JournalFeed, Recorder
+from .records import RunRecords, build_metrics, snapshot_state, write_fallback
 
 log = logging.getLogger("state_server")
 LIVE_REPORT_MIN_WALL_S = 10.0   # wall s between live metrics screens (the final one is always drawn)
 SEQ_RESTART_GAP = 1000   # a backward seq jump larger than this is a restarted publisher
+SEQ_MAX_GAP = 1000       # a forward jump larger than this is counted as a jump, not as lost messages
+MAX_SENDERS = 256        # heartbeat senders remembered (oldest evicted, counted)
+MAX_ANY_ROBOTS = 256     # distinct robot ids accepted when no --robots list is given
+CLOSE_DRAIN_S = 30.0     # wall s close() waits for queued records to reach the disk
 
 
 @dataclass
@@ -57,9 +67,17 @@ class StateServer:
         self.rejects = RejectCounter(log, cfg.server.reject_log_interval_s)
         self._lock = threading.Lock()
         self._stop = threading.Event()
+        self.disk_error: DiskError | None = None
+        self.fallback_path: Path | None = None
+        self._disk_failed = threading.Event()
+        self._closing = False
         self.records = RunRecords(opts.run_dir)
+        self.recorder = Recorder(cfg.records.queue_jobs, int(cfg.records.queue_mb * 1e6),
+                                 on_error=self._on_disk_error,
+                                 log_interval_s=cfg.server.reject_log_interval_s)
         self.journal = Journal(self.records.journal_dir, cfg.records.fsync, cfg.records.fsync_interval_s)
         rec = self.journal.recover(cfg)
+        self.jfeed = JournalFeed(self.journal, self.recorder)
         self.engine = rec.engine
         self.meta: dict = rec.meta
         self.recovered = rec
@@ -67,6 +85,9 @@ class StateServer:
         self.heartbeats: dict[str, float] = {}
         self._obs_seq: dict[int, int] = {}
         self.obs_gaps = 0
+        self.obs_seq_jumps = 0
+        self.senders_evicted = 0
+        self._robot_ids: set[int] = set()
         self._map_seq = int(self.meta.get("map_seq", 0))
         self._event_seq = int(self.meta.get("event_seq", 0))
         self._hb_seq = 0
@@ -74,7 +95,10 @@ class StateServer:
         self._report_thread: threading.Thread | None = None
         self._own_events: set[bytes] = set()
         self._next_mcap_map = 0.0
-        self.mcap = McapRecorder(self.records.next_mcap_path()) if cfg.records.mcap else None
+        self.mcap = McapRecorder(self.records.next_mcap_path(),
+                                 max_payload=cfg.records.mcap_max_payload_bytes) if cfg.records.mcap else None
+        self.recorder.where.update({"records": str(self.records.dir), "journal": str(self.journal.folder),
+                                    "mcap": str(self.mcap.path) if self.mcap else ""})
         self.session: zenoh.Session | None = None
         self._started_wall = time.monotonic()
         self.exit_reason = ""
@@ -95,7 +119,17 @@ class StateServer:
     def _set_meta(self, **items) -> None:
         """Caller holds _lock: the journal and the meta change together."""
         self.meta.update(items)
-        self.journal.log_meta(items)
+        self.jfeed.append("log_meta", dict(items))
+
+    def _write(self, fn, *args, size: int = 0, bulk: bool = False) -> bool:
+        """A run-records write job for the recorder thread (never blocks, except while closing)."""
+        wait = CLOSE_DRAIN_S if self._closing else 0.0
+        return self.recorder.put("records", fn, *args, size=size, bulk=bulk, wait=wait)
+
+    def _on_disk_error(self, err: DiskError) -> None:
+        """Recorder thread: recording has stopped; the step loop aborts the mission."""
+        self.disk_error = err
+        self._disk_failed.set()
 
     # --- bus set-up -------------------------------------------------------------------------
     def open(self) -> None:
@@ -119,7 +153,7 @@ class StateServer:
             s.declare_queryable(bus.key_map_current(p), self._guard(self._on_map_query)),
             s.declare_queryable(bus.key_event_last(p), self._guard(self._on_event_query)),
         ]
-        self.records.write_config(self.cfg, {
+        self._write(self.records.write_config, self.cfg, {
             "version": __version__, "endpoint": self.opts.endpoint, "prefix": p,
             "zenoh_config": self.opts.zenoh_config, "argv": self.opts.argv,
             "robots": sorted(self.opts.robots) if self.opts.robots is not None else None,
@@ -149,21 +183,31 @@ class StateServer:
         if self.opts.robots is not None and msg.robot_id not in self.opts.robots:
             self.rejects.reject("unknown_robot", f"{key}: robot {msg.robot_id}")
             return None
+        if self.opts.robots is None and msg.robot_id not in self._robot_ids:
+            # Any id is accepted, but not without bound: per-robot tables are keyed by it.
+            with self._lock:
+                if len(self._robot_ids) >= MAX_ANY_ROBOTS:
+                    self.rejects.reject("too_many_robots", f"{key}: robot {msg.robot_id} after "
+                                        f"{MAX_ANY_ROBOTS} others (give --robots)")
+                    return None
+                self._robot_ids.add(msg.robot_id)
         return msg
 
     def _record(self, key: str, payload: bytes) -> None:
+        """Record a payload that passed validation (rejected ones are counted, not recorded)."""
         if self.mcap is not None:
-            self.mcap.raw(key, payload, self.clock.now())
+            self.recorder.put("mcap", self.mcap.raw, key, payload, self.clock.now(),
+                              size=len(payload), bulk=True)
 
     def _on_pose(self, sample: zenoh.Sample) -> None:
         key, payload = str(sample.key_expr), sample.payload.to_bytes()
-        self._record(key, payload)
         msg = self._decode(payload, "pose", key)
         if msg is None:
             return
         if msg.tracking_valid and not self.engine.grid.in_arena(msg.x, msg.z):
             self.rejects.reject("out_of_arena", f"{key}: pose ({msg.x:.1f}, {msg.z:.1f})")
             return
+        self._record(key, payload)
         with self._lock:
             # The server's own receive time: bridge stamps may come from another host clock.
             self.engine.set_pose(msg.robot_id, msg.x, msg.z, msg.heading, msg.tracking_valid,
@@ -173,7 +217,6 @@ class StateServer:
 
     def _on_obs(self, sample: zenoh.Sample) -> None:
         key, payload = str(sample.key_expr), sample.payload.to_bytes()
-        self._record(key, payload)
         msg = self._decode(payload, "obs", key)
         if msg is None:
             return
@@ -184,32 +227,54 @@ class StateServer:
                 if ahead == 0 or (1 << 32) - ahead <= SEQ_RESTART_GAP:
                     self.rejects.reject("duplicate", f"{key}: seq {msg.seq} after {last}")
                     return
-                if 1 < ahead < (1 << 31):
+                if 1 < ahead <= SEQ_MAX_GAP + 1:
                     self.obs_gaps += ahead - 1
+                elif ahead > SEQ_MAX_GAP + 1:
+                    # A restart or a forged sequence number, not that many lost messages: one
+                    # such sample must not inflate the gap count by up to 2^31.
+                    self.obs_seq_jumps += 1
             self._obs_seq[msg.robot_id] = msg.seq
             for reason in self.engine.queue_observation(msg.robot_id, msg.entries):
                 self.rejects.reject(reason, f"{key}: entry outside the arena or bad sensor")
-            self.journal.log_observation(payload)
+            self.jfeed.append("log_observation", payload, size=len(payload))
+        self._record(key, payload)
 
     def _on_telemetry(self, sample: zenoh.Sample) -> None:
         key, payload = str(sample.key_expr), sample.payload.to_bytes()
-        self._record(key, payload)
         msg = self._decode(payload, "telemetry", key)
         if msg is not None:
             with self._lock:
                 self.telemetry[msg.robot_id] = msg
+            self._record(key, payload)
+
+    def _heartbeat_key_ok(self, key: str) -> bool:
+        """<prefix>/heartbeat/<role>/<id> with a known role and a 16-bit id."""
+        head = f"{self.opts.prefix}/heartbeat/"
+        if not key.startswith(head):
+            return False
+        parts = key[len(head):].split("/")
+        return (len(parts) == 2 and parts[0] in bus.ROLES and parts[1].isdigit()
+                and len(parts[1]) <= 5 and int(parts[1]) <= 0xFFFF)
 
     def _on_heartbeat(self, sample: zenoh.Sample) -> None:
         key, payload = str(sample.key_expr), sample.payload.to_bytes()
         if key == bus.key_heartbeat(self.opts.prefix, "server", 0):
             return
-        self._record(key, payload)
+        if not self._heartbeat_key_ok(key):
+            self.rejects.reject("bad_key", f"heartbeat on {key[:80]!r}")
+            return
         try:
             bus.decode(payload, "heartbeat")
         except bus.DecodeError as e:
             self.rejects.reject(e.reason, f"{key}: {e}")
             return
-        self.heartbeats[key] = self.clock.now()
+        with self._lock:
+            if key not in self.heartbeats and len(self.heartbeats) >= MAX_SENDERS:
+                oldest = min(self.heartbeats, key=self.heartbeats.__getitem__)
+                del self.heartbeats[oldest]
+                self.senders_evicted += 1
+            self.heartbeats[key] = self.clock.now()
+        self._record(key, payload)
 
     def _on_event(self, sample: zenoh.Sample) -> None:
         """Events from the tool (abort, robot dropped) go into the event log."""
@@ -222,7 +287,7 @@ class StateServer:
         if payload in self._own_events:
             return
         self._record(str(sample.key_expr), payload)
-        self.records.event({"source": "bus", "event": ev.event, "robot_id": ev.robot_id,
+        self._write(self.records.event, {"source": "bus", "event": ev.event, "robot_id": ev.robot_id,
                             "stamp": ev.stamp, "reason": ev.reason})
         if ev.event == bus.EVENT_ABORT:
             log.warning("abort event from the bus: %s", ev.reason)
@@ -272,7 +337,7 @@ class StateServer:
         self._last_event = payload
         self._own_events.add(payload)
         self._set_meta(event_seq=self._event_seq, last_event=payload.hex())
-        self.records.event({"source": "server", "event": event, "stamp": now,
+        self._write(self.records.event, {"source": "server", "event": event, "stamp": now,
                             "mission_time": now - start, "step": self.engine.step_count,
                             "explored_fraction": self.engine.explored_fraction, "reason": reason})
         if self.session is not None:
@@ -297,24 +362,29 @@ class StateServer:
         rc = self.cfg.records
         with self._lock:
             poses = self.engine.footprint_poses(now)
-            self.journal.log_step(self.engine.step_count + 1, now, poses)
+            self.jfeed.append("log_step", self.engine.step_count + 1, now, poses)
             r = self.engine.step(poses=poses, now=now)
             headings = [(rid, x, z, self.engine.poses[rid].heading) for rid, x, z in poses]
             if r.completed_now and self.complete_stamp is None:
                 self._set_meta(complete_stamp=now)
                 self._event(bus.EVENT_COMPLETE, f"explored {r.explored_fraction:.1%} at step "
                             f"{r.step}", now)
-            if rc.checkpoint_every_steps and r.step % rc.checkpoint_every_steps == 0:
-                self.journal.checkpoint(self.engine, self._checkpoint_meta())
+            # Right after a step nothing is pending, so the state is a consistent checkpoint.
+            # A dropped journal record (queue full) is healed by the next one.
+            if (rc.checkpoint_every_steps and r.step % rc.checkpoint_every_steps == 0) \
+                    or self.jfeed.needs_checkpoint:
+                self.jfeed.checkpoint(self.engine.state_arrays(), self._checkpoint_meta())
             else:
-                self.journal.maybe_sync()
+                self.jfeed.maybe_sync()
+            snap = snapshot_state(self.engine) \
+                if rc.snapshot_every_steps and r.step % rc.snapshot_every_steps == 0 else None
         start = self.start_stamp if self.start_stamp is not None else now
-        self.records.step(r, now, now - start, headings)
+        self._write(self.records.step, r, now, now - start, headings, bulk=True)
         if self.mcap is not None:
             for rid, x, z, h in headings:
-                self.mcap.pose(rid, x, z, h, now)
-        if rc.snapshot_every_steps and r.step % rc.snapshot_every_steps == 0:
-            self.records.snapshot(self.engine, now)
+                self.recorder.put("mcap", self.mcap.pose, rid, x, z, h, now, bulk=True)
+        if snap is not None:
+            self._write(self.records.snapshot_arrays, snap, now, size=snap["p"].nbytes)
             self.write_metrics(now)      # a killed server still leaves recent metrics
         if rc.report_every_steps and r.step % rc.report_every_steps == 0:
             # The live metrics screen is for people watching: drawn at most once per
@@ -357,6 +427,9 @@ class StateServer:
         next_step, next_map, next_hb, next_grid = now, now, now, now
         while not self._stop.is_set():
             now = self.clock.now()
+            if self._disk_failed.is_set():
+                self._abort_on_disk_error(now)
+                break
             if self.start_stamp is None:
                 next_step = now          # step 1 comes at the start, no backlog before it
             elif now >= next_step:
@@ -375,7 +448,8 @@ class StateServer:
             if self.mcap is not None and now >= next_grid:
                 with self._lock:
                     occ = self.engine.grid.quantised()
-                self.mcap.grid(occ, self.engine.grid.cell, now)
+                self.recorder.put("mcap", self.mcap.grid, occ, self.engine.grid.cell, now,
+                                  size=occ.nbytes, bulk=True)
                 next_grid = max(next_grid + 1.0 / self.cfg.records.mcap_grid_hz, now - 0.5)
             if now >= next_hb:
                 self._heartbeat(now)
@@ -384,23 +458,42 @@ class StateServer:
             self._stop.wait(max(0.0, min(self.clock.to_wall_interval(wake - self.clock.now()), 0.1)))
         return self.exit_reason
 
+    def _abort_on_disk_error(self, now: float) -> None:
+        """Recording failed (disk full, read-only ...): the records can no longer be trusted,
+        so the mission stops; the abort event stops the robots like any other abort."""
+        err = self.disk_error
+        name = os.path.basename(err.filename) if err and err.filename else (err.kind if err else "?")
+        why = f"disk error: {err.message if err else 'unknown'} writing {name}; records stopped"
+        log.error("%s (%s)", why, err)
+        with self._lock:
+            self._event(bus.EVENT_ABORT, why, now)
+        self.stop("disk_error")
+
     def close(self) -> None:
         """Final records: abort event if the run did not complete, final snapshot, metrics,
-        report, a clean checkpoint, then the bus."""
+        report, a clean checkpoint, then the bus. After a disk error, metrics.json goes to the
+        fallback folder (records.fallback_dir) instead, named in fallback_path."""
         now = self.clock.now()
+        self._closing = True      # the final records wait for room in the queue
+        self.jfeed.wait = CLOSE_DRAIN_S
         with self._lock:
             if self.start_stamp is not None and self.complete_stamp is None and \
-                    self.exit_reason not in ("time_limit",):
+                    self.exit_reason not in ("time_limit", "disk_error"):
                 self._event(bus.EVENT_ABORT, f"server stopped ({self.exit_reason or 'stop'})", now)
             if self.engine.pending:
-                self.journal.sync()   # keep the pending observations in the log
+                self.jfeed.sync()     # keep the pending observations in the log
             else:
-                self.journal.checkpoint(self.engine, self._checkpoint_meta())
-        self.records.snapshot(self.engine, now)
+                self.jfeed.checkpoint(self.engine.state_arrays(), self._checkpoint_meta())
+            snap = snapshot_state(self.engine)
+        self._write(self.records.snapshot_arrays, snap, now, size=snap["p"].nbytes)
         self.write_metrics(now)
+        drained = self.recorder.drain(CLOSE_DRAIN_S)
+        if not drained:
+            log.error("records still waiting for the disk after %.0f s: %d jobs not written",
+                      CLOSE_DRAIN_S, self.recorder.queued())
         if self._report_thread is not None:
             self._report_thread.join(timeout=30)
-        if self.cfg.records.report_final:
+        if self.cfg.records.report_final and drained and self.disk_error is None:
             self._report("final")
         if self.session is not None:
             try:
@@ -412,18 +505,39 @@ class StateServer:
                 log.exception("closing the Zenoh session")
             self.session = None
         if self.mcap is not None:
-            self.mcap.close()
-        self.journal.close()
-        self.records.close()
+            self.recorder.put("mcap", self.mcap.close, wait=CLOSE_DRAIN_S)
+        self.jfeed.close()
+        self._write(self.records.close)
+        self.recorder.close(timeout=5.0 if drained else 0.5)
+        if self.disk_error is not None:
+            m = self._metrics(now)
+            try:
+                self.fallback_path = write_fallback(self.records.dir, "metrics.json",
+                                                    json.dumps(m, indent=2, sort_keys=True))
+                log.error("the run folder could not be written (%s): metrics written to %s",
+                          self.disk_error, self.fallback_path)
+            except OSError as e:
+                log.error("the run folder could not be written (%s), nor the fallback: %s",
+                          self.disk_error, e)
+
+    def _metrics(self, now: float) -> dict:
+        with self._lock:
+            rec = self.recorder.stats()
+            rec["mcap_skipped"] = dict(self.mcap.skipped) if self.mcap is not None else {}
+            rec["journal_records_skipped"] = self.jfeed.skipped
+            return build_metrics(engine=self.engine, telemetry=dict(self.telemetry),
+                                 start_stamp=self.start_stamp, complete_stamp=self.complete_stamp,
+                                 end_stamp=now, rejects=self.rejects.snapshot(),
+                                 extra={"observation_seq_gaps": self.obs_gaps,
+                                        "observation_seq_jumps": self.obs_seq_jumps,
+                                        "heartbeat_senders_evicted": self.senders_evicted,
+                                        "exit_reason": self.exit_reason,
+                                        "completion_fraction": self.cfg.coverage.completion,
+                                        "update_model": self.cfg.update.model,
+                                        "recording": rec})
 
     def write_metrics(self, now: float) -> dict:
-        with self._lock:
-            m = build_metrics(engine=self.engine, telemetry=dict(self.telemetry),
-                              start_stamp=self.start_stamp, complete_stamp=self.complete_stamp,
-                              end_stamp=now, rejects=self.rejects.snapshot(),
-                              extra={"observation_seq_gaps": self.obs_gaps,
-                                     "exit_reason": self.exit_reason,
-                                     "completion_fraction": self.cfg.coverage.completion,
-                                     "update_model": self.cfg.update.model})
-        self.records.write_metrics(m)
+        """Build the metrics now and queue metrics.json for the writer thread."""
+        m = self._metrics(now)
+        self._write(self.records.write_metrics, m)
         return m
