@@ -13,6 +13,8 @@ add_library(agent_control STATIC
   src/planner_kernel_portable.cpp
   src/heading_control.cpp
   src/target_detector.cpp
+  src/stuck_detector.cpp
+  src/escape.cpp
   src/hybrid_controller.cpp)
 target_include_directories(agent_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(agent_control PUBLIC Eigen3::Eigen ${OpenCV_LIBS})

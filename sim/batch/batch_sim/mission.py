@@ -36,7 +36,9 @@ class MissionSpec:
     substeps: int = 10                # physics steps per control step
     camera_every: int = 4             # control steps per camera frame (2.5 Hz at 10 Hz, as the link)
     camera: bool = True
-    controller: dict = field(default_factory=dict)   # overrides, e.g. {"planner.charge.q_max": 0.5}
+    # {"controller": "thesis"} picks a named configuration (agent_core.CONTROLLER_PRESETS, default
+    # "default"); other keys override fields, e.g. {"planner.charge.q_max": 0.5, "detector.min_width_px": 8}
+    controller: dict = field(default_factory=dict)
     server_cfg: server_config.Config | None = None
     record_every: int = 10            # control steps between explored-cells samples
     world_impl: str = "native"        # "native" (hil_world) or "python" (the reference models)
@@ -57,6 +59,12 @@ class MissionResult:
     image_detections: int
     explored_curve: list[tuple[float, float]]    # (mission s, explored fraction)
     trajectories: dict[int, list[tuple[float, float]]]
+    escapes: list[int] = field(default_factory=list)            # escapes started, per robot
+    escape_events: list[dict] = field(default_factory=list)     # {"t", "robot_id", "start", "reason"}
+
+    @property
+    def total_escapes(self) -> int:
+        return int(sum(self.escapes))
 
     @property
     def total_distance_cm(self) -> float:
@@ -89,14 +97,31 @@ def _set_param(params, dotted: str, value) -> None:
 
 
 def controller_params(overrides: dict, rows: int, cols: int, cell: float):
-    p = ac.ControllerParams()
+    """The controller's parameters: the named configuration overrides["controller"] (default
+    "default") with the other overrides applied; "detector.*" keys go to detector_params()."""
+    name = overrides.get("controller", "default")
+    p = ac.controller_preset(str(name))          # ValueError naming the choices if unknown
     for k, v in overrides.items():
-        _set_param(p, k, v)
+        if k != "controller" and not k.startswith("detector."):
+            _set_param(p, k, v)
     p.grid_rows, p.grid_cols, p.grid_cell_cm = rows, cols, cell
     err = p.validate()
     if err:
         raise ValueError(err)
     return p
+
+
+def detector_params(overrides: dict):
+    """Camera detector parameters: the agent host's [detector] defaults with the "detector.<key>"
+    overrides applied (unknown keys are errors, as in the agent host's configuration)."""
+    d = ac.DetectorParams()
+    for k, v in overrides.items():
+        if k.startswith("detector."):
+            name = k.split(".", 1)[1]
+            if not name or name.startswith("_") or not hasattr(d, name):
+                raise KeyError(f"unknown controller parameter '{k}'")
+            setattr(d, name, v)
+    return d
 
 
 class NativePhysics:
@@ -185,8 +210,12 @@ def run_mission(spec: MissionSpec) -> MissionResult:
     ids = [r.id for r in world.robots]
     params = controller_params(spec.controller, rows, cols, cell)
     ctrls = [ac.HybridController(params) for _ in ids]
+    for k, c in enumerate(ctrls):                  # each robot its own random-walk stream
+        p = c.params
+        p.escape.seed = (spec.seed * 1000 + k) & 0xFFFFFFFF
+        c.params = p
     agent_q = params.planner.agent_charge
-    det_params = params.detector if hasattr(params, "detector") else ac.DetectorParams()
+    det_params = detector_params(spec.controller)
 
     dt = 1.0 / spec.control_hz
     sub = dt / spec.substeps
@@ -197,6 +226,7 @@ def run_mission(spec: MissionSpec) -> MissionResult:
     traj: dict[int, list[tuple[float, float]]] = {i: [] for i in ids}
     max_steps = int(spec.time_limit_s * spec.control_hz)
     completed_at = None
+    escape_events: list[dict] = []
     step = 0
     for step in range(1, max_steps + 1):
         occ = quantise(engine.grid.p)
@@ -212,8 +242,12 @@ def run_mission(spec: MissionSpec) -> MissionResult:
                 view = physics.render(k)
                 dets = list(ac.detect_targets(view, det_params).targets)
             out = ctrls[k].step(irv, ac.Pose2(b.x, b.z, b.phi), 0.0, True, peers, occ, vis, cell, 0.0, 0.0,
-                                engine.coverage_n, dets)
+                                engine.coverage_n, dets, time_s=(step - 1) * dt)
             speeds.append((out.speeds.left, out.speeds.right))
+            ev = out.escape_event
+            if ev is not None:
+                escape_events.append({"t": round((step - 1) * dt, 3), "robot_id": rid, "start": ev.start,
+                                      "reason": ev.reason})
             entries = [(o.sensor, o.x, o.z) for o in out.observations]
             for s, _x, _z in entries:
                 prox += s == 1
@@ -238,4 +272,5 @@ def run_mission(spec: MissionSpec) -> MissionResult:
         time_to_complete_s=completed_at * dt if completed_at else None,
         mission_time_s=step * dt, explored_fraction=engine.explored_fraction, steps=step,
         robots=n, seed=spec.seed, dist_left_cm=dist_l, dist_right_cm=dist_r,
-        prox_detections=int(prox), image_detections=int(img), explored_curve=curve, trajectories=traj)
+        prox_detections=int(prox), image_detections=int(img), explored_curve=curve, trajectories=traj,
+        escapes=[int(c.escapes) for c in ctrls], escape_events=escape_events)

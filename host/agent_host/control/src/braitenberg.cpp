@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "agent_host/control/geometry.hpp"
 
@@ -30,6 +31,18 @@ WheelSpeeds braitenberg_speeds(const IrReadings& ir, const BraitenbergParams& p,
   const int hi = std::min(std::max(p.clamp_min, p.clamp_max), kMaxWheelSpeed);
   return clamp_speeds(std::clamp(left, double(lo), double(hi)),
                       std::clamp(right, double(lo), double(hi)));
+}
+
+WheelSpeeds avoidance_speeds(const IrReadings& ir, const BraitenbergParams& p, double ratio, int turn_speed,
+                             int min_diff) {
+  WheelSpeeds w = braitenberg_speeds(ir, p, ratio);
+  const unsigned mask = obstacle_mask(ir, p, ratio);
+  if (turn_speed > 0 && (mask & 0x81u) != 0 && std::abs(w.left - w.right) < min_diff) {
+    const int right = ir[0] + ir[1] + ir[2] + ir[3];
+    const int left = ir[4] + ir[5] + ir[6] + ir[7];
+    w = left > right ? clamp_speeds(turn_speed, -turn_speed) : clamp_speeds(-turn_speed, turn_speed);
+  }
+  return w;
 }
 
 std::vector<ProximityHit> proximity_hits(const Pose2& pose, unsigned mask,

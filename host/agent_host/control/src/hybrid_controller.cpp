@@ -1,7 +1,9 @@
-// One step of the hybrid controller (thesis 4.3): safety, avoidance, planning, camera targets.
+// One step of the hybrid controller (thesis 4.3): safety, avoidance, planning, camera targets;
+// and, beyond the thesis, lack-of-progress detection with an escape behaviour.
 #include "agent_host/control/hybrid_controller.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -10,6 +12,8 @@ namespace agent_host::control {
 std::string validate(const ControllerParams& p) {
   if (std::string e = validate(p.planner); !e.empty()) return "planner: " + e;
   if (std::string e = validate(p.heading); !e.empty()) return "heading: " + e;
+  if (std::string e = validate(p.stuck); !e.empty()) return "stuck: " + e;
+  if (std::string e = validate(p.escape); !e.empty()) return "escape: " + e;
   const auto& a = p.avoidance;
   for (int k = 0; k < kNumIr; ++k)
     if (!std::isfinite(a.beta_cm[k]) || a.beta_cm[k] < 0) return "avoidance: beta_cm must be >= 0";
@@ -23,10 +27,28 @@ std::string validate(const ControllerParams& p) {
   if (p.escape_turn_speed < 0 || p.escape_turn_speed > kMaxWheelSpeed)
     return "escape_turn_speed must be in [0, 1000]";
   if (p.escape_min_diff < 0) return "escape_min_diff must be >= 0";
+  if (!(p.step_period_s > 0) || !std::isfinite(p.step_period_s)) return "step_period_s must be > 0";
   if (p.grid_rows <= 0 || p.grid_cols <= 0 || p.grid_rows > kMaxMapSide ||
       p.grid_cols > kMaxMapSide || !(p.grid_cell_cm > 0) || !std::isfinite(p.grid_cell_cm))
     return "grid_rows/grid_cols must be in 1..2048 and grid_cell_cm > 0";
   return {};
+}
+
+std::optional<ControllerParams> controller_preset(const std::string& name) {
+  ControllerParams p;
+  if (name == "default") return p;
+  if (name == "thesis") {
+    p.escape_turn_speed = 0;
+    p.stuck.enabled = false;
+    p.planner.charge.visit_gating = false;  // Appendix C: charge from occupancy alone
+    return p;
+  }
+  return std::nullopt;
+}
+
+const std::vector<std::string>& controller_preset_names() {
+  static const std::vector<std::string> names{"default", "thesis"};
+  return names;
 }
 
 namespace {
@@ -37,6 +59,17 @@ MapView default_grid(const ControllerParams& p) {
   g.cell_size = p.grid_cell_cm;
   return g;
 }
+
+bool same_geometry(const MapView& a, const MapView& b) {
+  return a.rows == b.rows && a.cols == b.cols && a.cell_size == b.cell_size && a.origin_x == b.origin_x &&
+         a.origin_z == b.origin_z;
+}
+
+std::string fixed(double v, int digits = 1) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
 }  // namespace
 
 HybridController::HybridController(ControllerParams params) {
@@ -44,6 +77,8 @@ HybridController::HybridController(ControllerParams params) {
   params_ = std::move(params);
   planner_.set_params(params_.planner);
   grid_ = default_grid(params_);
+  stuck_.configure(params_.stuck, grid_);
+  escape_.reseed(params_.escape.seed);
 }
 
 std::string HybridController::set_params(const ControllerParams& params) {
@@ -52,6 +87,9 @@ std::string HybridController::set_params(const ControllerParams& params) {
   params_ = params;
   planner_.set_params(params_.planner);
   if (!planner_.has_map()) grid_ = default_grid(params_);
+  stuck_.configure(params_.stuck, grid_);
+  escape_.stop();
+  escape_.reseed(params_.escape.seed);
   return {};
 }
 
@@ -62,6 +100,47 @@ void HybridController::reset() {
   hold_left_ = 0;
   have_heading_ = false;
   last_heading_ = 0.0;
+  stuck_.configure(params_.stuck, grid_);
+  escape_.stop();
+  escape_.reseed(params_.escape.seed);
+  escapes_ = 0;
+  repeats_ = 0;
+}
+
+ControllerOutputs HybridController::start_escape(double t, const ControllerInputs& in, unsigned bits,
+                                                 ControllerOutputs out) {
+  const auto& ep = params_.escape;
+  const bool near_last = escapes_ > 0 && std::hypot(in.pose.x - last_escape_at_.x, in.pose.z - last_escape_at_.z) <
+                                             ep.repeat_radius_cm;
+  repeats_ = near_last ? repeats_ + 1 : 0;
+  escape_.start(t, in.pose, in.ir, last_heading_, have_heading_, ep, params_.avoidance, repeats_);
+  ++escapes_;
+  last_escape_at_ = {in.pose.x, in.pose.z};
+  EscapeEvent ev;
+  ev.start = true;
+  ev.count = escapes_;
+  ev.trigger = bits;
+  ev.kind = ep.kind;
+  ev.side = ep.kind == EscapeKind::kWallFollow ? escape_.side() : 0;
+  ev.x = in.pose.x;
+  ev.z = in.pose.z;
+  std::string why;
+  const auto& sp = params_.stuck;
+  if (bits & kStuckNoNewCells)
+    why += std::to_string(stuck_.last_new_cells()) + " new cells in " + fixed(sp.window_s, 0) + " s";
+  if (bits & kStuckNoDisplacement)
+    why += (why.empty() ? "" : ", ") + fixed(stuck_.last_displacement_cm()) + " cm moved in " +
+           fixed(sp.displacement_window_s, 0) + " s";
+  if (bits & kStuckRepeatedAvoidance)
+    why += (why.empty() ? "" : ", ") + fixed(stuck_.last_avoid_fraction() * 100, 0) + " % avoiding in " +
+           fixed(sp.avoid_window_s, 0) + " s";
+  ev.reason = "escape " + std::to_string(escapes_) + " " + to_string(ep.kind) +
+              (ev.side ? (ev.side > 0 ? " (wall on the right)" : " (wall on the left)") : "") + " at (" +
+              fixed(in.pose.x) + ", " + fixed(in.pose.z) + ") cm: stuck, " + stuck_trigger_names(bits) + " (" + why +
+              ")" + (repeats_ ? ", repeat " + std::to_string(repeats_) : "");
+  out.escape_event = std::move(ev);
+  stuck_.reset();
+  return out;
 }
 
 ControllerOutputs HybridController::step(const ControllerInputs& in) {
@@ -70,9 +149,11 @@ ControllerOutputs HybridController::step(const ControllerInputs& in) {
   if (in.map != nullptr) {
     out.map_error = planner_.set_map(*in.map);
     if (out.map_error.empty()) {
+      const bool moved = !same_geometry(grid_, *in.map);
       grid_ = *in.map;
       grid_.occupancy = nullptr;  // the caller's planes are not ours to keep
       grid_.visits = nullptr;
+      if (moved) stuck_.configure(params_.stuck, grid_);
     }
   }
   if (in.run_complete) done_ = true;
@@ -80,6 +161,7 @@ ControllerOutputs HybridController::step(const ControllerInputs& in) {
   if (done_) {
     out.mode = Mode::kDone;
     out.stop_reason = kStopRunComplete;
+    escape_.stop();
     return out;
   }
 
@@ -94,48 +176,87 @@ ControllerOutputs HybridController::step(const ControllerInputs& in) {
     out.stop_reason = reason;
     avoiding_ = false;
     hold_left_ = 0;
+    stuck_.reset();  // standing still for safety is not being stuck
+    escape_.stop();
     return out;
   }
+  const double t = std::isfinite(in.time_s) ? in.time_s : static_cast<double>(steps_) * params_.step_period_s;
 
-  // (1) Local collision avoidance while any reading is above its threshold.
   const auto& av = params_.avoidance;
   const unsigned trigger = obstacle_mask(in.ir, av);
-  const unsigned held = avoiding_ ? obstacle_mask(in.ir, av, params_.release_ratio) : 0u;
   out.obstacle_mask = trigger;
-  if (trigger != 0 || held != 0) {
-    out.mode = Mode::kAvoid;
-    out.speeds = braitenberg_speeds(in.ir, av, trigger != 0 ? 1.0 : params_.release_ratio);
-    const bool front = (trigger & 0x81u) != 0;  // ps0 or ps7
-    if (params_.escape_turn_speed > 0 && front &&
-        std::abs(out.speeds.left - out.speeds.right) < params_.escape_min_diff) {
-      const int right = in.ir[0] + in.ir[1] + in.ir[2] + in.ir[3];
-      const int left = in.ir[4] + in.ir[5] + in.ir[6] + in.ir[7];
-      const int v = params_.escape_turn_speed;
-      out.speeds = left > right ? clamp_speeds(v, -v) : clamp_speeds(-v, v);  // turn away
-    }
-    out.proximity_hits = proximity_hits(in.pose, trigger, av, grid_);
-    avoiding_ = true;
-    hold_left_ = params_.avoid_hold_steps;
-  } else if (hold_left_ > 0) {
-    --hold_left_;  // mitigation: drive clear of the wall before planning again
-    out.mode = Mode::kAvoid;
-    out.speeds = braitenberg_speeds(in.ir, av);
-    avoiding_ = false;
-  } else {
-    avoiding_ = false;
-    // (2) Potential-field planning toward theta.
-    if (!planner_.has_map() && params_.stop_without_map) {
-      out.mode = Mode::kSafetyStop;
-      out.stop_reason = kStopNoMap;
-    } else {
+  bool escaped_now = false;
+  if (escape_.active()) {
+    // The planner's heading each step: the wall follower leaves when it points clear.
+    if (planner_.has_map()) {
       out.plan = planner_.plan(in.pose, in.peers, in.payload_forces);
       if (out.plan.has_force) {
         last_heading_ = out.plan.heading;
         have_heading_ = true;
       }
-      const double theta = have_heading_ ? last_heading_ : in.pose.heading;
-      out.speeds = heading_control(theta, in.pose.heading, params_.heading);
-      out.mode = Mode::kPlanner;
+    }
+    const double t0 = escape_.started_at();
+    if (escape_.step(t, in.pose, in.ir, last_heading_, have_heading_, params_.escape, av, params_.heading,
+                     params_.escape_turn_speed, out.speeds)) {
+      out.mode = Mode::kEscape;
+      out.proximity_hits = proximity_hits(in.pose, trigger, av, grid_);
+      stuck_.update(t, in.pose, false);  // keeps the own-cell count; the window restarts after
+      escaped_now = true;
+    } else {
+      EscapeEvent ev;
+      ev.start = false;
+      ev.count = escapes_;
+      ev.kind = params_.escape.kind;
+      ev.x = in.pose.x;
+      ev.z = in.pose.z;
+      ev.duration_s = t - t0;
+      ev.reason = "escape " + std::to_string(escapes_) + " ended after " + fixed(ev.duration_s) + " s at (" +
+                  fixed(in.pose.x) + ", " + fixed(in.pose.z) + ") cm";
+      out.escape_event = std::move(ev);
+      stuck_.reset();
+      avoiding_ = false;
+      hold_left_ = 0;
+    }
+  }
+
+  if (!escaped_now) {
+    // (1) Local collision avoidance while any reading is above its threshold.
+    const unsigned held = avoiding_ ? obstacle_mask(in.ir, av, params_.release_ratio) : 0u;
+    if (trigger != 0 || held != 0) {
+      out.mode = Mode::kAvoid;
+      out.speeds = avoidance_speeds(in.ir, av, trigger != 0 ? 1.0 : params_.release_ratio,
+                                    params_.escape_turn_speed, params_.escape_min_diff);
+      out.proximity_hits = proximity_hits(in.pose, trigger, av, grid_);
+      avoiding_ = true;
+      hold_left_ = params_.avoid_hold_steps;
+    } else if (hold_left_ > 0) {
+      --hold_left_;  // mitigation: drive clear of the wall before planning again
+      out.mode = Mode::kAvoid;
+      out.speeds = braitenberg_speeds(in.ir, av);
+      avoiding_ = false;
+    } else {
+      avoiding_ = false;
+      // (2) Potential-field planning toward theta.
+      if (!planner_.has_map() && params_.stop_without_map) {
+        out.mode = Mode::kSafetyStop;
+        out.stop_reason = kStopNoMap;
+      } else {
+        out.plan = planner_.plan(in.pose, in.peers, in.payload_forces);
+        if (out.plan.has_force) {
+          last_heading_ = out.plan.heading;
+          have_heading_ = true;
+        }
+        const double theta = have_heading_ ? last_heading_ : in.pose.heading;
+        out.speeds = heading_control(theta, in.pose.heading, params_.heading);
+        out.mode = Mode::kPlanner;
+      }
+    }
+    // (2b) Lack of progress: start an escape (it drives from the next step on).
+    if (params_.stuck.enabled && out.mode != Mode::kSafetyStop && !out.escape_event) {
+      const unsigned bits = stuck_.update(t, in.pose, out.mode == Mode::kAvoid);
+      if (bits != 0) out = start_escape(t, in, bits, std::move(out));
+    } else if (out.mode == Mode::kSafetyStop) {
+      stuck_.reset();
     }
   }
   out.heading_cmd = last_heading_;

@@ -71,13 +71,19 @@ double min_clearance(const ControllerParams& params, Pose2 pose) {
 TEST(WallApproach, ThesisBraitenbergDrivesIntoAHeadOnWall) {
   IrReadings ir{4095, 4095, 0, 0, 0, 0, 4095, 4095};  // wall straight ahead, close
   EXPECT_EQ(braitenberg_speeds(ir, BraitenbergParams{}), (WheelSpeeds{200, 200}));
-  EXPECT_LT(min_clearance(ControllerParams{}, {60, 215, kPi / 2}), 0.0);
+  EXPECT_LT(min_clearance(*controller_preset("thesis"), {60, 215, kPi / 2}), 0.0);
 }
 
 TEST(WallApproach, EscapeTurnKeepsTheRobotOffTheWall) {
-  ControllerParams p;
+  ControllerParams p = *controller_preset("thesis");
   p.escape_turn_speed = 200;
   for (const Pose2& start : {Pose2{60, 215, kPi / 2}, Pose2{60, 215, 1.2}, Pose2{30, 220, 0.8},
                              Pose2{100, 200, 2.0}})
     EXPECT_GT(min_clearance(p, start), 0.0) << start.x << " " << start.z << " " << start.heading;
+}
+
+TEST(WallApproach, DefaultControllerTurnsAtAHeadOnWall) {
+  EXPECT_EQ(ControllerParams{}.escape_turn_speed, 200);
+  for (const Pose2& start : {Pose2{60, 215, kPi / 2}, Pose2{30, 220, 0.8}})
+    EXPECT_GT(min_clearance(ControllerParams{}, start), 0.0) << start.x << " " << start.z;
 }

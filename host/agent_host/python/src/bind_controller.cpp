@@ -48,7 +48,8 @@ void bind_controller(py::module_& m) {
       .value("planner", Mode::kPlanner)
       .value("avoid", Mode::kAvoid)
       .value("safety_stop", Mode::kSafetyStop)
-      .value("done", Mode::kDone);
+      .value("done", Mode::kDone)
+      .value("escape", Mode::kEscape);
   py::enum_<LinkState>(m, "LinkState")
       .value("down", LinkState::kDown)
       .value("up", LinkState::kUp)
@@ -63,6 +64,19 @@ void bind_controller(py::module_& m) {
       .def_readonly("index", &Observation::index)
       .def_readonly("x", &Observation::x)
       .def_readonly("z", &Observation::z);
+  py::class_<EscapeEvent>(m, "EscapeEvent", "An escape started (start=True) or ended.")
+      .def_readonly("start", &EscapeEvent::start)
+      .def_readonly("count", &EscapeEvent::count)
+      .def_readonly("trigger", &EscapeEvent::trigger)
+      .def_readonly("kind", &EscapeEvent::kind)
+      .def_readonly("side", &EscapeEvent::side)
+      .def_readonly("x", &EscapeEvent::x)
+      .def_readonly("z", &EscapeEvent::z)
+      .def_readonly("duration_s", &EscapeEvent::duration_s)
+      .def_readonly("reason", &EscapeEvent::reason);
+  m.attr("STUCK_NO_NEW_CELLS") = static_cast<int>(kStuckNoNewCells);
+  m.attr("STUCK_NO_DISPLACEMENT") = static_cast<int>(kStuckNoDisplacement);
+  m.attr("STUCK_REPEATED_AVOIDANCE") = static_cast<int>(kStuckRepeatedAvoidance);
   py::class_<ControllerOutputs>(m, "ControllerOutputs")
       .def_readonly("mode", &ControllerOutputs::mode)
       .def_readonly("speeds", &ControllerOutputs::speeds)
@@ -73,7 +87,8 @@ void bind_controller(py::module_& m) {
       .def_readonly("camera_targets", &ControllerOutputs::camera_targets)
       .def_readonly("observations", &ControllerOutputs::observations)
       .def_readonly("plan", &ControllerOutputs::plan)
-      .def_readonly("map_error", &ControllerOutputs::map_error);
+      .def_readonly("map_error", &ControllerOutputs::map_error)
+      .def_readonly("escape_event", &ControllerOutputs::escape_event);
 
   py::class_<HybridController>(m, "HybridController", "The thesis's hybrid controller (4.3), one step per call.")
       .def(py::init([](const ControllerParams& p) {
@@ -92,7 +107,7 @@ void bind_controller(py::module_& m) {
              bool pose_valid, const std::vector<Peer>& peers, const py::object& occupancy,
              const py::object& visits, double cell_size, double origin_x, double origin_z,
              int coverage_count, const std::optional<std::vector<TargetDetection>>& detections,
-             const std::vector<Vec2>& payload_forces, LinkState link, bool run_complete) {
+             const std::vector<Vec2>& payload_forces, LinkState link, bool run_complete, double time_s) {
             ControllerInputs in;
             in.ir = ir;
             in.pose = pose;
@@ -102,6 +117,7 @@ void bind_controller(py::module_& m) {
             in.payload_forces = payload_forces;
             in.link = link;
             in.run_complete = run_complete;
+            in.time_s = time_s;
             if (detections) in.detections = &*detections;
             std::optional<py::array_t<std::uint8_t, py::array::c_style>> occ, vis;
             MapView view;
@@ -118,11 +134,13 @@ void bind_controller(py::module_& m) {
           py::arg("visits") = py::none(), py::arg("cell_size") = 1.0, py::arg("origin_x") = 0.0,
           py::arg("origin_z") = 0.0, py::arg("coverage_count") = 0, py::arg("detections") = py::none(),
           py::arg("payload_forces") = std::vector<Vec2>{}, py::arg("link") = LinkState::kUp,
-          py::arg("run_complete") = false,
-          "One control step. Pass occupancy (uint8 rows x cols) only when a new map arrived; the "
+          py::arg("run_complete") = false, py::arg("time_s") = std::numeric_limits<double>::quiet_NaN(),
+          "One control step (time_s: mission clock, s; NaN counts steps * params.step_period_s). Pass occupancy (uint8 rows x cols) only when a new map arrived; the "
           "controller keeps the last one.")
       .def_property_readonly("steps", &HybridController::steps)
       .def_property_readonly("done", &HybridController::done)
+      .def_property_readonly("escapes", &HybridController::escapes)
+      .def_property_readonly("escaping", &HybridController::escaping)
       .def("reset", &HybridController::reset);
 }
 

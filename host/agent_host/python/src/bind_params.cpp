@@ -63,6 +63,9 @@ void bind_params(py::module_& m) {
   py::enum_<BraitenbergInputs>(m, "BraitenbergInputs")
       .value("over_threshold", BraitenbergInputs::kOverThreshold)
       .value("all", BraitenbergInputs::kAll);
+  py::enum_<EscapeKind>(m, "EscapeKind")
+      .value("wall_follow", EscapeKind::kWallFollow)
+      .value("random_walk", EscapeKind::kRandomWalk);
   py::enum_<ImageHorizontal>(m, "ImageHorizontal")
       .value("columns", ImageHorizontal::kColumns)
       .value("rows", ImageHorizontal::kRows);
@@ -139,6 +142,32 @@ void bind_params(py::module_& m) {
       .def_readwrite("horizontal", &DetectorParams::horizontal)
       .def_readwrite("input_bgr", &DetectorParams::input_bgr);
 
+  py::class_<StuckParams> sp(m, "StuckParams", "Lack-of-progress windows and thresholds (0 turns a criterion off).");
+  kwargs_init(sp);
+  sp.def_readwrite("enabled", &StuckParams::enabled)
+      .def_readwrite("window_s", &StuckParams::window_s)
+      .def_readwrite("min_new_cells", &StuckParams::min_new_cells)
+      .def_readwrite("footprint_half_cells", &StuckParams::footprint_half_cells)
+      .def_readwrite("displacement_window_s", &StuckParams::displacement_window_s)
+      .def_readwrite("min_displacement_cm", &StuckParams::min_displacement_cm)
+      .def_readwrite("avoid_window_s", &StuckParams::avoid_window_s)
+      .def_readwrite("max_avoid_fraction", &StuckParams::max_avoid_fraction)
+      .def_readwrite("avoid_radius_cm", &StuckParams::avoid_radius_cm)
+      .def("validate", [](const StuckParams& p) { return validate(p); });
+
+  py::class_<EscapeParams> ep(m, "EscapeParams", "Escape behaviour: wall following or random walk.");
+  kwargs_init(ep);
+  ep.def_readwrite("kind", &EscapeParams::kind)
+      .def_readwrite("speed", &EscapeParams::speed)
+      .def_readwrite("min_duration_s", &EscapeParams::min_duration_s)
+      .def_readwrite("max_duration_s", &EscapeParams::max_duration_s)
+      .def_readwrite("exit_angle", &EscapeParams::exit_angle)
+      .def_readwrite("repeat_radius_cm", &EscapeParams::repeat_radius_cm)
+      .def_readwrite("follow_low_ratio", &EscapeParams::follow_low_ratio)
+      .def_readwrite("follow_high_ratio", &EscapeParams::follow_high_ratio)
+      .def_readwrite("seed", &EscapeParams::seed)
+      .def("validate", [](const EscapeParams& p) { return validate(p); });
+
   py::class_<ControllerParams> kp(m, "ControllerParams", "Hybrid controller: all of the above plus safety.");
   kwargs_init(kp);
   kp.def_readwrite("avoidance", &ControllerParams::avoidance)
@@ -149,11 +178,28 @@ void bind_params(py::module_& m) {
       .def_readwrite("avoid_hold_steps", &ControllerParams::avoid_hold_steps)
       .def_readwrite("escape_turn_speed", &ControllerParams::escape_turn_speed)
       .def_readwrite("escape_min_diff", &ControllerParams::escape_min_diff)
+      .def_readwrite("stuck", &ControllerParams::stuck)
+      .def_readwrite("escape", &ControllerParams::escape)
+      .def_readwrite("step_period_s", &ControllerParams::step_period_s)
       .def_readwrite("stop_without_map", &ControllerParams::stop_without_map)
       .def_readwrite("grid_rows", &ControllerParams::grid_rows)
       .def_readwrite("grid_cols", &ControllerParams::grid_cols)
       .def_readwrite("grid_cell_cm", &ControllerParams::grid_cell_cm)
       .def("validate", [](const ControllerParams& p) { return validate(p); });
+
+  m.def(
+      "controller_preset",
+      [](const std::string& name) {
+        auto p = controller_preset(name);
+        if (!p) {
+          std::string names;
+          for (const auto& n : controller_preset_names()) names += (names.empty() ? "" : ", ") + n;
+          throw py::value_error("unknown controller '" + name + "' (one of " + names + ")");
+        }
+        return *p;
+      },
+      py::arg("name"), "Named controller configuration: 'default' (completes) or 'thesis' (Appendix C).");
+  m.attr("CONTROLLER_PRESETS") = controller_preset_names();
 }
 
 }  // namespace agent_core

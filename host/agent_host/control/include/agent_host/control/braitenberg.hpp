@@ -39,6 +39,14 @@ unsigned obstacle_mask(const IrReadings& ir, const BraitenbergParams& p, double 
 // the contributing sensors (hysteresis while already avoiding; 1 = the thresholds as given).
 WheelSpeeds braitenberg_speeds(const IrReadings& ir, const BraitenbergParams& p, double ratio = 1.0);
 
+// Braitenberg speeds with head-on handling: Table 1 is left/right symmetric, so an obstacle
+// straight ahead (a wall met head-on, a corner) cancels in the sum and the result is straight on.
+// When turn_speed > 0 and a front sensor (ps0 or ps7) triggers while the wheels differ by less
+// than min_diff, the robot instead turns on the spot at turn_speed away from the side with the
+// larger readings. turn_speed 0: braitenberg_speeds() as is (the thesis).
+WheelSpeeds avoidance_speeds(const IrReadings& ir, const BraitenbergParams& p, double ratio, int turn_speed,
+                             int min_diff);
+
 // A proximity hit: the cell at the end of sensor `sensor`'s ray of length beta.
 struct ProximityHit {
   int sensor = 0;   // 0..7

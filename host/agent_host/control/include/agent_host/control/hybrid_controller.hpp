@@ -1,23 +1,28 @@
 // The hybrid controller of thesis section 4.3, one step at a time: safety checks, Braitenberg
 // avoidance while an IR reading is above threshold, otherwise the potential-field planner and
-// heading control; camera detections become target observations.
+// heading control; camera detections become target observations. Beyond the thesis (on in the
+// default configuration, off in controller_preset("thesis")): lack-of-progress detection and
+// escapes (stuck_detector.hpp, escape.hpp), and a turn on the spot at walls met head-on.
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "agent_host/control/braitenberg.hpp"
+#include "agent_host/control/escape.hpp"
 #include "agent_host/control/heading_control.hpp"
 #include "agent_host/control/map_view.hpp"
 #include "agent_host/control/planner.hpp"
+#include "agent_host/control/stuck_detector.hpp"
 #include "agent_host/control/target_detector.hpp"
 
 namespace agent_host::control {
 
 // Values as in protocol/bus.md telemetry.
-enum class Mode : std::uint8_t { kIdle = 0, kPlanner = 1, kAvoid = 2, kSafetyStop = 3, kDone = 4 };
+enum class Mode : std::uint8_t { kIdle = 0, kPlanner = 1, kAvoid = 2, kSafetyStop = 3, kDone = 4, kEscape = 5 };
 enum class LinkState : std::uint8_t { kDown = 0, kUp = 1, kReconnecting = 2 };
 enum StopReason : std::uint16_t {
   kStopNone = 0,
@@ -39,11 +44,16 @@ struct ControllerParams {
   int avoid_hold_steps = 0;     // >= 0
   // Table 1 is left/right symmetric, so an obstacle straight ahead (a wall met head-on, a
   // corner) cancels in the sum and the clamped result is [200, 200]: straight on. When > 0
-  // (off by default = thesis), an avoidance step whose wheel speeds differ by less than
-  // escape_min_diff while a front sensor (ps0 or ps7) is above threshold turns on the spot at
-  // this speed (steps/s), away from the side with the larger readings.
-  int escape_turn_speed = 0;    // 0..1000
+  // (0 = thesis), an avoidance step whose wheel speeds differ by less than escape_min_diff
+  // while a front sensor (ps0 or ps7) is above threshold turns on the spot at this speed
+  // (steps/s), away from the side with the larger readings (avoidance_speeds()).
+  int escape_turn_speed = 200;  // 0..1000
   int escape_min_diff = 20;     // steps/s
+  // Lack of progress -> escape (stuck.enabled false = thesis).
+  StuckParams stuck;
+  EscapeParams escape;
+  // Mission seconds per control step, used only when the inputs carry no time_s.
+  double step_period_s = 0.1;
   bool stop_without_map = true; // no map received yet: stop (true) or drive straight (false)
   // Grid that names proximity hit cells until the first map arrives (then the map's own).
   int grid_rows = 120;          // cells along x (arena width / cell)
@@ -64,6 +74,7 @@ struct ControllerInputs {
   std::vector<Vec2> payload_forces;  // P_j of eq. 4-9 (optional)
   LinkState link = LinkState::kUp;
   bool run_complete = false;         // the state server announced completion (sticky)
+  double time_s = std::numeric_limits<double>::quiet_NaN();  // mission clock, s (NaN: steps * step_period_s)
 };
 
 struct Observation {
@@ -84,7 +95,14 @@ struct ControllerOutputs {
   std::vector<Observation> observations;  // both of the above, in bus order
   PlannerResult plan;              // valid when mode == kPlanner
   std::string map_error;           // why a given map was refused, if it was
+  std::optional<EscapeEvent> escape_event;  // an escape started or ended this step
 };
+
+// Named configurations: "default" (ControllerParams{}: thesis controller plus head-on turn,
+// stuck detection and wall-following escape) and "thesis" (Appendix C as printed: no escape,
+// no head-on turn, no visit gating). Unknown names return std::nullopt.
+std::optional<ControllerParams> controller_preset(const std::string& name);
+const std::vector<std::string>& controller_preset_names();
 
 class HybridController {
  public:
@@ -99,10 +117,13 @@ class HybridController {
   PotentialPlanner& planner() { return planner_; }
   std::uint64_t steps() const { return steps_; }
   bool done() const { return done_; }
+  std::uint32_t escapes() const { return escapes_; }  // escapes started since construction/reset
+  bool escaping() const { return escape_.active(); }
   void reset();
 
  private:
   ControllerParams params_;
+  ControllerOutputs start_escape(double t, const ControllerInputs& in, unsigned bits, ControllerOutputs out);
   PotentialPlanner planner_;
   MapView grid_;  // geometry only (no planes): last accepted map, or the configured default
   std::uint64_t steps_ = 0;
@@ -111,6 +132,11 @@ class HybridController {
   int hold_left_ = 0;
   double last_heading_ = 0.0;
   bool have_heading_ = false;
+  StuckDetector stuck_;
+  Escape escape_;
+  std::uint32_t escapes_ = 0;
+  int repeats_ = 0;                 // escapes in a row near the same place
+  Vec2 last_escape_at_{};
 };
 
 }  // namespace agent_host::control
