@@ -9,6 +9,9 @@ def _cmd_flash(args: argparse.Namespace) -> int:
     from .flash import FlashOptions, flash_many
     from .hexfile import HexError, build_rows, parse_hex
 
+    if args.attempts < 1:
+        print("epuck-mas flash: --attempts must be at least 1", file=sys.stderr)
+        return 2
     try:
         with open(args.hex, encoding="ascii", errors="strict") as f:
             img = parse_hex(f.read())
@@ -31,18 +34,27 @@ def _cmd_flash(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     try:
         from state_server.config import ConfigError
+        from state_server.records import RunFolderError, load_run_info
         from state_server.report import regenerate
     except ImportError as e:
         print(f"epuck-mas report: the state server's report module is not available: {e}", file=sys.stderr)
         return 2
     import os
-    if not os.path.isfile(os.path.join(args.run_dir, "run.json")):
-        print(f"epuck-mas report: {args.run_dir}: not a run folder (no run.json)", file=sys.stderr)
+    import zipfile
+    if not os.path.isdir(args.run_dir):
+        print(f"epuck-mas report: {args.run_dir}: no such folder", file=sys.stderr)
         return 2
     try:
+        load_run_info(args.run_dir)          # a corrupt run.json is an error, not an empty report
         paths = regenerate(args.run_dir)
-    except (FileNotFoundError, ConfigError, ValueError) as e:
+    except RunFolderError as e:
+        print(f"epuck-mas report: {e}", file=sys.stderr)
+        return 2
+    except (FileNotFoundError, ConfigError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
         print(f"epuck-mas report: {args.run_dir}: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"epuck-mas report: {args.run_dir}: cannot write the report: {e.strerror or e}", file=sys.stderr)
         return 2
     for p in paths:
         print(p)

@@ -176,8 +176,13 @@ def load_lab_file(path: str) -> dict:
     for k in lab:
         if k not in _LAB_KEYS:
             raise ValueError(f"unknown section or key '{k}' (known: {', '.join(sorted(_LAB_KEYS))})")
+    for sec in ("mocap", "zenoh"):
+        if sec in lab and not isinstance(lab[sec], dict):
+            raise ValueError(f"'{sec}' must be a table ([{sec}]), got {_kind(lab[sec])}")
     if "mocap" not in lab or "source" not in lab["mocap"]:
         raise ValueError("missing [mocap] source")
+    if "robots" in lab and not (isinstance(lab["robots"], list) and all(isinstance(r, dict) for r in lab["robots"])):
+        raise ValueError(f"'robots' must be [[robots]] tables (id, device, body), got {_kind(lab['robots'])}")
     if not lab.get("robots"):
         raise ValueError("no [[robots]] entries")
     lab.setdefault("zenoh", {})
@@ -185,19 +190,67 @@ def load_lab_file(path: str) -> dict:
         for k in lab[sec]:
             if k not in _LAB_KEYS[sec]:
                 raise ValueError(f"unknown key '{sec}.{k}'")
+    _check_mocap(lab["mocap"])
+    _check_zenoh(lab["zenoh"])
     ids = set()
     for i, r in enumerate(lab["robots"]):
         for k in r:
             if k not in _LAB_KEYS["robots"]:
                 raise ValueError(f"unknown key 'robots[{i}].{k}'")
-        if not isinstance(r.get("id"), int) or not 0 <= r["id"] < 0xFFFF:
+        if not isinstance(r.get("id"), int) or isinstance(r["id"], bool) or not 0 <= r["id"] < 0xFFFF:
             raise ValueError(f"robots[{i}].id must be an integer 0..65534")
-        if not isinstance(r.get("device"), str):
+        if not isinstance(r.get("device"), str) or not r["device"]:
             raise ValueError(f"robots[{i}].device must be a path")
+        if "body" in r and (not isinstance(r["body"], str) or not r["body"] or "=" in r["body"]):
+            raise ValueError(f"robots[{i}].body must be a rigid-body name (no '='), got {r['body']!r}")
         if r["id"] in ids:
             raise ValueError(f"robot id {r['id']} appears twice")
         ids.add(r["id"])
     return lab
+
+
+def _kind(v) -> str:
+    return f"{type(v).__name__} {v!r}"[:80]
+
+
+def _number(v) -> bool:
+    import math
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _check_mocap(m: dict) -> None:
+    """Every [mocap] value is checked here, before anything starts (the tracking bridge would
+    otherwise fail after the state server is already up)."""
+    from tracking_bridge.transform import PRESETS
+    src = m["source"]
+    sources = src if isinstance(src, list) else [src]
+    if not sources or not all(isinstance(s, str) and s for s in sources):
+        raise ValueError(f"mocap.source must be a URL or a list of URLs, got {_kind(src)}")
+    if "preset" in m and m["preset"] not in PRESETS:
+        raise ValueError(f"mocap.preset must be one of {', '.join(PRESETS)}, got {m['preset']!r}")
+    if "origin_cm" in m:
+        o = m["origin_cm"]
+        if not (isinstance(o, list) and len(o) == 2 and all(_number(v) for v in o)):
+            raise ValueError(f"mocap.origin_cm must be two numbers [x, z] in cm, got {_kind(o)}")
+    if "rotation_deg" in m and not _number(m["rotation_deg"]):
+        raise ValueError(f"mocap.rotation_deg must be a number of degrees, got {_kind(m['rotation_deg'])}")
+
+
+def _check_zenoh(z: dict) -> None:
+    if "endpoint" in z and (not isinstance(z["endpoint"], str) or "/" not in z["endpoint"]):
+        raise ValueError(f"zenoh.endpoint must be a Zenoh locator such as tcp/127.0.0.1:7447, "
+                         f"got {_kind(z['endpoint'])}")
+    if "config" in z:
+        path = z["config"]
+        if not isinstance(path, str) or not path:
+            raise ValueError(f"zenoh.config must be a path to a Zenoh JSON5 file, got {_kind(path)}")
+        if not os.path.isfile(path):
+            raise ValueError(f"zenoh.config: file not found: {path}")
+        import zenoh
+        try:
+            zenoh.Config.from_file(path)
+        except Exception as e:       # zenoh raises its own error type for a bad file
+            raise ValueError(f"zenoh.config: {path} is not a valid Zenoh config: {e}") from None
 
 
 def check_lab(lab: dict) -> list[str]:

@@ -93,29 +93,59 @@ def send_rows(port: serial.Serial, rows: list[Row], opts: FlashOptions,
         progress(1)
 
 
+def _open(device: str) -> serial.Serial:
+    return serial.serial_for_url(device, baudrate=115200, timeout=0.05)
+
+
 def flash_device(device: str | serial.Serial, rows: list[Row], opts: FlashOptions | None = None,
                  progress: Callable[[int], None] = lambda n: None,
                  log: Callable[[str], None] = print) -> int:
-    """Flash one robot; returns the number of rows written. Retries whole sessions."""
+    """Flash one robot; returns the number of rows written. Retries whole sessions, also after
+    the serial link is lost mid-upload (a Bluetooth or pty hang-up): the device is opened again
+    for the next attempt. Raises FlashError naming the last failure once attempts run out."""
     opts = opts or FlashOptions()
-    port = device if isinstance(device, serial.Serial) else serial.serial_for_url(device, baudrate=115200, timeout=0.05)
-    last: Exception | None = None
+    own = not isinstance(device, serial.Serial)
+    port: serial.Serial | None = None if own else device
+    last = "no attempt made"
     try:
         for attempt in range(1, opts.attempts + 1):
+            sent = 0
+
+            def count(n: int) -> None:
+                nonlocal sent
+                sent += n
+                progress(n)
             try:
+                if port is None:
+                    port = _open(device)
                 handshake(port, opts, log)
-                send_rows(port, rows, opts, progress)
+                send_rows(port, rows, opts, count)
                 port.write(end_packet(opts.success_light_s))
                 port.flush()
                 return len(rows)
             except FlashError as e:
-                last = e
-                log(f"attempt {attempt}/{opts.attempts} failed: {e}")
+                last = str(e)
+            except (serial.SerialException, OSError) as e:
+                last = f"serial link lost{' after %d rows' % sent if sent else ''}: {e}"
+                if own and port is not None:
+                    try:
+                        port.close()
+                    except (serial.SerialException, OSError):
+                        pass
+                    port = None           # reopened by the next attempt
+            if sent:
+                progress(-sent)           # the next attempt sends every row again
+            log(f"attempt {attempt}/{opts.attempts} failed: {last}")
+            if attempt < opts.attempts:
                 time.sleep(1.2)       # let the bootloader time out and start the old program
-        raise FlashError(f"{last}")
+        raise FlashError(f"failed after {opts.attempts} attempt{'s' if opts.attempts != 1 else ''}; "
+                         f"last: {last}")
     finally:
-        if not isinstance(device, serial.Serial):
-            port.close()
+        if own and port is not None:
+            try:
+                port.close()
+            except (serial.SerialException, OSError):
+                pass
 
 
 def flash_many(devices: list[str], rows: list[Row], opts: FlashOptions | None = None,

@@ -97,6 +97,24 @@ def check_image(img: FlashImage) -> None:
             f"(0x{SLOT_ROW_PC:05X}); relink the program below 0x{SLOT_ROW_PC:05X}")
 
 
+def reset_entry(img: FlashImage) -> int:
+    """The program's entry point: the target of the GOTO at the reset vector (PC 0). Refuses an
+    image without one: the bootloader's slot row would then hold GOTO 0, which jumps back into
+    the bootloader, and the robot would boot-loop."""
+    mem = img.data
+    if not all(a in mem for a in (0, 1, 2, 4)):
+        raise HexError("refusing to flash: the image has no reset vector (a GOTO at program "
+                       "address 0); the robot would boot-loop. Link it with the standard startup code")
+    if mem[2] != 0x04:
+        raise HexError("refusing to flash: the reset vector (address 0) does not hold a GOTO instruction")
+    entry = mem[0] | (mem[1] << 8) | ((mem[4] & 0x7F) << 16)
+    if entry == 0 or entry >= SLOT_ROW_PC:
+        raise HexError(f"refusing to flash: the reset vector jumps to 0x{entry:05X}, "
+                       + ("itself (the robot would boot-loop)" if entry == 0 else
+                          f"inside the bootloader area (0x{SLOT_ROW_PC:05X}..)"))
+    return entry
+
+
 @dataclass(frozen=True)
 class Row:
     pc: int                 # word address of the row's first instruction
@@ -121,9 +139,7 @@ def build_rows(img: FlashImage, robot_id: int = 0) -> list[Row]:
     bootloader; then the slot row with the robot id and GOTO to the program's own entry."""
     check_image(img)
     mem = dict(img.data)
-    entry = mem.get(0, 0) | (mem.get(1, 0) << 8) | (mem.get(4, 0) << 16)
-    if 0 in mem and mem.get(2) != 0x04:
-        raise HexError("the reset vector (address 0) does not hold a GOTO instruction")
+    entry = reset_entry(img)
     for k, b in enumerate(goto_bytes(BOOTLOADER_PC)):
         mem[k] = b
     rows: list[Row] = []

@@ -69,3 +69,18 @@ def test_bad_checksum_rejected():
 
 def test_end_packet_default_two_seconds():
     assert hexfile.end_packet() == bytes([0x95, 0x00, 0x00, 0xFF])
+
+
+def test_refuses_hex_without_reset_vector():
+    blocks = program(entry_pc=0x100)
+    del blocks[0]                                  # code only: the slot row would hold GOTO 0
+    with pytest.raises(hexfile.HexError, match="no reset vector"):
+        hexfile.build_rows(hexfile.parse_hex(make_hex(blocks)))
+
+
+def test_refuses_reset_vector_jumping_to_itself_or_into_the_bootloader():
+    for target, msg in ((0, "boot-loop"), (hexfile.SLOT_ROW_PC + 0x10, "bootloader area")):
+        blocks = program()
+        blocks[0] = bytes([target & 0xFF, (target >> 8) & 0xFF, 0x04, 0, (target >> 16) & 0x7F, 0, 0, 0])
+        with pytest.raises(hexfile.HexError, match=msg):
+            hexfile.build_rows(hexfile.parse_hex(make_hex(blocks)))

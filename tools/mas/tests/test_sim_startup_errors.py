@@ -26,3 +26,30 @@ def test_missing_agent_binary_is_reported_by_the_component(tmp_path):
     r = _sim(tmp_path, "--robots", "1", MAS_BUILD=str(empty_build))
     assert r.returncode == 1
     assert "agent_host_1: cannot start" in r.stderr
+
+
+def test_component_that_exits_at_once_is_reported_with_its_own_error(tmp_path):
+    import json
+    from procs import wait_none_with
+    bad = tmp_path / "agent.toml"
+    bad.write_text("[link]\nbogus = 1\n")
+    r = _sim(tmp_path, "--robots", "1", "--agent-config", str(bad))
+    assert r.returncode == 1
+    assert "agent_host_1 exited with status 2 before it was ready" in r.stderr
+    assert "unknown key 'link.bogus'" in r.stderr and "not ready after" not in r.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["result"] == "failed to start" and "link.bogus" in summary["error"]
+    assert wait_none_with(str(tmp_path / "run")) == []       # nothing left running
+
+
+def test_read_only_run_dir_is_a_clear_error(tmp_path):
+    import sys
+    import os
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "..", "host", "state_server", "tests"))
+    from smalldisk import read_only, small_disk
+    with small_disk(tmp_path / "disk", "1m") as disk:
+        read_only(disk)
+        r = run_cli("sim", "--run-dir", str(disk / "run"), "--quiet", timeout=60)
+    assert r.returncode == 2
+    assert f"cannot write the run folder {disk / 'run'}: Read-only file system" in r.stderr
+    assert "Traceback" not in r.stderr
