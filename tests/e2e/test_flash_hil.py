@@ -75,3 +75,44 @@ def test_flash_refuses_hex_overlapping_bootloader(tmp_path, hil):
     # refused before the port was opened: the robot saw no bootloader session
     assert send_command(run / "control.sock", "flash 1")["sessions"] == 0
     assert not (run / "robot1.flash.json").exists()
+
+
+def _flash_async(hex_path, link, *extra):
+    return subprocess.Popen(mas_command("flash", str(hex_path), link, "--quiet", "--reset-wait", "15", *extra),
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _wait_rows(run, n):
+    deadline = time.monotonic() + WALL_DEADLINE
+    while time.monotonic() < deadline:
+        if send_command(run / "control.sock", "flash 1")["packets_ok"] >= n:
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"fewer than {n} rows reached the robot")
+
+
+def test_pty_hang_up_mid_upload_is_retried_and_the_upload_completes(tmp_path, hil):
+    link, run = hil
+    hex_path = tmp_path / "big.hex"
+    hex_path.write_text(make_hex(program(entry_pc=0x100, code_words=6000)))    # ~190 rows, ~2 s
+    proc = _flash_async(hex_path, link, "--attempts", "5")
+    _wait_rows(run, 20)
+    assert send_command(run / "control.sock", "hangup 1 1")["ok"]
+    out, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, out
+    assert "serial link lost" in out and "flashed" in out
+    log = send_command(run / "control.sock", "flash 1")
+    assert log["sessions"] >= 2 and log["completed"] >= 1
+
+
+def test_pty_hang_up_for_good_fails_after_the_attempts_with_a_clear_error(tmp_path, hil):
+    link, run = hil
+    hex_path = tmp_path / "big.hex"
+    hex_path.write_text(make_hex(program(entry_pc=0x100, code_words=6000)))
+    proc = _flash_async(hex_path, link, "--attempts", "2")
+    _wait_rows(run, 20)
+    assert send_command(run / "control.sock", "hangup 1 never")["ok"]
+    out, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 1, out
+    assert "attempt 1/2 failed: serial link lost" in out
+    assert "FAILED: failed after 2 attempts" in out and "Traceback" not in out
