@@ -4,7 +4,6 @@ progress, stop cleanly, and leave a complete run folder with its report."""
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import signal
 import sys
@@ -13,7 +12,8 @@ import time
 
 from . import components as C
 from . import timescale
-from .supervisor import Component, ComponentError, Supervisor
+from . import runfolder
+from .supervisor import Component, ComponentError, LinkWatch, Supervisor, term_as_interrupt
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -124,6 +124,7 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
     old = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
     signal.signal(signal.SIGTERM, lambda *_: interrupted.set())
     dropped: dict[int, str] = {}
+    links = LinkWatch(robots, clock.now())
     wall0 = time.monotonic()
     reason = "completed"
     try:
@@ -140,7 +141,16 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
                     dropped[rid] = f"agent host exited with status {comp.returncode()}"
                     print(f"\nrobot {rid} dropped out: {dropped[rid]} (log: {comp.log_path})")
                     prog.publish_event(args.prefix, prog.bus.EVENT_ROBOT_DROPPED, dropped[rid], robot_id=rid)
-            if len(dropped) == len(agents):
+            lost, back = links.update(dict(prog.telemetry), clock.now())
+            for rid, why in lost.items():
+                if rid not in dropped:
+                    dropped[rid] = why
+                    print(f"\nrobot {rid} dropped out: {why}")
+                    prog.publish_event(args.prefix, prog.bus.EVENT_ROBOT_DROPPED, why, robot_id=rid)
+            for rid in back:
+                if rid in dropped and agents[rid].alive():
+                    dropped[rid] += f"; link back at mission {clock.now() - clock.origin:.0f} s"
+            if all(not c.alive() for c in agents.values()):
                 reason = "aborted: every agent host died"
                 prog.publish_event(args.prefix, prog.bus.EVENT_ABORT, "every agent host died")
                 break
@@ -177,14 +187,20 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
                 sys.stdout.write(line)
                 sys.stdout.flush()
     finally:
-        signal.signal(signal.SIGINT, old)
+        # Shutdown is not interruptible: a second Ctrl-C or a SIGTERM must not leave components.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if not args.quiet:
             print()
         mission_s = max(clock.now() - clock.origin, 1e-6)
         cpu = _component_cpu(sup)
-        prog.close()
+        try:
+            prog.close()
+        except Exception as e:
+            print(f"warning: closing the progress session: {e}")
         order = list(agents.values()) + [c for c in reversed(sup.components) if c not in agents.values()]
         sup.stop_all(order)
+        signal.signal(signal.SIGINT, old)
     wall = time.monotonic() - wall0
     usage = {"time_scale": getattr(args, "time_scale", 1.0),
              "cpu_per_mission_s": {k: round(v / mission_s, 4) for k, v in cpu.items()}}
@@ -210,20 +226,21 @@ def _component_cpu(sup: Supervisor) -> dict[str, float]:
 
 def _summary(run_dir: str, reason: str, wall: float, dropped: dict[int, str], robots: list[int],
              max_lag: float | None = None, usage: dict | None = None) -> int:
-    metrics_path = os.path.join(run_dir, "metrics.json")
-    metrics = {}
-    if os.path.exists(metrics_path):
-        with open(metrics_path, encoding="utf-8") as f:
-            metrics = json.load(f)
+    metrics, _ = runfolder.read_metrics(run_dir)
     summary = {"result": reason, "wall_time_s": round(wall, 2), "robots": robots,
                "dropped": {str(k): v for k, v in dropped.items()}}
     if max_lag is not None:
         summary["world_max_lag_s"] = round(max_lag, 3)
     if usage:
         summary.update(usage)
-    with open(os.path.join(run_dir, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump({**summary, "metrics": metrics}, f, indent=2)
+    try:
+        path, why = runfolder.write_json(run_dir, "summary.json", {**summary, "metrics": metrics})
+    except OSError as e:
+        path, why = None, e.strerror or str(e)
     print(f"mission {reason}; wall time {wall:.1f} s; run folder {run_dir}")
+    if why:
+        print(f"  the run folder could not be written ({why}): "
+              + (f"summary written to {path}" if path else "no summary written"))
     if metrics:
         ttc = metrics.get("time_to_complete_s")
         tot = metrics.get("total", {})
@@ -263,14 +280,30 @@ def _camera_off(run_dir: str, rid: int) -> str | None:
 def _write_pids(run_dir: str, sup: Supervisor) -> None:
     """Process ids of the components (for operators and fault-injection tests)."""
     pids = {c.name: c.proc.pid for c in sup.components if c.proc}
-    with open(os.path.join(run_dir, "pids.json"), "w", encoding="utf-8") as f:
-        json.dump(pids, f, indent=2)
+    try:
+        runfolder.write_json(run_dir, "pids.json", pids)
+    except OSError as e:
+        print(f"warning: pids.json not written: {e.strerror or e}")
 
 
 def _new_run_dir(args) -> str:
-    run_dir = args.run_dir or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
-    os.makedirs(run_dir, exist_ok=True)
-    return os.path.abspath(run_dir)
+    """Create the run folder (RunFolderError when it cannot be written) and make Ctrl-C or
+    SIGTERM during start-up stop what already runs."""
+    run_dir = runfolder.create(args.run_dir)
+    term_as_interrupt()
+    return run_dir
+
+
+def _start_failed(cmd: str, run_dir: str, sup: Supervisor, e: BaseException) -> int:
+    """Stop what started, say why, and mark the run folder as a failed start."""
+    msg = "interrupted during start-up" if isinstance(e, KeyboardInterrupt) else str(e)
+    print(f"epuck-mas {cmd}: {msg}", file=sys.stderr)
+    sup.stop_all()
+    where = runfolder.mark_failed(run_dir, msg)
+    if where:
+        print(f"epuck-mas {cmd}: nothing is running; {where} marks this run folder as a failed start",
+              file=sys.stderr)
+    return 1
 
 
 def run_sim(args) -> int:
@@ -290,7 +323,11 @@ def run_sim(args) -> int:
         print(f"time scale x{choice.scale:g} chosen at start-up ({choice.reason})", flush=True)
     else:
         args.time_scale = fixed
-    run_dir = _new_run_dir(args)
+    try:
+        run_dir = _new_run_dir(args)
+    except runfolder.RunFolderError as e:
+        print(f"epuck-mas sim: {e}", file=sys.stderr)
+        return 2
     clock = MissionClock(scale=args.time_scale, origin=time.time())
     env = clock.env()
     robots = list(range(1, args.robots + 1))
@@ -311,10 +348,8 @@ def run_sim(args) -> int:
             comp = C.agent_host(args, run_dir, endpoint, rid, ptys[rid][1], env)
             sup.start(comp, ready_timeout=30)
             agents[rid] = comp
-    except (ComponentError, KeyError, OSError, ValueError) as e:
-        print(f"epuck-mas sim: {e}", file=sys.stderr)
-        sup.stop_all()
-        return 1
+    except (ComponentError, KeyError, OSError, ValueError, KeyboardInterrupt) as e:
+        return _start_failed("sim", run_dir, sup, e)
     _write_pids(run_dir, sup)
     print(f"mission started: {len(robots)} robots, time scale x{args.time_scale:g}, run folder {run_dir}", flush=True)
     gap = C.prox_gap_ms(args)
@@ -338,7 +373,11 @@ def run_lab(args) -> int:
             print(f"epuck-mas lab: {p}", file=sys.stderr)
         print("epuck-mas lab: not starting: fix the problems above", file=sys.stderr)
         return 1
-    run_dir = _new_run_dir(args)
+    try:
+        run_dir = _new_run_dir(args)
+    except runfolder.RunFolderError as e:
+        print(f"epuck-mas lab: {e}", file=sys.stderr)
+        return 2
     clock = MissionClock(scale=1.0, origin=time.time())
     env = clock.env()
     endpoint = lab["zenoh"].get("endpoint", f"tcp/127.0.0.1:{C.free_port()}")
@@ -352,9 +391,7 @@ def run_lab(args) -> int:
             comp = C.agent_host(args, run_dir, endpoint, r["id"], r["device"], env)
             sup.start(comp, ready_timeout=30)
             agents[r["id"]] = comp
-    except (ComponentError, OSError) as e:
-        print(f"epuck-mas lab: {e}", file=sys.stderr)
-        sup.stop_all()
-        return 1
+    except (ComponentError, OSError, ValueError, KeyboardInterrupt) as e:
+        return _start_failed("lab", run_dir, sup, e)
     _write_pids(run_dir, sup)
     return _run(args, sup, run_dir, robots, agents, endpoint, clock)
