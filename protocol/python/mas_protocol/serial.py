@@ -14,6 +14,10 @@ BANNER = (b"\x0c\x07WELCOME to the SerCom protocol on e-Puck\r\n"
           b"the EPFL education robot type \"H\" for help\r\n")
 # Ends any binary batch (even inside a 4-byte argument) and any ASCII line (serial.md §7).
 RESYNC = b"\x00" * 5 + b"\r"
+# Our hosts append -'s' rate 0 (stop streaming, serial.md sections 7 and 9): a robot whose
+# previous host died, or that took garbage for a start command, may still stream.
+STREAM_STOP = b"\x8d\x00\x00\x00"
+RESYNC_STOP = RESYNC + STREAM_STOP
 MAX_LINE = 63
 REASONS = ("bad_command", "truncated", "too_long", "no_terminator", "bad_size", "bad_format",
            "bad_header", "bad_crc")

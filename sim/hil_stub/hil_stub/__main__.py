@@ -52,6 +52,9 @@ def main(argv=None) -> int:
     ap.add_argument("--fault", action="append", default=[], metavar="ID:K=V[,K=V]",
                     help="start-up fault for a robot, e.g. 2:corrupt_rate=0.01,latency_ms=50")
     ap.add_argument("--firmware-lib", help="host-port shared library (default MAS_FIRMWARE_LIB)")
+    ap.add_argument("--link-profile", metavar="NAME|FILE",
+                    help="link between each robot and the host: bluetooth (the world's default), ideal, or a "
+                    "profile file measured on a robot")
     ap.add_argument("--world-impl", choices=("native", "python"),
                     help="per-step world work: native (default, MAS_HIL_WORLD) or the Python reference models")
     ap.add_argument("--bus", action="store_true", help="publish heartbeats on the Zenoh bus (default endpoint)")
@@ -83,7 +86,7 @@ def main(argv=None) -> int:
                 natnet_multicast=a.natnet_multicast, host=a.host,
                 boot_window=a.boot_window, firmware_lib=a.firmware_lib, bus=a.bus,
                 bus_connect=a.connect, bus_config=a.zenoh_config, bus_prefix=a.bus_prefix,
-                world_impl=a.world_impl, log=lambda m: print(m, file=sys.stderr, flush=True))
+                world_impl=a.world_impl, link_profile=a.link_profile, log=lambda m: print(m, file=sys.stderr, flush=True))
     try:
         faults = [parse_fault(f) for f in a.fault]
     except ValueError:

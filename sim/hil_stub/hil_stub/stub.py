@@ -48,7 +48,7 @@ class Stub:
                  boot_window: float | None = None, firmware_lib: str | None = None,
                  pace: bool = True, clock: MissionClock | None = None, log=None,
                  bus_connect: str | None = None, bus_config: str | None = None, bus_prefix: str = "mas",
-                 bus: bool = False, world_impl: str | None = None):
+                 bus: bool = False, world_impl: str | None = None, link_profile: str | None = None):
         world_impl = world_impl or os.environ.get("MAS_HIL_WORLD", "native")
         if world_impl not in ("native", "python"):
             raise ValueError("world_impl: 'native' or 'python'")
@@ -61,6 +61,10 @@ class Stub:
                 add_robots(self.world, robots, random.Random(seed))
         if boot_window is not None:
             self.world.link.boot_window = boot_window
+        if link_profile is not None:          # every robot, overriding the world file
+            self.world.link.profile = link_profile
+            for r in self.world.robots:
+                r.link_profile = None
         self.clock = clock or MissionClock(scale=time_scale)
         self.scale = self.clock.scale
         self.seed = seed
@@ -80,6 +84,12 @@ class Stub:
             run_dir = self._tmp.name
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
+        from .robot.profiles import load_profile
+        profiles = {load_profile(r.link_profile or self.world.link.profile).name for r in self.world.robots} \
+            if self.world.robots else {load_profile(self.world.link.profile).name}
+        if world_impl == "python" and profiles != {"ideal"}:
+            raise ValueError("the Python reference world models only the ideal link: use link_profile='ideal' "
+                             "(or the native world)")
         self.scene = Scene(self.world)
         self.native = None
         if world_impl == "native":

@@ -143,7 +143,7 @@ def test_hil_robot_drives_the_commanded_arc_in_both_worlds(make_stub):
     radius = 5.3 / 2 * 550 / 50
     cx, cz = 40.0 + radius, 60.0               # facing +z, turning right: centre on +x
     for impl in ("native", "python"):
-        st = make_stub(world=world, world_impl=impl)
+        st = make_stub(world=world, world_impl=impl, link_profile="ideal")
         port = open_robot(st)
         st.teleport(1, 40.0, 60.0, math.pi / 2)
         port.write(b"D,300,250\r")

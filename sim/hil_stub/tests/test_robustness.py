@@ -5,7 +5,7 @@ import random
 import numpy as np
 
 from hil_stub.world.loader import default_world
-from mas_protocol.serial import RESYNC
+from mas_protocol.serial import RESYNC_STOP as RESYNC   # garbage may have started a stream
 
 from hil_helpers import ask, batch, open_robot, read_banner, wait_quiet
 

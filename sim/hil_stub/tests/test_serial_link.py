@@ -43,7 +43,7 @@ def test_binary_sensor_batch(make_stub):
 
 
 def test_image_reply_takes_as_long_as_at_115200_baud(make_stub):
-    st = make_stub()
+    st = make_stub(link_profile="ideal")
     port = open_robot(st)
     durations = []
     for _ in range(5):
@@ -53,4 +53,22 @@ def test_image_reply_takes_as_long_as_at_115200_baud(make_stub):
         assert (img.mode, img.width, img.height, img.size) == (1, 40, 40, 3200)
     ideal = 3203 * 10 / 115200
     assert min(durations) >= 0.99 * ideal and min(durations) < 1.10 * ideal, durations
+    port.close()
+
+
+def test_bluetooth_profile_takes_the_thesis_0_4_to_0_5_s_per_colour_image(make_stub):
+    """The default link: a polled 40x40 RGB565 image takes 0.4-0.5 s of sim time, as the thesis
+    measured over the e-puck's Bluetooth (ch. 3), where the bare 115200 wire needs 0.278 s."""
+    st = make_stub()
+    assert st.status()["robots"][0]["link"]["profile"] == "bluetooth"
+    port = open_robot(st)
+    durations = []
+    for _ in range(8):
+        t0 = st.sim_time()
+        img = batch(port, ["I"])["I"]
+        durations.append(st.sim_time() - t0)
+        assert img.size == 3200
+    mean = sum(durations) / len(durations)
+    assert 0.40 <= mean <= 0.50 and min(durations) > 0.35, durations
+    assert max(durations) - min(durations) > 0.002          # per-packet latency has jitter
     port.close()

@@ -63,6 +63,8 @@ def hil_stub(args, run_dir: str, env: dict[str, str]) -> Component:
         argv += ["--world", args.world]
     elif getattr(args, "random_world", False):
         argv += ["--random-world", str(args.seed)]
+    if getattr(args, "link_profile", None):
+        argv += ["--link-profile", args.link_profile]
     return Component("hil_stub", argv, _log(run_dir, "hil_stub"), env, ready=r"hil_stub ready")
 
 

@@ -48,6 +48,9 @@ def add_sim_parser(sub) -> None:
                    "sustains with margin, measured at start-up (see mas_cli/timescale.py); the tool warns "
                    "when the world cannot keep up")
     s.add_argument("--seed", type=int, default=1, help="random seed of the world and sensor noise (default 1)")
+    s.add_argument("--link-profile", metavar="NAME|FILE", default=None,
+                   help="robot links in the HIL: bluetooth (default, the thesis's 0.4-0.5 s per colour image), "
+                   "ideal (a bare 115200 wire) or a profile file measured on a robot")
     _common(s)
     s.set_defaults(func=run_sim)
 
@@ -92,7 +95,7 @@ class Progress:
 
     def _on_event(self, sample) -> None:
         e = self._decode(sample, "E")
-        if e is not None:
+        if e is not None and e.event != self.bus.EVENT_ESCAPE:   # agents' escapes are not run events
             self.event = e
             if e.event in (self.bus.EVENT_COMPLETE, self.bus.EVENT_ABORT):
                 self.completed.set()

@@ -32,6 +32,7 @@ class VirtualEpuck:
         self.drive = Drive(spec.odometry or world.odometry, self.rng)
         self.faults = m.Faults(**vars(spec.faults or world.faults))
         self.native = None                # (native world, robot index) with the native world
+        self.profile = None               # the link profile (native world)
         if native is None:
             self.body = Body(*spec.start)
             self.link = Link(world.link.baud, world.link.bits_per_byte, self.faults, self.rng)
@@ -43,6 +44,10 @@ class VirtualEpuck:
             self.native = (w, i)
             self.body = NativeBody(w, i)
             self.link = NativeLink(w, i, self.faults)
+            from .profiles import load_profile
+            self.profile = load_profile(spec.link_profile or world.link.profile)
+            p = self.profile
+            w.set_radio(i, p.throughput, p.latency_ms, p.jitter_ms, p.packet_bytes, p.buffer_bytes)
         self.flash = FlashLog()
         self.boot = TinyBootloader(world.link.boot_window, world.link.byte_timeout, self.flash)
         self._renderer = renderer     # (robot, request dict) -> wire bytes
@@ -227,7 +232,7 @@ class VirtualEpuck:
                 "frames": self.frames, "faults": dict(vars(self.faults)),
                 "leds": self.fw.leds(), "watchdog_trips": self.fw.watchdog_trips(),
                 "speeds": self.fw.speeds(),
-                "link": {"to_robot": s.to_robot, "to_host": s.to_host, "corrupted": s.corrupted,
+                "link": {"profile": self.profile.name if self.profile else "ideal", "to_robot": s.to_robot, "to_host": s.to_host, "corrupted": s.corrupted,
                          "dropped": s.dropped, "pty_overflow": self.pty.overflow}}
 
     @staticmethod

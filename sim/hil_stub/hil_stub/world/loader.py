@@ -132,6 +132,13 @@ def _check_ranges(w: m.World) -> None:
     need(w.link.baud > 0 and w.link.bits_per_byte >= 8, "link: baud > 0, bits_per_byte >= 8")
     need(w.link.boot_window >= 0 and w.link.byte_timeout > 0, "link: boot_window >= 0, byte_timeout > 0")
     need(0 < w.physics.dt <= 0.01, "physics.dt: must be in (0, 0.01] s")
+    from ..robot.profiles import ProfileError, load_profile
+    for label, spec in [("link.profile", w.link.profile)] + [
+            (f"robots[{i}].link_profile", r.link_profile) for i, r in enumerate(w.robots) if r.link_profile]:
+        try:
+            load_profile(spec)
+        except ProfileError as e:
+            raise WorldError(f"{label}: {e}") from None
     probs = layout_problems(w)
     need(not probs, "invalid layout: " + "; ".join(probs))
 
@@ -150,6 +157,13 @@ def load_world(path: str | Path) -> m.World:
         data = json.loads(text) if p.suffix.lower() == ".json" else tomllib.loads(text.decode())
     except (OSError, ValueError) as e:   # tomllib.TOMLDecodeError and JSONDecodeError are ValueErrors
         raise WorldError(f"{p}: cannot read world file: {e}") from None
+    # Profile files named in the world are relative to the world file.
+    for holder in [data.get("link")] + list(data.get("robots") or []):
+        if isinstance(holder, dict):
+            for key in ("profile", "link_profile"):
+                v = holder.get(key)
+                if isinstance(v, str) and v.endswith(".toml") and not Path(v).is_absolute():
+                    holder[key] = str(p.parent / v)
     try:
         return world_from_dict(data)
     except WorldError as e:

@@ -100,6 +100,7 @@ class Robot:
     faults: Faults | None = None       # overrides World.faults
     selector: int = 3
     colour: Colour = (60, 150, 60)     # e-puck body as seen by other cameras
+    link_profile: str | None = None    # overrides World.link.profile for this robot
 
 
 @dataclass
@@ -139,6 +140,9 @@ class Link:
     bits_per_byte: int = 10       # 8N1
     boot_window: float = 1.1      # sim s the bootloader waits for 0xC1 after a reset
     byte_timeout: float = 1.1     # sim s per-byte timeout inside the bootloader
+    # What lies between the UART and the host: "bluetooth" (the e-puck's SPP radio, default),
+    # "ideal" (a bare wire) or a profile file measured on a robot (robot/profiles.py).
+    profile: str = "bluetooth"
 
 
 @dataclass

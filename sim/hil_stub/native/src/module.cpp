@@ -4,6 +4,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
+
 #include "world.hpp"
 
 namespace py = pybind11;
@@ -128,6 +130,23 @@ PYBIND11_MODULE(hil_world, m)
             Faults &f = w.link(i).faults;
             f.corrupt_rate = corrupt; f.drop_rate = drop; f.latency_ms = latency_ms;
             f.rx = direction != "tx"; f.tx = direction != "rx"; f.frozen = frozen;
+        })
+        .def("set_radio", [](World &w, int i, double throughput, double latency_ms, double jitter_ms,
+                             int packet_bytes, double buffer_bytes) {
+            // throughput <= 0 or inf: no radio (the ideal wire).
+            Link &l = w.link(i);
+            const bool on = throughput > 0 && std::isfinite(throughput);
+            if (on && (packet_bytes < 1 || !(buffer_bytes >= 1) || latency_ms < 0 || jitter_ms < 0))
+                throw py::value_error("radio: packet_bytes >= 1, buffer_bytes >= 1, latency and jitter >= 0");
+            for (Radio *r : {&l.radio_rx, &l.radio_tx}) {
+                r->enabled = on;
+                r->throughput = throughput;
+                r->latency = latency_ms / 1000.0;
+                r->jitter = jitter_ms / 1000.0;
+                r->packet_bytes = packet_bytes;
+                r->buffer_bytes = buffer_bytes;
+                r->clear();
+            }
         })
         .def("link_stats", [](World &w, int i) {
             const LinkStats &s = w.link(i).stats;

@@ -140,7 +140,7 @@ void World::step_robot(Robot &r, double t, std::vector<ResetEvent> &resets)
     Link &link = r.link;
     if (link.faults.frozen) {               // bytes arrive and are lost; nothing is sent
         link.to_robot(t, dt_, rx_buf_);
-        link.tx_budget(dt_);
+        link.tx_budget(dt_, t);
         link.from_robot(nullptr, 0, t, 1);
         return;
     }
@@ -173,7 +173,7 @@ void World::step_robot(Robot &r, double t, std::vector<ResetEvent> &resets)
             }
         }
     }
-    const int budget = link.tx_budget(dt_);
+    const int budget = link.tx_budget(dt_, t);
     tx_buf_.clear();
     if (budget > 0) {
         while (!r.boot_tx.empty() && static_cast<int>(tx_buf_.size()) < budget) {
