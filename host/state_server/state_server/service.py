@@ -462,8 +462,12 @@ class StateServer:
         """Recording failed (disk full, read-only ...): the records can no longer be trusted,
         so the mission stops; the abort event stops the robots like any other abort."""
         err = self.disk_error
-        name = os.path.basename(err.filename) if err and err.filename else (err.kind if err else "?")
-        why = f"disk error: {err.message if err else 'unknown'} writing {name}; records stopped"
+        where = err.filename if err and err.filename else str(self.records.dir)
+        if os.path.isdir(where):
+            where = f"the run folder {where}"
+        if len(where) > 110:
+            where = "..." + where[-107:]
+        why = f"disk error: {err.message if err else 'unknown'} writing {where}; records stopped"
         log.error("%s (%s)", why, err)
         with self._lock:
             self._event(bus.EVENT_ABORT, why, now)

@@ -3,6 +3,7 @@ turns read-only mid-mission. The server keeps serving the bus, publishes an abor
 why (the agents stop their robots on it), writes metrics.json to the fallback folder it prints,
 and exits with status 3. A read-only run folder at start is a clear error, exit 2."""
 import json
+import shutil
 import subprocess
 import sys
 import time
@@ -67,6 +68,7 @@ def _check_abort(rc, out, events, run, why):
     fb = fallback_dir(run) / "metrics.json"
     assert f"metrics written to {fb}" in out, out
     m = json.loads(fb.read_text())
+    shutil.rmtree(fb.parent, ignore_errors=True)
     assert m["exit_reason"] == "disk_error" and why in m["recording"]["disk_error"]
     assert m["steps"] > 0
 
