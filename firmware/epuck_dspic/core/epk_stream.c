@@ -34,16 +34,11 @@ uint16_t epk_crc16(uint16_t crc, const uint8_t *p, uint16_t n)
     return crc;
 }
 
-/* Camera mounting from the HW version word (bits 15..14: 11 upright, 01 +90, 10 -90 degrees,
- * 00 unset): 0 upright, 1 +90, 2 -90, 0xff unknown. */
+/* Camera mounting as the port reports it (hal.h EPK_CAM_*: 0 upright, 1 turned +90, 2 turned
+ * -90, 3 upside down). */
 uint8_t epk_cam_orientation(epk_ctx *c)
 {
-    switch ((hal_hw_version(c->port) >> 14) & 3u) {
-    case 3u: return 0;
-    case 1u: return 1;
-    case 2u: return 2;
-    default: return 0xffu;
-    }
+    return hal_camera_orientation(c->port);
 }
 
 void epk_stream_reset(epk_ctx *c)
