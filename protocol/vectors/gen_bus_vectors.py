@@ -297,8 +297,11 @@ def telemetries():
     bad[2] = math.nan
     vec("telemetry_nan_dist", "telemetry", telem(1, *bad), reject="bad_value")
     bad = list(ok)
-    bad[8] = 5
-    vec("telemetry_mode_5", "telemetry", telem(1, *bad), reject="bad_value")
+    esc = list(ok)
+    esc[8] = 5
+    vec("telemetry_escape", "telemetry", telem(1, *esc), robot_id=1, mode=5)
+    bad[8] = 6
+    vec("telemetry_mode_6", "telemetry", telem(1, *bad), reject="bad_value")
     bad = list(ok)
     bad[9] = 3
     vec("telemetry_link_3", "telemetry", telem(1, *bad), reject="bad_value")
@@ -362,7 +365,10 @@ def events():
     vec("event_reason_not_utf8", "event", event(NONE, 1, 1.0, 1.0, 0.0, 3, b"ab\xff"),
         reject="bad_value")
     vec("event_kind_0", "event", event(NONE, 1, 1.0, 1.0, 0.0, 0, b""), reject="bad_value")
-    vec("event_kind_5", "event", event(NONE, 1, 1.0, 1.0, 0.0, 5, b""), reject="bad_value")
+    r = "escape 2 wall_follow (wall on the right) at (20.5, 130.0) cm: stuck, no_new_cells"
+    vec("event_escape", "event", event(3, 7, 12.5, 0.0, 0.4, 5, r.encode()),
+        robot_id=3, seq=7, event=5, reason=r)
+    vec("event_kind_6", "event", event(NONE, 1, 1.0, 1.0, 0.0, 6, b""), reject="bad_value")
     vec("event_nan_mission_time", "event", event(NONE, 1, 1.0, math.nan, 0.0, 2, b""),
         reject="bad_value")
     vec("event_short", "event", event(NONE, 1, 1.0, 1.0, 0.0, 1, b"")[:31], reject="bad_size")

@@ -162,7 +162,7 @@ void validate(const Telemetry& m) {
   need_robot(m.robot_id);
   finite("telemetry", {m.stamp, m.dist_left, m.dist_right, m.heading_cmd, m.heading,
                        m.path_length});
-  CHECK(m.mode <= MODE_DONE, "mode " + std::to_string(m.mode));
+  CHECK(m.mode <= MODE_ESCAPE, "mode " + std::to_string(m.mode));
   CHECK(m.link <= LINK_RECONNECTING, "link " + std::to_string(m.link));
   CHECK(m.stop_reason <= 15, "stop_reason bits " + std::to_string(m.stop_reason));
 }
@@ -202,7 +202,7 @@ bool valid_utf8(const std::string& s) {
 void validate(const Event& m) {
   finite("event", {m.stamp, m.mission_time, m.explored_fraction});
   CHECK(m.explored_fraction >= 0 && m.explored_fraction <= 1, "explored_fraction outside 0..1");
-  CHECK(m.event >= EVENT_START && m.event <= EVENT_ROBOT_DROPPED,
+  CHECK(m.event >= EVENT_START && m.event <= EVENT_ESCAPE,
         "event " + std::to_string(m.event));
   CHECK(m.reason.size() <= kMaxReasonBytes, "reason longer than 255 bytes", Reason::bad_size);
   CHECK(valid_utf8(m.reason), "reason is not UTF-8");

@@ -22,8 +22,8 @@ ZLIB_LEVEL = 1
 REASONS = ("bad_kind", "bad_version", "bad_size", "bad_value")
 
 SENSOR_PROX, SENSOR_CAMERA, SENSOR_FREE = 1, 2, 3
-EVENT_START, EVENT_COMPLETE, EVENT_ABORT, EVENT_ROBOT_DROPPED = 1, 2, 3, 4
-MODE_IDLE, MODE_PLANNER, MODE_AVOID, MODE_SAFETY_STOP, MODE_DONE = 0, 1, 2, 3, 4
+EVENT_START, EVENT_COMPLETE, EVENT_ABORT, EVENT_ROBOT_DROPPED, EVENT_ESCAPE = 1, 2, 3, 4, 5
+MODE_IDLE, MODE_PLANNER, MODE_AVOID, MODE_SAFETY_STOP, MODE_DONE, MODE_ESCAPE = 0, 1, 2, 3, 4, 5
 LINK_DOWN, LINK_UP, LINK_RECONNECTING = 0, 1, 2
 STOP_POSE_STALE, STOP_LINK_DOWN, STOP_RUN_COMPLETE, STOP_NO_MAP = 1, 2, 4, 8
 ROLE_AGENT, ROLE_SERVER, ROLE_BRIDGE, ROLE_HIL, ROLE_CLI = 1, 2, 3, 4, 5
@@ -358,7 +358,7 @@ class Telemetry:
         _robot(self.robot_id, False)
         _finite("telemetry", self.stamp, self.dist_left, self.dist_right, self.heading_cmd,
                 self.heading, self.path_length)
-        _check(0 <= self.mode <= MODE_DONE, f"mode {self.mode}")
+        _check(0 <= self.mode <= MODE_ESCAPE, f"mode {self.mode}")
         _check(0 <= self.link <= LINK_RECONNECTING, f"link {self.link}")
         _check(0 <= self.stop_reason <= 15, f"stop_reason bits {self.stop_reason:#x}")
 
@@ -425,7 +425,7 @@ class Event:
         _finite("event", self.stamp, self.mission_time, self.explored_fraction)
         _check(0.0 <= self.explored_fraction <= 1.0,
                f"explored_fraction {self.explored_fraction} outside 0..1")
-        _check(EVENT_START <= self.event <= EVENT_ROBOT_DROPPED, f"event {self.event}")
+        _check(EVENT_START <= self.event <= EVENT_ESCAPE, f"event {self.event}")
         n = len(self.reason.encode("utf-8"))
         _check(n <= MAX_REASON_BYTES, f"reason is {n} bytes, at most {MAX_REASON_BYTES}",
                "bad_size")

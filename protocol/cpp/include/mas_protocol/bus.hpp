@@ -24,9 +24,9 @@ const char* reason_name(Reason r);
 
 enum : std::uint8_t { SENSOR_PROX = 1, SENSOR_CAMERA = 2, SENSOR_FREE = 3 };
 enum : std::uint8_t { EVENT_START = 1, EVENT_COMPLETE = 2, EVENT_ABORT = 3,
-                      EVENT_ROBOT_DROPPED = 4 };
+                      EVENT_ROBOT_DROPPED = 4, EVENT_ESCAPE = 5 };
 enum : std::uint8_t { MODE_IDLE = 0, MODE_PLANNER = 1, MODE_AVOID = 2, MODE_SAFETY_STOP = 3,
-                      MODE_DONE = 4 };
+                      MODE_DONE = 4, MODE_ESCAPE = 5 };
 enum : std::uint8_t { LINK_DOWN = 0, LINK_UP = 1, LINK_RECONNECTING = 2 };
 enum : std::uint16_t { STOP_POSE_STALE = 1, STOP_LINK_DOWN = 2, STOP_RUN_COMPLETE = 4,
                        STOP_NO_MAP = 8 };
