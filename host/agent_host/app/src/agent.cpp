@@ -49,6 +49,7 @@ const char* mode_name(control::Mode m) {
     case control::Mode::kAvoid: return "avoid";
     case control::Mode::kSafetyStop: return "stop";
     case control::Mode::kDone: return "done";
+    case control::Mode::kEscape: return "escape";
     default: return "idle";
   }
 }
@@ -109,6 +110,7 @@ bool Agent::start(const std::atomic<bool>& stop) {
     obs_pub_ = session_->declare_publisher(bus::key_obs(p, id), zb::qos::observation());
     telemetry_pub_ = session_->declare_publisher(bus::key_telemetry(p, id), zb::qos::telemetry());
     heartbeat_pub_ = session_->declare_publisher(bus::key_heartbeat(p, "agent", id), zb::qos::heartbeat());
+    event_pub_ = session_->declare_publisher(bus::key_event(p), zb::qos::event());  // escapes
   } catch (const std::exception& e) {
     log_error("cannot open the Zenoh session: " + std::string(e.what()));
     link_.shutdown();
@@ -203,6 +205,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
     view.coverage_count = m.coverage_count;
     view.revision = m.seq;
     in.map = &view;
+    last_explored_ = m.explored_fraction;
   }
   control::DetectionResult detections;
   if (pending_image_) {
@@ -212,7 +215,9 @@ void Agent::step(double now, Clock::time_point next_wall) {
     pending_image_.reset();
   }
   in.run_complete = snap.run.stop();
+  in.time_s = now;
   control::ControllerOutputs out = controller_.step(in);
+  if (out.escape_event) publish_escape(now, *out.escape_event);
   if (!out.map_error.empty()) rejects_.reject("bad_value", "map refused: " + out.map_error);
   command_ = r.sample ? lk::WheelSpeeds{out.speeds.left, out.speeds.right} : lk::WheelSpeeds{};
 
@@ -295,6 +300,24 @@ void Agent::publish_telemetry(double now, const control::ControllerOutputs& out,
   }
 }
 
+void Agent::publish_escape(double now, const control::EscapeEvent& e) {
+  log_info(e.reason);
+  if (!e.start) return;  // the bus carries the starts; the log has both
+  bus::Event ev;
+  ev.robot_id = static_cast<uint16_t>(cfg_.robot_id);
+  ev.seq = escape_seq_++;
+  ev.stamp = now;
+  ev.mission_time = std::max(0.0, now - start_mission_);
+  ev.explored_fraction = std::clamp(last_explored_, 0.0f, 1.0f);
+  ev.event = bus::EVENT_ESCAPE;
+  ev.reason = e.reason.substr(0, bus::kMaxReasonBytes);  // ASCII: no code point is cut
+  try {
+    if (event_pub_.put(zb::Bytes(bus::encode(ev))) != 0) ++bus_errors_;
+  } catch (const std::exception& ex) {
+    rejects_.reject("bad_value", std::string("escape event not sent: ") + ex.what());
+  }
+}
+
 void Agent::publish_heartbeat(double now, uint8_t state) {
   bus::Heartbeat h;
   h.robot_id = static_cast<uint16_t>(cfg_.robot_id);
@@ -318,7 +341,7 @@ void Agent::log_status(double now) {
     << c.timeouts << " garbage " << c.garbage << " hangups " << c.hangups << " reconnects " << c.reconnects
     << ") images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
     << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
-    << " rejects " << rejects_.total();
+    << " escapes " << controller_.escapes() << " rejects " << rejects_.total();
   if (bus_errors_) s << " bus put errors " << bus_errors_;
   if (last_out_.stop_reason) s << " stop_reason " << last_out_.stop_reason;
   log_info(s.str());

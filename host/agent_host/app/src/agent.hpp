@@ -44,6 +44,7 @@ class Agent {
   void publish_telemetry(double now, const control::ControllerOutputs& out, lk::LinkState ls,
                          const std::optional<mas::bus::Pose>& own);
   void publish_heartbeat(double now, uint8_t state);
+  void publish_escape(double now, const control::EscapeEvent& e);
   void log_status(double now);
   void fetch_late_joiner_state();
   void track_path(const mas::bus::Pose& p);
@@ -55,7 +56,7 @@ class Agent {
   control::HybridController controller_;
   lk::Link link_;
   std::unique_ptr<agent::bus::Session> session_;
-  agent::bus::Publisher obs_pub_, telemetry_pub_, heartbeat_pub_;
+  agent::bus::Publisher obs_pub_, telemetry_pub_, heartbeat_pub_, event_pub_;
   agent::bus::Subscriber pose_sub_, map_sub_, event_sub_;
 
   lk::WheelSpeeds command_{};         // last controller output, sent with the next poll
@@ -66,7 +67,8 @@ class Agent {
   int64_t steps_left0_ = 0, steps_right0_ = 0;
   bool have_steps0_ = false;
   Totals totals_;
-  uint32_t obs_seq_ = 0, telemetry_seq_ = 0, heartbeat_seq_ = 0;
+  uint32_t obs_seq_ = 0, telemetry_seq_ = 0, heartbeat_seq_ = 0, escape_seq_ = 0;
+  float last_explored_ = 0;  // explored_fraction of the last map received
   uint32_t last_run_starts_ = 0;
   double start_mission_ = 0, next_heartbeat_ = 0, next_image_ = 0;
   lk::Clock::time_point next_status_{};

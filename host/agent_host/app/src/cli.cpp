@@ -44,8 +44,12 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   std::string robot_id, device, zenoh_config, prefix, rate, time_scale, camera_rate, agent_charge,
       cell_charge, exponent, mu1, mu2, mu3, heading_mode;
   std::vector<std::string> connect, listen;
+  std::string controller;
   bool camera = false, no_camera = false;
   const char* g = "Common";
+  app.add_option("--controller,--control.controller", controller,
+                 "named controller configuration: default or thesis (= control.controller; applied before "
+                 "the file's and the command line's other keys)")->type_name("NAME")->group(g);
   app.add_option("--robot-id", robot_id, "robot id (= robot.id)")->type_name("ID")->group(g);
   app.add_option("--device", device, "serial device (= robot.device)")->type_name("PATH")->group(g);
   app.add_option("--zenoh-config", zenoh_config, "Zenoh JSON5 config file (= bus.zenoh_config)")->type_name("FILE")->group(g);
@@ -69,6 +73,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   AgentConfig defaults;
   std::map<std::string, std::optional<std::string>> values;
   for (const auto& k : config_keys(defaults)) {
+    if (k.path == "control.controller") continue;  // --controller above
     auto& slot = values[k.path];
     app.add_option_function<std::string>("--" + k.path, [&slot](const std::string& v) { slot = v; },
                                          k.help + "; " + k.type + ", default " + k.show())
@@ -91,8 +96,10 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   }
 
   AgentConfig& cfg = out.config;
+  if (!controller.empty())
+    if (std::string e = apply_controller_preset(cfg, controller); !e.empty()) out.errors.push_back("--controller: " + e);
   if (!config_file.empty())
-    for (auto& e : load_toml_file(cfg, config_file)) out.errors.push_back(e);
+    for (auto& e : load_toml_file(cfg, config_file, controller.empty())) out.errors.push_back(e);
   for (auto& e : apply_environment(cfg)) out.errors.push_back(e);
 
   auto set = [&](const std::string& path, const std::string& v, const char* flag) {

@@ -167,6 +167,14 @@ ConfigKey choice(std::string path, std::string help, E& ref, std::vector<std::pa
           }};
 }
 
+ConfigKey preset(std::string path, std::string help, AgentConfig& cfg) {
+  std::string names;
+  for (const auto& n : ctl::controller_preset_names()) names += (names.empty() ? "" : "|") + n;
+  return {path, "string", help + " (" + names + ")",
+          [&cfg](const std::string& t) { return apply_controller_preset(cfg, trim(t)); },
+          [&cfg] { return quote(cfg.controller_name); }};
+}
+
 const ConfigKey* find(const std::vector<ConfigKey>& keys, const std::string& path) {
   for (const auto& k : keys)
     if (k.path == path) return &k;
@@ -233,6 +241,8 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
   auto& pl = c.controller.planner;
   auto& hd = c.controller.heading;
   auto& dt = c.detector;
+  auto& st = c.controller.stuck;
+  auto& es = c.controller.escape;
   return {
       integer("robot.id", "robot id on the bus (pose, obs, telemetry keys) and the mocap body id", c.robot_id, 0, 65534),
       string("robot.device", "serial device of the robot: an RFCOMM tty (rfcomm bind) or a HIL pty", c.device),
@@ -241,6 +251,7 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
       string("bus.mode", "Zenoh session mode: client or peer", c.zenoh_mode),
       string_list("bus.connect", "Zenoh endpoints to connect to, e.g. tcp/127.0.0.1:7447", c.connect),
       string_list("bus.listen", "Zenoh endpoints to listen on (peer mode)", c.listen),
+      preset("control.controller", "named controller configuration the [planner]..[escape] keys modify: default (thesis plus head-on turn, stuck detection and escapes) or thesis (Appendix C as printed); applied before every other key", c),
       real("control.rate_hz", "control steps per mission second", c.rate_hz, 0.1, 100),
       real("control.time_scale", "mission seconds per wall second (the environment's MAS_TIME_SCALE wins over the file)", c.time_scale, 0.01, 1000),
       real("control.peer_charge", "charge Q_j of every peer robot (eq. 4-9; thesis 100)", c.peer_charge, 0, 1e9),
@@ -284,6 +295,8 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
              {{"over_threshold", ctl::BraitenbergInputs::kOverThreshold}, {"all", ctl::BraitenbergInputs::kAll}}),
       real("avoidance.release_ratio", "leave avoidance below this fraction of the thresholds (1 = thesis)", c.controller.release_ratio, 1e-6, 1),
       integer("avoidance.hold_steps", "steps to keep avoiding after the obstacle cleared (0 = thesis)", c.controller.avoid_hold_steps, 0, 1000),
+      integer("avoidance.head_on_turn_speed", "front sensor triggered and the wheels within head_on_min_diff: turn on the spot at this speed, steps/s (0 = thesis: Table 1 cancels and drives on)", c.controller.escape_turn_speed, 0, 1000),
+      integer("avoidance.head_on_min_diff", "wheel speed difference under which a front obstacle counts as head-on, steps/s", c.controller.escape_min_diff, 0, 2000),
       choice("heading.mode", "heading control", hd.mode,
              {{"bang_bang", ctl::HeadingMode::kBangBang}, {"proportional", ctl::HeadingMode::kProportional}}),
       integer("heading.cruise", "both wheels on heading, steps/s", hd.cruise, -1000, 1000),
@@ -299,6 +312,25 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
       integer("grid.rows", "cells along x before the first map (arena width / cell)", c.controller.grid_rows, 1, 2048),
       integer("grid.cols", "cells along z before the first map", c.controller.grid_cols, 1, 2048),
       real("grid.cell_cm", "cell size before the first map, cm", c.controller.grid_cell_cm, 0.01, 100),
+      boolean("stuck.enabled", "detect lack of progress and escape (false = thesis)", st.enabled),
+      real("stuck.window_s", "window for new cells, mission s (0 off)", st.window_s, 0, 3600),
+      integer("stuck.min_new_cells", "stuck when the own footprint covered fewer new cells in window_s (0 off)", st.min_new_cells, 0, 4194304),
+      integer("stuck.footprint_half_cells", "own footprint half side, cells ((2h+1)^2 cells)", st.footprint_half_cells, 0, 64),
+      real("stuck.displacement_window_s", "window for the net displacement, mission s (0 off)", st.displacement_window_s, 0, 3600),
+      real("stuck.min_displacement_cm", "stuck when the robot moved less than this in displacement_window_s, cm (0 off)", st.min_displacement_cm, 0, 1000),
+      real("stuck.avoid_window_s", "window for repeated avoidance, mission s (0 off)", st.avoid_window_s, 0, 3600),
+      real("stuck.max_avoid_fraction", "stuck when avoiding more than this fraction of avoid_window_s ...", st.max_avoid_fraction, 0.001, 1),
+      real("stuck.avoid_radius_cm", "... while staying within this radius, cm (0 off)", st.avoid_radius_cm, 0, 1000),
+      choice("escape.kind", "escape behaviour", es.kind,
+             {{"wall_follow", ctl::EscapeKind::kWallFollow}, {"random_walk", ctl::EscapeKind::kRandomWalk}}),
+      integer("escape.speed", "escape cruise speed, steps/s", es.speed, 1, 1000),
+      real("escape.min_duration_s", "wall following runs at least this long, mission s (doubled per repeat); random walk: shortest", es.min_duration_s, 0, 3600),
+      real("escape.max_duration_s", "an escape ends by this time, mission s; random walk: longest", es.max_duration_s, 0.1, 3600),
+      real("escape.exit_angle_deg", "wall following ends when the planner heading is within this of the travel direction, front clear, degrees", es.exit_angle, 0, 180, ctl::kPi / 180),
+      real("escape.repeat_radius_cm", "stuck again this close to the last escape: other wall side, longer minimum, cm", es.repeat_radius_cm, 0, 1000),
+      real("escape.follow_low_ratio", "wall following: side reading kept above this fraction of its threshold", es.follow_low_ratio, 0.01, 10),
+      real("escape.follow_high_ratio", "wall following: side reading kept below this fraction of its threshold", es.follow_high_ratio, 0.01, 10),
+      integer("escape.seed", "random walk: seed of the headings and durations", es.seed, 0, 4294967295L),
       real("detector.grey_threshold", "grey level above which a pixel is background, 0..1", dt.grey_threshold, 0, 1),
       integer("detector.min_bright_blob_px", "bright specks smaller than this are removed, px", dt.min_bright_blob_px, 0, 65025),
       integer("detector.min_dark_blob_px", "dark blobs smaller than this are dropped, px", dt.min_dark_blob_px, 0, 65025),
@@ -324,7 +356,20 @@ std::string set_key(AgentConfig& cfg, const std::string& path, const std::string
   return e.empty() ? e : path + ": " + e;
 }
 
-std::vector<std::string> load_toml(AgentConfig& cfg, const std::string& text, const std::string& source) {
+std::string apply_controller_preset(AgentConfig& cfg, const std::string& name) {
+  auto p = ctl::controller_preset(name);
+  if (!p) {
+    std::string names;
+    for (const auto& n : ctl::controller_preset_names()) names += (names.empty() ? "" : ", ") + n;
+    return "unknown controller '" + name + "' (one of " + names + ")";
+  }
+  cfg.controller = *p;
+  cfg.controller_name = name;
+  return "";
+}
+
+std::vector<std::string> load_toml(AgentConfig& cfg, const std::string& text, const std::string& source,
+                                   bool apply_controller) {
   std::vector<std::string> errors;
   toml::table doc;
   try {
@@ -336,6 +381,16 @@ std::vector<std::string> load_toml(AgentConfig& cfg, const std::string& text, co
   }
   const auto keys = config_keys(cfg);
   auto at = [&](const toml::node& n) { return source + ":" + std::to_string(n.source().begin.line) + ": "; };
+  const toml::node* named = doc["control"]["controller"].node();
+  if (named != nullptr) {  // first: the other keys modify it
+    std::string err;
+    const std::string t = node_text(*named, "string", err);
+    if (err.empty()) {
+      AgentConfig scratch;
+      err = apply_controller ? apply_controller_preset(cfg, t) : apply_controller_preset(scratch, t);
+    }
+    if (!err.empty()) errors.push_back(at(*named) + "control.controller: " + err);
+  }
   for (const auto& [section, node] : doc) {
     const std::string sec(section.str());
     const auto* table = node.as_table();
@@ -345,6 +400,7 @@ std::vector<std::string> load_toml(AgentConfig& cfg, const std::string& text, co
     }
     for (const auto& [name, value] : *table) {
       const std::string path = sec + "." + std::string(name.str());
+      if (path == "control.controller") continue;  // applied above
       const ConfigKey* k = find(keys, path);
       if (!k) {
         errors.push_back(at(value) + "unknown key '" + path + "'");
@@ -359,12 +415,12 @@ std::vector<std::string> load_toml(AgentConfig& cfg, const std::string& text, co
   return errors;
 }
 
-std::vector<std::string> load_toml_file(AgentConfig& cfg, const std::string& path) {
+std::vector<std::string> load_toml_file(AgentConfig& cfg, const std::string& path, bool apply_controller) {
   std::ifstream f(path);
   if (!f) return {"cannot read config file " + path};
   std::stringstream ss;
   ss << f.rdbuf();
-  return load_toml(cfg, ss.str(), path);
+  return load_toml(cfg, ss.str(), path, apply_controller);
 }
 
 std::vector<std::string> apply_environment(AgentConfig& cfg) {

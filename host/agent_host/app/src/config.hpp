@@ -47,7 +47,9 @@ struct AgentConfig {
   int camera_width = 40, camera_height = 40, camera_zoom = 8;
   int strip_rows = 0;               // rows per image strip; 0: automatic
   // Controller and detector parameters ([planner], [charge], [avoidance], [heading], [safety],
-  // [grid], [detector]); defaults are the thesis's.
+  // [grid], [stuck], [escape], [detector]): the named configuration control.controller
+  // ("default", or "thesis": Appendix C as printed) with the other keys applied over it.
+  std::string controller_name = "default";
   control::ControllerParams controller;
   control::DetectorParams detector;
 };
@@ -64,8 +66,14 @@ struct ConfigKey {
 std::vector<ConfigKey> config_keys(AgentConfig& cfg);
 
 // Loads a TOML document over `cfg`. Returns the errors found (each names file, line and key).
-std::vector<std::string> load_toml(AgentConfig& cfg, const std::string& toml_text, const std::string& source);
-std::vector<std::string> load_toml_file(AgentConfig& cfg, const std::string& path);
+// A control.controller key is applied first, whatever its place in the file, so the other keys
+// override the named configuration; with apply_controller false (the command line named one)
+// it is only checked.
+std::vector<std::string> load_toml(AgentConfig& cfg, const std::string& toml_text, const std::string& source,
+                                   bool apply_controller = true);
+std::vector<std::string> load_toml_file(AgentConfig& cfg, const std::string& path, bool apply_controller = true);
+// Sets cfg.controller to the named configuration (cfg.controller_name); error message or "".
+std::string apply_controller_preset(AgentConfig& cfg, const std::string& name);
 // Sets "section.name" from command-line text; error message or "".
 std::string set_key(AgentConfig& cfg, const std::string& path, const std::string& value);
 // Cross-field and range checks not tied to one key (device given, controller consistency).

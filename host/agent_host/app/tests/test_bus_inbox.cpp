@@ -118,3 +118,16 @@ TEST(BusInbox, RunEventsStopAndRestart) {
   inbox.on_event(me.data(), me.size());
   EXPECT_TRUE(inbox.snapshot(0, 1).run.dropped);
 }
+
+TEST(BusInbox, AnAgentsEscapeEventNeitherCountsNorHidesTheNextRunEvent) {
+  RejectCounter rejects;
+  BusInbox inbox(3, "mas", rejects);
+  auto start = event_bytes(1, bus::EVENT_START), escape = event_bytes(2, bus::EVENT_ESCAPE, 4),
+       done = event_bytes(2, bus::EVENT_COMPLETE);  // the server's seq 2 after another agent's seq 2
+  inbox.on_event(start.data(), start.size());
+  inbox.on_event(escape.data(), escape.size());
+  EXPECT_EQ(inbox.snapshot(0, 1).events, 1u);
+  inbox.on_event(done.data(), done.size());
+  EXPECT_TRUE(inbox.snapshot(0, 1).run.complete);
+  EXPECT_EQ(rejects.total(), 0u);
+}

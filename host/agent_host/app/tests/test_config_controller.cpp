@@ -1,0 +1,63 @@
+// Named controller configurations: control.controller is applied before the other keys wherever
+// it stands, --controller wins over the file's, and unknown names are errors naming the choices.
+#include <gtest/gtest.h>
+
+#include "cli.hpp"
+#include "config.hpp"
+#include "config_testing.hpp"
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+
+using namespace agent_host::app;
+using config_testing::joined;
+
+TEST(ConfigController, DefaultEscapesThesisIsAppendixC) {
+  AgentConfig c;
+  EXPECT_EQ(c.controller_name, "default");
+  EXPECT_TRUE(c.controller.stuck.enabled);
+  EXPECT_GT(c.controller.escape_turn_speed, 0);
+  ASSERT_TRUE(load_toml(c, "[control]\ncontroller = \"thesis\"\n", "t.toml").empty());
+  EXPECT_FALSE(c.controller.stuck.enabled);
+  EXPECT_EQ(c.controller.escape_turn_speed, 0);
+  EXPECT_FALSE(c.controller.planner.charge.visit_gating);
+  EXPECT_NE(to_toml(c).find("controller = \"thesis\""), std::string::npos);
+}
+
+TEST(ConfigController, OtherKeysModifyTheNamedConfigurationWhateverTheirOrder) {
+  AgentConfig c;
+  const auto e = load_toml(c, "[charge]\nq_max = 0.4\n[stuck]\nenabled = true\n[control]\ncontroller = \"thesis\"\n", "o.toml");
+  ASSERT_TRUE(e.empty()) << joined(e);
+  EXPECT_EQ(c.controller_name, "thesis");
+  EXPECT_DOUBLE_EQ(c.controller.planner.charge.q_max, 0.4);
+  EXPECT_TRUE(c.controller.stuck.enabled);
+  EXPECT_FALSE(c.controller.planner.charge.visit_gating);
+}
+
+TEST(ConfigController, UnknownNameIsAnErrorListingTheChoices) {
+  AgentConfig c;
+  const auto e = joined(load_toml(c, "[control]\ncontroller = \"thesys\"\n", "u.toml"));
+  EXPECT_NE(e.find("u.toml:2: control.controller: unknown controller 'thesys' (one of default, thesis)"),
+            std::string::npos) << e;
+  auto cli = parse_command_line(3, std::array<const char*, 3>{"agent_host", "--controller", "x"}.data());
+  EXPECT_EQ(cli.exit_code, 2);
+  EXPECT_NE(joined(cli.errors).find("--controller: unknown controller 'x'"), std::string::npos) << joined(cli.errors);
+}
+
+TEST(ConfigController, CommandLineNameWinsOverTheFileAndKeepsTheFilesKeys) {
+  const std::string path = ::testing::TempDir() + "agent_controller_test.toml";
+  {
+    std::ofstream f(path);
+    f << "[control]\ncontroller = \"default\"\n[escape]\nmax_duration_s = 33.0\n";
+  }
+  const char* argv[] = {"agent_host", "--device", "/dev/null", "--config", path.c_str(), "--controller", "thesis",
+                        "--stuck.window_s", "45"};
+  auto cli = parse_command_line(9, argv);
+  std::remove(path.c_str());
+  ASSERT_TRUE(cli.errors.empty()) << joined(cli.errors);
+  EXPECT_EQ(cli.config.controller_name, "thesis");
+  EXPECT_FALSE(cli.config.controller.stuck.enabled);
+  EXPECT_DOUBLE_EQ(cli.config.controller.escape.max_duration_s, 33.0);
+  EXPECT_DOUBLE_EQ(cli.config.controller.stuck.window_s, 45.0);
+}
