@@ -1,6 +1,8 @@
 """Coverage and completion: explored cells (p < 0.4 or p > 0.6), the completion test of
 Appendix B (explored cells > fraction of all cells), the map coverage count n of eq. 4-11, and
-the cell charge used for the metrics screen (Fig. 10 left, tent function)."""
+the cell charge of the metrics screen (Fig. 21), computed by the planner's own code (the agent
+host's C++ library through the agent_core bindings), so the screen shows what robots are
+attracted by."""
 from __future__ import annotations
 
 import math
@@ -42,14 +44,40 @@ def coverage_count(visits: np.ndarray, fraction: float) -> int:
     return int(np.searchsorted(below, kth, side="right"))
 
 
+def charge_params(q_max: float = 1.0, visit_gating: bool | None = None, controller: str = "default"):
+    """The charge curve of the named controller configuration (agent_core.controller_preset) with
+    peak q_max (1: the screen's 0..1 scale); visit_gating None keeps the configuration's."""
+    import agent_core as ac
+    params = ac.controller_preset(controller).planner.charge
+    params.q_max = float(q_max)
+    if visit_gating is not None:
+        params.visit_gating = bool(visit_gating)
+    return params
+
+
+def _planner_charges(p: np.ndarray, visits: np.ndarray | None, n: int, params) -> np.ndarray:
+    import agent_core as ac
+    from mas_protocol.bus import quantise
+    p = np.asarray(p)
+    shape = p.shape
+    occ = quantise(p.reshape(1, -1) if p.ndim == 1 else p)          # the map bytes robots receive
+    vis = None
+    if visits is not None:
+        v = np.asarray(visits).reshape(occ.shape)
+        vis = np.minimum(v, 255).astype(np.uint8)                  # bus visit counts saturate at 255
+    planner = ac.PotentialPlanner(ac.PlannerParams(charge=params))
+    planner.set_map(occ, vis, coverage_count=int(n))
+    return planner.charges().astype(np.float64).reshape(shape)
+
+
 def cell_charge(p: np.ndarray, q_max: float = 1.0) -> np.ndarray:
-    """Tent charge, highest at p = 0.5, zero at 0 and 1: q = q_max * 2 * min(p, 1 - p)."""
-    return q_max * 2.0 * np.minimum(p, 1.0 - p)
+    """Charge from occupancy alone (no visit gating), the planner's curve (default: Fig. 10 tent,
+    q_max * 2 * min(p, 1 - p)) on the quantised map bytes."""
+    return _planner_charges(p, None, 0, charge_params(q_max, visit_gating=False))
 
 
-def gated_charge(p: np.ndarray, visits: np.ndarray, n: int, q_max: float = 1.0) -> np.ndarray:
-    """Eq. 4-11 as the metrics screen shows it: charge while V <= n, zero once V > n."""
-    q = cell_charge(p, q_max)
-    if n > 0:
-        q = np.where(visits > n, 0.0, q)
-    return q
+def gated_charge(p: np.ndarray, visits: np.ndarray, n: int, q_max: float = 1.0,
+                 visit_gating: bool | None = None, controller: str = "default") -> np.ndarray:
+    """The cell charge the planner uses (eq. 4-11 as the planner reads it: no charge once V > n,
+    n = 0 included), for the named controller configuration's curve and gating."""
+    return _planner_charges(p, visits, n, charge_params(q_max, visit_gating, controller))

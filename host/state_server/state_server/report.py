@@ -77,7 +77,7 @@ def metrics_screen(path: Path, *, p: np.ndarray, visits: np.ndarray, coverage_n:
     if trajectories:
         ax.legend(loc="upper right", fontsize=7, ncol=min(len(trajectories), 6))
     panels = [(gs[1, 0:3], p, "Occupancy map", "gray", (0, 1)),
-              (gs[1, 3:6], gated_charge(p, visits, coverage_n), "Cell charge", "viridis", (0, 1)),
+              (gs[1, 3:6], gated_charge(p, visits, coverage_n), "Cell charge (the planner's, / q_max)", "viridis", (0, 1)),
               (gs[2, 0:3], visits, "Visit count", "magma", None)]
     for spec, img, name, cmap, lim in panels:
         a = fig.add_subplot(spec)

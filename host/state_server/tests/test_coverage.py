@@ -40,9 +40,31 @@ def test_coverage_count_matches_brute_force():
 
 def test_charge_is_a_tent_with_visit_gating():
     p = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
-    assert coverage.cell_charge(p).tolist() == [0.0, 0.5, 1.0, 0.5, 0.0]
-    q = coverage.gated_charge(p, np.array([0, 1, 2, 3, 4]), n=2)
-    assert q.tolist() == [0.0, 0.5, 1.0, 0.0, 0.0]
+    # The map bytes robots get: q = round(254 p), charge 2 min(q, 254 - q) / 254.
+    assert np.allclose(coverage.cell_charge(p), [0.0, 128 / 254, 1.0, 126 / 254, 0.0])
+    q = coverage.gated_charge(p, np.array([0, 1, 2, 3, 4]), n=2, visit_gating=True)
+    assert np.allclose(q, [0.0, 128 / 254, 1.0, 0.0, 0.0])
+
+
+def test_metrics_screen_charge_is_the_planners_at_n_0_and_beyond():
+    """Regression: the screen's own tent formula showed charge on visited cells at n = 0, where
+    the planner gives them none. Both now come from the planner's code."""
+    import agent_core as ac
+    from mas_protocol.bus import quantise
+    rng = np.random.default_rng(11)
+    for n in (0, 1, 3):
+        p = rng.uniform(0, 1, (30, 40))
+        v = rng.integers(0, 6, (30, 40))
+        params = ac.controller_preset("default").planner.charge
+        params.q_max = 1.0
+        pl = ac.PotentialPlanner(ac.PlannerParams(charge=params))
+        pl.set_map(quantise(p), v.astype(np.uint8), coverage_count=n)
+        assert np.array_equal(coverage.gated_charge(p, v, n), pl.charges().astype(np.float64))
+        if params.visit_gating:
+            assert np.all(coverage.gated_charge(p, v, n)[v > n] == 0.0)
+    # The thesis's configuration (Appendix C) has no visit gating: charge from occupancy only.
+    p, v = rng.uniform(0, 1, (8, 9)), rng.integers(0, 6, (8, 9))
+    assert np.array_equal(coverage.gated_charge(p, v, 0, controller="thesis"), coverage.cell_charge(p))
 
 
 def test_coverage_count_is_the_need_th_largest_count_on_random_maps():
