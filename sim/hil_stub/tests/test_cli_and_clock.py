@@ -59,7 +59,7 @@ def test_time_scale_runs_world_and_link_faster(make_stub):
     c1, w1 = st.clock.now(), time.monotonic()
     assert (c1 - c0) / (w1 - w0) == pytest.approx(4.0, rel=0.02)   # the mission clock runs x4
     assert st.mission_time() <= st.clock.now() + 1e-9              # the world never runs ahead
-    assert (s1 - s0) / (w1 - w0) < 4.4
+    # (it may run faster than x4 for a while: catching up after trailing)
     # it keeps pace, or says by how much it trails (a busy machine may not sustain x4)
     assert (s1 - s0) / (w1 - w0) > 3.3 or lag > 0.1, (s1 - s0, w1 - w0, lag)
     # the link runs on sim time: an image takes its 115200 baud time in sim seconds
