@@ -1,6 +1,8 @@
 """Benchmark (prints figures, not a test): how fast the HIL stub's world runs, native world and
 Python reference side by side, and how fast the batch simulator runs.
 
+Every set-up uses the ideal link (the Python reference world models no radio).
+
 1. Unpaced: the stub (python -m hil_stub, its own process) at a huge time scale, every robot's
    camera streaming (one client asks each robot for 40x40 RGB565 images back to back while it
    drives): simulated s per wall s and per CPU s of the stub, for 1, 3, 6, 12, 24 robots.
@@ -81,7 +83,7 @@ def run_stub(n: int, seconds: float, scale: float, impl: str) -> dict:
     with tempfile.TemporaryDirectory() as run_dir:
         p = subprocess.Popen([sys.executable, "-m", "hil_stub", "--robots", str(n), "--vrpn-port", "0",
                               "--time-scale", str(scale), "--boot-window", "0.01", "--run-dir", run_dir,
-                              "--world-impl", impl],
+                              "--world-impl", impl, "--link-profile", "ideal"],
                              stdout=subprocess.PIPE, text=True)
         try:
             paths = []

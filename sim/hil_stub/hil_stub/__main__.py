@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import signal
 import sys
 import threading
@@ -29,6 +30,14 @@ def parse_fault(spec: str) -> tuple[int, dict]:
     rid, _, rest = spec.partition(":")
     kv = dict(p.split("=", 1) for p in rest.split(",") if p)
     return int(rid), kv
+
+
+def _raise_priority(step: int = 5) -> None:
+    """Nice -5 relative to now where permitted (root or CAP_SYS_NICE); silently kept otherwise."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, max(-20, os.getpriority(os.PRIO_PROCESS, 0) - step))
+    except OSError:
+        pass
 
 
 def main(argv=None) -> int:
@@ -55,6 +64,9 @@ def main(argv=None) -> int:
     ap.add_argument("--link-profile", metavar="NAME|FILE",
                     help="link between each robot and the host: bluetooth (the world's default), ideal, or a "
                     "profile file measured on a robot")
+    ap.add_argument("--no-priority", action="store_true",
+                    help="do not raise the stub's scheduling priority (by default it asks for nice -5 where "
+                    "the OS allows: the world stands in for physics and must not trail the mission clock)")
     ap.add_argument("--world-impl", choices=("native", "python"),
                     help="per-step world work: native (default, MAS_HIL_WORLD) or the Python reference models")
     ap.add_argument("--bus", action="store_true", help="publish heartbeats on the Zenoh bus (default endpoint)")
@@ -62,6 +74,8 @@ def main(argv=None) -> int:
     ap.add_argument("--zenoh-config", metavar="FILE", help="Zenoh JSON5 config (implies --bus)")
     ap.add_argument("--bus-prefix", default="mas", help="key prefix on the bus")
     a = ap.parse_args(argv)
+    if not a.no_priority:
+        _raise_priority()
     try:
         if a.random_world is not None:
             world = random_world(a.random_world, robots=a.robots or 6)
