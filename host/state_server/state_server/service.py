@@ -38,6 +38,7 @@ SEQ_RESTART_GAP = 1000   # a backward seq jump larger than this is a restarted p
 SEQ_MAX_GAP = 1000       # a forward jump larger than this is counted as a jump, not as lost messages
 MAX_SENDERS = 256        # heartbeat senders remembered (oldest evicted, counted)
 MAX_ANY_ROBOTS = 256     # distinct robot ids accepted when no --robots list is given
+MAX_PENDING_OBS = 5000   # observations waiting for the next step (before the start they wait)
 CLOSE_DRAIN_S = 30.0     # wall s close() waits for queued records to reach the disk
 
 
@@ -221,6 +222,12 @@ class StateServer:
         if msg is None:
             return
         with self._lock:
+            if len(self.engine.pending) >= MAX_PENDING_OBS:
+                # Only before the mission starts can they pile up (each step applies them all):
+                # a peer flooding observations then must not grow memory and the journal.
+                self.rejects.reject("overload", f"{key}: {MAX_PENDING_OBS} observations already "
+                                    "wait for the next step")
+                return
             last = self._obs_seq.get(msg.robot_id)
             if last is not None:
                 ahead = (msg.seq - last) % (1 << 32)

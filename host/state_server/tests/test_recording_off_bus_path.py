@@ -162,3 +162,16 @@ def test_recorder_stops_at_the_first_disk_error_and_reports_it_once(tmp_path):
     assert errors[0].filename.endswith("series.csv") and recorder.is_disk_full_or_read_only(errors[0])
     assert r.stats()["dropped"]["journal"] == 1
 
+
+
+def test_observation_flood_before_the_start_stays_bounded(live_server, endpoint):
+    from state_server.service import MAX_PENDING_OBS
+    srv = live_server(cfg=_cfg(), robots={1}).server      # no pose yet: no step applies them
+    c = Client(endpoint)
+    try:
+        for _ in range(MAX_PENDING_OBS + 200):
+            c.obs(1, (10.5, 10.5))
+        assert wait_for(lambda: srv.rejects.snapshot().get("overload") == 200, timeout=30), srv.rejects.snapshot()
+        assert len(srv.engine.pending) == MAX_PENDING_OBS
+    finally:
+        c.close()
