@@ -88,3 +88,19 @@ def test_disk_full_mid_mission_stops_robots_and_writes_summary_to_the_fallback(t
             assert _wait_dead(pids) == []
         finally:
             shutil.rmtree(fb, ignore_errors=True)
+
+
+def test_second_ctrl_c_during_shutdown_still_stops_everything_and_writes_the_summary(tmp_path, mas_env):
+    run = tmp_path / "run"
+    mission = Mission(run, mas_env, "--completion", "0.95")
+    pids = mission.wait_running()
+    mission.proc.send_signal(signal.SIGINT)
+    time.sleep(0.5)
+    for _ in range(3):                               # impatient operator, while components stop
+        mission.proc.send_signal(signal.SIGINT)
+        mission.proc.send_signal(signal.SIGTERM)
+        time.sleep(0.3)
+    rc, out = mission.finish(timeout=WALL_DEADLINE)
+    assert rc == 1 and "Traceback" not in out, out[-3000:]
+    assert json.loads((run / "summary.json").read_text())["result"].startswith("interrupted")
+    assert _wait_dead(pids) == []
