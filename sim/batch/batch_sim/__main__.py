@@ -35,6 +35,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--seeds", default="5", help="number of seeds (N -> 1..N) or a list '1,7,9' (default 5)")
     ap.add_argument("--sweep", action="append", default=[], metavar="PARAM=V1,V2,...",
                     help="controller parameter to sweep, e.g. planner.charge.q_max=0.1,0.5 (repeatable)")
+    ap.add_argument("--controller", default=None, metavar="NAME[,NAME]",
+                    help="named controller configuration(s): default, thesis, or 'thesis,default' to run both "
+                         "side by side (a study dimension like --sweep; default: default)")
     ap.add_argument("--completion", type=float, default=0.75, help="explored fraction to complete (default 0.75)")
     ap.add_argument("--time-limit", type=float, default=1800.0,
                     help="mission seconds before a run gives up (it then counts as censored)")
@@ -47,6 +50,10 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                     help="run on this Dask distributed scheduler's workers instead of local processes")
     ap.add_argument("--out", default=None,
                     help="output folder (default studies/<date-time>); an existing study folder is resumed")
+
+
+def _v(v) -> str:
+    return v if isinstance(v, str) else f"{v:g}"
 
 
 def _fmt(v) -> str:
@@ -64,6 +71,13 @@ def run(a: argparse.Namespace) -> int:
             sweep[k.strip()] = [float(v) for v in vals.split(",") if v]
             if not sweep[k.strip()]:
                 raise ValueError(f"--sweep {s}: no values")
+        if a.controller is not None:
+            import agent_core as ac
+            names = [n.strip() for n in a.controller.split(",") if n.strip()]
+            bad = [n for n in names if n not in ac.CONTROLLER_PRESETS]
+            if not names or bad:
+                raise ValueError(f"--controller {a.controller}: expected names from {', '.join(ac.CONTROLLER_PRESETS)}")
+            sweep["controller"] = names
     except ValueError as e:
         print(f"batch_sim: {e}", file=sys.stderr)
         return 2
@@ -100,7 +114,7 @@ def run(a: argparse.Namespace) -> int:
         eta = (total - done) / (new / wall) if new and wall > 0 else 0.0
         ttc = row["time_to_complete_s"]
         print(f"[{done}/{total}] {row['world']} robots {row['robots']} seed {row['seed']}"
-              + "".join(f" {k}={row[k]:g}" for k in sweep)
+              + "".join(f" {k}={_v(row[k])}" for k in sweep)
               + (f": complete in {ttc:.1f} s" if ttc else
                  f": stopped at the limit ({row['explored_fraction'] * 100:.1f} % explored)")
               + f"  ({rate:.1f} runs/min, {eta / 60:.1f} min left)", flush=True)
@@ -126,7 +140,7 @@ def run(a: argparse.Namespace) -> int:
     for s in summarise_rows(study, rows):
         t, v = s["time"], s["survival"]
         lo, hi = v["km_median_ci95"]
-        label = f"{s['family']} robots {s['robots']}" + "".join(f" {k}={s[k]:g}" for k in sweep)
+        label = f"{s['family']} robots {s['robots']}" + "".join(f" {k}={_v(s[k])}" for k in sweep)
         median = (f"median {v['km_median']:.1f} s (95 % CI {_fmt(lo)} to {_fmt(hi)})" if v["km_median"] is not None
                   else f"median not reached by the {v['limit']:g} s limit")
         table3 = (f"n {t['n']}, mean {t['mean']:.1f}, sd {t['sd']:.1f}, min {t['min']:.1f}, max {t['max']:.1f}"

@@ -24,7 +24,8 @@ def _x_axis(study):
 def _series(study, key, s) -> str:
     """Everything but the x axis names a series: family, and agents or the other settings."""
     parts = [s["family"]] + ([f"{s['robots']} agents"] if key != "robots" else [])
-    return ", ".join(parts + [f"{k}={s[k]:g}" for k in sorted(study.sweep) if k != key])
+    return ", ".join(parts + [f"{k}={s[k] if isinstance(s[k], str) else format(s[k], 'g')}"
+                              for k in sorted(study.sweep) if k != key])
 
 
 def _best_aft(fit: dict):

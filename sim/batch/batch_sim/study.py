@@ -133,11 +133,34 @@ def jobs(study: Study, out_dir: str) -> list[Job]:
     return out
 
 
+_heap_tuned = False
+
+
+def _keep_arrays_on_the_heap() -> None:
+    """A process started with a fixed malloc trim threshold (Dask's nanny sets
+    MALLOC_TRIM_THRESHOLD_=65536 for its workers) loses glibc's dynamic mmap threshold: every
+    map-sized array (120 x 240 doubles is 230 KB) is then mmap'd, faulted in page by page and
+    unmapped again, which made each run 2.5-3.5 times as expensive. Set both thresholds to
+    sizes that keep them on the heap (glibc only; elsewhere nothing to do)."""
+    global _heap_tuned
+    if _heap_tuned or "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+        return
+    _heap_tuned = True
+    try:
+        import ctypes
+        libc = ctypes.CDLL("libc.so.6")
+        libc.mallopt(-1, 256 << 20)     # M_TRIM_THRESHOLD
+        libc.mallopt(-3, 32 << 20)      # M_MMAP_THRESHOLD
+    except (OSError, AttributeError):
+        pass
+
+
 def run_job(job: Job) -> dict:
     """One run, on whichever process or machine gets it; returns its row."""
     import tomllib
 
     from hil_stub.world.loader import world_from_dict
+    _keep_arrays_on_the_heap()
     t0 = time.monotonic()
     text = job.world_text
     world = world_from_dict(json.loads(text) if job.world.file.endswith(".json") else tomllib.loads(text))
@@ -149,7 +172,7 @@ def run_job(job: Job) -> dict:
             "completed": r.completed, "time_to_complete_s": r.time_to_complete_s,
             "mission_time_s": r.mission_time_s, "explored_fraction": r.explored_fraction,
             "total_distance_cm": r.total_distance_cm, "wheel_ratio": r.wheel_ratio,
-            "prox_detections": r.prox_detections, "image_detections": r.image_detections,
+            "prox_detections": r.prox_detections, "image_detections": r.image_detections, "escapes": r.total_escapes,
             "wall_s": round(time.monotonic() - t0, 3), "key": job.key, "explored_curve": r.explored_curve}
 
 

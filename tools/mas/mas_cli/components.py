@@ -147,6 +147,8 @@ def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, en
             "--prefix", args.prefix]
     if args.agent_config:
         argv += ["--config", args.agent_config]
+    if getattr(args, "controller", None):
+        argv += ["--controller", args.controller]
     if args.cell_charge is not None:
         argv += ["--cell-charge", str(args.cell_charge)]
     if args.agent_charge is not None:

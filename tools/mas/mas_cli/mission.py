@@ -24,6 +24,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--run-dir", default=None, help="run folder (default runs/<date-time>)")
     p.add_argument("--prefix", default="mas", help="Zenoh key prefix (default mas)")
     p.add_argument("--agent-config", default=None, help="agent host TOML file applied to every robot")
+    p.add_argument("--controller", default=None, choices=("default", "thesis"),
+                   help="named controller configuration of every agent host: default (escapes when stuck) or "
+                        "thesis (Appendix C as printed); the --agent-config file's other keys modify it")
     p.add_argument("--cell-charge", type=float, default=None, help="maximum cell charge q_max (thesis sweep 0.01..10)")
     p.add_argument("--agent-charge", type=float, default=None, help="agent charge Q (thesis: 100)")
     p.add_argument("--exponent", type=float, default=None, help="distance exponent of the potential field (default 2)")

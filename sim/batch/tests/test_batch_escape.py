@@ -1,0 +1,53 @@
+"""Named controllers, escapes and the [detector] settings in the batch: a single robot in a
+corridor arena completes with the default controller where the thesis's stays trapped; the
+detector overrides reach the camera pipeline; escapes are counted in the mission result."""
+import os
+
+import pytest
+
+from mas_components import require_module  # noqa: E402
+
+agent_core = require_module("agent_core")
+
+from batch_sim.mission import MissionSpec, controller_params, detector_params, run_mission  # noqa: E402
+from hil_stub.world import layouts  # noqa: E402
+from hil_stub.world.loader import load_world  # noqa: E402
+
+THESIS = os.path.join(os.path.dirname(__file__), "..", "..", "hil_stub", "worlds", "thesis_arena.toml")
+T_STAR_1 = 649.0      # s, ideal sweep of the thesis arena by one robot (13 cm footprint, base speed)
+
+
+def test_named_controllers():
+    p = controller_params({"controller": "thesis"}, 120, 240, 1.0)
+    assert not p.stuck.enabled and p.escape_turn_speed == 0 and not p.planner.charge.visit_gating
+    d = controller_params({}, 120, 240, 1.0)
+    assert d.stuck.enabled and d.escape_turn_speed > 0
+    q = controller_params({"controller": "thesis", "stuck.enabled": True}, 120, 240, 1.0)
+    assert q.stuck.enabled and q.escape_turn_speed == 0          # overrides modify the named one
+    with pytest.raises(ValueError, match="unknown controller 'thesys'"):
+        controller_params({"controller": "thesys"}, 120, 240, 1.0)
+
+
+def test_detector_overrides_are_honoured_and_checked():
+    assert detector_params({"detector.min_width_px": 25.0}).min_width_px == 25.0
+    with pytest.raises(KeyError, match="detector.min_widht_px"):
+        detector_params({"detector.min_widht_px": 25.0})
+    spec = dict(world=load_world(THESIS), robots=1, seed=2, time_limit_s=240.0, camera=True, camera_every=2)
+    seen = run_mission(MissionSpec(**spec))
+    blind = run_mission(MissionSpec(**spec, controller={"detector.min_dark_blob_px": 65025}))
+    assert seen.image_detections > 0, "no target seen in 240 s: pick another seed"
+    assert blind.image_detections == 0
+
+
+@pytest.mark.slow
+def test_single_robot_completes_a_corridor_arena_where_the_thesis_controller_does_not():
+    world = layouts.generate("corridors", 1).world
+    spec = dict(world=world, robots=1, seed=1, time_limit_s=3 * T_STAR_1, camera=False)
+    thesis = run_mission(MissionSpec(**spec, controller={"controller": "thesis"}))
+    default = run_mission(MissionSpec(**spec))
+    assert not thesis.completed and thesis.explored_fraction < 0.7
+    assert thesis.escapes == [0]
+    assert default.completed, f"default explored only {default.explored_fraction:.2f}"
+    assert default.total_escapes >= 1
+    starts = [e for e in default.escape_events if e["start"]]
+    assert len(starts) == default.total_escapes and "stuck" in starts[0]["reason"]
