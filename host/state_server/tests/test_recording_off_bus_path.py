@@ -8,6 +8,7 @@ import threading
 import time
 
 import numpy as np
+import zenoh
 from mas_protocol import bus
 
 from state_server import config, recorder
@@ -87,7 +88,8 @@ def test_junk_payloads_do_not_grow_bus_mcap(live_server, endpoint):
     junk = os.urandom(10 * 1024 * 1024)
     try:
         for key in ("mas/pose/1", "mas/obs/1", "mas/telemetry/1", "mas/heartbeat/agent/1"):
-            c.put(key, junk)
+            # BLOCK: a 10 MB put may otherwise be dropped by the sender's own congested queue.
+            c.s.put(key, junk, congestion_control=zenoh.CongestionControl.BLOCK)
         assert wait_for(lambda: srv.rejects.total() >= 4, timeout=20), srv.rejects.snapshot()
         c.pose(1, 20.0, 20.0)
         assert wait_for(lambda: srv.engine.step_count > 5, timeout=10)
