@@ -73,6 +73,16 @@ def image_clients(paths: list[str], stop: threading.Event, frames: list[int]) ->
         os.close(fd)
 
 
+def status(sock: Path) -> dict:
+    """The stub's status; a busy machine may answer late, so a timed-out read is retried."""
+    for _ in range(10):
+        try:
+            return send_command(sock, "status")
+        except (TimeoutError, OSError):
+            time.sleep(0.1)
+    return send_command(sock, "status")
+
+
 def cpu_seconds(pid: int) -> float:
     """User + system CPU time of a process (Linux /proc), so figures survive a loaded machine."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
@@ -98,19 +108,22 @@ def run_stub(n: int, seconds: float, scale: float, impl: str) -> dict:
             th = threading.Thread(target=image_clients, args=(paths, stop, frames))
             th.start()
             time.sleep(1.0)
-            f0, s0, w0 = sum(frames), send_command(sock, "status")["sim_time"], time.monotonic()
+            f0, s0, w0 = sum(frames), status(sock)["sim_time"], time.monotonic()
             c0 = cpu_seconds(p.pid)
-            lag = 0.0
+            lags = []
             while time.monotonic() - w0 < seconds:
                 time.sleep(0.1)
-                lag = max(lag, send_command(sock, "status")["lag"])
-            f1, s1, w1 = sum(frames), send_command(sock, "status")["sim_time"], time.monotonic()
+                lags.append(status(sock)["lag"])
+            lags.sort()
+            f1, s1, w1 = sum(frames), status(sock)["sim_time"], time.monotonic()
             c1 = cpu_seconds(p.pid)
             stop.set()
             th.join(timeout=10)
             sim = s1 - s0
             return {"speed": sim / (w1 - w0), "per_cpu": sim / max(c1 - c0, 1e-3),
-                    "fps": (f1 - f0) / max(sim, 1e-9) / n, "lag": lag}
+                    "fps": (f1 - f0) / max(sim, 1e-9) / n, "lag": lags[-1] if lags else 0.0,
+                    "lag_p50": lags[len(lags) // 2] if lags else 0.0,
+                    "load": os.getloadavg()[0]}
         finally:
             p.terminate()
             p.wait(timeout=10)
@@ -151,8 +164,9 @@ def main() -> None:
     for impl in impls:
         r = run_stub(a.paced_robots, a.seconds, a.paced_scale, impl)
         print(f"paced x{a.paced_scale:g}, {a.paced_robots} robots, cameras streaming, {impl}: "
-              f"{r['speed']:.2f} sim s per wall s, largest world lag {r['lag'] * 1000:.0f} ms, "
-              f"{r['fps']:.2f} frames/s per robot", flush=True)
+              f"{r['speed']:.2f} sim s per wall s, world lag median {r['lag_p50'] * 1000:.0f} ms, "
+              f"largest {r['lag'] * 1000:.0f} ms, {r['fps']:.2f} frames/s per robot "
+              f"(load average {r['load']:.1f})", flush=True)
     if a.batch_runs:
         per_min, factor = batch_figures(a.batch_runs)
         print(f"batch, 3 robots, thesis arena, cameras on: {per_min:.1f} runs per wall minute, "
