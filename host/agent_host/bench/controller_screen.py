@@ -1,0 +1,80 @@
+"""Screening of controller variants in the batch simulator: completion within 3 T* and
+efficiency T*/T (T* = 649/N s, the ideal sweep of the thesis arena by N robots with the 13 cm
+footprint at the base speed), per layout class and robot count. The figures in
+control/README.md ("Choice by measurement") come from:
+
+    python host/agent_host/bench/controller_screen.py --classes corridors,maze --robots 1,3 --runs 3
+
+Layout k of a class runs with seed k; "thesis" as a class is the thesis arena (seeds 1..runs).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from multiprocessing import Pool
+
+VARIANTS = {
+    "thesis": {"controller": "thesis"},
+    "default": {"controller": "default"},
+    "random_walk": {"controller": "default", "escape.kind": "random_walk"},
+    "no_gating": {"controller": "default", "planner.charge.visit_gating": False},
+}
+
+
+def _one(job):
+    import agent_core as ac
+    from batch_sim.mission import MissionSpec, run_mission
+    from hil_stub.world import layouts
+    from hil_stub.world.loader import default_world_path, load_world
+    cls, k, n, var = job
+    world = load_world(str(default_world_path())) if cls == "thesis" else layouts.generate(cls, k).world
+    ctrl = dict(VARIANTS[var])
+    if "escape.kind" in ctrl:
+        ctrl["escape.kind"] = getattr(ac.EscapeKind, ctrl["escape.kind"])
+    tstar = 649.0 / n
+    t0 = time.monotonic()
+    r = run_mission(MissionSpec(world=world, robots=n, seed=k, time_limit_s=3 * tstar, camera=False, controller=ctrl))
+    return {"cls": cls, "k": k, "n": n, "var": var, "completed": r.completed, "t": r.time_to_complete_s,
+            "explored": r.explored_fraction, "escapes": r.total_escapes,
+            "eff": tstar / r.time_to_complete_s if r.completed else 0.0, "wall_s": time.monotonic() - t0}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--classes", default="corridors,maze", help="layout classes, or 'thesis' for the thesis arena")
+    ap.add_argument("--robots", default="1,3")
+    ap.add_argument("--runs", type=int, default=3, help="layouts (and seeds) per class")
+    ap.add_argument("--variants", default=",".join(VARIANTS), help=f"of {', '.join(VARIANTS)}")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default=None, help="also write one JSON line per run here")
+    a = ap.parse_args(argv)
+    variants = a.variants.split(",")
+    if any(v not in VARIANTS for v in variants) or a.runs < 1:
+        print(f"controller_screen: variants from {', '.join(VARIANTS)}, --runs >= 1", file=sys.stderr)
+        return 2
+    jobs = [(c, k, int(n), v) for c in a.classes.split(",") for k in range(1, a.runs + 1)
+            for n in a.robots.split(",") for v in variants]
+    rows = []
+    with Pool(a.workers) as pool:
+        for r in pool.imap_unordered(_one, jobs):
+            rows.append(r)
+            if a.out:
+                with open(a.out, "a", encoding="utf-8") as f:
+                    f.write(json.dumps(r) + "\n")
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault((r["cls"], r["n"], r["var"]), []).append(r)
+    for (cls, n, var), rs in sorted(groups.items()):
+        done = [r for r in rs if r["completed"]]
+        eff = statistics.median(r["eff"] for r in rs)
+        print(f"{cls:10s} N={n} {var:12s} complete within 3 T*: {len(done)}/{len(rs)}; median T*/T {eff:.2f} "
+              f"(incomplete runs count 0); mean explored {statistics.mean(r['explored'] for r in rs):.2f}; "
+              f"escapes per run {statistics.mean(r['escapes'] for r in rs):.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
