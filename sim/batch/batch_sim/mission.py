@@ -5,6 +5,7 @@ instead (tests compare the two)."""
 from __future__ import annotations
 
 import copy
+import math
 import random
 from dataclasses import dataclass, field
 
@@ -35,6 +36,10 @@ class MissionSpec:
     control_hz: float = 10.0          # thesis control step; the state server steps with it
     substeps: int = 10                # physics steps per control step
     camera_every: int = 4             # control steps per camera frame (2.5 Hz at 10 Hz, as the link)
+    # Control steps between taking a frame and handing its detections to the controller (which
+    # places them from the pose it has then): over a real link a frame arrives a transfer time
+    # after it was taken (camera_link(profile) derives both figures from a link profile).
+    camera_delay_steps: int = 0
     camera: bool = True
     # {"controller": "thesis"} picks a named configuration (agent_core.CONTROLLER_PRESETS, default
     # "default"); other keys override fields, e.g. {"planner.charge.q_max": 0.5, "detector.min_width_px": 8}
@@ -94,6 +99,14 @@ def _set_param(params, dotted: str, value) -> None:
     setattr(chain[-1], parts[-1], value)
     for k in range(len(parts) - 2, -1, -1):
         setattr(chain[k], parts[k], chain[k + 1])
+
+
+def camera_link(profile, control_hz: float = 10.0, sensor_hz: float = 20.0) -> tuple[int, int]:
+    """(camera_every, camera_delay_steps) that model streaming 40x40 RGB565 frames over a link
+    profile (hil_stub.robot.profiles): the frame rate the link leaves beside the sensor packets,
+    and the transfer time of one frame, in control steps."""
+    seconds = profile.stream_frame_seconds(sensor_hz)
+    return max(1, math.ceil(control_hz * seconds - 1e-9)), int(round(control_hz * seconds))
 
 
 def controller_params(overrides: dict, rows: int, cols: int, cell: float):
@@ -227,6 +240,7 @@ def run_mission(spec: MissionSpec) -> MissionResult:
     max_steps = int(spec.time_limit_s * spec.control_hz)
     completed_at = None
     escape_events: list[dict] = []
+    in_flight: list[list[tuple[int, list]]] = [[] for _ in ids]   # (due step, detections) per robot
     step = 0
     for step in range(1, max_steps + 1):
         occ = quantise(engine.grid.p)
@@ -240,7 +254,9 @@ def run_mission(spec: MissionSpec) -> MissionResult:
             dets = None
             if spec.camera and step % spec.camera_every == k % spec.camera_every:
                 view = physics.render(k)
-                dets = list(ac.detect_targets(view, det_params).targets)
+                in_flight[k].append((step + spec.camera_delay_steps, list(ac.detect_targets(view, det_params).targets)))
+            if in_flight[k] and in_flight[k][0][0] <= step:
+                dets = in_flight[k].pop(0)[1]
             out = ctrls[k].step(irv, ac.Pose2(b.x, b.z, b.phi), 0.0, True, peers, occ, vis, cell, 0.0, 0.0,
                                 engine.coverage_n, dets, time_s=(step - 1) * dt)
             speeds.append((out.speeds.left, out.speeds.right))

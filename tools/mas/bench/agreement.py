@@ -3,7 +3,11 @@ and seeds run through the full stack (`epuck-mas sim`: processes, ptys, Zenoh) a
 batch simulator; prints each way's statistics of time to complete and distance driven, the
 difference of the means with its 95 % interval and a permutation test, and plots both samples.
 
-    python tools/mas/bench/agreement.py [--robots 3] [--seeds 1-5] [--time-scale 4] [--out runs/agreement]
+    python tools/mas/bench/agreement.py [--robots 3] [--seeds 1-10] [--time-scale auto]
+                                        [--link-profile bluetooth] [--out runs/agreement]
+
+The batch models the full stack's link: the camera rate and the frames' transfer delay follow
+the link profile (batch_sim.mission.camera_link), so both ways see what the robot can send.
 """
 from __future__ import annotations
 
@@ -20,7 +24,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from batch_sim import stats  # noqa: E402
-from batch_sim.mission import MissionSpec, run_mission  # noqa: E402
+from batch_sim.mission import MissionSpec, camera_link, run_mission  # noqa: E402
+from hil_stub.robot.profiles import load_profile  # noqa: E402
 from hil_stub.world.loader import default_world  # noqa: E402
 
 QUANTITIES = (("time_to_complete_s", "time to complete (mission s)"),
@@ -37,24 +42,28 @@ def full_stack(robots: int, seed: int, a, out: str) -> dict:
     t0 = time.monotonic()
     rc = subprocess.call([sys.executable, "-m", "mas_cli", "sim", "--robots", str(robots), "--seed", str(seed),
                           "--completion", str(a.completion), "--time-scale", str(a.time_scale),
+                          "--link-profile", a.link_profile,
                           "--time-limit", str(a.time_limit), "--run-dir", run_dir, "--quiet"]
                          + (["--no-camera"] if a.no_camera else []))
-    metrics, lag = {}, None
+    metrics, lag, scale = {}, None, None
     if os.path.exists(os.path.join(run_dir, "metrics.json")):
         with open(os.path.join(run_dir, "metrics.json"), encoding="utf-8") as f:
             metrics = json.load(f)
     if os.path.exists(os.path.join(run_dir, "summary.json")):
         with open(os.path.join(run_dir, "summary.json"), encoding="utf-8") as f:
-            lag = json.load(f).get("world_max_lag_s")
+            summ = json.load(f)
+            lag, scale = summ.get("world_max_lag_s"), summ.get("time_scale")
     return {"way": "full", "seed": seed, "rc": rc, "wall_s": round(time.monotonic() - t0, 1),
-            "world_max_lag_s": lag, "time_to_complete_s": metrics.get("time_to_complete_s"),
+            "world_max_lag_s": lag, "time_scale": scale, "time_to_complete_s": metrics.get("time_to_complete_s"),
             "total_distance_cm": metrics.get("total", {}).get("distance_cm")}
 
 
 def batch(robots: int, seed: int, a) -> dict:
     t0 = time.monotonic()
+    every, delay = camera_link(load_profile(a.link_profile))
     r = run_mission(MissionSpec(world=default_world(), robots=robots, seed=seed, completion=a.completion,
-                                time_limit_s=a.time_limit, camera=not a.no_camera))
+                                time_limit_s=a.time_limit, camera=not a.no_camera,
+                                camera_every=every, camera_delay_steps=delay))
     return {"way": "batch", "seed": seed, "rc": 0 if r.completed else 1, "wall_s": round(time.monotonic() - t0, 1),
             "world_max_lag_s": None, "time_to_complete_s": r.time_to_complete_s,
             "total_distance_cm": r.total_distance_cm}
@@ -87,7 +96,8 @@ def main() -> int:
     ap.add_argument("--robots", type=int, default=3)
     ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("1-5"), help="e.g. 1-5")
     ap.add_argument("--completion", type=float, default=0.75)
-    ap.add_argument("--time-scale", type=float, default=4.0, help="of the full-stack runs")
+    ap.add_argument("--time-scale", default="auto", help="of the full-stack runs (default auto)")
+    ap.add_argument("--link-profile", default="bluetooth", help="of the full stack; the batch models it")
     ap.add_argument("--time-limit", type=float, default=1800.0, help="mission s per run")
     ap.add_argument("--no-camera", action="store_true", help="both ways without cameras")
     ap.add_argument("--out", default="runs/agreement")
@@ -102,13 +112,14 @@ def main() -> int:
             ttc = r["time_to_complete_s"]
             print(f"[{len(rows)}/{total}] {way:5} seed {seed}: time to complete "
                   f"{'-' if ttc is None else f'{ttc:.1f} s'}, distance {r['total_distance_cm'] or 0:.0f} cm, "
-                  f"wall {r['wall_s']} s" + (f", world lag {r['world_max_lag_s']} s" if way == "full" else ""),
+                  f"wall {r['wall_s']} s" + (f", x{r['time_scale']}, world lag {r['world_max_lag_s']} s"
+                                             if way == "full" else ""),
                   flush=True)
     with open(os.path.join(a.out, "agreement.json"), "w", encoding="utf-8") as f:
         json.dump(rows, f, indent=2)
     comparisons = {}
     setup = (f"{a.robots} robots, thesis arena, {a.completion:.0%} completion, seeds {a.seeds[0]}-{a.seeds[-1]}, "
-             f"full stack at x{a.time_scale:g}, {'no cameras' if a.no_camera else 'cameras on'}")
+             f"full stack at x{a.time_scale}, {a.link_profile} link, {'no cameras' if a.no_camera else 'cameras on'}")
     print(f"\n{setup}")
     print(f"{'quantity':20} {'way':6} {'n':>3} {'mean':>9} {'sd':>8} {'95% ci':>8}")
     failed = [f"{r['way']} seed {r['seed']}" for r in rows if r["rc"] != 0]

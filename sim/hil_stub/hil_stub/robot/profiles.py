@@ -46,6 +46,14 @@ class LinkProfile:
         return request_bytes / uart + 2 * self.latency_ms / 1000.0 + wire
 
 
+    def stream_frame_seconds(self, sensor_hz: float = 20.0, frame_bytes: int = 3203,
+                             sensor_packet_bytes: int = 28) -> float:
+        """Time per 40x40 RGB565 frame when the robot streams (serial.md section 9): the wire
+        left beside `sensor_hz` sensor packets, at the slower of the UART and the radio."""
+        rate = min(11520.0, self.throughput)
+        return frame_bytes / max(rate - sensor_hz * sensor_packet_bytes, 1.0)
+
+
 PROFILES = {
     "ideal": LinkProfile("ideal", source="a bare 115200 8N1 wire"),
     "bluetooth": LinkProfile("bluetooth", throughput=8000.0, latency_ms=15.0, jitter_ms=8.0,
