@@ -2,8 +2,8 @@
 
 Load tolerance: the tests assert on outcomes and in mission time; every wait is on a condition
 (a file, a log line) with a generous wall deadline. The time scale of the mission tests is set
-here only: TIME_SCALE. `epuck-mas sim --time-scale auto` (the launcher measuring what the machine
-sustains) is being added; once it lands, set TIME_SCALE = "auto" and nothing else changes.
+here only: TIME_SCALE, "auto" (the launcher measures what the machine sustains now, so a busy
+machine runs the mission slower in wall time, never with a world that trails the clock).
 MAS_E2E_TIME_SCALE overrides it (e.g. to try a scale by hand)."""
 import json
 import os
@@ -15,7 +15,7 @@ import time
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 SMALL_WORLD = os.path.join(os.path.dirname(__file__), "small_world.toml")
 
-TIME_SCALE = os.environ.get("MAS_E2E_TIME_SCALE", "3")
+TIME_SCALE = os.environ.get("MAS_E2E_TIME_SCALE", "auto")
 TIME_LIMIT_S = 900          # mission seconds: far more than the small arena needs
 WALL_DEADLINE = 180.0       # s of wall time a start-up condition may take on a loaded machine
 

@@ -1,0 +1,32 @@
+"""A small run of the agreement benchmark (tools/mas/bench/agreement.py): the same seeds through
+the full stack and the batch simulator, cameras on, over the bluetooth link that the batch models.
+Two seeds cannot give a statistic; what this test holds is that both ways complete on every
+seed and that their mean times to complete lie within 25 % of each other (the benchmark's 10
+seeds are for the statistic, see README)."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from e2e_helpers import REPO, mission_wall_budget
+
+pytestmark = pytest.mark.slow
+
+
+def test_full_stack_and_batch_complete_and_roughly_agree(tmp_path, mas_env):
+    out = tmp_path / "agreement"
+    proc = subprocess.run([sys.executable, os.path.join(REPO, "tools", "mas", "bench", "agreement.py"),
+                           "--robots", "3", "--seeds", "1-2", "--completion", "0.6", "--time-limit", "900",
+                           "--out", str(out)], cwd=REPO, env=mas_env, capture_output=True, text=True,
+                          timeout=3 * mission_wall_budget())
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    rows = json.loads((out / "agreement.json").read_text())
+    assert len(rows) == 4 and all(r["rc"] == 0 for r in rows), rows
+    mean = {w: sum(r["time_to_complete_s"] for r in rows if r["way"] == w) / 2 for w in ("full", "batch")}
+    assert abs(mean["batch"] - mean["full"]) < 0.25 * mean["full"], mean
+    assert (out / "agreement.png").stat().st_size > 10_000
+    assert "permutation p" in proc.stdout
