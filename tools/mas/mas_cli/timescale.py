@@ -29,7 +29,7 @@ from dataclasses import dataclass
 DEMAND_BASE = 0.16
 DEMAND_PER_ROBOT = 0.022
 # CPU s one round of the calibration workload took on that machine (see calibrate()).
-REFERENCE_ROUND_CPU_S = 0.00085
+REFERENCE_ROUND_CPU_S = 0.00050
 MARGIN = 0.6            # use at most this share of the available CPU
 SCALE_MIN, SCALE_MAX = 1.0, 20.0
 
@@ -64,6 +64,7 @@ def calibrate(seconds: float = 0.3) -> tuple[float, float]:
         w.add_robot(*r.start, 1.0, 1.0, 1.0, list(r.colour), native.link_rate(world), i)
     n = len(w)
     speeds = [(600.0 - 40 * i, 500.0 + 30 * i) for i in range(n)]
+    w.render(0)                      # one-time set-up (the noise table) outside the timing
     b0, t0 = _cpu_busy()
     c0, wall0 = time.process_time(), time.monotonic()
     rounds = 0
