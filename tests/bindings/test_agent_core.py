@@ -110,3 +110,27 @@ def test_detector_on_numpy_image():
     assert len(ac.detect_targets(img[:, :, 0]).targets) == 1  # grey works too
     with pytest.raises(TypeError):
         ac.detect_targets(img.astype(np.float32))
+
+
+def test_named_controllers_and_escape_events():
+    """The bindings expose the named configurations and the escape of a robot that stands still."""
+    import agent_core as ac
+    assert set(ac.CONTROLLER_PRESETS) == {"default", "thesis"}
+    thesis = ac.controller_preset("thesis")
+    assert not thesis.stuck.enabled and not thesis.planner.charge.visit_gating and thesis.escape_turn_speed == 0
+    with pytest.raises(ValueError, match="one of default, thesis"):
+        ac.controller_preset("nope")
+    occ = np.zeros((120, 240), np.uint8)
+    c = ac.HybridController(ac.controller_preset("default"))
+    events = []
+    for k in range(200):          # pinned at one spot (poses never change) for 20 s
+        out = c.step([0] * 8, ac.Pose2(60, 120, 0), occupancy=occ if k == 0 else None, time_s=k * 0.1)
+        if out.escape_event is not None:
+            events.append(out.escape_event)
+    assert events and events[0].start and events[0].trigger & ac.STUCK_NO_DISPLACEMENT
+    assert c.escapes == 1 and c.escaping
+    assert "no_displacement" in events[0].reason
+    still = ac.HybridController(thesis)
+    for k in range(200):
+        assert still.step([0] * 8, ac.Pose2(60, 120, 0), occupancy=occ if k == 0 else None,
+                          time_s=k * 0.1).escape_event is None
