@@ -87,6 +87,8 @@ class Stub:
         from .robot.profiles import load_profile
         profiles = {load_profile(r.link_profile or self.world.link.profile).name for r in self.world.robots} \
             if self.world.robots else {load_profile(self.world.link.profile).name}
+        if world_impl == "python" and any(r.camera_orientation for r in self.world.robots):
+            raise ValueError("the Python reference world renders upright cameras only (camera_orientation 0)")
         if world_impl == "python" and profiles != {"ideal"}:
             raise ValueError("the Python reference world models only the ideal link: use link_profile='ideal' "
                              "(or the native world)")

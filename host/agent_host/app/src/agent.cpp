@@ -10,6 +10,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "upright.hpp"
+
 namespace agent_host::app {
 
 namespace bus = mas::bus;
@@ -209,7 +211,9 @@ void Agent::step(double now, Clock::time_point next_wall) {
   }
   control::DetectionResult detections;
   if (pending_image_) {
-    detections = control::detect_targets(to_mat(*pending_image_), cfg_.detector);
+    // Upright first: the robot reports how its sensor is mounted (streaming info packet).
+    detections = control::detect_targets(upright(to_mat(*pending_image_), link_.client().stream_info().orientation),
+                                         cfg_.detector);
     if (!detections.error.empty()) rejects_.reject("bad_image", detections.error);
     else in.detections = &detections.targets;
     pending_image_.reset();

@@ -59,6 +59,7 @@ def load_library(path: str | Path | None = None):
         "epuck_host_motor_speed": (C.c_int16, [H, C.c_int]),
         "epuck_host_leds": (C.c_uint16, [H]), "epuck_host_reset_requested": (C.c_int, [H]),
         "epuck_host_watchdog_trips": (C.c_uint32, [H]),
+        "epuck_host_set_camera_orientation": (C.c_int, [H, C.c_uint8]),
     }
     for name, (res, args) in sig.items():
         fn = getattr(lib, name)
@@ -135,6 +136,10 @@ class Firmware:
 
     def set_acc(self, x: int, y: int, z: int):
         self.lib.epuck_host_set_acc(self.h, x, y, z)
+
+    def set_camera_orientation(self, o: int) -> None:
+        if self.lib.epuck_host_set_camera_orientation(self.h, o) != 0:
+            raise ValueError(f"camera orientation {o}: 0..3")
 
     def leds(self) -> int:
         return self.lib.epuck_host_leds(self.h)

@@ -56,6 +56,9 @@ class VirtualEpuck:
             self.native[0].attach_firmware(self.native[1], str(self.fw.path), self.fw.h.value)
         self.fw.set_selector(spec.selector)
         self.fw.set_acc(*ACC_REST)
+        self.fw.set_camera_orientation(spec.camera_orientation)
+        if self.native:
+            self.native[0].set_camera_orientation(self.native[1], spec.camera_orientation)
         self.pty = PtyPort(run_dir / f"robot{spec.id}.tty" if run_dir else None)
         self.run_dir = run_dir
         self.boot_tx = bytearray()    # bootloader replies waiting for the UART

@@ -116,6 +116,7 @@ def _check_ranges(w: m.World) -> None:
         need(r.id not in ids, f"robots[{i}].id: duplicate id {r.id}")
         need(r.name and r.name not in names, f"robots[{i}].name: empty or duplicate {r.name!r}")
         need(0 <= r.selector <= 15, f"robots[{i}].selector: must be 0..15")
+        need(0 <= r.camera_orientation <= 3, f"robots[{i}].camera_orientation: 0 upright, 1 +90, 2 -90, 3 upside down")
         ids.add(r.id)
         names.add(r.name)
     for label, f in [("faults", w.faults)] + [(f"robots[{i}].faults", r.faults) for i, r in enumerate(w.robots)]:

@@ -101,6 +101,10 @@ class Robot:
     selector: int = 3
     colour: Colour = (60, 150, 60)     # e-puck body as seen by other cameras
     link_profile: str | None = None    # overrides World.link.profile for this robot
+    # How the camera sensor is mounted (firmware hal.h EPK_CAM_*): 0 upright (most fleets),
+    # 1 turned +90, 2 turned -90, 3 upside down. Frames are rendered as that sensor delivers
+    # them and the firmware reports it (streaming info packet).
+    camera_orientation: int = 0
 
 
 @dataclass

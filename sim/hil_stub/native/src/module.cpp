@@ -164,6 +164,7 @@ PYBIND11_MODULE(hil_world, m)
             w.push_boot_tx(i, reinterpret_cast<const uint8_t *>(s.data()), s.size());
         })
         .def("frames", &World::frames)
+        .def("set_camera_orientation", &World::set_camera_orientation)
         .def("advance", &World::advance, "Move robot i by (fractional) wheel steps (batch).")
         .def("drive", [](World &w, py::sequence speeds, double dt, int substeps) {
             // speeds: (left, right) steps/s per robot, held for substeps x dt; returns the

@@ -125,13 +125,55 @@ void World::push_boot_tx(int i, const uint8_t *d, size_t n)
     robot(i).boot_tx.insert(robot(i).boot_tx.end(), d, d + n);
 }
 
+void World::set_camera_orientation(int i, int o)
+{
+    if (o < 0 || o > 3)
+        throw std::invalid_argument("camera orientation: 0 upright, 1 +90, 2 -90, 3 upside down");
+    robot(i).orientation = o;
+}
+
+namespace {
+// Turn an RGB image (rows x cols x 3) counter-clockwise by k quarter turns (numpy's rot90).
+void rot90(const std::vector<uint8_t> &src, int rows, int cols, int k, std::vector<uint8_t> &dst)
+{
+    dst.resize(src.size());
+    const int orows = (k % 2) ? cols : rows, ocols = (k % 2) ? rows : cols;
+    for (int i = 0; i < orows; i++)
+        for (int j = 0; j < ocols; j++) {
+            int r, c;
+            if (k == 1) { r = j; c = cols - 1 - i; }
+            else if (k == 3) { r = rows - 1 - j; c = i; }
+            else { r = rows - 1 - i; c = cols - 1 - j; }
+            for (int ch = 0; ch < 3; ch++)
+                dst[(static_cast<size_t>(i) * ocols + j) * 3 + ch] = src[(static_cast<size_t>(r) * cols + c) * 3 + ch];
+        }
+}
+}  // namespace
+
 void World::frame_cb(void *user, const epuck_host_cam_req *req, uint8_t *dst, size_t n)
 {
     Robot &r = *static_cast<Robot *>(user);
     World &w = *r.world;
-    Window win{req->width, req->height, std::max<int>(1, req->zoom), req->x0, req->y0};
-    w.render(r.index, win, true, w.rgb_buf_);
-    Camera::to_wire(w.rgb_buf_, req->mode, dst, n);
+    const int zoom = std::max<int>(1, req->zoom);
+    if (r.orientation == 0) {
+        w.render(r.index, {req->width, req->height, zoom, req->x0, req->y0}, true, w.rgb_buf_);
+        Camera::to_wire(w.rgb_buf_, req->mode, dst, n);
+    } else {
+        // The scene upright, then turned as the sensor delivers it. A turned sensor's window
+        // spans the scene's other axis: its offsets from the sensor's centre swap axes (their
+        // signs are kept, so an off-centre window on a turned sensor is approximate).
+        const bool quarter = r.orientation != 3;
+        Window up{req->width, req->height, zoom, req->x0, req->y0};
+        if (quarter) {
+            const int dx = req->x0 < 0 ? 0 : req->x0 - (640 - req->width * zoom) / 2;
+            const int dy = req->y0 < 0 ? 0 : req->y0 - (480 - req->height * zoom) / 2;
+            up = Window{req->height, req->width, zoom, std::max(0, (640 - req->height * zoom) / 2 + dy),
+                        std::max(0, (480 - req->width * zoom) / 2 + dx)};
+        }
+        w.render(r.index, up, true, w.rgb_buf_);
+        rot90(w.rgb_buf_, up.height, up.width, r.orientation == 1 ? 1 : r.orientation == 2 ? 3 : 2, w.turned_buf_);
+        Camera::to_wire(w.turned_buf_, req->mode, dst, n);
+    }
     r.frames++;
 }
 

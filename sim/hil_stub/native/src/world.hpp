@@ -78,6 +78,9 @@ public:
     std::vector<uint8_t> take_boot_rx(int i);     // bytes the bootloader received
     void push_boot_tx(int i, const uint8_t *d, size_t n);
     uint64_t frames(int i) { return robot(i).frames; }
+    // How robot i's sensor is mounted (firmware hal.h EPK_CAM_*: 0 upright, 1 turned +90,
+    // 2 turned -90, 3 upside down): its frames are rendered as that sensor delivers them.
+    void set_camera_orientation(int i, int o);
     int size() const { return static_cast<int>(robots_.size()); }
 
     // --- the batch simulator (no firmware) ---
@@ -105,6 +108,7 @@ private:
         std::vector<uint8_t> boot_rx;
         std::deque<uint8_t> boot_tx;
         uint64_t frames = 0;
+        int orientation = 0;
     };
     Robot &robot(int i) { return *robots_.at(i); }
     void ensure_models();
@@ -125,7 +129,7 @@ private:
     std::vector<Body> bodies_;
     double t_ = 0, next_ir_ = 0;
     uint64_t steps_ = 0;
-    std::vector<uint8_t> rx_buf_, tx_buf_, rgb_buf_;
+    std::vector<uint8_t> rx_buf_, tx_buf_, rgb_buf_, turned_buf_;
     std::vector<Disc> discs_;
     std::vector<SeenRobot> seen_;
 };
