@@ -26,16 +26,20 @@ def hil(tmp_path):
                              "--run-dir", str(run), "--time-scale", "1"],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     link = None
+    said = []
     deadline = time.monotonic() + WALL_DEADLINE
     while time.monotonic() < deadline:
         line = proc.stdout.readline()
         if not line:
             break
+        said.append(line)
         if line.startswith("robot "):
             link = line.split()[4]
         if line.strip() == "hil_stub ready":
             break
-    assert link, "HIL stub did not start"
+    if not link:
+        proc.kill()
+        pytest.fail("HIL stub did not start:\n" + "".join(said) + proc.stdout.read()[-3000:], pytrace=False)
     yield link, run
     proc.terminate()
     proc.wait(10)
@@ -53,11 +57,13 @@ def test_flash_writes_exactly_the_rows_of_the_hex(tmp_path, hil):
     r = _flash(hex_path, link, "--robot-id", "7")
     assert r.returncode == 0, r.stdout + r.stderr
     expected = {row.pc: row.data for row in hexfile.build_rows(hexfile.parse_hex(hex_path.read_text()), robot_id=7)}
-    dump = run / "robot1.flash.json"
-    deadline = time.monotonic() + WALL_DEADLINE         # the dump is written by the HIL's sim thread
-    while time.monotonic() < deadline and not (dump.exists() and json.loads(dump.read_text())["completed"]):
+    # The robot's own flash log (control socket) completes once the end packet went through the
+    # link in sim time; the dump file is written in the same sim step.
+    deadline = time.monotonic() + WALL_DEADLINE
+    while not (seen := send_command(run / "control.sock", "flash 1")).get("completed"):
+        assert time.monotonic() < deadline, f"the HIL never saw the end packet: {seen}"
         time.sleep(0.1)
-    log = json.loads(dump.read_text())
+    log = json.loads((run / "robot1.flash.json").read_text())
     written = {int(a, 16): bytes.fromhex(d) for a, d in log["rows"].items()}
     assert written == expected
     assert log["completed"] == 1 and log["packets_bad"] == 0
