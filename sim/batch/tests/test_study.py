@@ -12,7 +12,9 @@ import time
 
 import pytest
 
-pytest.importorskip("agent_core", reason="agent_core bindings not built (run scripts/setup)")
+from mas_components import require_module  # noqa: E402
+
+require_module("agent_core")
 
 from batch_sim.__main__ import add_arguments, run  # noqa: E402
 from batch_sim.study import Study, prepare_worlds, run_study, summarise_rows  # noqa: E402
@@ -142,3 +144,34 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
                    "--out", str(tmp_path / "s")))
     assert rc == 2
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in capsys.readouterr().err
+
+
+_FAULTS = r"""
+import resource, sys
+from batch_sim.mission import MissionSpec, run_mission
+from batch_sim.study import Study, jobs, prepare_worlds, run_job
+from hil_stub.world.loader import default_world
+def faults(fn):
+    r0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    fn()
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - r0
+spec = MissionSpec(world=default_world(), robots=1, seed=1, time_limit_s=20.0, camera=False)
+run_mission(spec)
+plain = faults(lambda: run_mission(spec))
+study = Study(worlds=prepare_worlds([], [], sys.argv[1]), robots=[1], seeds=[1], time_limit_s=10.0, camera=False)
+job = jobs(study, sys.argv[1])[0]
+run_job(job)
+print(plain, faults(lambda: run_job(job)))
+"""
+
+
+def test_runs_on_a_dask_worker_keep_their_arrays_on_the_heap(tmp_path):
+    # Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which turns off glibc's
+    # dynamic mmap threshold: each map-sized array was mapped and faulted in again (2.5-3.5x
+    # the CPU time per run). run_job puts the thresholds back.
+    env = {**os.environ, "MALLOC_TRIM_THRESHOLD_": "65536"}
+    r = subprocess.run([sys.executable, "-c", _FAULTS, str(tmp_path / "s")], env=env, capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    plain, tuned = (int(v) for v in r.stdout.split())
+    assert plain > 20000 and tuned < plain / 10, (plain, tuned)

@@ -3,7 +3,7 @@ local worker processes and on a local Dask cluster of worker processes, and whet
 the same rows.
 
     python tools/mas/bench/throughput.py [--runs 8] [--robots 3] [--workers 2] [--time-limit 1800]
-        [--no-camera] [--rounds 2] [--layouts CLASS:K] [--out runs/throughput]
+        [--no-camera] [--rounds 2] [--layouts CLASS:K] [--profile] [--out runs/throughput]
 """
 from __future__ import annotations
 
@@ -44,13 +44,16 @@ def main() -> int:
     ap.add_argument("--no-camera", action="store_true")
     ap.add_argument("--rounds", type=int, default=2, help="local / Dask rounds, alternated")
     ap.add_argument("--layouts", help="CLASS:K generated layouts instead of the thesis arena")
+    ap.add_argument("--profile", action="store_true", help="leave the Dask workers' sampling profiler on")
     ap.add_argument("--out", default="runs/throughput")
     a = ap.parse_args()
+    import dask
     from distributed import LocalCluster
 
     figures = []
     t0 = time.monotonic()
-    with LocalCluster(n_workers=a.workers, processes=True, threads_per_worker=1, dashboard_address=None) as c:
+    # The workers' sampling profiler costs about a third of this Python-heavy loop (sim/batch/README.md).
+    with dask.config.set({"distributed.worker.profile.enabled": a.profile}), LocalCluster(n_workers=a.workers, processes=True, threads_per_worker=1, dashboard_address=None) as c:
         print(f"Dask cluster of {a.workers} worker processes up in {time.monotonic() - t0:.1f} s (not counted)")
         # Alternate the two ways, so that a change in the machine's load hits both alike.
         for k in range(a.rounds):
