@@ -368,7 +368,10 @@ def events():
     r = "escape 2 wall_follow (wall on the right) at (20.5, 130.0) cm: stuck, no_new_cells"
     vec("event_escape", "event", event(3, 7, 12.5, 0.0, 0.4, 5, r.encode()),
         robot_id=3, seq=7, event=5, reason=r)
-    vec("event_kind_6", "event", event(NONE, 1, 1.0, 1.0, 0.0, 6, b""), reject="bad_value")
+    r = "camera off: the firmware streams no camera frames"
+    vec("event_camera_off", "event", event(2, 0, 30.0, 20.0, 0.1, 6, r.encode()),
+        robot_id=2, seq=0, event=6, reason=r)
+    vec("event_kind_7", "event", event(NONE, 1, 1.0, 1.0, 0.0, 7, b""), reject="bad_value")
     vec("event_nan_mission_time", "event", event(NONE, 1, 1.0, math.nan, 0.0, 2, b""),
         reject="bad_value")
     vec("event_short", "event", event(NONE, 1, 1.0, 1.0, 0.0, 1, b"")[:31], reject="bad_size")

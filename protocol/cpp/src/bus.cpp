@@ -202,7 +202,7 @@ bool valid_utf8(const std::string& s) {
 void validate(const Event& m) {
   finite("event", {m.stamp, m.mission_time, m.explored_fraction});
   CHECK(m.explored_fraction >= 0 && m.explored_fraction <= 1, "explored_fraction outside 0..1");
-  CHECK(m.event >= EVENT_START && m.event <= EVENT_ESCAPE,
+  CHECK(m.event >= EVENT_START && m.event <= EVENT_CAMERA_OFF,
         "event " + std::to_string(m.event));
   CHECK(m.reason.size() <= kMaxReasonBytes, "reason longer than 255 bytes", Reason::bad_size);
   CHECK(valid_utf8(m.reason), "reason is not UTF-8");

@@ -22,7 +22,7 @@ ZLIB_LEVEL = 1
 REASONS = ("bad_kind", "bad_version", "bad_size", "bad_value")
 
 SENSOR_PROX, SENSOR_CAMERA, SENSOR_FREE = 1, 2, 3
-EVENT_START, EVENT_COMPLETE, EVENT_ABORT, EVENT_ROBOT_DROPPED, EVENT_ESCAPE = 1, 2, 3, 4, 5
+EVENT_START, EVENT_COMPLETE, EVENT_ABORT, EVENT_ROBOT_DROPPED, EVENT_ESCAPE, EVENT_CAMERA_OFF = 1, 2, 3, 4, 5, 6
 MODE_IDLE, MODE_PLANNER, MODE_AVOID, MODE_SAFETY_STOP, MODE_DONE, MODE_ESCAPE = 0, 1, 2, 3, 4, 5
 LINK_DOWN, LINK_UP, LINK_RECONNECTING = 0, 1, 2
 STOP_POSE_STALE, STOP_LINK_DOWN, STOP_RUN_COMPLETE, STOP_NO_MAP = 1, 2, 4, 8
@@ -425,7 +425,7 @@ class Event:
         _finite("event", self.stamp, self.mission_time, self.explored_fraction)
         _check(0.0 <= self.explored_fraction <= 1.0,
                f"explored_fraction {self.explored_fraction} outside 0..1")
-        _check(EVENT_START <= self.event <= EVENT_ESCAPE, f"event {self.event}")
+        _check(EVENT_START <= self.event <= EVENT_CAMERA_OFF, f"event {self.event}")
         n = len(self.reason.encode("utf-8"))
         _check(n <= MAX_REASON_BYTES, f"reason is {n} bytes, at most {MAX_REASON_BYTES}",
                "bad_size")

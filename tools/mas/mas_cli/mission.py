@@ -98,7 +98,8 @@ class Progress:
 
     def _on_event(self, sample) -> None:
         e = self._decode(sample, "E")
-        if e is not None and e.event != self.bus.EVENT_ESCAPE:   # agents' escapes are not run events
+        # agents' escapes and camera-off events are not run events
+        if e is not None and e.event not in (self.bus.EVENT_ESCAPE, self.bus.EVENT_CAMERA_OFF):
             self.event = e
             if e.event in (self.bus.EVENT_COMPLETE, self.bus.EVENT_ABORT):
                 self.completed.set()

@@ -112,13 +112,14 @@ bool Agent::start(const std::atomic<bool>& stop) {
     obs_pub_ = session_->declare_publisher(bus::key_obs(p, id), zb::qos::observation());
     telemetry_pub_ = session_->declare_publisher(bus::key_telemetry(p, id), zb::qos::telemetry());
     heartbeat_pub_ = session_->declare_publisher(bus::key_heartbeat(p, "agent", id), zb::qos::heartbeat());
-    event_pub_ = session_->declare_publisher(bus::key_event(p), zb::qos::event());  // escapes
+    event_pub_ = session_->declare_publisher(bus::key_event(p), zb::qos::event());  // escapes, camera off
   } catch (const std::exception& e) {
     log_error("cannot open the Zenoh session: " + std::string(e.what()));
     link_.shutdown();
     return false;
   }
   fetch_late_joiner_state();
+  publish_camera_off();   // a reason found while connecting the link
   std::ostringstream bus_desc;
   if (!cfg_.zenoh_config.empty()) bus_desc << "config " << cfg_.zenoh_config;
   for (const auto& e : cfg_.connect) bus_desc << " connect " << e;
@@ -235,6 +236,9 @@ void Agent::step(double now, Clock::time_point next_wall) {
              std::to_string(static_cast<int>(rtt_ms + 0.5)) + " ms of mission time; " +
              mas::serial::to_string(link_.firmware().kind) + " firmware, no streaming); raise link.max_prox_gap_ms"
              " (e.g. 250) to get images at the cost of older proximity");
+    warned_camera_ = link_.camera_off_reason();
+    camera_off_unsent_ = true;
+    publish_camera_off();
   }
   if (!link_.images_blocked()) warn_camera_off();
   if (r.image) {
@@ -272,6 +276,28 @@ void Agent::warn_camera_off() {
   if (why.empty() || why == warned_camera_) return;
   warned_camera_ = why;
   log_warn("camera off: " + why);
+  camera_off_unsent_ = true;
+  publish_camera_off();
+}
+
+void Agent::publish_camera_off() {
+  // Once per distinct reason, on the bus as soon as there is a session (protocol/bus.md event 6).
+  if (!camera_off_unsent_ || !session_) return;
+  camera_off_unsent_ = false;
+  bus::Event ev;
+  ev.robot_id = static_cast<uint16_t>(cfg_.robot_id);
+  ev.seq = camera_off_seq_++;
+  ev.stamp = clock_.now();
+  ev.mission_time = std::max(0.0, ev.stamp - start_mission_);
+  ev.explored_fraction = std::clamp(last_explored_, 0.0f, 1.0f);
+  ev.event = bus::EVENT_CAMERA_OFF;
+  const std::string reason = "camera off: " + warned_camera_;
+  ev.reason = reason.substr(0, bus::kMaxReasonBytes);  // ASCII: no code point is cut
+  try {
+    if (event_pub_.put(zb::Bytes(bus::encode(ev))) != 0) ++bus_errors_;
+  } catch (const std::exception& ex) {
+    rejects_.reject("bad_value", std::string("camera-off event not sent: ") + ex.what());
+  }
 }
 
 void Agent::publish_telemetry(double now, const control::ControllerOutputs& out, lk::LinkState ls,

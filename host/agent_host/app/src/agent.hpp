@@ -41,6 +41,7 @@ class Agent {
 
   void step(double now, lk::Clock::time_point next_wall);
   void warn_camera_off();  // once per reason: "camera off: <why>" (tools/mas prints it)
+  void publish_camera_off();  // the same as a bus event, once the session is up
   void publish_telemetry(double now, const control::ControllerOutputs& out, lk::LinkState ls,
                          const std::optional<mas::bus::Pose>& own);
   void publish_heartbeat(double now, uint8_t state);
@@ -67,7 +68,8 @@ class Agent {
   int64_t steps_left0_ = 0, steps_right0_ = 0;
   bool have_steps0_ = false;
   Totals totals_;
-  uint32_t obs_seq_ = 0, telemetry_seq_ = 0, heartbeat_seq_ = 0, escape_seq_ = 0;
+  uint32_t obs_seq_ = 0, telemetry_seq_ = 0, heartbeat_seq_ = 0, escape_seq_ = 0, camera_off_seq_ = 0;
+  bool camera_off_unsent_ = false;
   float last_explored_ = 0;  // explored_fraction of the last map received
   uint32_t last_run_starts_ = 0;
   double start_mission_ = 0, next_heartbeat_ = 0, next_image_ = 0;

@@ -41,7 +41,8 @@ void BusInbox::on_event(const uint8_t* data, std::size_t n) {
   auto d = bus::decode_as<bus::Event>(data, n);
   if (!d.ok()) return rejects_.reject(bus::reason_name(d.reason), "event: " + d.detail);
   const bus::Event& e = d.value;
-  if (e.event == bus::EVENT_ESCAPE) return;  // an agent's own sequence: not a run event
+  if (e.event == bus::EVENT_ESCAPE || e.event == bus::EVENT_CAMERA_OFF)
+    return;  // an agent's own sequence: not a run event
   std::lock_guard<std::mutex> lock(mu_);
   if (last_event_seq_ && *last_event_seq_ == e.seq) return;  // event/last and the live one
   last_event_seq_ = e.seq;

@@ -167,6 +167,39 @@ TEST(AgentHostE2E, LateJoinerDrivesReportsAndStopsOnSigterm) {
   EXPECT_NE(text.find("robot stopped"), std::string::npos) << text;
 }
 
+TEST(AgentHostE2E, ACameraThatCannotRunIsSaidOnTheBus) {
+  // Polling (no streaming) with a proximity bound no image strip fits in: the camera goes off,
+  // and the agent says why in a camera-off event (protocol/bus.md event 6), not only its log.
+  PtyRobot robot;
+  const std::string ep = free_endpoint(), prefix = "e2ecam" + std::to_string(::getpid());
+  zb::Session server = zb::Session::listen_on(ep);
+  std::mutex mu;
+  std::vector<bus::Event> events;
+  auto esub = server.declare_subscriber(bus::key_event(prefix), [&](const zb::Sample& s) {
+    auto d = bus::decode_as<bus::Event>(s.payload.data, s.payload.size);
+    std::lock_guard<std::mutex> l(mu);
+    if (d.ok()) events.push_back(d.value);
+  });
+  const std::string log = ::testing::TempDir() + "agent_host_e2e_camera.log";
+  const pid_t pid = spawn({"--robot-id", "3", "--device", robot.device(), "--connect", ep, "--prefix", prefix,
+                           "--link.stream_rate_hz", "0", "--link.max_prox_gap_ms", "20"}, log);
+  const bool got = wait_for([&] {
+    std::lock_guard<std::mutex> l(mu);
+    for (const auto& e : events)
+      if (e.event == bus::EVENT_CAMERA_OFF) return true;
+    return false;
+  }, 15s);
+  ::kill(pid, SIGTERM);
+  wait_exit(pid, 5s);
+  ASSERT_TRUE(got) << slurp(log);
+  std::lock_guard<std::mutex> l(mu);
+  for (const auto& e : events)
+    if (e.event == bus::EVENT_CAMERA_OFF) {
+      EXPECT_EQ(e.robot_id, 3);
+      EXPECT_EQ(e.reason.rfind("camera off: ", 0), 0u) << e.reason;
+    }
+}
+
 TEST(AgentHostE2E, ClearFailuresForAMissingDeviceAndABadConfig) {
   const std::string log = ::testing::TempDir() + "agent_host_e2e_fail.log";
   EXPECT_EQ(wait_exit(spawn({"--device", "/dev/no-such-rfcomm", "--connect", free_endpoint()}, log), 5s), 1);

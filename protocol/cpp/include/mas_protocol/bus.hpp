@@ -24,7 +24,7 @@ const char* reason_name(Reason r);
 
 enum : std::uint8_t { SENSOR_PROX = 1, SENSOR_CAMERA = 2, SENSOR_FREE = 3 };
 enum : std::uint8_t { EVENT_START = 1, EVENT_COMPLETE = 2, EVENT_ABORT = 3,
-                      EVENT_ROBOT_DROPPED = 4, EVENT_ESCAPE = 5 };
+                      EVENT_ROBOT_DROPPED = 4, EVENT_ESCAPE = 5, EVENT_CAMERA_OFF = 6 };
 enum : std::uint8_t { MODE_IDLE = 0, MODE_PLANNER = 1, MODE_AVOID = 2, MODE_SAFETY_STOP = 3,
                       MODE_DONE = 4, MODE_ESCAPE = 5 };
 enum : std::uint8_t { LINK_DOWN = 0, LINK_UP = 1, LINK_RECONNECTING = 2 };
