@@ -6,6 +6,10 @@ control/README.md ("Choice by measurement") come from:
     python host/agent_host/bench/controller_screen.py --classes corridors,maze --robots 1,3 --runs 3
 
 Layout k of a class runs with seed k; "thesis" as a class is the thesis arena (seeds 1..runs).
+
+`--summarise DIR...` instead reads the runs.csv of batch studies run with
+`--controller thesis,default` (one study per robot count, time limit 3 T*) and prints, per
+family and N, completion within 3 T* and the median T*/T of each controller side by side.
 """
 from __future__ import annotations
 
@@ -42,8 +46,37 @@ def _one(job):
             "eff": tstar / r.time_to_complete_s if r.completed else 0.0, "wall_s": time.monotonic() - t0}
 
 
+def summarise(dirs: list[str]) -> int:
+    import csv
+    import os
+    groups: dict = {}
+    for d in dirs:
+        path = os.path.join(d, "runs.csv")
+        if not os.path.isfile(path):
+            print(f"controller_screen: {path}: no such file", file=sys.stderr)
+            return 2
+        with open(path, newline="", encoding="utf-8") as f:
+            for r in csv.DictReader(f):
+                groups.setdefault((r["family"], int(r["robots"]), r.get("controller") or "default"), []).append(r)
+    ctrls = sorted({k[2] for k in groups}, key=lambda c: (c != "thesis", c))
+    print("| family | N | " + " | ".join(f"{c}: complete within 3 T*, median T*/T" for c in ctrls) + " | default: escapes per run |")
+    print("|---|---|" + "---|" * (len(ctrls) + 1))
+    for fam, n in sorted({(k[0], k[1]) for k in groups}):
+        tstar, cells = 649.0 / n, []
+        for c in ctrls:
+            rs = groups.get((fam, n, c), [])
+            ok = [r["completed"] == "True" and float(r["time_to_complete_s"]) <= 3 * tstar + 1e-6 for r in rs]
+            eff = [tstar / float(r["time_to_complete_s"]) if o else 0.0 for r, o in zip(rs, ok)]
+            cells.append(f"{sum(ok)}/{len(rs)}, {statistics.median(eff):.2f}" if rs else "-")
+        esc = groups.get((fam, n, "default"), [])
+        cells.append(f"{statistics.mean(float(r.get('escapes') or 0) for r in esc):.1f}" if esc else "-")
+        print(f"| {fam} | {n} | " + " | ".join(cells) + " |")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--summarise", nargs="+", metavar="STUDY_DIR", help="summarise batch studies instead")
     ap.add_argument("--classes", default="corridors,maze", help="layout classes, or 'thesis' for the thesis arena")
     ap.add_argument("--robots", default="1,3")
     ap.add_argument("--runs", type=int, default=3, help="layouts (and seeds) per class")
@@ -51,6 +84,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None, help="also write one JSON line per run here")
     a = ap.parse_args(argv)
+    if a.summarise:
+        return summarise(a.summarise)
     variants = a.variants.split(",")
     if any(v not in VARIANTS for v in variants) or a.runs < 1:
         print(f"controller_screen: variants from {', '.join(VARIANTS)}, --runs >= 1", file=sys.stderr)
