@@ -100,14 +100,6 @@ def wait_boot(stub, rid: int, before: int, deadline: float = WALL_DEADLINE) -> t
         time.sleep(0.001)
 
 
-def timed(stub, fn):
-    """Run fn(); return (its result, the sim-time interval that surely contains what it did:
-    from before the call to after it)."""
-    s0 = stub.sim_time()
-    result = fn()
-    return result, stub.sim_time() - s0
-
-
 def ask(port: serial.Serial, line: bytes, lines: int = 1) -> list[bytes]:
     port.write(line + b"\r")
     return [port.readline() for _ in range(lines)]
