@@ -12,7 +12,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "host" / "tracking_
 
 
 def test_natnet_frames_carry_every_body_and_flag_dropouts(make_stub):
-    wire = pytest.importorskip("tracking_bridge.sources.natnet_wire")
+    from tracking_bridge.sources import natnet_wire as wire
     st = make_stub(robots=2, natnet_port=0)
     cmd = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     cmd.settimeout(2.0)

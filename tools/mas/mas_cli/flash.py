@@ -8,6 +8,8 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
+import termios
+
 import serial
 
 from .hexfile import Row, end_packet
@@ -125,12 +127,12 @@ def flash_device(device: str | serial.Serial, rows: list[Row], opts: FlashOption
                 return len(rows)
             except FlashError as e:
                 last = str(e)
-            except (serial.SerialException, OSError) as e:
+            except (serial.SerialException, OSError, termios.error) as e:
                 last = f"serial link lost{' after %d rows' % sent if sent else ''}: {e}"
                 if own and port is not None:
                     try:
                         port.close()
-                    except (serial.SerialException, OSError):
+                    except (serial.SerialException, OSError, termios.error):
                         pass
                     port = None           # reopened by the next attempt
             if sent:
@@ -144,7 +146,7 @@ def flash_device(device: str | serial.Serial, rows: list[Row], opts: FlashOption
         if own and port is not None:
             try:
                 port.close()
-            except (serial.SerialException, OSError):
+            except (serial.SerialException, OSError, termios.error):
                 pass
 
 
@@ -161,7 +163,7 @@ def flash_many(devices: list[str], rows: list[Row], opts: FlashOptions | None = 
         try:
             flash_device(dev, rows, opts, progress=bars[dev].update, log=lambda m: bars[dev].write(f"{dev}: {m}"))
             results[dev] = "ok"
-        except (FlashError, serial.SerialException, OSError) as e:
+        except (FlashError, serial.SerialException, OSError, termios.error) as e:
             results[dev] = str(e)
 
     threads = [threading.Thread(target=one, args=(d,), daemon=True) for d in devices]
