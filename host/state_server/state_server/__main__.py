@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         server.close()
         return 1
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda s, _f: server.stop(signal.Signals(s).name))
+        signal.signal(sig, lambda s, _f: server.request_stop(signal.Signals(s).name))
     print(f"state_server ready {a.zenoh_config or a.listen}", flush=True)
     try:
         reason = server.run()

@@ -407,6 +407,7 @@ class StateServer:
         return dict(self.meta, map_seq=self._map_seq)
 
     _last_live_report = -math.inf
+    _stop_requested = ""
 
     def _report_async(self, name: str) -> None:
         if self._report_thread is not None and self._report_thread.is_alive():
@@ -426,6 +427,11 @@ class StateServer:
         self.exit_reason = self.exit_reason or reason
         self._stop.set()
 
+    def request_stop(self, reason: str) -> None:
+        """For signal handlers: a plain assignment, no lock (a handler that took the stop
+        Event's lock could deadlock the main thread inside it); run() acts on it within 0.1 s."""
+        self._stop_requested = reason
+
     def run(self) -> str:
         """Step until stopped, completed (with exit_on_complete) or the time limit; returns the
         reason. Times are mission seconds."""
@@ -433,6 +439,9 @@ class StateServer:
         now = self.clock.now()
         next_step, next_map, next_hb, next_grid = now, now, now, now
         while not self._stop.is_set():
+            if self._stop_requested:
+                self.stop(self._stop_requested)
+                break
             now = self.clock.now()
             if self._disk_failed.is_set():
                 self._abort_on_disk_error(now)

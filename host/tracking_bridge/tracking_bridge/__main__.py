@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 import signal
 import sys
-import threading
+import time
 
 from .config import ConfigError, from_args
 
@@ -23,9 +23,11 @@ def main(argv: list[str] | None = None) -> int:
     from .bridge import Bridge
     from .sources import SourceUrlError
 
-    stop = threading.Event()
+    # A plain flag: a handler taking an Event's lock deadlocks when a second signal interrupts
+    # the first handler inside that lock.
+    stopping: list[int] = []
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+        signal.signal(sig, lambda *_: stopping.append(1))
     try:
         session = zsession.open_client(cfg.connect or zsession.DEFAULT_ENDPOINT, cfg.zenoh_config)
     except Exception as e:  # zenoh raises its own error type for unusable endpoints/configs
@@ -41,11 +43,12 @@ def main(argv: list[str] | None = None) -> int:
         logging.getLogger("tracking_bridge").info(
             "bridging %s -> %s/pose/{%s}", ", ".join(cfg.sources), cfg.prefix,
             ",".join(map(str, bridge.bodies.robots())))
-        while not stop.is_set():
+        while not stopping:
             if bridge.first_pose.wait(0.1):
                 print("tracking_bridge ready", flush=True)
                 break
-        stop.wait()
+        while not stopping:
+            time.sleep(0.1)
         bridge.stop()
         logging.getLogger("tracking_bridge").info("stopped: %s", bridge.stats())
     finally:

@@ -17,6 +17,7 @@ import os
 import signal
 import sys
 import threading
+import time
 
 from mas_protocol.clock import MissionClock
 
@@ -106,9 +107,11 @@ def main(argv=None) -> int:
     except ValueError:
         print("hil_stub: --fault expects ID:key=value[,key=value]", file=sys.stderr)
         return 2
-    done = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: done.set())
-    signal.signal(signal.SIGTERM, lambda *_: done.set())
+    # A plain flag, no lock: a handler that took a threading.Event's lock could interrupt the
+    # main thread inside that same lock (a second SIGTERM during stop()) and deadlock it.
+    stopping = []
+    signal.signal(signal.SIGINT, lambda *_: stopping.append(1))
+    signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
     try:
         stub.start()
         for rid, kv in faults:
@@ -126,9 +129,10 @@ def main(argv=None) -> int:
     print(f"control {stub.control.path}")
     print(f"clock {clock.scale!r} {clock.origin!r}")
     print("hil_stub ready", flush=True)
-    while not done.wait(0.2):
+    while not stopping:
         if stub.error:
             break
+        time.sleep(0.2)
     stub.stop()
     return 1 if stub.error else 0
 
