@@ -82,9 +82,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     /* whatever came in, the robot must answer a resync (with stop-streaming) + command */
     send_all(h, "\0\0\0\0\0\r\x8d\0\0\0", 10);
-    /* A K in progress (1 s) and one the resync's CR may complete from a pending "K" line
-     * (another 1 s) both finish before the stop is read: allow 2.5 s. */
-    for (s = 0; s < 250; s++) {
+    /* Every K ahead of the stop runs first, 1 s each: one in progress, each "K\r" still in the
+     * 64-byte ring (up to 32) and one the resync's CR may complete: allow 35 s. */
+    for (s = 0; s < 3500; s++) {
         epuck_host_run(h, 100);
         drain(h);
         if (epuck_host_rx_space(h) == 64 && !epuck_host_stream_rate(h))
