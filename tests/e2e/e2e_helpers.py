@@ -30,6 +30,19 @@ def mission_wall_budget() -> float:
     return TIME_LIMIT_S / scale + 240.0
 
 
+def process_alive(pid: int) -> bool:
+    """True while `pid` runs (a zombie waiting to be reaped counts as gone)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def agent_binary() -> str:
     build = os.environ.get("MAS_BUILD", os.path.join(REPO, "build"))
     return os.path.join(build, "host", "agent_host", "app", "agent_host")

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from e2e_helpers import REPO, WALL_DEADLINE, Mission, mission_wall_budget
+from e2e_helpers import REPO, WALL_DEADLINE, Mission, mission_wall_budget, process_alive
 
 sys.path.insert(0, os.path.join(REPO, "host", "state_server", "tests"))
 from smalldisk import fill, small_disk  # noqa: E402
@@ -22,18 +22,10 @@ from state_server.records import fallback_dir  # noqa: E402
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(mission_wall_budget() + 120)]
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
-
-
 def _wait_dead(pids: dict, timeout: float = 60.0) -> list[str]:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        left = [name for name, pid in pids.items() if _alive(pid)]
+        left = [name for name, pid in pids.items() if process_alive(pid)]
         if not left:
             return []
         time.sleep(0.2)

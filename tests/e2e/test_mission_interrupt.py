@@ -1,22 +1,13 @@
 """Ctrl-C during a mission: every agent host stops its robot, every process exits, and the run
 folder is complete (records, summary saying it was interrupted)."""
 import json
-import os
 import signal
 
 import pytest
 
-from e2e_helpers import WALL_DEADLINE, Mission, mission_wall_budget
+from e2e_helpers import WALL_DEADLINE, Mission, mission_wall_budget, process_alive
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(mission_wall_budget() + 120)]
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
 
 
 def test_ctrl_c_stops_robots_and_processes_and_keeps_records(tmp_path, mas_env):
@@ -31,7 +22,7 @@ def test_ctrl_c_stops_robots_and_processes_and_keeps_records(tmp_path, mas_env):
     assert summary["result"].startswith("interrupted")
     assert (run / "metrics.json").exists() and (run / "trajectories.csv").exists()
     for name, pid in pids.items():
-        assert not _alive(pid), f"{name} still running"
+        assert not process_alive(pid), f"{name} still running"
     for rid in (1, 2):
         log = (run / "logs" / f"agent_host_{rid}.log").read_text()
         assert "robot stopped" in log, log[-1500:]
