@@ -2,17 +2,7 @@
 # firmware step loop), a pybind11 module shared by the HIL stub and the batch simulator.
 # Built into ${MAS_PYTHON_OUT} beside agent_core. pybind11 is required (scripts/setup
 # installs it into the venv); without it the build fails, naming it.
-if(NOT Python_EXECUTABLE)
-  find_package(Python COMPONENTS Interpreter REQUIRED)
-endif()
-execute_process(COMMAND ${Python_EXECUTABLE} -m pybind11 --cmakedir
-                OUTPUT_VARIABLE HIL_WORLD_PYBIND11_DIR OUTPUT_STRIP_TRAILING_WHITESPACE
-                RESULT_VARIABLE HIL_WORLD_PYBIND11_RC)
-if(NOT HIL_WORLD_PYBIND11_RC EQUAL 0)
-  message(FATAL_ERROR "pybind11 not found for ${Python_EXECUTABLE}: the HIL's native world (hil_world) "
-                      "cannot be built; run scripts/setup")
-endif()
-set(pybind11_DIR ${HIL_WORLD_PYBIND11_DIR})
+mas_require_pybind11("the HIL's native world (hil_world)")
 find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
 find_package(pybind11 CONFIG REQUIRED)
 
