@@ -9,23 +9,14 @@
 
 #include "agent_host/control/geometry.hpp"
 #include "agent_host/control/hybrid_controller.hpp"
+#include "closed_loop_world.hpp"
 
 using namespace agent_host::control;
 
 namespace {
 constexpr double kW = 120, kL = 240;
 
-// IR reading for an object `d` cm from the sensor face (inverse of the calibration table).
-int ir_value(double d) {
-  static const double dist[] = {0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
-  static const double val[] = {4095, 2133, 1466, 601, 384, 235, 158, 120, 104, 67};
-  if (d >= 7.0) return 0;
-  if (d <= 0.0) return 4095;
-  int k = 1;
-  while (dist[k] < d) ++k;
-  const double t = (d - dist[k - 1]) / (dist[k] - dist[k - 1]);
-  return static_cast<int>(val[k - 1] + t * (val[k] - val[k - 1]));
-}
+using closed_loop::ir_value;   // the calibration table, shared with the closed-loop world
 
 // Distance from the robot centre to the arena wall along angle a.
 double wall_distance(const Pose2& p, double a) {
