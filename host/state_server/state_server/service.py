@@ -21,6 +21,7 @@ from pathlib import Path
 
 import zenoh
 from mas_protocol import bus, zsession
+from mas_protocol.clock_offset import ClockResponder
 from mas_protocol.clock import MissionClock
 from mas_protocol.rejects import RejectCounter
 
@@ -154,6 +155,8 @@ class StateServer:
             s.declare_queryable(bus.key_map_current(p), self._guard(self._on_map_query)),
             s.declare_queryable(bus.key_event_last(p), self._guard(self._on_event_query)),
         ]
+        # Agent hosts on other machines correct pose ages by their offset to this clock.
+        self._decls.append(ClockResponder(s, p, self.clock, "server", 0, self.rejects))
         self._write(self.records.write_config, self.cfg, {
             "version": __version__, "endpoint": self.opts.endpoint, "prefix": p,
             "zenoh_config": self.opts.zenoh_config, "argv": self.opts.argv,
