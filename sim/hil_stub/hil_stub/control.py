@@ -9,6 +9,8 @@ command per line and answering one JSON object per line ({"ok": true, ...} or
   reconnect <robot>                       reopen a hung-up pty now
   dropout <robot> <seconds>               the mocap body is not tracked for that long (sim s)
   mocap_rate <hz>                         change the mocap rate (sim Hz)
+  ir_stuck <robot> <sensor> <value|off>   IR sensor 0..7 reads value (0..4095) whatever it faces
+  camera <robot> dead|ok                  a dead camera delivers black frames
   teleport <robot> <x cm> <z cm> <heading deg>
   power <robot>                           power-cycle: bootloader window, then the firmware
   flash <robot>                           rows written through the bootloader emulation
@@ -114,6 +116,14 @@ class ControlServer:
                 return {"ok": True, "device": st.reconnect(rid)}
             if cmd == "dropout":
                 st.mocap_dropout(rid, float(args[1]))
+                return {"ok": True}
+            if cmd == "ir_stuck":
+                st.stick_ir(rid, int(args[1]), None if args[2] == "off" else int(args[2]))
+                return {"ok": True}
+            if cmd == "camera":
+                if args[1] not in ("dead", "ok"):
+                    raise ValueError("camera: dead or ok")
+                st.kill_camera(rid, args[1] == "dead")
                 return {"ok": True}
             if cmd == "teleport":
                 x, z, h = (float(a) for a in args[1:4])

@@ -352,6 +352,22 @@ class Stub:
         with self.lock:
             self.mocap.dropout(self._index(rid), self.t, duration)
 
+    def stick_ir(self, rid: int, sensor: int, reflected: int | None) -> None:
+        """IR sensor `sensor` (0..7) of a robot reads `reflected` (0..4095) whatever is in front
+        of it, as a broken sensor would; None: the world decides again. Native world only."""
+        with self.lock:
+            if self.native is None:
+                raise ValueError("sensor faults need the native world")
+            r = self.robot(rid)
+            self.native.set_ir_stuck(r.native[1], int(sensor), -1 if reflected is None else int(reflected))
+
+    def kill_camera(self, rid: int, dead: bool = True) -> None:
+        """A dead camera: every frame is black (the firmware still answers). Native world only."""
+        with self.lock:
+            if self.native is None:
+                raise ValueError("sensor faults need the native world")
+            self.native.set_camera_dead(self.robot(rid).native[1], bool(dead))
+
     def teleport(self, rid: int, x: float, z: float, phi: float) -> None:
         """Put a robot somewhere (collisions resolve it out of solids at the next step)."""
         with self.lock:

@@ -96,6 +96,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--quiet", action="store_true", help="no progress bars")
     f.set_defaults(func=_cmd_flash)
 
+    from . import doctor
+    doctor.add_parser(sub)
+
     r = sub.add_parser("report", help="regenerate the report of a run folder",
                        description="Regenerate the plots and summary of a run folder written by sim or lab.")
     r.add_argument("run_dir", help="run folder")

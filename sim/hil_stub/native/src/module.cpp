@@ -165,6 +165,8 @@ PYBIND11_MODULE(hil_world, m)
         })
         .def("frames", &World::frames)
         .def("set_camera_orientation", &World::set_camera_orientation)
+        .def("set_ir_stuck", &World::set_ir_stuck)
+        .def("set_camera_dead", &World::set_camera_dead)
         .def("advance", &World::advance, "Move robot i by (fractional) wheel steps (batch).")
         .def("drive", [](World &w, py::sequence speeds, double dt, int substeps) {
             // speeds: (left, right) steps/s per robot, held for substeps x dt; returns the

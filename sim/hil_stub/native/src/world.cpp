@@ -132,6 +132,13 @@ void World::set_camera_orientation(int i, int o)
     robot(i).orientation = o;
 }
 
+void World::set_ir_stuck(int i, int sensor, int reflected)
+{
+    if (sensor < 0 || sensor > 7 || reflected < -1 || reflected > 4095)
+        throw std::invalid_argument("ir stuck: sensor 0..7, reflected 0..4095 (-1 clears)");
+    robot(i).ir_stuck[sensor] = reflected;
+}
+
 namespace {
 // Turn an RGB image (rows x cols x 3) counter-clockwise by k quarter turns (numpy's rot90).
 void rot90(const std::vector<uint8_t> &src, int rows, int cols, int k, std::vector<uint8_t> &dst)
@@ -155,7 +162,9 @@ void World::frame_cb(void *user, const epuck_host_cam_req *req, uint8_t *dst, si
     Robot &r = *static_cast<Robot *>(user);
     World &w = *r.world;
     const int zoom = std::max<int>(1, req->zoom);
-    if (r.orientation == 0) {
+    if (r.camera_dead) {
+        std::fill(dst, dst + n, uint8_t{0});
+    } else if (r.orientation == 0) {
         w.render(r.index, {req->width, req->height, zoom, req->x0, req->y0}, true, w.rgb_buf_);
         Camera::to_wire(w.rgb_buf_, req->mode, dst, n);
     } else {
@@ -261,7 +270,8 @@ int World::run(int n, double stop_at, std::vector<ResetEvent> &resets)
                 read_ir(*r, true, reading);
                 if (r->fw)
                     for (unsigned s = 0; s < 8; s++)
-                        r->fw_api->set_ir(r->fw, s, reading.ambient[s], reading.reflected[s]);
+                        r->fw_api->set_ir(r->fw, s, reading.ambient[s],
+                                          r->ir_stuck[s] >= 0 ? r->ir_stuck[s] : reading.reflected[s]);
             }
         }
         if (t_ >= stop_at)

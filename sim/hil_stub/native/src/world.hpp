@@ -81,6 +81,10 @@ public:
     // How robot i's sensor is mounted (firmware hal.h EPK_CAM_*: 0 upright, 1 turned +90,
     // 2 turned -90, 3 upside down): its frames are rendered as that sensor delivers them.
     void set_camera_orientation(int i, int o);
+    // Sensor faults (tests of `epuck-mas doctor`): IR sensor s reads `reflected` whatever is in
+    // front of it (-1: the world decides again); a dead camera delivers black frames.
+    void set_ir_stuck(int i, int sensor, int reflected);
+    void set_camera_dead(int i, bool dead) { robot(i).camera_dead = dead; }
     int size() const { return static_cast<int>(robots_.size()); }
 
     // --- the batch simulator (no firmware) ---
@@ -109,6 +113,8 @@ private:
         std::deque<uint8_t> boot_tx;
         uint64_t frames = 0;
         int orientation = 0;
+        std::array<int, 8> ir_stuck{-1, -1, -1, -1, -1, -1, -1, -1};
+        bool camera_dead = false;
     };
     Robot &robot(int i) { return *robots_.at(i); }
     void ensure_models();
