@@ -1,0 +1,252 @@
+"""Figures of the robot link (a benchmark, not a test): for 1 to 6 robots under the HIL's
+`bluetooth` and `ideal` link profiles, streaming and polling side by side, one full-stack run
+each (`epuck-mas sim`: HIL stub, state server, tracking bridge, agent hosts on real ptys), per
+robot: camera frames per mission second, proximity age at use (median, p99) and the share of
+the robot-to-host wire used; and what the profile's throughput allows a 40x40 colour stream.
+
+    python tools/mas/bench/link_bench.py [--robots 1-6] [--profiles bluetooth,ideal]
+                                         [--modes stream,poll] [--mission 40] [--quick]
+                                         [--out runs/link_bench] [--plot docs/figures/link_bench.png]
+
+Where each figure comes from:
+- frames/s: the agent host's status lines (`images N` at mission `t=`), the rise between the
+  end of --warmup and the last line, over the same mission time;
+- proximity age: the agent host's `prox age ms median M p99 P` (mission ms from the sample's
+  arrival on the host to the control step that uses it, every step of the run; the link's
+  one-way transit, measured on the robot's side by the step counters, comes on top: see
+  --transit);
+- wire share: the HIL's per-robot count of bytes delivered to the host (control socket
+  `status`), over the sim time after --warmup, against the slower of the UART (11520 B/s) and the
+  profile's throughput;
+- allowed frame rate: the profile's throughput less the sensor packets (20 per second, 22 bytes
+  each, serial.md section 9) over one frame and its chunk framing (8 bytes per chunk, chunks
+  sized to end at the next sensor packet at the UART's rate).
+Polling is forced with the agent option link.stream_rate_hz = 0 (an --agent-config file).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import statistics
+import subprocess
+import sys
+import time
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from hil_stub.robot.profiles import load_profile  # noqa: E402
+from mas_cli import components as C  # noqa: E402
+
+UART = 11520.0                 # 115200 8N1, bytes/s
+FRAME = 3 + 40 * 40 * 2        # -'I' reply of a 40x40 RGB565 window (serial.md 4.1)
+SENSOR_PACKET = 6 + 16         # header 4 + proximity 12 + steps 4 + CRC 2
+CHUNK_OVERHEAD = 6 + 2         # header, CRC, offset
+STREAM_HZ = 20                 # the agent host's default link.stream_rate_hz
+_STATUS = re.compile(r"status t=([0-9.]+)s .* images (\d+) ")
+_AGE = re.compile(r"prox age ms median (\d+) p99 (\d+)")
+
+
+def allowed_fps(profile) -> float:
+    """Frames per second the profile's throughput leaves a 40x40 colour stream (serial.md 9)."""
+    wire = min(UART, profile.throughput)
+    chunk = UART / STREAM_HZ - SENSOR_PACKET - CHUNK_OVERHEAD   # firmware: gaps at the UART rate
+    per_frame = FRAME + CHUNK_OVERHEAD * math.ceil(FRAME / chunk)
+    return (wire - STREAM_HZ * SENSOR_PACKET) / per_frame
+
+
+def counts_arg(text: str) -> list[int]:
+    out = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        out += range(int(lo), int(hi or lo) + 1)
+    return out
+
+
+def agent_log(run_dir: str, rid: int) -> dict:
+    """Frames-per-second samples and the last proximity-age figures of one agent host's log."""
+    pts, age = [], None
+    try:
+        with open(os.path.join(run_dir, "logs", f"agent_host_{rid}.log"), encoding="utf-8", errors="replace") as f:
+            for line in f:
+                m = _STATUS.search(line)
+                if m:
+                    pts.append((float(m.group(1)), int(m.group(2))))
+                    a = _AGE.search(line)
+                    if a:
+                        age = (int(a.group(1)), int(a.group(2)))
+    except OSError:
+        pass
+    return {"status": pts, "age": age}
+
+
+def rate(points: list[tuple[float, float]], t0: float) -> float | None:
+    """Rise per second of a cumulative count, from the first point at or after t0 to the last."""
+    pts = [p for p in points if p[0] >= t0]
+    if len(pts) < 2 or pts[-1][0] - pts[0][0] <= 0:
+        return None
+    return (pts[-1][1] - pts[0][1]) / (pts[-1][0] - pts[0][0])
+
+
+def one_run(n: int, profile: str, mode: str, a, out: str) -> list[dict]:
+    run_dir = os.path.join(out, f"{profile}_{mode}_{n}")
+    argv = [sys.executable, "-m", "mas_cli", "sim", "--robots", str(n), "--time-scale", str(a.time_scale),
+            "--time-limit", str(a.mission), "--link-profile", profile, "--seed", str(a.seed),
+            "--run-dir", run_dir, "--quiet"]
+    if mode == "poll":
+        cfg = os.path.join(out, "poll.toml")
+        with open(cfg, "w", encoding="utf-8") as f:
+            f.write("# link_bench.py: force polling even with our firmware\n[link]\nstream_rate_hz = 0\n")
+        argv += ["--agent-config", cfg]
+    t0 = time.monotonic()
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    hil: list[tuple[float, dict[int, int]]] = []
+    control = None
+    hil_log = os.path.join(run_dir, "logs", "hil_stub.log")
+    while proc.poll() is None:
+        time.sleep(1.0)
+        if control is None and os.path.exists(hil_log):
+            with open(hil_log, encoding="utf-8", errors="replace") as f:
+                control = C.hil_control_path(f.read().splitlines())
+        st = C.hil_status(control) if control else None
+        if st:
+            hil.append((float(st["sim_time"]), {int(r["id"]): int(r["link"]["to_host"]) for r in st["robots"]}))
+    output = proc.stdout.read()
+    wall = time.monotonic() - t0
+    prof = load_profile(profile)
+    wire = min(UART, prof.throughput)
+    rows = []
+    for rid in range(1, n + 1):
+        lg = agent_log(run_dir, rid)
+        fps = rate(lg["status"], a.warmup)
+        # The HIL's sim time starts before the agent host: its warm-up starts with the robot's
+        # first kilobyte to the host (the boot banner is less).
+        series = [(t, c.get(rid, 0)) for t, c in hil]
+        begun = next((t for t, b in series if b > 1000), None)
+        bps = rate(series, begun + a.warmup) if begun is not None else None
+        rows.append({"profile": profile, "mode": mode, "robots": n, "robot": rid,
+                     "frames_per_s": None if fps is None else round(fps, 3),
+                     "allowed_fps": round(allowed_fps(prof), 3),
+                     "prox_age_median_ms": lg["age"][0] if lg["age"] else None,
+                     "prox_age_p99_ms": lg["age"][1] if lg["age"] else None,
+                     "wire_share": None if bps is None else round(bps / wire, 4),
+                     "wall_s": round(wall, 1)})
+    if not rows or all(r["frames_per_s"] is None for r in rows):
+        print(f"  run {run_dir} gave no figures; its output:\n{output}", flush=True)
+    return rows
+
+
+def fmt(v, spec: str) -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def plot(rows: list[dict], path: str, title: str) -> None:
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    keys = sorted({(r["profile"], r["mode"]) for r in rows})
+    for i, (prof, mode) in enumerate(keys):
+        sel = [r for r in rows if r["profile"] == prof and r["mode"] == mode]
+        ns = sorted({r["robots"] for r in sel})
+        style = dict(color=f"C{i}", marker="o" if mode == "stream" else "s",
+                     linestyle="-" if mode == "stream" else "--", label=f"{prof}, {mode}")
+        for ax, key, scale in ((axes[0], "frames_per_s", 1.0), (axes[1], "prox_age_p99_ms", 1.0),
+                               (axes[2], "wire_share", 100.0)):
+            ys = []
+            for n in ns:
+                vals = [r[key] for r in sel if r["robots"] == n and r[key] is not None]
+                ys.append(statistics.mean(vals) * scale if vals else float("nan"))
+            ax.plot(ns, ys, **style)
+    for prof in sorted({r["profile"] for r in rows}):
+        fps = next(r["allowed_fps"] for r in rows if r["profile"] == prof)
+        axes[0].axhline(fps, color="grey", linewidth=0.8, linestyle=":")
+        axes[0].annotate(f"{prof} allows {fps:.2f}", (1, fps), fontsize=8, va="bottom")
+    axes[0].axhline(2.5, color="k", linewidth=0.6, linestyle="-.")
+    axes[0].annotate("thesis 2.5", (1, 2.5), fontsize=8, va="top")
+    axes[1].axhline(100, color="r", linewidth=0.8, linestyle=":")
+    for ax, label in zip(axes, ("camera frames per mission s (mean per robot)",
+                                "proximity age at use, p99 (mission ms, worst robot mean)",
+                                "robot-to-host wire used (%)")):
+        ax.set_xlabel("robots")
+        ax.set_ylabel(label, fontsize=9)
+        ax.grid(True, alpha=0.3)
+    axes[1].set_ylabel("proximity age at use, p99 (mission ms)", fontsize=9)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--robots", type=counts_arg, default=None, help="e.g. 1-6 or 1,3 (default 1-6)")
+    ap.add_argument("--profiles", default="bluetooth,ideal", help="link profiles (names or files)")
+    ap.add_argument("--modes", default="stream,poll")
+    ap.add_argument("--mission", type=float, default=None, help="mission seconds per run (default 40)")
+    ap.add_argument("--warmup", type=float, default=5.0, help="mission seconds left out at the start")
+    ap.add_argument("--time-scale", type=float, default=1.0, help="x1: the links' figures as on a robot")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--quick", action="store_true", help="to try it: robots 1 and 3, 15 s missions")
+    ap.add_argument("--out", default="runs/link_bench")
+    ap.add_argument("--plot", default=None, help="figure path (default <out>/link_bench.png)")
+    a = ap.parse_args()
+    a.robots = a.robots or ([1, 3] if a.quick else list(range(1, 7)))
+    a.mission = a.mission or (15.0 if a.quick else 40.0)
+    modes = a.modes.split(",")
+    bad = [m for m in modes if m not in ("stream", "poll")]
+    if bad:
+        ap.error(f"--modes: {bad[0]!r} is not stream or poll")
+    profiles = a.profiles.split(",")
+    for p in profiles:
+        load_profile(p)                      # a bad name or file fails here, before any run
+    os.makedirs(a.out, exist_ok=True)
+    load0 = os.getloadavg()
+    rows: list[dict] = []
+    runs = [(n, p, m) for p in profiles for n in a.robots for m in modes]
+    for i, (n, p, m) in enumerate(runs, 1):
+        got = one_run(n, p, m, a, a.out)
+        rows += got
+        fps = [r["frames_per_s"] for r in got if r["frames_per_s"] is not None]
+        print(f"[{i}/{len(runs)}] {p:9} {m:6} {n} robots: frames/s {fmt(min(fps) if fps else None, '.2f')}"
+              f"..{fmt(max(fps) if fps else None, '.2f')} (allows {got[0]['allowed_fps']:.2f}), "
+              f"wall {got[0]['wall_s']} s, load {os.getloadavg()[0]:.1f}", flush=True)
+    load1 = os.getloadavg()
+    with open(os.path.join(a.out, "link_bench.json"), "w", encoding="utf-8") as f:
+        json.dump({"rows": rows, "load_before": load0, "load_after": load1, "cpus": os.cpu_count(),
+                   "mission_s": a.mission, "warmup_s": a.warmup, "time_scale": a.time_scale}, f, indent=2)
+    print(f"\n{a.mission:g} mission s per run at x{a.time_scale:g}, first {a.warmup:g} s left out; "
+          f"{os.cpu_count()} CPUs, load average {load0[0]:.1f} before, {load1[0]:.1f} after")
+    print(f"{'profile':10} {'mode':6} {'N':>2} {'robot':>5} {'frames/s':>8} {'of allowed':>10} "
+          f"{'prox age med':>12} {'p99 ms':>6} {'wire':>6}")
+    for r in rows:
+        share = r["frames_per_s"] / r["allowed_fps"] if r["frames_per_s"] is not None else None
+        print(f"{r['profile']:10} {r['mode']:6} {r['robots']:2d} {r['robot']:5d} {fmt(r['frames_per_s'], '8.2f')} "
+              f"{fmt(share, '10.0%')} {fmt(r['prox_age_median_ms'], '12d')} {fmt(r['prox_age_p99_ms'], '6d')} "
+              f"{fmt(r['wire_share'], '6.0%')}")
+    print("\ntargets (streaming): proximity age p99 <= 100 ms; ideal >= 3.4 frames/s and >= 95 % of the wire; "
+          "bluetooth >= 90 % of the allowed rate")
+    for p in profiles:
+        sel = [r for r in rows if r["profile"] == p and r["mode"] == "stream" and r["frames_per_s"] is not None]
+        if not sel:
+            continue
+        worst = min(sel, key=lambda r: r["frames_per_s"])
+        ages = [r["prox_age_p99_ms"] for r in sel if r["prox_age_p99_ms"] is not None]
+        wires = [r["wire_share"] for r in sel if r["wire_share"] is not None]
+        print(f"  {p}: slowest robot {worst['frames_per_s']:.2f} frames/s = "
+              f"{worst['frames_per_s'] / worst['allowed_fps']:.0%} of the {worst['allowed_fps']:.2f} allowed "
+              f"({worst['robots']} robots); proximity age p99 at most {max(ages) if ages else '-'} ms; "
+              f"wire {min(wires):.0%}..{max(wires):.0%}" if wires else "")
+    path = a.plot or os.path.join(a.out, "link_bench.png")
+    plot(rows, path, f"link benchmark: full stack at x{a.time_scale:g}, {a.mission:g} s missions, "
+                     f"40x40 RGB565, {os.cpu_count()} CPUs, load {load0[0]:.1f}-{load1[0]:.1f}")
+    print(f"plot: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
