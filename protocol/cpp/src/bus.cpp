@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <random>
 #include <stdexcept>
 
 namespace mas::bus {
@@ -81,10 +82,11 @@ class Reader {
 
 class Writer {
  public:
-  Writer(char kind, std::uint16_t robot_id) {
+  Writer(char kind, std::uint16_t robot_id, std::uint32_t epoch) {
     u8(static_cast<std::uint8_t>(kind));
     u8(kVersion);
     u16(robot_id);
+    u32(epoch);
   }
   void u8(std::uint8_t v) { b_.push_back(v); }
   void u16(std::uint16_t v) { put(v, 2); }
@@ -214,10 +216,10 @@ void validate(const TrackingStatus& m) {
   CHECK(m.state <= TRACK_RATE, "state " + std::to_string(m.state));
 }
 
-// ---- decoders of the body after the 4-byte header
+// ---- decoders of the body after the 8-byte header (the caller sets the epoch)
 Pose decode_pose(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  size_is(n, 40, "pose");
-  Reader r(p, 4);
+  size_is(n, 44, "pose");
+  Reader r(p, 8);
   Pose m;
   m.robot_id = id;
   m.seq = r.u32();
@@ -256,8 +258,8 @@ std::vector<std::uint8_t> inflate_planes(const std::uint8_t* p, std::size_t n, s
 }
 
 MapMsg decode_map(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  CHECK(n >= 48, "map is " + std::to_string(n) + " bytes, want at least 48", Reason::bad_size);
-  Reader r(p, 4);
+  CHECK(n >= 52, "map is " + std::to_string(n) + " bytes, want at least 52", Reason::bad_size);
+  Reader r(p, 8);
   MapMsg m;
   m.seq = r.u32();
   m.stamp = r.f64();
@@ -273,8 +275,8 @@ MapMsg decode_map(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
   m.step = r.u32();
   std::uint32_t data_len = r.u32();
   CHECK(id == kNoRobot, "map robot_id " + std::to_string(id) + ", want 0xFFFF");
-  CHECK(data_len == n - 48, "data_len " + std::to_string(data_len) + " but " +
-                                std::to_string(n - 48) + " bytes follow", Reason::bad_size);
+  CHECK(data_len == n - 52, "data_len " + std::to_string(data_len) + " but " +
+                                std::to_string(n - 52) + " bytes follow", Reason::bad_size);
   CHECK(planes == 1 || planes == 3, "planes " + std::to_string(planes));
   CHECK(m.encoding == ENCODING_RAW || m.encoding == ENCODING_ZLIB,
         "encoding " + std::to_string(m.encoding));
@@ -282,8 +284,8 @@ MapMsg decode_map(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
   CHECK(cells > 0 && cells <= kMaxMapCells,
         std::to_string(m.rows) + " x " + std::to_string(m.cols) + " cells", Reason::bad_size);
   std::size_t want = cells * ((planes & PLANE_VISITS) ? 2 : 1);
-  const std::uint8_t* data = p + 48;
-  std::size_t len = n - 48;
+  const std::uint8_t* data = p + 52;
+  std::size_t len = n - 52;
   std::vector<std::uint8_t> inflated;
   if (m.encoding == ENCODING_ZLIB) {
     inflated = inflate_planes(data, len, want);
@@ -298,17 +300,17 @@ MapMsg decode_map(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
 }
 
 MapRequest decode_map_request(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  size_is(n, 8, "map request");
-  return MapRequest{id, p[4]};
+  size_is(n, 12, "map request");
+  return MapRequest{id, p[8]};
 }
 
 Observation decode_obs(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  CHECK(n >= 16 && (n - 16) % 12 == 0,
-        "observation is " + std::to_string(n) + " bytes, want 16 + 12 * count", Reason::bad_size);
-  std::size_t count = (n - 16) / 12;
+  CHECK(n >= 20 && (n - 20) % 12 == 0,
+        "observation is " + std::to_string(n) + " bytes, want 20 + 12 * count", Reason::bad_size);
+  std::size_t count = (n - 20) / 12;
   CHECK(count <= kMaxObsEntries, std::to_string(count) + " entries, at most 256",
         Reason::bad_size);
-  Reader r(p, 4);
+  Reader r(p, 8);
   Observation m;
   m.robot_id = id;
   m.seq = r.u32();
@@ -325,8 +327,8 @@ Observation decode_obs(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
 }
 
 Telemetry decode_telemetry(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  size_is(n, 64, "telemetry");
-  Reader r(p, 4);
+  size_is(n, 68, "telemetry");
+  Reader r(p, 8);
   Telemetry m;
   m.robot_id = id;
   m.seq = r.u32();
@@ -350,8 +352,8 @@ Telemetry decode_telemetry(const std::uint8_t* p, std::size_t n, std::uint16_t i
 }
 
 Heartbeat decode_heartbeat(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  size_is(n, 24, "heartbeat");
-  Reader r(p, 4);
+  size_is(n, 28, "heartbeat");
+  Reader r(p, 8);
   Heartbeat m;
   m.robot_id = id;
   m.seq = r.u32();
@@ -364,8 +366,8 @@ Heartbeat decode_heartbeat(const std::uint8_t* p, std::size_t n, std::uint16_t i
 }
 
 Event decode_event(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  CHECK(n >= 32, "event is " + std::to_string(n) + " bytes, want at least 32", Reason::bad_size);
-  Reader r(p, 4);
+  CHECK(n >= 36, "event is " + std::to_string(n) + " bytes, want at least 36", Reason::bad_size);
+  Reader r(p, 8);
   Event m;
   m.robot_id = id;
   m.seq = r.u32();
@@ -377,15 +379,15 @@ Event decode_event(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
   std::size_t len = r.u16();
   CHECK(len <= kMaxReasonBytes, "reason_len " + std::to_string(len) + ", at most 255",
         Reason::bad_size);
-  CHECK(n == 32 + len, "event is " + std::to_string(n) + " bytes, reason_len says " +
-                           std::to_string(32 + len), Reason::bad_size);
-  m.reason.assign(reinterpret_cast<const char*>(p + 32), len);
+  CHECK(n == 36 + len, "event is " + std::to_string(n) + " bytes, reason_len says " +
+                           std::to_string(36 + len), Reason::bad_size);
+  m.reason.assign(reinterpret_cast<const char*>(p + 36), len);
   return m;
 }
 
 TrackingStatus decode_tracking(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
-  size_is(n, 32, "tracking status");
-  Reader r(p, 4);
+  size_is(n, 36, "tracking status");
+  Reader r(p, 8);
   TrackingStatus m;
   m.robot_id = id;
   m.seq = r.u32();
@@ -399,7 +401,8 @@ TrackingStatus decode_tracking(const std::uint8_t* p, std::size_t n, std::uint16
 }
 
 template <class T>
-Message finish(T m) {
+Message finish(T m, std::uint32_t epoch) {
+  m.epoch = epoch;
   validate(m);
   return Message(std::move(m));
 }
@@ -419,6 +422,18 @@ void checked(const T& m) {
 }
 
 }  // namespace
+
+std::uint32_t new_epoch() {
+  std::random_device rd;
+  std::uint32_t e = 0;
+  while (e == 0) e = static_cast<std::uint32_t>(rd());
+  return e;
+}
+
+std::uint32_t process_epoch() {
+  static const std::uint32_t epoch = new_epoch();
+  return epoch;
+}
 
 const char* reason_name(Reason r) {
   switch (r) {
@@ -453,19 +468,23 @@ DecodeResult decode(const std::uint8_t* p, std::size_t n, char expect) {
           "kind " + std::to_string(p[0]) + (expect ? std::string(", want ") + expect : ""),
           Reason::bad_kind);
     CHECK(n >= 2, "payload shorter than its header", Reason::bad_size);
-    CHECK(p[1] == kVersion, "layout version " + std::to_string(p[1]) + ", want 1",
+    CHECK(p[1] == kVersion, "layout version " + std::to_string(p[1]) + ", want 2" +
+                                (p[1] == 1 ? std::string(" (version 1 has no sender epoch: that "
+                                                         "sender predates protocol/bus.md layout 2)")
+                                           : std::string()),
           Reason::bad_version);
-    CHECK(n >= 4, "payload shorter than its header", Reason::bad_size);
+    CHECK(n >= kHeaderSize, "payload shorter than its header", Reason::bad_size);
     std::uint16_t id = static_cast<std::uint16_t>(p[2] | (p[3] << 8));
+    std::uint32_t epoch = Reader(p, 4).u32();
     switch (kind) {
-      case 'P': out.message = finish(decode_pose(p, n, id)); break;
-      case 'M': out.message = finish(decode_map(p, n, id)); break;
-      case 'Q': out.message = finish(decode_map_request(p, n, id)); break;
-      case 'O': out.message = finish(decode_obs(p, n, id)); break;
-      case 'T': out.message = finish(decode_telemetry(p, n, id)); break;
-      case 'H': out.message = finish(decode_heartbeat(p, n, id)); break;
-      case 'E': out.message = finish(decode_event(p, n, id)); break;
-      default: out.message = finish(decode_tracking(p, n, id)); break;
+      case 'P': out.message = finish(decode_pose(p, n, id), epoch); break;
+      case 'M': out.message = finish(decode_map(p, n, id), epoch); break;
+      case 'Q': out.message = finish(decode_map_request(p, n, id), epoch); break;
+      case 'O': out.message = finish(decode_obs(p, n, id), epoch); break;
+      case 'T': out.message = finish(decode_telemetry(p, n, id), epoch); break;
+      case 'H': out.message = finish(decode_heartbeat(p, n, id), epoch); break;
+      case 'E': out.message = finish(decode_event(p, n, id), epoch); break;
+      default: out.message = finish(decode_tracking(p, n, id), epoch); break;
     }
   } catch (const Invalid& e) {
     out.reason = e.reason;
@@ -479,7 +498,7 @@ DecodeResult decode(const std::uint8_t* p, std::size_t n, char expect) {
 
 std::vector<std::uint8_t> encode(const Pose& m) {
   checked(m);
-  Writer w('P', m.robot_id);
+  Writer w('P', m.robot_id, m.epoch);
   w.u32(m.seq);
   w.f64(m.source_time);
   w.f64(m.stamp);
@@ -506,7 +525,7 @@ std::vector<std::uint8_t> encode(const MapMsg& m) {
     packed.resize(len);
     data = &packed;
   }
-  Writer w('M', kNoRobot);
+  Writer w('M', kNoRobot, m.epoch);
   w.u32(m.seq);
   w.f64(m.stamp);
   w.u16(m.rows);
@@ -526,7 +545,7 @@ std::vector<std::uint8_t> encode(const MapMsg& m) {
 
 std::vector<std::uint8_t> encode(const MapRequest& m) {
   checked(m);
-  Writer w('Q', m.robot_id);
+  Writer w('Q', m.robot_id, m.epoch);
   w.u8(m.planes);
   w.zeros(3);
   return w.take();
@@ -534,7 +553,7 @@ std::vector<std::uint8_t> encode(const MapRequest& m) {
 
 std::vector<std::uint8_t> encode(const Observation& m) {
   checked(m);
-  Writer w('O', m.robot_id);
+  Writer w('O', m.robot_id, m.epoch);
   w.u32(m.seq);
   w.f64(m.stamp);
   for (const ObsEntry& e : m.entries) {
@@ -549,7 +568,7 @@ std::vector<std::uint8_t> encode(const Observation& m) {
 
 std::vector<std::uint8_t> encode(const Telemetry& m) {
   checked(m);
-  Writer w('T', m.robot_id);
+  Writer w('T', m.robot_id, m.epoch);
   w.u32(m.seq);
   w.f64(m.stamp);
   w.f32(m.dist_left);
@@ -572,7 +591,7 @@ std::vector<std::uint8_t> encode(const Telemetry& m) {
 
 std::vector<std::uint8_t> encode(const Heartbeat& m) {
   checked(m);
-  Writer w('H', m.robot_id);
+  Writer w('H', m.robot_id, m.epoch);
   w.u32(m.seq);
   w.f64(m.stamp);
   w.u8(m.role);
@@ -584,7 +603,7 @@ std::vector<std::uint8_t> encode(const Heartbeat& m) {
 
 std::vector<std::uint8_t> encode(const Event& m) {
   checked(m);
-  Writer w('E', m.robot_id);
+  Writer w('E', m.robot_id, m.epoch);
   w.u32(m.seq);
   w.f64(m.stamp);
   w.f64(m.mission_time);
@@ -598,7 +617,7 @@ std::vector<std::uint8_t> encode(const Event& m) {
 
 std::vector<std::uint8_t> encode(const TrackingStatus& m) {
   checked(m);
-  Writer w('S', m.robot_id);
+  Writer w('S', m.robot_id, m.epoch);
   w.u32(m.seq);
   w.f64(m.stamp);
   w.f32(m.rate_hz);

@@ -12,9 +12,11 @@ namespace bus = mas::bus;
 using Bytes = std::vector<std::uint8_t>;
 
 TEST(BusEdges, PoseEncodesToHandComputedBytes) {
-  bus::Pose p{3, 7, 1024.5, 1700000000.25, 60.5f, 120.25f, static_cast<float>(M_PI / 2), true};
+  bus::Pose p{3, 7, 1024.5, 1700000000.25, 60.5f, 120.25f, static_cast<float>(M_PI / 2), true,
+              0x12345678};
   const Bytes want = {
-      0x50, 0x01, 0x03, 0x00,                          // 'P', 1, robot 3
+      0x50, 0x02, 0x03, 0x00,                          // 'P', 2, robot 3
+      0x78, 0x56, 0x34, 0x12,                          // epoch 0x12345678
       0x07, 0x00, 0x00, 0x00,                          // seq 7
       0x00, 0x00, 0x00, 0x00, 0x00, 0x02, 0x90, 0x40,  // 1024.5 = 0x4090020000000000
       0x00, 0x00, 0x10, 0x40, 0xfc, 0x54, 0xd9, 0x41,  // 1700000000.25 = 0x41D954FC40100000
@@ -26,6 +28,7 @@ TEST(BusEdges, PoseEncodesToHandComputedBytes) {
   auto back = bus::decode_as<bus::Pose>(want);
   ASSERT_TRUE(back.ok()) << back.detail;
   EXPECT_EQ(back.value.seq, 7u);
+  EXPECT_EQ(back.value.epoch, 0x12345678u);
   EXPECT_EQ(back.value.stamp, 1700000000.25);
   EXPECT_TRUE(back.value.tracking_valid);
 }
@@ -78,7 +81,7 @@ TEST(BusEdges, MapDecodesAForeignZlibStreamAndBothPlanes) {
   Bytes z(compressBound(planes.size()));
   uLongf zlen = z.size();
   ASSERT_EQ(compress2(z.data(), &zlen, planes.data(), planes.size(), 9), Z_OK);
-  Bytes foreign(ours.begin(), ours.begin() + 44);
+  Bytes foreign(ours.begin(), ours.begin() + 48);
   for (int k = 0; k < 4; ++k) foreign.push_back(static_cast<std::uint8_t>(zlen >> (8 * k)));
   foreign.insert(foreign.end(), z.begin(), z.begin() + zlen);
   for (const Bytes& b : {ours, foreign}) {
@@ -139,4 +142,28 @@ TEST(BusEdges, RandomGarbageIsRejectedWithAReasonNeverACrash) {
   }
   EXPECT_GT(ok, 0);
   EXPECT_GT(rejected, 0);
+}
+
+TEST(BusEdges, EveryMessageCarriesTheProcessEpochUnlessItSetsOne) {
+  EXPECT_NE(bus::process_epoch(), 0u);
+  EXPECT_EQ(bus::process_epoch(), bus::process_epoch());
+  EXPECT_EQ(bus::Heartbeat{}.epoch, bus::process_epoch());
+  bus::Observation o{1, 2, 3.0, {}};
+  o.epoch = 0xA1B2C3D4u;
+  Bytes b = bus::encode(o);
+  ASSERT_EQ(b.size(), 20u);
+  EXPECT_EQ(b[1], 2);
+  EXPECT_EQ((Bytes{b.begin() + 4, b.begin() + 8}), (Bytes{0xd4, 0xc3, 0xb2, 0xa1}));
+  auto r = bus::decode_as<bus::Observation>(b);
+  ASSERT_TRUE(r.ok()) << r.detail;
+  EXPECT_EQ(r.value.epoch, 0xA1B2C3D4u);
+  EXPECT_NE(bus::new_epoch(), bus::new_epoch());  // 1 in 2^32 to fail
+}
+
+TEST(BusEdges, OldVersion1PayloadIsRejectedWithAClearReason) {
+  const Bytes v1 = {'O', 1, 5, 0, 3, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // layout 1: no epoch
+  auto r = bus::decode_as<bus::Observation>(v1);
+  EXPECT_EQ(r.reason, bus::Reason::bad_version);
+  EXPECT_NE(r.detail.find("version 1"), std::string::npos) << r.detail;
+  EXPECT_NE(r.detail.find("epoch"), std::string::npos) << r.detail;
 }

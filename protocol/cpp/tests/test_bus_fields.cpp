@@ -39,7 +39,7 @@ void add(Fields& out, const MapMsg& m) {
     out["visits"] = l(*m.visits);
     out["visits_sum"] = i(std::accumulate(m.visits->begin(), m.visits->end(), 0LL));
   }
-  out["data_len"] = i(static_cast<std::int64_t>(encode(m).size()) - 48);
+  out["data_len"] = i(static_cast<std::int64_t>(encode(m).size()) - 52);
 }
 
 void add(Fields& out, const MapRequest& m) {
@@ -130,7 +130,10 @@ bool same(const mas::vectors::Value& want, const Got& got) {
 
 Fields fields_of(const Message& m) {
   Fields out;
-  std::visit([&](const auto& v) { add(out, v); }, m);
+  std::visit([&](const auto& v) {
+    add(out, v);
+    out["epoch"] = i(v.epoch);  // the header's sender epoch, every kind
+  }, m);
   return out;
 }
 

@@ -74,7 +74,7 @@ TEST(BusVectors, AlteredVectorsFailTheComparison) {
   ASSERT_TRUE(check(*pose).empty());
 
   Vector flipped = *pose;
-  flipped.bytes[24] ^= 1;  // low mantissa bit of x
+  flipped.bytes[28] ^= 1;  // low mantissa bit of x
   auto f = check(flipped);
   ASSERT_EQ(f.size(), 1u);
   EXPECT_EQ(f[0].rfind("x: want", 0), 0u) << f[0];

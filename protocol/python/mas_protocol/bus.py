@@ -1,8 +1,14 @@
-"""Codec of the Zenoh bus payloads (protocol/bus.md, layout version 1): one dataclass per
-payload with .encode(), one strict decode() that rejects with a reason, and the key helpers."""
+"""Codec of the Zenoh bus payloads (protocol/bus.md, layout version 2): one dataclass per
+payload with .encode(), one strict decode() that rejects with a reason, and the key helpers.
+
+Every payload carries its sender's `epoch` (the incarnation of the sending process, chosen at
+start-up) in the 8-byte header. A message built without one gets PROCESS_EPOCH, chosen once per
+process; a sender with several incarnations in one process (a restarted server object in a
+test) passes its own from new_epoch()."""
 from __future__ import annotations
 
 import math
+import secrets
 import struct
 import zlib
 from dataclasses import dataclass, field
@@ -11,7 +17,8 @@ import numpy as np
 
 from .errors import RejectedInput
 
-VERSION = 1
+VERSION = 2
+HEADER_SIZE = 8
 NO_ROBOT = 0xFFFF
 MAX_MAP_CELLS = 2048 * 2048
 MAX_OBS_ENTRIES = 256
@@ -33,6 +40,19 @@ STATE_STARTING, STATE_RUNNING, STATE_DEGRADED, STATE_STOPPING = 0, 1, 2, 3
 TRACK_OK, TRACK_STALE, TRACK_UNTRACKED, TRACK_NEVER_SEEN, TRACK_RATE = 0, 1, 2, 3, 4
 ENCODING_RAW, ENCODING_ZLIB = 0, 1
 PLANE_OCCUPANCY, PLANE_VISITS = 1, 2
+
+
+def new_epoch() -> int:
+    """A fresh sender epoch: 32 random bits, never 0 (0 is what a sender that sets none would
+    look like in a hand-made payload)."""
+    return secrets.randbits(32) or 1
+
+
+PROCESS_EPOCH = new_epoch()
+
+
+def process_epoch() -> int:
+    return PROCESS_EPOCH
 
 
 class DecodeError(RejectedInput):
@@ -70,8 +90,8 @@ def _pack(fmt: str, *args) -> bytes:
         raise EncodeError(f"value out of range for the layout: {e}") from None
 
 
-def _header(kind: str, robot_id: int) -> bytes:
-    return _pack("<cBH", kind.encode(), VERSION, robot_id)
+def _header(kind: str, robot_id: int, epoch: int) -> bytes:
+    return _pack("<cBHI", kind.encode(), VERSION, robot_id, epoch)
 
 
 def _encoded(msg) -> bytes:
@@ -84,7 +104,7 @@ def _encoded(msg) -> bytes:
 
 @dataclass
 class Pose:
-    """Tracked pose of one robot (kind P, 40 bytes). x, z cm in the arena frame; heading rad
+    """Tracked pose of one robot (kind P, 44 bytes). x, z cm in the arena frame; heading rad
     in [-pi, pi); source_time s on the mocap clock; stamp s on the mission clock."""
     robot_id: int
     seq: int
@@ -94,8 +114,9 @@ class Pose:
     z: float
     heading: float
     tracking_valid: bool
+    epoch: int = field(default_factory=process_epoch)
     KIND = "P"
-    _FMT = "<4xIddfffB3x"
+    _FMT = "<8xIddfffB3x"
 
     def _validate(self):  # on decode; encode_pose checks the same on encode
         _robot(self.robot_id, False)
@@ -103,23 +124,24 @@ class Pose:
 
     def encode(self) -> bytes:
         return encode_pose(self.robot_id, self.seq, self.source_time, self.stamp, self.x, self.z,
-                           self.heading, self.tracking_valid)
+                           self.heading, self.tracking_valid, self.epoch)
 
     @classmethod
-    def _decode(cls, b: bytes, robot_id: int):
-        _check(len(b) == 40, f"pose is {len(b)} bytes, want 40", "bad_size")
+    def _decode(cls, b: bytes, robot_id: int, epoch: int):
+        _check(len(b) == 44, f"pose is {len(b)} bytes, want 44", "bad_size")
         seq, st, stamp, x, z, h, flags = struct.unpack(cls._FMT, b)
-        return cls(robot_id, seq, st, stamp, x, z, h, bool(flags & 1))
+        return cls(robot_id, seq, st, stamp, x, z, h, bool(flags & 1), epoch)
 
 
-_POSE = struct.Struct("<cBHIddfffB3x")
+_POSE = struct.Struct("<cBHIIddfffB3x")
 _POSE_KIND = b"P"
 
 
 def encode_pose(robot_id: int, seq: int, source_time: float, stamp: float, x: float, z: float,
-                heading: float, tracking_valid: bool) -> bytes:
+                heading: float, tracking_valid: bool, epoch: int | None = None) -> bytes:
     """Pose.encode without building the dataclass: the tracking bridge's per-sample path (one
-    precompiled layout, the same checks and bytes). Raises EncodeError."""
+    precompiled layout, the same checks and bytes; epoch None is PROCESS_EPOCH). Raises
+    EncodeError."""
     isfinite = math.isfinite
     if not (isfinite(source_time) and isfinite(stamp) and isfinite(x) and isfinite(z)
             and isfinite(heading)):
@@ -127,8 +149,8 @@ def encode_pose(robot_id: int, seq: int, source_time: float, stamp: float, x: fl
     if robot_id == NO_ROBOT:
         raise EncodeError("Pose: robot_id 0xFFFF where a robot is required")
     try:
-        return _POSE.pack(_POSE_KIND, VERSION, robot_id, seq, source_time, stamp, x, z, heading,
-                          1 if tracking_valid else 0)
+        return _POSE.pack(_POSE_KIND, VERSION, robot_id, PROCESS_EPOCH if epoch is None else epoch,
+                          seq, source_time, stamp, x, z, heading, 1 if tracking_valid else 0)
     except (struct.error, OverflowError) as e:
         raise EncodeError(f"value out of range for the layout: {e}") from None
 
@@ -166,8 +188,9 @@ class MapMsg:
     occupancy: np.ndarray
     visits: np.ndarray | None = None
     encoding: int = ENCODING_ZLIB
+    epoch: int = field(default_factory=process_epoch)
     KIND = "M"
-    _FMT = "<4xIdHHfffHBBfII"
+    _FMT = "<8xIdHHfffHBBfII"
 
     @property
     def planes(self) -> int:
@@ -177,7 +200,7 @@ class MapMsg:
         if not isinstance(other, MapMsg):
             return NotImplemented
         same = [getattr(self, k) == getattr(other, k) for k in
-                ("seq", "stamp", "rows", "cols", "cell_size", "origin_x", "origin_z",
+                ("epoch", "seq", "stamp", "rows", "cols", "cell_size", "origin_x", "origin_z",
                  "coverage_count", "explored_fraction", "step", "encoding")]
         if not all(same) or not np.array_equal(self.occupancy, other.occupancy):
             return False
@@ -209,7 +232,7 @@ class MapMsg:
             data += np.ascontiguousarray(self.visits).tobytes()
         if self.encoding == ENCODING_ZLIB:
             data = zlib.compress(data, ZLIB_LEVEL)
-        return _header("M", NO_ROBOT) + _pack(
+        return _header("M", NO_ROBOT, self.epoch) + _pack(
             "<IdHHfffHBBfII", self.seq, self.stamp, self.rows, self.cols, self.cell_size,
             self.origin_x, self.origin_z, self.coverage_count, self.encoding, self.planes,
             self.explored_fraction, self.step, len(data)) + data
@@ -218,12 +241,12 @@ class MapMsg:
         return _encoded(self)
 
     @classmethod
-    def _decode(cls, b: bytes, robot_id: int):
-        _check(len(b) >= 48, f"map is {len(b)} bytes, want at least 48", "bad_size")
+    def _decode(cls, b: bytes, robot_id: int, epoch: int):
+        _check(len(b) >= 52, f"map is {len(b)} bytes, want at least 52", "bad_size")
         (seq, stamp, rows, cols, cell, ox, oz, cov, enc, planes, frac, step,
-         data_len) = struct.unpack(cls._FMT, b[:48])
+         data_len) = struct.unpack(cls._FMT, b[:52])
         _check(robot_id == NO_ROBOT, f"map robot_id {robot_id}, want 0xFFFF")
-        _check(data_len == len(b) - 48, f"data_len {data_len} but {len(b) - 48} bytes follow",
+        _check(data_len == len(b) - 52, f"data_len {data_len} but {len(b) - 52} bytes follow",
                "bad_size")
         _check(planes in (1, 3), f"planes {planes} (bit0 must be set, only bit1 optional)")
         _check(enc in (ENCODING_RAW, ENCODING_ZLIB), f"encoding {enc}")
@@ -231,7 +254,7 @@ class MapMsg:
         _check(0 < cells <= MAX_MAP_CELLS, f"{rows} x {cols} cells (1..{MAX_MAP_CELLS})",
                "bad_size")
         want = cells * (2 if planes & PLANE_VISITS else 1)
-        data = b[48:]
+        data = b[52:]
         if enc == ENCODING_ZLIB:
             data = _inflate(data, want)
         _check(len(data) == want, f"planes hold {len(data)} bytes, want {want}", "bad_size")
@@ -239,7 +262,7 @@ class MapMsg:
         visits = None
         if planes & PLANE_VISITS:
             visits = np.frombuffer(data, np.uint8, cells, cells).reshape(rows, cols).copy()
-        return cls(seq, stamp, rows, cols, cell, ox, oz, cov, frac, step, occ, visits, enc)
+        return cls(seq, stamp, rows, cols, cell, ox, oz, cov, frac, step, occ, visits, enc, epoch)
 
 
 def _inflate(data: bytes, want: int) -> bytes:
@@ -257,25 +280,26 @@ def _inflate(data: bytes, want: int) -> bytes:
 
 @dataclass
 class MapRequest:
-    """Optional payload of a query on <p>/map/current (kind Q, 8 bytes); planes bit1 asks
+    """Optional payload of a query on <p>/map/current (kind Q, 12 bytes); planes bit1 asks
     for the visit plane."""
     robot_id: int = NO_ROBOT
     planes: int = PLANE_VISITS
+    epoch: int = field(default_factory=process_epoch)
     KIND = "Q"
 
     def _validate(self):
         _check(0 <= self.planes <= 3, f"planes {self.planes} (bits 0 and 1 only)")
 
     def _body(self):
-        return _header("Q", self.robot_id) + _pack("<B3x", self.planes)
+        return _header("Q", self.robot_id, self.epoch) + _pack("<B3x", self.planes)
 
     def encode(self) -> bytes:
         return _encoded(self)
 
     @classmethod
-    def _decode(cls, b: bytes, robot_id: int):
-        _check(len(b) == 8, f"map request is {len(b)} bytes, want 8", "bad_size")
-        return cls(robot_id, b[4])
+    def _decode(cls, b: bytes, robot_id: int, epoch: int):
+        _check(len(b) == 12, f"map request is {len(b)} bytes, want 12", "bad_size")
+        return cls(robot_id, b[8], epoch)
 
 
 @dataclass
@@ -289,11 +313,12 @@ class ObsEntry:
 
 @dataclass
 class Observation:
-    """Cells sensed by one agent in one control step (kind O, 16 + 12 * count bytes)."""
+    """Cells sensed by one agent in one control step (kind O, 20 + 12 * count bytes)."""
     robot_id: int
     seq: int
     stamp: float
     entries: list = field(default_factory=list)
+    epoch: int = field(default_factory=process_epoch)
     KIND = "O"
 
     def _validate(self):
@@ -309,7 +334,7 @@ class Observation:
             _finite(f"entry {i}", e.x, e.z)
 
     def _body(self):
-        out = [_header("O", self.robot_id), _pack("<Id", self.seq, self.stamp)]
+        out = [_header("O", self.robot_id, self.epoch), _pack("<Id", self.seq, self.stamp)]
         out += [_pack("<BB2xff", e.sensor, e.index, e.x, e.z) for e in self.entries]
         return b"".join(out)
 
@@ -317,20 +342,20 @@ class Observation:
         return _encoded(self)
 
     @classmethod
-    def _decode(cls, b: bytes, robot_id: int):
-        _check(len(b) >= 16 and (len(b) - 16) % 12 == 0,
-               f"observation is {len(b)} bytes, want 16 + 12 * count", "bad_size")
-        count = (len(b) - 16) // 12
+    def _decode(cls, b: bytes, robot_id: int, epoch: int):
+        _check(len(b) >= 20 and (len(b) - 20) % 12 == 0,
+               f"observation is {len(b)} bytes, want 20 + 12 * count", "bad_size")
+        count = (len(b) - 20) // 12
         _check(count <= MAX_OBS_ENTRIES, f"{count} entries, at most {MAX_OBS_ENTRIES}",
                "bad_size")
-        seq, stamp = struct.unpack_from("<Id", b, 4)
-        entries = [ObsEntry(*struct.unpack_from("<BB2xff", b, 16 + 12 * i)) for i in range(count)]
-        return cls(robot_id, seq, stamp, entries)
+        seq, stamp = struct.unpack_from("<Id", b, 8)
+        entries = [ObsEntry(*struct.unpack_from("<BB2xff", b, 20 + 12 * i)) for i in range(count)]
+        return cls(robot_id, seq, stamp, entries, epoch)
 
 
 @dataclass
 class Telemetry:
-    """One control step of one agent (kind T, 64 bytes): wheel distances cm, headings rad,
+    """One control step of one agent (kind T, 68 bytes): wheel distances cm, headings rad,
     wheel speeds steps/s, mode MODE_*, link LINK_*, stop_reason STOP_* bits, counters,
     path_length cm."""
     robot_id: int
@@ -351,8 +376,9 @@ class Telemetry:
     images: int
     link_errors: int
     path_length: float
+    epoch: int = field(default_factory=process_epoch)
     KIND = "T"
-    _FMT = "<4xIdffffhhBBHIIIIIf"
+    _FMT = "<8xIdffffhhBBHIIIIIf"
 
     def _validate(self):
         _robot(self.robot_id, False)
@@ -363,7 +389,7 @@ class Telemetry:
         _check(0 <= self.stop_reason <= 15, f"stop_reason bits {self.stop_reason:#x}")
 
     def _body(self):
-        return _header("T", self.robot_id) + _pack(
+        return _header("T", self.robot_id, self.epoch) + _pack(
             "<IdffffhhBBHIIIIIf", self.seq, self.stamp, self.dist_left, self.dist_right,
             self.heading_cmd, self.heading, self.speed_left, self.speed_right, self.mode,
             self.link, self.stop_reason, self.steps, self.prox_detections,
@@ -373,22 +399,23 @@ class Telemetry:
         return _encoded(self)
 
     @classmethod
-    def _decode(cls, b: bytes, robot_id: int):
-        _check(len(b) == 64, f"telemetry is {len(b)} bytes, want 64", "bad_size")
-        return cls(robot_id, *struct.unpack(cls._FMT, b))
+    def _decode(cls, b: bytes, robot_id: int, epoch: int):
+        _check(len(b) == 68, f"telemetry is {len(b)} bytes, want 68", "bad_size")
+        return cls(robot_id, *struct.unpack(cls._FMT, b), epoch=epoch)
 
 
 @dataclass
 class Heartbeat:
-    """Liveness of one process (kind H, 24 bytes): role ROLE_*, state STATE_*, uptime ms."""
+    """Liveness of one process (kind H, 28 bytes): role ROLE_*, state STATE_*, uptime ms."""
     robot_id: int
     seq: int
     stamp: float
     role: int
     state: int
     uptime_ms: int
+    epoch: int = field(default_factory=process_epoch)
     KIND = "H"
-    _FMT = "<4xIdBB2xI"
+    _FMT = "<8xIdBB2xI"
 
     def _validate(self):
         _finite("stamp", self.stamp)
@@ -396,21 +423,21 @@ class Heartbeat:
         _check(0 <= self.state <= STATE_STOPPING, f"state {self.state}")
 
     def _body(self):
-        return _header("H", self.robot_id) + _pack("<IdBB2xI", self.seq, self.stamp, self.role,
+        return _header("H", self.robot_id, self.epoch) + _pack("<IdBB2xI", self.seq, self.stamp, self.role,
                                                    self.state, self.uptime_ms)
 
     def encode(self) -> bytes:
         return _encoded(self)
 
     @classmethod
-    def _decode(cls, b: bytes, robot_id: int):
-        _check(len(b) == 24, f"heartbeat is {len(b)} bytes, want 24", "bad_size")
-        return cls(robot_id, *struct.unpack(cls._FMT, b))
+    def _decode(cls, b: bytes, robot_id: int, epoch: int):
+        _check(len(b) == 28, f"heartbeat is {len(b)} bytes, want 28", "bad_size")
+        return cls(robot_id, *struct.unpack(cls._FMT, b), epoch=epoch)
 
 
 @dataclass
 class Event:
-    """Run lifecycle event (kind E, 32 + reason bytes): event EVENT_*, mission_time s since
+    """Run lifecycle event (kind E, 36 + reason bytes): event EVENT_*, mission_time s since
     start, reason UTF-8 of at most 255 bytes; robot_id = dropped robot or NO_ROBOT."""
     robot_id: int
     seq: int
@@ -419,6 +446,7 @@ class Event:
     explored_fraction: float
     event: int
     reason: str = ""
+    epoch: int = field(default_factory=process_epoch)
     KIND = "E"
 
     def _validate(self):
@@ -432,7 +460,7 @@ class Event:
 
     def _body(self):
         r = self.reason.encode("utf-8")
-        return _header("E", self.robot_id) + _pack(
+        return _header("E", self.robot_id, self.epoch) + _pack(
             "<IddfBxH", self.seq, self.stamp, self.mission_time, self.explored_fraction,
             self.event, len(r)) + r
 
@@ -440,22 +468,22 @@ class Event:
         return _encoded(self)
 
     @classmethod
-    def _decode(cls, b: bytes, robot_id: int):
-        _check(len(b) >= 32, f"event is {len(b)} bytes, want at least 32", "bad_size")
-        seq, stamp, mt, frac, ev, n = struct.unpack_from("<IddfBxH", b, 4)
+    def _decode(cls, b: bytes, robot_id: int, epoch: int):
+        _check(len(b) >= 36, f"event is {len(b)} bytes, want at least 36", "bad_size")
+        seq, stamp, mt, frac, ev, n = struct.unpack_from("<IddfBxH", b, 8)
         _check(n <= MAX_REASON_BYTES, f"reason_len {n}, at most {MAX_REASON_BYTES}", "bad_size")
-        _check(len(b) == 32 + n, f"event is {len(b)} bytes, reason_len says {32 + n}",
+        _check(len(b) == 36 + n, f"event is {len(b)} bytes, reason_len says {36 + n}",
                "bad_size")
         try:
-            reason = b[32:].decode("utf-8")
+            reason = b[36:].decode("utf-8")
         except UnicodeDecodeError as e:
             raise _Invalid("bad_value", f"reason is not UTF-8: {e}") from None
-        return cls(robot_id, seq, stamp, mt, frac, ev, reason)
+        return cls(robot_id, seq, stamp, mt, frac, ev, reason, epoch)
 
 
 @dataclass
 class TrackingStatus:
-    """Tracking health of one body (kind S, 32 bytes): rate_hz over the last second, age s
+    """Tracking health of one body (kind S, 36 bytes): rate_hz over the last second, age s
     since the last valid pose, state TRACK_*, rejected poses since start."""
     robot_id: int
     seq: int
@@ -464,8 +492,9 @@ class TrackingStatus:
     age: float
     state: int
     rejected: int
+    epoch: int = field(default_factory=process_epoch)
     KIND = "S"
-    _FMT = "<4xIdffB3xI"
+    _FMT = "<8xIdffB3xI"
 
     def _validate(self):
         _robot(self.robot_id, False)
@@ -473,7 +502,7 @@ class TrackingStatus:
         _check(0 <= self.state <= TRACK_RATE, f"state {self.state}")
 
     def _body(self):
-        return _header("S", self.robot_id) + _pack("<IdffB3xI", self.seq, self.stamp,
+        return _header("S", self.robot_id, self.epoch) + _pack("<IdffB3xI", self.seq, self.stamp,
                                                    self.rate_hz, self.age, self.state,
                                                    self.rejected)
 
@@ -481,9 +510,9 @@ class TrackingStatus:
         return _encoded(self)
 
     @classmethod
-    def _decode(cls, b: bytes, robot_id: int):
-        _check(len(b) == 32, f"tracking status is {len(b)} bytes, want 32", "bad_size")
-        return cls(robot_id, *struct.unpack(cls._FMT, b))
+    def _decode(cls, b: bytes, robot_id: int, epoch: int):
+        _check(len(b) == 36, f"tracking status is {len(b)} bytes, want 36", "bad_size")
+        return cls(robot_id, *struct.unpack(cls._FMT, b), epoch=epoch)
 
 
 _CLASSES = (Pose, MapMsg, MapRequest, Observation, Telemetry, Heartbeat, Event, TrackingStatus)
@@ -523,12 +552,15 @@ def decode(payload: bytes, expect=None):
     if len(b) < 2:
         raise DecodeError("bad_size", "payload shorter than its header")
     if b[1] != VERSION:
-        raise DecodeError("bad_version", f"{actual.__name__} layout version {b[1]}, want 1")
-    if len(b) < 4:
+        old = " (version 1 has no sender epoch: that sender predates protocol/bus.md layout 2)" \
+            if b[1] == 1 else ""
+        raise DecodeError("bad_version",
+                          f"{actual.__name__} layout version {b[1]}, want {VERSION}{old}")
+    if len(b) < HEADER_SIZE:
         raise DecodeError("bad_size", "payload shorter than its header")
-    robot_id = b[2] | (b[3] << 8)
+    robot_id, epoch = struct.unpack_from("<HI", b, 2)
     try:
-        msg = actual._decode(b, robot_id)
+        msg = actual._decode(b, robot_id, epoch)
         msg._validate()
     except _Invalid as e:
         raise DecodeError(e.reason, f"{actual.__name__}: {e.detail}") from None

@@ -16,7 +16,7 @@ F64_FIELDS = {"source_time", "stamp", "mission_time"}
 def bus_fields(msg) -> dict:
     """Field name -> value of a decoded message, as bus.vec names them."""
     if isinstance(msg, bus.MapMsg):
-        f = {k: getattr(msg, k) for k in ("seq", "stamp", "rows", "cols", "cell_size",
+        f = {k: getattr(msg, k) for k in ("epoch", "seq", "stamp", "rows", "cols", "cell_size",
                                           "origin_x", "origin_z", "coverage_count",
                                           "explored_fraction", "step", "encoding")}
         f["robot_id"] = bus.NO_ROBOT
@@ -26,7 +26,7 @@ def bus_fields(msg) -> dict:
         if msg.visits is not None:
             f["visits"] = msg.visits.ravel().tolist() if msg.visits.size <= 64 else None
             f["visits_sum"] = int(msg.visits.sum(dtype=np.int64))
-        f["data_len"] = len(msg.encode()) - 48
+        f["data_len"] = len(msg.encode()) - 52
         return f
     f = {k: v for k, v in vars(msg).items() if k != "entries"}
     if isinstance(msg, bus.Observation):

@@ -74,7 +74,7 @@ def test_map_decodes_any_valid_zlib_stream_not_only_level_1():
     ours = m.encode()
     planes = m.occupancy.tobytes() + m.visits.tobytes()
     other = zlib.compress(planes, 9)
-    foreign = ours[:44] + len(other).to_bytes(4, "little") + other
+    foreign = ours[:48] + len(other).to_bytes(4, "little") + other
     assert bus.decode(foreign, "map") == m
     assert bus.decode(ours, "map") == m
 
@@ -101,7 +101,7 @@ def test_expect_accepts_name_kind_letter_or_class(expect):
 
 def test_unknown_expect_is_a_programming_error():
     with pytest.raises(ValueError, match="unknown expected payload"):
-        bus.decode(b"P\x01\x00\x00", "posture")
+        bus.decode(b"P\x02\x00\x00\x00\x00\x00\x00", "posture")
 
 
 def test_key_helpers():

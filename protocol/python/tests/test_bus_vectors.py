@@ -54,7 +54,7 @@ def test_altered_vectors_fail_the_comparison(field_mismatches):
     pose = next(v for v in GOOD if v.name == "pose_basic")
     assert check_(pose) == []
     flipped = vectors.Vector(pose.name, pose.message,
-                             pose.data[:24] + bytes([pose.data[24] ^ 1]) + pose.data[25:],
+                             pose.data[:28] + bytes([pose.data[28] ^ 1]) + pose.data[29:],
                              pose.fields)
     assert any(m.startswith("x:") for m in check_(flipped))
     wrong_field = vectors.Vector(pose.name, pose.message, pose.data,

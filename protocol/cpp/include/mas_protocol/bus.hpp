@@ -1,5 +1,7 @@
-// C++ codec of the Zenoh bus payloads (protocol/bus.md, layout version 1). Structs mirror
+// C++ codec of the Zenoh bus payloads (protocol/bus.md, layout version 2). Structs mirror
 // protocol/python/mas_protocol/bus.py; decode never throws and reports a reason instead.
+// Every payload carries its sender's epoch (8-byte header: kind, version, robot_id, epoch); a
+// message built without one gets process_epoch(), chosen once per process.
 #pragma once
 
 #include <cstddef>
@@ -11,7 +13,13 @@
 
 namespace mas::bus {
 
-constexpr std::uint8_t kVersion = 1;
+constexpr std::uint8_t kVersion = 2;
+constexpr std::size_t kHeaderSize = 8;
+
+// A fresh sender epoch: 32 random bits, never 0.
+std::uint32_t new_epoch();
+// The epoch of this process, chosen on first use (the default of every message's epoch).
+std::uint32_t process_epoch();
 constexpr std::uint16_t kNoRobot = 0xFFFF;
 constexpr std::size_t kMaxMapCells = 2048u * 2048u;
 constexpr std::size_t kMaxObsEntries = 256;
@@ -39,7 +47,7 @@ enum : std::uint8_t { TRACK_OK = 0, TRACK_STALE = 1, TRACK_UNTRACKED = 2, TRACK_
 enum : std::uint8_t { ENCODING_RAW = 0, ENCODING_ZLIB = 1 };
 enum : std::uint8_t { PLANE_OCCUPANCY = 1, PLANE_VISITS = 2 };
 
-// Tracked pose (kind P, 40 bytes): x, z cm arena frame; heading rad in [-pi, pi);
+// Tracked pose (kind P, 44 bytes): x, z cm arena frame; heading rad in [-pi, pi);
 // source_time s on the mocap clock; stamp s on the mission clock. robot_id 0..65534.
 struct Pose {
   static constexpr char kKind = 'P';
@@ -48,9 +56,10 @@ struct Pose {
   double source_time = 0, stamp = 0;
   float x = 0, z = 0, heading = 0;
   bool tracking_valid = false;
+  std::uint32_t epoch = process_epoch();  // sender incarnation (header); last, so {} init keeps working
 };
 
-// Shared occupancy map (kind M, 48 + data bytes). rows cells along x, cols along z; planes
+// Shared occupancy map (kind M, 52 + data bytes). rows cells along x, cols along z; planes
 // row-major (i * cols + j), occupancy 0..254 (see quantise), visits saturated at 255.
 struct MapMsg {
   static constexpr char kKind = 'M';
@@ -65,13 +74,15 @@ struct MapMsg {
   std::optional<std::vector<std::uint8_t>> visits;  // rows * cols when present
   std::uint8_t encoding = ENCODING_ZLIB;
   std::uint8_t planes() const { return visits ? PLANE_OCCUPANCY | PLANE_VISITS : PLANE_OCCUPANCY; }
+  std::uint32_t epoch = process_epoch();  // sender incarnation (header); last, so {} init keeps working
 };
 
-// Optional payload of a query on <p>/map/current (kind Q, 8 bytes); planes bit1 = visits.
+// Optional payload of a query on <p>/map/current (kind Q, 12 bytes); planes bit1 = visits.
 struct MapRequest {
   static constexpr char kKind = 'Q';
   std::uint16_t robot_id = kNoRobot;
   std::uint8_t planes = PLANE_VISITS;
+  std::uint32_t epoch = process_epoch();  // sender incarnation (header); last, so {} init keeps working
 };
 
 // One sensed cell: sensor SENSOR_*, index (IR 0..7, camera and free 0), x, z cm arena frame.
@@ -81,16 +92,17 @@ struct ObsEntry {
   float x = 0, z = 0;
 };
 
-// Observations of one agent in one control step (kind O, 16 + 12 * count bytes, count <= 256).
+// Observations of one agent in one control step (kind O, 20 + 12 * count bytes, count <= 256).
 struct Observation {
   static constexpr char kKind = 'O';
   std::uint16_t robot_id = 0;
   std::uint32_t seq = 0;
   double stamp = 0;
   std::vector<ObsEntry> entries;
+  std::uint32_t epoch = process_epoch();  // sender incarnation (header); last, so {} init keeps working
 };
 
-// One control step of one agent (kind T, 64 bytes): distances cm, headings rad, speeds steps/s.
+// One control step of one agent (kind T, 68 bytes): distances cm, headings rad, speeds steps/s.
 struct Telemetry {
   static constexpr char kKind = 'T';
   std::uint16_t robot_id = 0;
@@ -104,9 +116,10 @@ struct Telemetry {
   std::uint32_t steps = 0, prox_detections = 0, image_detections = 0, images = 0,
                 link_errors = 0;
   float path_length = 0;  // cm
+  std::uint32_t epoch = process_epoch();  // sender incarnation (header); last, so {} init keeps working
 };
 
-// Liveness of one process (kind H, 24 bytes).
+// Liveness of one process (kind H, 28 bytes).
 struct Heartbeat {
   static constexpr char kKind = 'H';
   std::uint16_t robot_id = kNoRobot;
@@ -115,9 +128,10 @@ struct Heartbeat {
   std::uint8_t role = ROLE_AGENT;      // ROLE_*
   std::uint8_t state = STATE_STARTING;  // STATE_*
   std::uint32_t uptime_ms = 0;
+  std::uint32_t epoch = process_epoch();  // sender incarnation (header); last, so {} init keeps working
 };
 
-// Run lifecycle event (kind E, 32 + reason bytes); reason UTF-8, at most 255 bytes.
+// Run lifecycle event (kind E, 36 + reason bytes); reason UTF-8, at most 255 bytes.
 struct Event {
   static constexpr char kKind = 'E';
   std::uint16_t robot_id = kNoRobot;  // the dropped robot, else kNoRobot
@@ -127,9 +141,10 @@ struct Event {
   float explored_fraction = 0;
   std::uint8_t event = EVENT_START;  // EVENT_*
   std::string reason;
+  std::uint32_t epoch = process_epoch();  // sender incarnation (header); last, so {} init keeps working
 };
 
-// Tracking health of one body (kind S, 32 bytes).
+// Tracking health of one body (kind S, 36 bytes).
 struct TrackingStatus {
   static constexpr char kKind = 'S';
   std::uint16_t robot_id = 0;
@@ -139,6 +154,7 @@ struct TrackingStatus {
   float age = 0;      // s since the last valid pose
   std::uint8_t state = TRACK_OK;  // TRACK_*
   std::uint32_t rejected = 0;
+  std::uint32_t epoch = process_epoch();  // sender incarnation (header); last, so {} init keeps working
 };
 
 using Message = std::variant<Pose, MapMsg, MapRequest, Observation, Telemetry, Heartbeat, Event,

@@ -1,0 +1,88 @@
+"""Receiver side of the bus's sequence numbers (protocol/bus.md "Epochs and sequence numbers"):
+the state of one sender, so that a restarted sender (a new epoch) is taken as new, duplicates
+are dropped, lost messages are counted as gaps, and a forged far jump cannot freeze the
+receiver. protocol/cpp/include/mas_protocol/seq.hpp is the same rule in C++."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+SEQ_MOD = 1 << 32
+MAX_JUMP = 1000      # a forward step of more than this within one epoch is suspicious
+RESYNC_AFTER = 3     # this many consecutive consistent suspicious messages re-anchor the sender
+
+
+@dataclass(frozen=True)
+class Verdict:
+    accept: bool
+    reason: str = ""        # when rejected: "duplicate" (at or behind the last) or "seq_jump"
+    gap: int = 0            # messages missing just before this accepted one
+    restart: bool = False   # a new epoch: the sender restarted (its state was reset)
+    resync: bool = False    # accepted after RESYNC_AFTER consistent far-jumped messages
+
+
+class SeqTracker:
+    """Sequence state of one sender. check(epoch, seq) says whether to accept a message and
+    keeps the counters. Not thread-safe (callers hold their own lock).
+
+    Rule, in order: the first message, and the first of a new epoch, is accepted (the latter
+    counts a restart). Within an epoch, a step of 1..max_jump is accepted and counts step - 1
+    gaps; a step of 0 or backwards is a duplicate; a larger forward step is a seq_jump. Both are
+    rejected, but `resync_after` consecutive rejected messages that follow one another by
+    1..max_jump re-anchor the sender at the last of them (accepted, counted as a resync, no gap
+    counted): a single forged sequence number is dropped without effect, and no run of them
+    can stop a real sender for more than resync_after - 1 messages."""
+
+    def __init__(self, max_jump: int = MAX_JUMP, resync_after: int = RESYNC_AFTER):
+        if not 1 <= max_jump < SEQ_MOD // 2 or resync_after < 1:
+            raise ValueError("SeqTracker: 1 <= max_jump < 2^31 and resync_after >= 1")
+        self.max_jump = max_jump
+        self.resync_after = resync_after
+        self.epoch: int | None = None
+        self.last = 0
+        self._cand: int | None = None
+        self._chain = 0
+        self.accepted = self.gaps = self.duplicates = self.jumps = 0
+        self.restarts = self.resyncs = 0
+
+    def _step(self, a: int, b: int) -> int:
+        return (b - a) % SEQ_MOD
+
+    def check(self, epoch: int, seq: int) -> Verdict:
+        if self.epoch is None or epoch != self.epoch:
+            restart = self.epoch is not None
+            self.epoch, self.last, self._cand, self._chain = epoch, seq, None, 0
+            self.accepted += 1
+            self.restarts += restart
+            return Verdict(True, restart=restart)
+        d = self._step(self.last, seq)
+        if 1 <= d <= self.max_jump:
+            self.last, self._cand, self._chain = seq, None, 0
+            self.accepted += 1
+            self.gaps += d - 1
+            return Verdict(True, gap=d - 1)
+        reason = "duplicate" if d == 0 or d > SEQ_MOD - SEQ_MOD // 2 else "seq_jump"
+        if self._cand is not None and 1 <= self._step(self._cand, seq) <= self.max_jump:
+            self._chain += 1
+        else:
+            self._chain = 1
+        self._cand = seq
+        if self._chain >= self.resync_after:
+            self.last, self._cand, self._chain = seq, None, 0
+            self.accepted += 1
+            self.resyncs += 1
+            return Verdict(True, resync=True)
+        if reason == "duplicate":
+            self.duplicates += 1
+        else:
+            self.jumps += 1
+        return Verdict(False, reason)
+
+    def state(self) -> list[int] | None:
+        """[epoch, last seq] for a checkpoint, None before the first message."""
+        return None if self.epoch is None else [self.epoch, self.last]
+
+    def restore(self, state) -> None:
+        """Resume from state(): the next message of that epoch counts its gap from there."""
+        if state is not None:
+            self.epoch, self.last = int(state[0]), int(state[1])
+            self._cand, self._chain = None, 0
