@@ -1,0 +1,334 @@
+"""The live view (`epuck-mas sim --view`): a Foxglove WebSocket client, speaking the protocol the
+Foxglove app speaks (subprotocol foxglove.sdk.v1 or foxglove.websocket.v1, advertise ->
+subscribe -> binary message frames, protobuf well-known schemas decoded with the schema the
+server advertises), checks that the map, the poses and the status arrive with real content."""
+import base64
+import contextlib
+import json
+import os
+import re
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+from google.protobuf import descriptor_pb2, descriptor_pool, json_format, message_factory
+from websockets.sync.client import connect
+
+from cli_helpers import PKG, cli_env
+from mas_cli import view
+from mas_protocol import bus, zsession
+
+REPO = os.path.dirname(os.path.dirname(PKG))
+SMALL_WORLD = os.path.join(REPO, "tests", "e2e", "small_world.toml")
+SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]   # what the Foxglove app offers
+
+
+class FoxgloveClient:
+    """Subscribes to every channel the server advertises and keeps each topic's messages,
+    decoded (JSON, or protobuf from the advertised FileDescriptorSet) to plain dicts."""
+
+    def __init__(self, url: str):
+        self._stack = contextlib.ExitStack()
+        self.ws = self._stack.enter_context(connect(url, subprotocols=SUBPROTOCOLS, open_timeout=20))
+        self.channels: dict[int, dict] = {}
+        self.messages: dict[str, list] = {}
+        self.server_info = None
+        self._classes: dict[str, type] = {}
+        self._cv = threading.Condition()
+        self._sub = 0
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self):
+        try:
+            for frame in self.ws:
+                if isinstance(frame, str):
+                    self._on_text(json.loads(frame))
+                elif frame[0] == 0x01:      # message data: opcode, u32 subscription, u64 time, payload
+                    sub, _t = struct.unpack_from("<IQ", frame, 1)
+                    ch = self.channels[sub]
+                    msg = self._decode(ch, frame[13:])
+                    with self._cv:
+                        self.messages.setdefault(ch["topic"], []).append(msg)
+                        self._cv.notify_all()
+        except Exception:   # connection closed by the test or the server
+            pass
+
+    def _on_text(self, d: dict):
+        if d["op"] == "serverInfo":
+            self.server_info = d
+        elif d["op"] == "advertise":
+            subs = []
+            for ch in d["channels"]:
+                self._sub += 1
+                self.channels[self._sub] = ch
+                subs.append({"id": self._sub, "channelId": ch["id"]})
+            self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+
+    def _decode(self, ch: dict, data: bytes):
+        if ch["encoding"] == "json":
+            return json.loads(data)
+        assert ch["encoding"] == "protobuf", ch
+        cls = self._classes.get(ch["schemaName"])
+        if cls is None:
+            fds = descriptor_pb2.FileDescriptorSet.FromString(base64.b64decode(ch["schema"]))
+            pool = descriptor_pool.DescriptorPool()
+            for f in fds.file:
+                pool.Add(f)
+            cls = self._classes[ch["schemaName"]] = message_factory.GetMessageClass(
+                pool.FindMessageTypeByName(ch["schemaName"]))
+        return json_format.MessageToDict(cls.FromString(data), preserving_proto_field_name=True)
+
+    def schema_of(self, topic: str) -> str | None:
+        return next((c["schemaName"] for c in self.channels.values() if c["topic"] == topic), None)
+
+    def wait(self, topic: str, ok=lambda m: True, timeout: float = 60.0):
+        """The latest message on topic for which ok(message) holds; fails after timeout."""
+        end = time.monotonic() + timeout
+        with self._cv:
+            while True:
+                for m in reversed(self.messages.get(topic, [])):
+                    if ok(m):
+                        return m
+                left = end - time.monotonic()
+                assert left > 0, (f"no matching message on {topic} within {timeout} s; topics "
+                                  f"{sorted(self.messages)}; last: {str(self.messages.get(topic, [])[-1:])[:800]}")
+                self._cv.wait(min(left, 0.5))
+
+    def close(self):
+        self._stack.close()
+        self._thread.join(timeout=5)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _grid(msg: dict) -> tuple[list[str], np.ndarray]:
+    """Field names and cells (rows along z, columns along x, fields) of a decoded foxglove.Grid."""
+    data = np.frombuffer(base64.b64decode(msg["data"]), np.uint8)
+    names = [f["name"] for f in sorted(msg["fields"], key=lambda f: f.get("offset", 0))]
+    return names, data.reshape(-1, msg["column_count"], msg["cell_stride"])
+
+
+def _robot(status: dict, rid: int) -> dict:
+    return next(r for r in status["robots"] if r["id"] == rid)
+
+
+def _start_viewer(endpoint: str, *extra: str) -> tuple[subprocess.Popen, str, list[str]]:
+    """The viewer process, its URL once ready, and its output (read on as it comes)."""
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "mas_cli.view", "--connect", endpoint, "--port", "0",
+                             *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=cli_env())
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        m = re.search(r"viewer ready (ws://\S+)", line)
+        if m:
+            threading.Thread(target=lambda: [lines.append(x) for x in proc.stdout], daemon=True).start()
+            return proc, m.group(1), lines
+    raise AssertionError(f"the viewer did not start: {''.join(lines)}")
+
+
+def test_viewer_republishes_the_bus_and_counts_bad_payloads():
+    """Bus payloads made with the project's codecs over a real Zenoh session: the map arrives as
+    a foxglove.Grid of the map's size with its cells, the pose in metres in the arena frame, the
+    camera target, the escape and the camera-off event in the robot's status; junk and unknown
+    robots are counted by reason and the viewer keeps serving."""
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    server = zsession.open_rendezvous(endpoint)
+    proc, url, lines = _start_viewer(endpoint, "--robots", "1,2")
+    client = None
+    try:
+        client = FoxgloveClient(url)
+        assert client.wait("/status", timeout=20)["viewer"]["rejected"] == {}
+        occ = np.full((60, 90), 127, np.uint8)
+        occ[10:20, 30:40] = 254          # an obstacle: x 10..20 cm, z 30..40 cm
+        occ[0:5, :] = 0                  # free along the x = 0 wall
+        visits = np.zeros_like(occ)
+        visits[0:5, :] = 3
+        t0 = time.time()
+        m = bus.MapMsg(7, t0, 60, 90, 1.0, 0.0, 0.0, 2, 0.0833, 70, occ, visits)
+        pose = bus.Pose(1, 1, 0.0, t0, 15.0, 12.0, 1.5707964, True)
+        obs = bus.Observation(1, 1, t0, [bus.ObsEntry(bus.SENSOR_CAMERA, 0, 16.0, 70.0),
+                                         bus.ObsEntry(bus.SENSOR_PROX, 2, 5.0, 5.0)])
+        hb = bus.Heartbeat(1, 1, t0, bus.ROLE_AGENT, bus.STATE_RUNNING, 1000)
+        tel = bus.Telemetry(1, 1, t0, 1.0, 1.0, 0.0, 1.57, 100, 100, bus.MODE_PLANNER, bus.LINK_UP, 0,
+                            10, 3, 1, 4, 2, 12.5)
+        server.put("mas/event", bus.Event(1, 1, t0, 3.0, 0.08, bus.EVENT_ESCAPE, "stuck: no new cells").encode())
+        server.put("mas/event", bus.Event(1, 1, t0, 3.0, 0.08, bus.EVENT_CAMERA_OFF, "no camera frames").encode())
+        server.put("mas/obs/1", obs.encode())
+        junk = [("mas/pose/1", b"\x00junk"), ("mas/map", m.encode()[:60]), ("mas/telemetry/1", bytes([ord("T"), bus.VERSION + 1, 1, 0])),
+                ("mas/pose/9", bus.Pose(9, 1, 0.0, t0, 1.0, 1.0, 0.0, True).encode()),
+                ("mas/pose/2", pose.encode())]      # robot 1's pose on robot 2's key
+        end = time.monotonic() + 60
+        grid = None
+        while grid is None:
+            for key, payload in [("mas/map", m.encode()), ("mas/pose/1", pose.encode()),
+                                 ("mas/heartbeat/agent/1", hb.encode()), ("mas/telemetry/1", tel.encode()), *junk]:
+                server.put(key, payload)
+            try:
+                grid = client.wait("/map/occupancy", timeout=0.5)
+            except AssertionError:
+                assert time.monotonic() < end, "no map in 60 s"
+        names, cells = _grid(grid)
+        assert grid["frame_id"] == "arena" and grid["column_count"] == 60 and cells.shape[0] == 90
+        assert names == ["occupancy", "explored", "visits"]
+        assert abs(grid["cell_size"]["x"] - 0.01) < 1e-9
+        occ_fg = cells[:, :, 0].T        # back to the bus layout (rows along x)
+        assert np.array_equal(occ_fg, occ)
+        assert cells[35, 15, 1] == 1 and cells[50, 30, 1] == 0 and cells[50, 2, 1] == 1   # explored
+        assert cells[50, 2, 2] == 3
+
+        body = client.wait("/robots", lambda u: any(e["id"] == "robot_1" for e in u.get("entities", [])))
+        ent = next(e for e in body["entities"] if e["id"] == "robot_1")
+        pos = ent["cylinders"][0]["pose"]["position"]
+        assert abs(pos["x"] - 0.15) < 1e-6 and abs(pos["y"] - 0.12) < 1e-6
+        p = client.wait("/robots/1/pose")["pose"]
+        assert abs(p["position"]["x"] - 0.15) < 1e-6
+        assert abs(p["orientation"]["z"] - np.sin(np.pi / 4)) < 1e-5    # heading 90 deg: a yaw about +z
+        assert client.schema_of("/robots") == "foxglove.SceneUpdate"
+        assert client.schema_of("/map/occupancy") == "foxglove.Grid"
+
+        det = client.wait("/detections", lambda u: u["entities"][0].get("spheres"), timeout=20)
+        spheres = det["entities"][0]["spheres"]
+        assert len(spheres) == 1 and abs(spheres[0]["pose"]["position"]["y"] - 0.70) < 1e-6
+        trail = client.wait("/robots/trails", lambda u: u.get("entities"), timeout=20)["entities"][0]
+        assert trail["id"] == "trail_1" and abs(trail["lines"][0]["points"][0]["x"] - 0.15) < 1e-6
+        log = client.wait("/events", lambda e: "escape" in e["message"], timeout=20)
+        assert log["name"] == "robot 1" and "stuck: no new cells" in log["message"]
+
+        def complete(s):
+            r = _robot(s, 1)
+            return r.get("mode") and r["heartbeat"] == "running" and s["viewer"]["rejected"].get("unknown_robot")
+        status = client.wait("/status", complete, timeout=30)
+        r1 = _robot(status, 1)
+        assert r1["mode"] == "planner" and r1["link"] == "up" and r1["link_errors"] == 2
+        assert r1["escapes"] == 1 and r1["last_escape"] == "stuck: no new cells"
+        assert r1["camera"] == "off: no camera frames"
+        assert status["explored_fraction"] == pytest.approx(0.0833, abs=1e-6) and status["map_step"] == 70
+        rej = status["viewer"]["rejected"]
+        assert rej["bad_kind"] >= 1 and rej["bad_size"] >= 1 and rej["bad_version"] >= 1
+        assert rej["unknown_robot"] >= 1 and rej["bad_value"] >= 1
+        assert [x["id"] for x in status["robots"]] == [1, 2]    # robot 9 is not shown
+        assert proc.poll() is None
+    finally:
+        if client:
+            client.close()
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+        server.close()
+    end = time.monotonic() + 10
+    while not any("viewer stopped" in x for x in lines) and time.monotonic() < end:
+        time.sleep(0.1)
+    out = "".join(lines)
+    assert proc.returncode == 0, out
+    assert "viewer stopped" in out and "rejected {" in out, out
+
+
+def test_viewer_port_in_use_is_a_clear_error():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        r = subprocess.run([sys.executable, "-m", "mas_cli.view", "--connect", "tcp/127.0.0.1:9",
+                            "--port", str(port)], capture_output=True, text=True, env=cli_env(), timeout=60)
+    assert r.returncode == 1
+    assert f"cannot serve on 127.0.0.1:{port}" in r.stderr and "--view-port" in r.stderr
+
+
+def test_layout_shows_the_viewer_topics():
+    """The shipped layout: a 3D panel with the map and robots, a coverage plot, the status as raw
+    messages, and every topic it names is one the viewer publishes."""
+    with open(view.LAYOUT, encoding="utf-8") as f:
+        layout = json.load(f)
+    panels = layout["configById"]
+    three_d = next(v for k, v in panels.items() if k.startswith("3D!"))
+    assert {"/map/occupancy", "/robots", "/robots/trails", "/detections"} <= set(three_d["topics"])
+    plot = next(v for k, v in panels.items() if k.startswith("Plot!"))
+    assert plot["paths"][0]["value"] == "/map/coverage.explored_fraction"
+    assert next(v for k, v in panels.items() if k.startswith("RawMessages!"))["topicPath"] == "/status"
+    published = {"/map/occupancy", "/map/coverage", "/robots", "/robots/trails", "/detections", "/tf",
+                 "/status", "/events"}
+    named = set(three_d["topics"]) | {plot["paths"][0]["value"].split(".")[0]} | {
+        v.get("topicPath") or v.get("topicToRender") for k, v in panels.items() if not k[:3] in ("3D!", "Plo")}
+    assert named <= published, named - published
+    for doc in view.__doc__, :
+        for topic in published:
+            assert topic in doc
+
+
+@pytest.mark.slow
+def test_sim_view_serves_the_live_mission(tmp_path):
+    """`epuck-mas sim --view` with one robot on the small arena: the Foxglove client sees the map
+    at the world's size (60 x 90 cells of 1 cm) filling in, the robot's trail starting where the
+    world placed it (15, 12) cm, the robot's heartbeat, mode and camera in the status; Ctrl-C
+    stops the viewer with the mission."""
+    run_dir = tmp_path / "run"
+    argv = [sys.executable, "-m", "mas_cli", "sim", "--robots", "1", "--world", SMALL_WORLD, "--time-scale", "1",
+            "--completion", "0.55", "--time-limit", "300", "--run-dir", str(run_dir), "--quiet",
+            "--view", "--view-port", "0"]
+    env = cli_env()
+    env.pop("MAS_TIME_ORIGIN", None)
+    proc = subprocess.Popen(argv, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out: list[str] = []
+    url = None
+    client = None
+    try:
+        for line in proc.stdout:
+            out.append(line)
+            m = re.search(r"live view: open (ws://\S+) in Foxglove", line)
+            if m:
+                url = m.group(1)
+                break
+        assert url, "".join(out)
+        threading.Thread(target=lambda: [out.append(x) for x in proc.stdout], daemon=True).start()
+        client = FoxgloveClient(url)
+        grid = client.wait("/map/occupancy", timeout=120)
+        names, cells = _grid(grid)
+        assert grid["column_count"] == 60 and cells.shape[:2] == (90, 60)
+        assert abs(grid["cell_size"]["x"] - 0.01) < 1e-9 and names[:2] == ["occupancy", "explored"]
+        trail = client.wait("/robots/trails", lambda u: u.get("entities"), timeout=120)["entities"][0]
+        first = trail["lines"][0]["points"][0]
+        assert abs(first["x"] - 0.15) < 0.02 and abs(first["y"] - 0.12) < 0.02, first
+        status = client.wait("/status", lambda s: _robot(s, 1).get("mode") and _robot(s, 1)["heartbeat"] == "running"
+                             and "server/0" in s["components"], timeout=120)
+        r1 = _robot(status, 1)
+        assert 0 <= r1["x_cm"] <= 60 and 0 <= r1["z_cm"] <= 90 and r1["link"] == "up"
+        assert r1["camera"] in ("on", "no frames yet") or r1["camera"].startswith(("idle", "off: ")), r1
+        # The map fills in: explored cells around the robot, and the coverage plot rises.
+        grid = client.wait("/map/occupancy", lambda g: _grid(g)[1][:, :, 1].sum() > 50, timeout=120)
+        cov = client.wait("/map/coverage", lambda c: c["explored_fraction"] > 0.0, timeout=60)
+        assert cov["explored_fraction"] <= 1.0
+        assert status["viewer"]["rejected"] == {}
+        pids = json.loads((run_dir / "pids.json").read_text())
+        assert "viewer" in pids
+    finally:
+        if client:
+            client.close()
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=90)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            raise
+    text = "".join(out)
+    assert "viewer" in pids and not _alive(pids["viewer"]), text[-3000:]
+    log = (run_dir / "logs" / "viewer.log").read_text()
+    assert "viewer stopped" in log, log[-2000:]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
