@@ -15,6 +15,7 @@ target_link_libraries(agent_app PUBLIC agent_control mas_protocol tomlplusplus::
 if(TARGET agent_bus AND TARGET agent_link)
   add_executable(agent_host src/main.cpp src/agent.cpp)
   target_link_libraries(agent_host PRIVATE agent_app agent_link agent_bus)
+  target_sources(agent_host PRIVATE src/clock_sync.cpp)  # the clock offset to the state server
 else()
   message(STATUS "agent_host: the bus binding (agent_bus) or the link is not configured: executable skipped")
 endif()

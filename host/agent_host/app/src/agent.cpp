@@ -113,6 +113,7 @@ bool Agent::start(const std::atomic<bool>& stop) {
     telemetry_pub_ = session_->declare_publisher(bus::key_telemetry(p, id), zb::qos::telemetry());
     heartbeat_pub_ = session_->declare_publisher(bus::key_heartbeat(p, "agent", id), zb::qos::heartbeat());
     event_pub_ = session_->declare_publisher(bus::key_event(p), zb::qos::event());  // escapes, camera off
+    clock_sync_ = std::make_unique<ClockSync>(*session_, clock_, p, id, rejects_);  // pose ages across hosts
   } catch (const std::exception& e) {
     log_error("cannot open the Zenoh session: " + std::string(e.what()));
     link_.shutdown();
@@ -185,7 +186,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
     own = snap.own->pose;
     in.pose = {own->x, own->z, own->heading};
     in.pose_valid = own->tracking_valid;
-    in.pose_age_s = std::max(0.0, now - own->stamp);
+    in.pose_age_s = clock_sync_->pose_age(now, own->stamp);  // stamped on the bridge's machine
     pose_age_ = in.pose_age_s;
     track_path(*own);
   } else {
@@ -372,6 +373,7 @@ void Agent::log_status(double now) {
     << ") images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
     << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
     << " escapes " << controller_.escapes() << " rejects " << rejects_.total();
+  s << " clock offset " << clock_sync_->describe(now);
   if (bus_errors_) s << " bus put errors " << bus_errors_;
   if (last_out_.stop_reason) s << " stop_reason " << last_out_.stop_reason;
   log_info(s.str());
@@ -392,7 +394,8 @@ int Agent::run(const std::atomic<bool>& stop) {
     step(now, next);
     if (now >= next_heartbeat_) {
       const bool healthy = last_link_ == lk::LinkState::Up && pose_age_ >= 0 &&
-                           pose_age_ <= cfg_.controller.max_pose_age_s;
+                           pose_age_ <= cfg_.controller.max_pose_age_s &&
+                           clock_sync_->status(now) == OffsetStatus::Ok;  // unknown or drifting: degraded
       publish_heartbeat(now, healthy ? bus::STATE_RUNNING : bus::STATE_DEGRADED);
       next_heartbeat_ += 1.0;  // 1 Hz of mission time
       if (next_heartbeat_ < now) next_heartbeat_ = now + 1.0;

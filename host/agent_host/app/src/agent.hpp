@@ -10,6 +10,7 @@
 #include "agent_host/control/hybrid_controller.hpp"
 #include "agent_host/link/link.hpp"
 #include "bus_inbox.hpp"
+#include "clock_sync.hpp"
 #include "config.hpp"
 #include "log.hpp"
 #include "mission_clock.hpp"
@@ -79,6 +80,7 @@ class Agent {
   bool warned_images_ = false;
   double pose_age_ = -1;
   InboxSnapshot last_snap_;
+  std::unique_ptr<ClockSync> clock_sync_;  // after session_: stops before the session closes
 };
 
 }  // namespace agent_host::app

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <iostream>
+#include <memory>
 
 #include "agent.hpp"
 #include "cli.hpp"
@@ -31,7 +32,13 @@ int main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
   signal(SIGPIPE, SIG_IGN);
 
-  Agent agent(cl.config);
-  if (!agent.start(g_stop)) return kExitRuntime;
-  return agent.run(g_stop);
+  std::unique_ptr<Agent> agent;
+  try {
+    agent = std::make_unique<Agent>(cl.config);
+  } catch (const std::invalid_argument& e) {  // e.g. a malformed MAS_CLOCK_SKEW_S
+    std::cerr << "agent_host: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (!agent->start(g_stop)) return kExitRuntime;
+  return agent->run(g_stop);
 }

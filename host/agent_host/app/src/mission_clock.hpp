@@ -1,9 +1,15 @@
 // The mission clock of protocol/bus.md: mission = origin + (wall - origin) * scale, anchored on
 // the monotonic clock so wall-clock steps do not move it (same as mas_protocol/clock.py).
+// Test hook: MAS_CLOCK_SKEW_S (s, default 0) is added to the wall clock it starts from, to play a
+// host whose clock is off (tests/netns; a time namespace cannot move CLOCK_REALTIME).
 #pragma once
 
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <optional>
+#include <stdexcept>
+#include <string>
 
 namespace agent_host::app {
 
@@ -27,7 +33,16 @@ class MissionClock {
 
  private:
   static double unix_now() {
-    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count() + skew();
+  }
+  static double skew() {
+    const char* env = std::getenv("MAS_CLOCK_SKEW_S");
+    if (env == nullptr || *env == '\0') return 0.0;
+    char* end = nullptr;
+    const double v = std::strtod(env, &end);
+    if (*end != '\0' || !std::isfinite(v))
+      throw std::invalid_argument(std::string("MAS_CLOCK_SKEW_S must be a number of seconds, got '") + env + "'");
+    return v;
   }
   double scale_;
   double wall0_;
