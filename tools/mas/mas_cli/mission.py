@@ -67,6 +67,9 @@ def add_lab_parser(sub) -> None:
                        description="Launch the host processes for real e-pucks: checks every robot's serial "
                        "link and the mocap stream first, then runs the mission like sim.")
     s.add_argument("lab_file", help="lab TOML file: robots (id, device, rigid body), mocap source URL, Zenoh config")
+    s.add_argument("--allow-no-camera", action="store_true",
+                   help="run on when a robot's agent host says its camera cannot run (without this, lab refuses "
+                   "to start, or stops, a camera mission whose camera is off; --no-camera runs without cameras)")
     _common(s)
     s.set_defaults(func=run_lab)
 
@@ -373,6 +376,86 @@ def run_sim(args) -> int:
     return _run(args, sup, run_dir, robots, agents, endpoint, clock, hil_control)
 
 
+class CameraOff(ValueError):
+    """A robot's camera cannot run in a camera mission (epuck-mas lab refuses to start)."""
+
+
+class CameraGuard:
+    """epuck-mas lab's rule for cameras: when an agent host says its camera cannot run (its
+    `camera off: <why>` log line at start-up, or bus event 6 at any time), a camera mission does
+    not start, or stops with an abort event naming the robot and the reason, unless the user
+    passed --allow-no-camera. A mission without cameras (--no-camera, camera.enabled = false)
+    has nothing to report. Subscribed before the agent hosts start, so no report is missed."""
+
+    def __init__(self, args, endpoint: str, robots: list[int], zenoh_config: str | None):
+        from mas_protocol import bus, zsession
+        self.bus, self.prefix, self.allow = bus, args.prefix, args.allow_no_camera
+        self.robots = set(robots)
+        self.off: dict[int, str] = {}
+        self.armed = False
+        self.lock = threading.Lock()
+        self.session = zsession.open_client(endpoint, zenoh_config)
+        self.sub = self.session.declare_subscriber(f"{args.prefix}/event", self._on_event)
+
+    def _on_event(self, sample) -> None:
+        try:
+            e = self.bus.decode(bytes(sample.payload.to_bytes()), expect="E")
+        except Exception:
+            return
+        if e.event != self.bus.EVENT_CAMERA_OFF or e.robot_id not in self.robots:
+            return
+        with self.lock:
+            if e.robot_id in self.off:
+                return
+            self.off[e.robot_id] = e.reason.removeprefix("camera off: ")
+            armed = self.armed
+        if armed:
+            self._act(e.robot_id)
+
+    def _act(self, rid: int) -> None:
+        why = self.off[rid]
+        if self.allow:
+            print(f"\nepuck-mas lab: robot {rid}: camera off: {why}; running on without it (--allow-no-camera)",
+                  flush=True)
+            return
+        print(f"\nepuck-mas lab: robot {rid}: camera off: {why}: stopping the camera mission "
+              "(--allow-no-camera runs on without it)", file=sys.stderr, flush=True)
+        reason = f"robot {rid} camera off: {why}"[:200] + " (--allow-no-camera runs on)"
+        from mas_protocol.clock import MissionClock
+        msg = self.bus.Event(0xFFFF, 0, MissionClock().now(), 0.0, 0.0, self.bus.EVENT_ABORT, reason)
+        try:
+            self.session.put(f"{self.prefix}/event", msg.encode())
+        except Exception as ex:
+            print(f"epuck-mas lab: the abort event was not sent: {ex}", file=sys.stderr)
+
+    def check_started(self, run_dir: str, rid: int) -> None:
+        """After robot rid's agent host is ready: CameraOff unless its camera runs or it may not."""
+        why = _camera_off(run_dir, rid)
+        with self.lock:
+            if why and rid not in self.off:
+                self.off[rid] = why
+            why = self.off.get(rid)
+        if why and not self.allow:
+            raise CameraOff(f"robot {rid}: camera off: {why}. A camera mission does not start without its "
+                            "cameras: pass --allow-no-camera to run without this robot's camera, or --no-camera "
+                            "to run without cameras")
+        if why:
+            print(f"epuck-mas lab: robot {rid}: camera off: {why}; running on without it (--allow-no-camera)",
+                  flush=True)
+
+    def arm(self) -> None:
+        """From now on a report stops the mission (or is said, with --allow-no-camera)."""
+        with self.lock:
+            self.armed = True
+
+    def close(self) -> None:
+        try:
+            self.sub.undeclare()
+            self.session.close()
+        except Exception:
+            pass
+
+
 def run_lab(args) -> int:
     from mas_protocol.clock import MissionClock
 
@@ -398,8 +481,11 @@ def run_lab(args) -> int:
     robots = [r["id"] for r in lab["robots"]]
     sup = Supervisor()
     agents: dict[int, Component] = {}
+    guard = None
     try:
         sup.start(C.state_server(args, run_dir, endpoint, robots, env, zenoh_config=lab["zenoh"].get("config")))
+        if not args.no_camera:
+            guard = CameraGuard(args, endpoint, robots, lab["zenoh"].get("config"))
         if args.view:
             from .view import start as start_view
             start_view(sup, args, run_dir, endpoint, robots, env)
@@ -408,7 +494,21 @@ def run_lab(args) -> int:
             comp = C.agent_host(args, run_dir, endpoint, r["id"], r["device"], env)
             sup.start(comp, ready_timeout=30)
             agents[r["id"]] = comp
+            if guard:
+                guard.check_started(run_dir, r["id"])
     except (ComponentError, OSError, ValueError, KeyboardInterrupt) as e:
+        if guard:
+            guard.close()
         return _start_failed("lab", run_dir, sup, e)
     _write_pids(run_dir, sup)
-    return _run(args, sup, run_dir, robots, agents, endpoint, clock)
+    if guard:
+        guard.arm()
+        for rid in robots:          # reported between a robot's start and now
+            if rid in guard.off and not guard.allow:
+                guard._act(rid)
+                break
+    try:
+        return _run(args, sup, run_dir, robots, agents, endpoint, clock)
+    finally:
+        if guard:
+            guard.close()

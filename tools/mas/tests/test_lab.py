@@ -77,3 +77,121 @@ def test_invalid_zenoh_config_file_is_refused_before_start(tmp_path):
                    '[[robots]]\nid = 1\ndevice = "/dev/null"\n')
     with pytest.raises(ValueError, match="not a valid Zenoh config"):
         components.load_lab_file(str(lab))
+
+
+# --- A camera mission without its camera (against the HIL) --------------------------------------
+# Polling over the bluetooth profile cannot fit image strips between proximity polls, so the
+# agent host switches its camera off and says why (log line, bus event 6): a real cause, forced
+# with link.stream_rate_hz = 0 even though the HIL's firmware can stream.
+
+POLL = "[link]\nstream_rate_hz = 0\n"
+
+
+class _Hil:
+    """One HIL robot at x1 over the bluetooth link profile, with its VRPN server."""
+
+    def __init__(self, tmp):
+        import subprocess
+        import sys
+        import time
+        from cli_helpers import cli_env
+        self.dir = tmp
+        self.proc = subprocess.Popen(
+            [sys.executable, "-u", "-m", "hil_stub", "--robots", "1", "--time-scale", "1", "--vrpn-port", "0",
+             "--link-profile", "bluetooth", "--run-dir", str(tmp / "hil"), "--no-priority", "--boot-window", "0.05"],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=cli_env())
+        self.lines = []
+        end = time.monotonic() + 90
+        while time.monotonic() < end:
+            line = self.proc.stdout.readline()
+            if not line:
+                break
+            self.lines.append(line.strip())
+            if line.startswith("hil_stub ready"):
+                break
+        if not self.lines or self.lines[-1] != "hil_stub ready":
+            self.stop()
+            raise RuntimeError("the HIL stub did not start:\n" + "\n".join(self.lines))
+        ptys, (host, port) = components.parse_hil_ready(self.lines)
+        self.tty = ptys[1][1]
+        self.vrpn = f"{host}:{port}"
+        time.sleep(0.3)                          # the firmware boots (0.05 s window)
+
+    def lab_file(self, tmp_path):
+        lab = tmp_path / "lab.toml"
+        lab.write_text(f'[mocap]\nsource = "vrpn://epuck1@{self.vrpn}"\npreset = "sim"\n\n'
+                       f'[[robots]]\nid = 1\ndevice = "{self.tty}"\n')
+        return lab
+
+    def stop(self):
+        import signal
+        import subprocess
+        from procs import wait_none_with
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.proc.stdout.close()
+        assert wait_none_with(str(self.dir / "hil")) == []
+
+
+@pytest.fixture(scope="module")
+def hil(tmp_path_factory):
+    h = _Hil(tmp_path_factory.mktemp("lab_hil"))
+    yield h
+    h.stop()
+
+
+def _lab(hil, tmp_path, *extra, time_limit=30):
+    import json
+    poll = tmp_path / "poll.toml"
+    poll.write_text(POLL)
+    run = tmp_path / "run"
+    r = run_cli("lab", str(hil.lab_file(tmp_path)), "--run-dir", str(run), "--agent-config", str(poll),
+                "--time-limit", str(time_limit), "--quiet", *extra, timeout=150)
+    summary = run / "summary.json"
+    result = json.loads(summary.read_text())["result"] if summary.exists() else None
+    return r, result
+
+
+@pytest.mark.slow
+def test_lab_stops_a_camera_mission_whose_camera_is_off(hil, tmp_path):
+    r, result = _lab(hil, tmp_path)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "robot 1: camera off: image strips cannot fit" in r.stderr, r.stderr
+    assert "--allow-no-camera" in r.stderr and "Traceback" not in r.stderr
+    # stopped for that reason, not at the time limit; the final lines name the robot
+    assert result is not None and result.startswith("aborted: robot 1 camera off") \
+        or "failed start" in (r.stderr + r.stdout), (result, r.stdout, r.stderr)
+    if result is not None:
+        assert "robot 1: CAMERA OFF: image strips cannot fit" in r.stdout, r.stdout
+
+
+@pytest.mark.slow
+def test_lab_runs_on_without_the_camera_when_allowed(hil, tmp_path):
+    r, result = _lab(hil, tmp_path, "--allow-no-camera", time_limit=8)
+    assert result and result.startswith("aborted: time limit"), (result, r.stdout, r.stderr)
+    assert "running on without it (--allow-no-camera)" in r.stdout, r.stdout
+    assert "robot 1: CAMERA OFF: image strips cannot fit" in r.stdout, r.stdout
+    assert "stopping the camera mission" not in r.stderr
+
+
+@pytest.mark.slow
+def test_lab_without_cameras_has_nothing_to_refuse(hil, tmp_path):
+    r, result = _lab(hil, tmp_path, "--no-camera", time_limit=8)
+    assert result and result.startswith("aborted: time limit"), (result, r.stdout, r.stderr)
+    assert "CAMERA OFF" not in r.stdout and "camera off" not in r.stderr, r.stdout + r.stderr
+
+
+@pytest.mark.slow
+def test_sim_runs_on_without_the_camera_and_says_so_last(tmp_path):
+    poll = tmp_path / "poll.toml"
+    poll.write_text(POLL)
+    r = run_cli("sim", "--robots", "1", "--time-scale", "1", "--link-profile", "bluetooth", "--agent-config",
+                str(poll), "--time-limit", "8", "--run-dir", str(tmp_path / "run"), "--quiet", timeout=150)
+    assert "mission aborted: time limit" in r.stdout, r.stdout + r.stderr
+    last = r.stdout.strip().splitlines()[-1]
+    assert last.startswith("  robot 1: CAMERA OFF: image strips cannot fit"), r.stdout
