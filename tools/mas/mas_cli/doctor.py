@@ -6,7 +6,6 @@ and the clock offset to the state server. The measured link can be saved as a HI
 Times are mission time (wall x MAS_TIME_SCALE, so a time-scaled HIL reads as the lab would)."""
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import statistics
@@ -383,12 +382,21 @@ def _read_prox(link: RobotLink, n: int) -> list[int] | None:
     return [int(statistics.median(g[s] for g in got)) for s in range(8)]
 
 
+def _ask(prompt: str) -> bool:
+    """The user placed the robot and pressed Enter (False when stdin is closed)."""
+    try:
+        input(prompt)
+        return True
+    except EOFError:
+        return False
+
+
 def check_ir(link: RobotLink, rid: str, lim: Limits, wall: str | None, interactive: bool) -> list[Result]:
     link.resync()
     thr = lim.ir_threshold
     out = []
-    if interactive:
-        input(f"robot {rid}: put it in open space (nothing within 10 cm) and press Enter ")
+    if interactive and not _ask(f"robot {rid}: put it in open space (nothing within 10 cm) and press Enter "):
+        return [Result(rid, "ir open", "skip", "not done", "--interactive, but stdin is closed")]
     vals = _read_prox(link, 12)
     if vals is None:
         return [Result(rid, "ir open", "fail", "proximity readings did not arrive", "")]
@@ -409,8 +417,9 @@ def check_ir(link: RobotLink, rid: str, lim: Limits, wall: str | None, interacti
                           "front|back|left|right, or run with --interactive"))
         return out
     side = wall or "front"
-    if interactive:
-        input(f"robot {rid}: put its {side} against a wall (touching) and press Enter ")
+    if interactive and not _ask(f"robot {rid}: put its {side} against a wall (touching) and press Enter "):
+        out.append(Result(rid, "ir wall", "skip", "not done", "--interactive, but stdin is closed"))
+        return out
     wvals = _read_prox(link, 12)
     if wvals is None:
         out.append(Result(rid, "ir wall", "fail", "proximity readings did not arrive", ""))
@@ -659,6 +668,16 @@ def _frame(preset: str | None, arena: str | None, origin, rotation) -> dict:
     return f
 
 
+def _source_for(urls: list[str], body: str) -> str:
+    """The lab file's source that names this body (a VRPN URL's trackers), else the first
+    (NatNet and name-less VRPN URLs stream every body)."""
+    for u in urls:
+        names = u.partition("://")[2].rpartition("@")[0]
+        if u.startswith("vrpn://") and body in names.split(","):
+            return u
+    return urls[0]
+
+
 def run(args) -> int:
     from . import components as C
     lim = Limits(ir_threshold=args.ir_threshold)
@@ -712,8 +731,7 @@ def run(args) -> int:
         for t in targets:
             mt = None
             if mocap:
-                names = [s for s in mocap[0]]
-                mt = (names[0] if len(names) == 1 else next((s for s in names if t.body in s), names[0]), mocap[1])
+                mt = (_source_for(mocap[0], t.body), mocap[1])
             results += check_robot(t, args, lim, clock, session, mt)
         if "clock" in args.checks:
             if session is None:

@@ -3,7 +3,6 @@ seen with its fault injected (slow or lossy link, dead or turned camera, IR sens
 a robot against a wall, mocap body gone, frozen robot, no device, state server clock ahead).
 The saved link profile is loaded by the HIL and reproduces the measured link."""
 import json
-import os
 import signal
 import subprocess
 import sys
