@@ -178,6 +178,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
       have_steps0_ = true;
     }
     last_sample_ = r.sample;
+    prox_age_.add(std::chrono::duration<double, std::milli>(Clock::now() - r.sample->time).count() * cfg_.time_scale);
   }
   in.link = r.sample ? control::LinkState::kUp
                      : r.state == lk::LinkState::Reconnecting ? control::LinkState::kReconnecting : control::LinkState::kDown;
@@ -373,6 +374,8 @@ void Agent::log_status(double now) {
     << ") images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
     << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
     << " escapes " << controller_.escapes() << " rejects " << rejects_.total();
+  if (prox_age_.count())
+    s << " prox age ms median " << prox_age_.quantile(0.5) << " p99 " << prox_age_.quantile(0.99);
   s << " clock offset " << clock_sync_->describe(now);
   if (bus_errors_) s << " bus put errors " << bus_errors_;
   if (last_out_.stop_reason) s << " stop_reason " << last_out_.stop_reason;

@@ -14,6 +14,7 @@
 #include "config.hpp"
 #include "log.hpp"
 #include "mission_clock.hpp"
+#include "prox_age.hpp"
 
 namespace agent_host::app {
 
@@ -79,6 +80,7 @@ class Agent {
   std::string warned_camera_;
   bool warned_images_ = false;
   double pose_age_ = -1;
+  ProxAge prox_age_;  // of the sample each step uses (status line)
   InboxSnapshot last_snap_;
   std::unique_ptr<ClockSync> clock_sync_;  // after session_: stops before the session closes
 };
