@@ -114,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         server.open()
     except Exception as e:
-        print(f"error: cannot open the Zenoh session on {a.listen}: {e}", file=sys.stderr)
+        where = f"with the Zenoh config file {a.zenoh_config}" if a.zenoh_config else f"on {a.listen}"
+        print(f"error: cannot open the Zenoh session {where}: {e}", file=sys.stderr)
         server.close()
         return 1
     for sig in (signal.SIGINT, signal.SIGTERM):

@@ -31,7 +31,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         session = zsession.open_client(cfg.connect or zsession.DEFAULT_ENDPOINT, cfg.zenoh_config)
     except Exception as e:  # zenoh raises its own error type for unusable endpoints/configs
-        print(f"tracking_bridge: cannot open the Zenoh session: {e}", file=sys.stderr)
+        where = (f" with the Zenoh config file {cfg.zenoh_config}" if cfg.zenoh_config
+                 else f" on {cfg.connect or zsession.DEFAULT_ENDPOINT}")
+        print(f"tracking_bridge: cannot open the Zenoh session{where}: {e}", file=sys.stderr)
         return 3
     try:
         try:

@@ -99,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
     from . import doctor
     doctor.add_parser(sub)
 
+    from . import secure
+    secure.add_parsers(sub)
+
     r = sub.add_parser("report", help="regenerate the report of a run folder",
                        description="Regenerate the plots and summary of a run folder written by sim or lab.")
     r.add_argument("run_dir", help="run folder")

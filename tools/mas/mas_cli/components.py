@@ -7,6 +7,7 @@ import re
 import socket
 import sys
 
+from . import secure
 from .supervisor import Component
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
@@ -106,19 +107,26 @@ def hil_status(path: str, timeout: float = 1.0) -> dict | None:
         return None
 
 
+def _bus(endpoint: str, zenoh_config: str | None) -> list[str]:
+    """A client's bus arguments: its Zenoh config file when there is one (its endpoints, TLS and
+    identity are in it: an extra --connect would add a second, plain endpoint), else the endpoint."""
+    return ["--zenoh-config", zenoh_config] if zenoh_config else ["--connect", endpoint]
+
+
 def tracking_bridge(args, run_dir: str, endpoint: str, vrpn: tuple[str, int], bodies: dict[int, str],
-                    env: dict[str, str], arena: tuple[float, float]) -> Component:
+                    env: dict[str, str], arena: tuple[float, float], zenoh_config: str | None = None) -> Component:
     host, port = vrpn
-    argv = [sys.executable, "-u", "-m", "tracking_bridge", "--connect", endpoint, "--bus-prefix", args.prefix,
+    argv = [sys.executable, "-u", "-m", "tracking_bridge", *_bus(endpoint, zenoh_config), "--bus-prefix", args.prefix,
             "--preset", "sim", "--arena", f"{arena[0]:g}x{arena[1]:g}"]
     for rid, name in bodies.items():
         argv += ["--source", f"vrpn://{name}@{host}:{port}", "--body", f"{name}={rid}"]
     return Component("tracking_bridge", argv, _log(run_dir, "tracking_bridge"), env, ready=r"tracking_bridge ready")
 
 
-def tracking_bridge_lab(args, run_dir: str, endpoint: str, lab: dict, env: dict[str, str]) -> Component:
+def tracking_bridge_lab(args, run_dir: str, endpoint: str, lab: dict, env: dict[str, str],
+                        zenoh_config: str | None = None) -> Component:
     mocap = lab["mocap"]
-    argv = [sys.executable, "-u", "-m", "tracking_bridge", "--connect", endpoint, "--bus-prefix", args.prefix,
+    argv = [sys.executable, "-u", "-m", "tracking_bridge", *_bus(endpoint, zenoh_config), "--bus-prefix", args.prefix,
             "--preset", mocap.get("preset", "motive-yup")]
     if "origin_cm" in mocap:
         argv += ["--offset", ",".join(str(float(v)) for v in mocap["origin_cm"])]
@@ -142,8 +150,9 @@ def prox_gap_ms(args) -> int | None:
     return None if scale <= 2 else int(min(250, 90 + 15 * scale))   # x4: 150 ms, x10: 240 ms
 
 
-def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, env: dict[str, str]) -> Component:
-    argv = [agent_binary(), "--robot-id", str(robot_id), "--device", device, "--connect", endpoint,
+def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, env: dict[str, str],
+               zenoh_config: str | None = None) -> Component:
+    argv = [agent_binary(), "--robot-id", str(robot_id), "--device", device, *_bus(endpoint, zenoh_config),
             "--prefix", args.prefix]
     if args.agent_config:
         argv += ["--config", args.agent_config]
@@ -210,6 +219,8 @@ def load_lab_file(path: str) -> dict:
         if r["id"] in ids:
             raise ValueError(f"robot id {r['id']} appears twice")
         ids.add(r["id"])
+    if "config" in lab["zenoh"]:
+        secure.check_configs(lab["zenoh"]["config"], sorted(ids))     # each component's, when a folder
     return lab
 
 
@@ -247,7 +258,12 @@ def _check_zenoh(z: dict) -> None:
     if "config" in z:
         path = z["config"]
         if not isinstance(path, str) or not path:
-            raise ValueError(f"zenoh.config must be a path to a Zenoh JSON5 file, got {_kind(path)}")
+            raise ValueError(f"zenoh.config must be a path to a Zenoh JSON5 file or a folder made by "
+                             f"`epuck-mas certs`, got {_kind(path)}")
+        if "endpoint" in z:
+            raise ValueError("zenoh.endpoint and zenoh.config: give one (the config's endpoints are used)")
+        if os.path.isdir(path):
+            return                  # a folder of per-component configs: checked with the robots' ids
         if not os.path.isfile(path):
             raise ValueError(f"zenoh.config: file not found: {path}")
         import zenoh

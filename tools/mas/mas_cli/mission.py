@@ -13,6 +13,7 @@ import time
 from . import components as C
 from . import timescale
 from . import runfolder
+from . import secure
 from .supervisor import Component, ComponentError, LinkWatch, Supervisor, term_as_interrupt
 
 
@@ -23,6 +24,10 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="abort after this many mission seconds (default 1800)")
     p.add_argument("--run-dir", default=None, help="run folder (default runs/<date-time>)")
     p.add_argument("--prefix", default="mas", help="Zenoh key prefix (default mas)")
+    p.add_argument("--zenoh-config", metavar="FILE|DIR", default=None,
+                   help="Zenoh JSON5 config of every component (and of this tool's own session): one file they "
+                   "all share, or a folder made by `epuck-mas certs` with one per component (mutual TLS and "
+                   "access control, docs/secure-bus.md); lab: replaces the lab file's [zenoh] config")
     p.add_argument("--agent-config", default=None, help="agent host TOML file applied to every robot")
     p.add_argument("--controller", default=None, choices=("default", "thesis"),
                    help="named controller configuration of every agent host: default (escapes when stuck) or "
@@ -77,10 +82,10 @@ def add_lab_parser(sub) -> None:
 class Progress:
     """Watches the bus: map coverage, run events, telemetry of each robot."""
 
-    def __init__(self, endpoint: str, prefix: str):
+    def __init__(self, endpoint: str, prefix: str, zenoh_config: str | None = None):
         from mas_protocol import bus, zsession
         self.bus = bus
-        self.session = zsession.open_client(endpoint)
+        self.session = zsession.open_client(endpoint, zenoh_config)
         self.explored = 0.0
         self.map_step = 0
         self.event = None
@@ -130,7 +135,7 @@ class Progress:
 def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[int, Component],
          endpoint: str, clock, hil_control: str | None = None) -> int:
     """Common mission loop once every component is up."""
-    prog = Progress(endpoint, args.prefix)
+    prog = Progress(endpoint, args.prefix, secure.config_for(args.zenoh_config, secure.TOOL))
     max_lag = 0.0
     warned_lag = False
     next_lag_check = time.monotonic() + 2.0
@@ -337,6 +342,13 @@ def run_sim(args) -> int:
         print(f"time scale x{choice.scale:g} chosen at start-up ({choice.reason})", flush=True)
     else:
         args.time_scale = fixed
+    zcfg = args.zenoh_config
+    if zcfg:
+        try:
+            secure.check_configs(zcfg, list(range(1, args.robots + 1)))
+        except ValueError as e:
+            print(f"epuck-mas sim: {e}", file=sys.stderr)
+            return 2
     try:
         run_dir = _new_run_dir(args)
     except runfolder.RunFolderError as e:
@@ -350,7 +362,8 @@ def run_sim(args) -> int:
     agents: dict[int, Component] = {}
     try:
         arena = C.world_arena(args)
-        sup.start(C.state_server(args, run_dir, endpoint, robots, env, arena=arena))
+        sup.start(C.state_server(args, run_dir, endpoint, robots, env, arena=arena,
+                                 zenoh_config=secure.config_for(zcfg, secure.SERVER)))
         if args.view:
             from .view import start as start_view
             start_view(sup, args, run_dir, endpoint, robots, env)
@@ -360,9 +373,11 @@ def run_sim(args) -> int:
         missing = [r for r in robots if r not in ptys]
         if missing:
             raise KeyError(f"the world has no robot with id {missing[0]}")
-        sup.start(C.tracking_bridge(args, run_dir, endpoint, vrpn, {r: ptys[r][0] for r in robots}, env, arena))
+        sup.start(C.tracking_bridge(args, run_dir, endpoint, vrpn, {r: ptys[r][0] for r in robots}, env, arena,
+                                    zenoh_config=secure.config_for(zcfg, secure.BRIDGE)))
         for rid in robots:
-            comp = C.agent_host(args, run_dir, endpoint, rid, ptys[rid][1], env)
+            comp = C.agent_host(args, run_dir, endpoint, rid, ptys[rid][1], env,
+                                zenoh_config=secure.config_for(zcfg, secure.agent(rid)))
             sup.start(comp, ready_timeout=30)
             agents[rid] = comp
     except (ComponentError, KeyError, OSError, ValueError, KeyboardInterrupt) as e:
@@ -461,9 +476,12 @@ def run_lab(args) -> int:
 
     try:
         lab = C.load_lab_file(args.lab_file)
+        if args.zenoh_config:
+            secure.check_configs(args.zenoh_config, [r["id"] for r in lab["robots"]])
     except (OSError, ValueError) as e:
         print(f"epuck-mas lab: {args.lab_file}: {e}", file=sys.stderr)
         return 2
+    args.zenoh_config = zcfg = args.zenoh_config or lab["zenoh"].get("config")
     problems = C.check_lab(lab)
     if problems:
         for p in problems:
@@ -483,15 +501,18 @@ def run_lab(args) -> int:
     agents: dict[int, Component] = {}
     guard = None
     try:
-        sup.start(C.state_server(args, run_dir, endpoint, robots, env, zenoh_config=lab["zenoh"].get("config")))
+        sup.start(C.state_server(args, run_dir, endpoint, robots, env,
+                                 zenoh_config=secure.config_for(zcfg, secure.SERVER)))
         if not args.no_camera:
-            guard = CameraGuard(args, endpoint, robots, lab["zenoh"].get("config"))
+            guard = CameraGuard(args, endpoint, robots, secure.config_for(zcfg, secure.TOOL))
         if args.view:
             from .view import start as start_view
             start_view(sup, args, run_dir, endpoint, robots, env)
-        sup.start(C.tracking_bridge_lab(args, run_dir, endpoint, lab, env))
+        sup.start(C.tracking_bridge_lab(args, run_dir, endpoint, lab, env,
+                                        zenoh_config=secure.config_for(zcfg, secure.BRIDGE)))
         for r in lab["robots"]:
-            comp = C.agent_host(args, run_dir, endpoint, r["id"], r["device"], env)
+            comp = C.agent_host(args, run_dir, endpoint, r["id"], r["device"], env,
+                                zenoh_config=secure.config_for(zcfg, secure.agent(r["id"])))
             sup.start(comp, ready_timeout=30)
             agents[r["id"]] = comp
             if guard:

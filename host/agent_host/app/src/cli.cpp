@@ -133,6 +133,9 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   set("planner.mu2", mu2, "--mu2");
   set("planner.mu3", mu3, "--mu3");
   set("heading.mode", heading_mode, "--heading-mode");
+  // A Zenoh config file holds its own endpoints (and TLS identity): the built-in default
+  // connect endpoint must not replace them; an explicit --connect / bus.connect still does.
+  if (!cfg.zenoh_config.empty() && connect.empty() && cfg.connect == AgentConfig{}.connect) cfg.connect.clear();
 
   if (out.errors.empty())
     for (auto& e : validate(cfg))
