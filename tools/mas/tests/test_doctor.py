@@ -239,3 +239,112 @@ def test_bad_arguments_are_refused(tmp_path):
     lab.write_text('[mocap]\nsource = "vrpn://a@h"\n[[robots]]\nid = 1\ndevice = "/dev/null"\nspeed = 3\n')
     r = run_cli("doctor", "--lab", str(lab), timeout=60)
     assert r.returncode == 2 and "robots[0].speed" in r.stderr and "Traceback" not in r.stderr
+
+
+class StockRobot:
+    """A pty answering as stock GCtronic sercom does (V, I, binary -'N' and -'I'; no #
+    extensions, no streaming): enough for the doctor's stock-firmware path."""
+    V = b"v,Version 1.2.2 August 2008 GCtronic\r\nHW version: 0\r\n"
+
+    def __init__(self):
+        import os
+        import threading
+        import tty
+        self.master, slave = os.openpty()
+        tty.setraw(slave)
+        self.device = os.ttyname(slave)
+        self._slave = slave
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _answer(self, line: bytes) -> bytes:
+        cmd = line.strip(b"\x00").upper()[:1]
+        return {b"V": self.V, b"I": b"i,1,40,40,8,3200\r\n"}.get(cmd, b"z,Command not found\r\n" if cmd else b"")
+
+    def _serve(self):
+        import os
+        import select
+        line = b""
+        while not self._stop.is_set():
+            if not select.select([self.master], [], [], 0.05)[0]:
+                continue
+            try:
+                data = os.read(self.master, 4096)
+            except OSError:
+                return
+            out = b""
+            for b in data:
+                if b >= 0x80:
+                    out += {0xB2: bytes(range(16)), 0xB7: b"\x01\x28\x28" + bytes(i % 251 for i in range(3200))}.get(b, b"")
+                elif b in (0x0D, 0x0A):
+                    out += self._answer(line)
+                    line = b""
+                elif b:
+                    line += bytes([b])
+            if out:
+                os.write(self.master, out)
+
+    def close(self):
+        import os
+        self._stop.set()
+        self.thread.join(2)
+        os.close(self.master)
+        os.close(self._slave)
+
+
+def test_stock_firmware_warns_and_its_camera_is_polled(tmp_path):
+    robot = StockRobot()
+    try:
+        out = tmp_path / "r.json"
+        r = run_cli("doctor", "--device", robot.device, "--checks", "firmware,link,camera", "--json", str(out),
+                    "--quiet", timeout=60)
+    finally:
+        robot.close()
+    res = {x["check"]: x for x in json.loads(out.read_text())}
+    assert r.returncode == 0, r.stdout
+    assert res["firmware"]["status"] == "warn" and "GCtronic" in res["firmware"]["figures"]
+    assert "no command watchdog" in res["firmware"]["note"]
+    assert res["round trip"]["status"] == "pass" and res["round trip"]["data"]["answered"] == 50
+    cam = res["camera"]
+    assert "polled" in cam["figures"] and "mounting not reported" in cam["figures"] and cam["data"]["orientation"] is None
+
+
+def _publish_poses(endpoint, age_s, stop):
+    """Poses of robot 1 on the bus at 50 Hz, stamped age_s in the past (a late or skewed bridge)."""
+    from mas_protocol import bus, zsession
+    from mas_protocol.clock import MissionClock
+    clock, seq = MissionClock(), 0
+    s = zsession.open_client(endpoint)
+    try:
+        while not stop.is_set():
+            now = clock.now()
+            s.put(bus.key_pose("mas", 1), bus.encode_pose(1, seq, now - age_s, now - age_s, 30.0, 50.0, 0.0, True))
+            seq += 1
+            time.sleep(0.02)
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize("age_s,fails", [(0.0, False), (0.5, True)])
+def test_mocap_from_the_bus_checks_the_age_of_the_poses(tmp_path, age_s, fails):
+    import threading
+    from mas_protocol import zsession
+    endpoint = f"tcp/127.0.0.1:{components.free_port()}"
+    session = zsession.open_rendezvous(endpoint)
+    stop = threading.Event()
+    pub = threading.Thread(target=_publish_poses, args=(endpoint, age_s, stop), daemon=True)
+    pub.start()
+    try:
+        out = tmp_path / "r.json"
+        r = run_cli("doctor", "--device", "/dev/null", "--checks", "mocap", "--connect", endpoint, "--json", str(out),
+                    timeout=60)
+    finally:
+        stop.set()
+        pub.join(5)
+        session.close()
+    m = {x["check"]: x for x in json.loads(out.read_text())}["mocap"]
+    assert (m["status"] == "fail") == fails, r.stdout
+    assert m["data"]["age_ms"] >= age_s * 1e3 and abs(m["data"]["x"] - 30) < 1e-3
+    if fails:
+        assert "ms old when they arrive" in m["note"] and r.returncode == 1
