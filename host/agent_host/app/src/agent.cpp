@@ -374,6 +374,7 @@ void Agent::log_status(double now) {
     << ") images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
     << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
     << " escapes " << controller_.escapes() << " rejects " << rejects_.total();
+  s << " frames received " << c.images;  // by the link; "images" counts those the steps used
   if (prox_age_.count())
     s << " prox age ms median " << prox_age_.quantile(0.5) << " p99 " << prox_age_.quantile(0.99);
   s << " clock offset " << clock_sync_->describe(now);
