@@ -310,15 +310,16 @@ def test_stock_firmware_warns_and_its_camera_is_polled(tmp_path):
     assert "polled" in cam["figures"] and "mounting not reported" in cam["figures"] and cam["data"]["orientation"] is None
 
 
-def _publish_poses(endpoint, age_s, stop):
-    """Poses of robot 1 on the bus at 50 Hz, stamped age_s in the past (a late or skewed bridge)."""
+def _publish_poses(endpoint, age_s, stop, skew_s=0.0):
+    """Poses of robot 1 on the bus at 50 Hz, stamped age_s in the past (a late bridge) on a clock
+    skew_s ahead of this machine's (a bridge on another machine)."""
     from mas_protocol import bus, zsession
     from mas_protocol.clock import MissionClock
     clock, seq = MissionClock(), 0
     s = zsession.open_client(endpoint)
     try:
         while not stop.is_set():
-            now = clock.now()
+            now = clock.now() + skew_s
             s.put(bus.key_pose("mas", 1), bus.encode_pose(1, seq, now - age_s, now - age_s, 30.0, 50.0, 0.0, True))
             seq += 1
             time.sleep(0.02)
@@ -348,3 +349,31 @@ def test_mocap_from_the_bus_checks_the_age_of_the_poses(tmp_path, age_s, fails):
     assert m["data"]["age_ms"] >= age_s * 1e3 and abs(m["data"]["x"] - 30) < 1e-3
     if fails:
         assert "ms old when they arrive" in m["note"] and r.returncode == 1
+
+
+def test_bus_pose_ages_are_taken_on_the_state_servers_clock(tmp_path):
+    """The bridge and state server on a machine 0.5 s ahead: uncorrected, its poses would look
+    0.5 s in the future; the doctor ages them with the measured clock offset."""
+    import threading
+    from mas_protocol import zsession
+    from mas_protocol.clock_offset import ClockResponder
+    endpoint = f"tcp/127.0.0.1:{components.free_port()}"
+    session = zsession.open_rendezvous(endpoint)
+    ahead = ClockResponder(session, "mas", lambda: time.time() + 0.5)
+    stop = threading.Event()
+    pub = threading.Thread(target=_publish_poses, args=(endpoint, 0.0, stop, 0.5), daemon=True)
+    pub.start()
+    try:
+        out = tmp_path / "r.json"
+        r = run_cli("doctor", "--device", "/dev/null", "--checks", "mocap,clock", "--connect", endpoint,
+                    "--json", str(out), timeout=60)
+    finally:
+        stop.set()
+        pub.join(5)
+        ahead.undeclare()
+        session.close()
+    res = {x["check"]: x for x in json.loads(out.read_text())}
+    assert res["clock"]["status"] == "warn" and abs(res["clock"]["data"]["offset_ms"] - 500) < 50, r.stdout
+    m = res["mocap"]
+    assert abs(m["data"]["age_ms"]) < 100 and "clock offset corrected" in m["figures"], r.stdout
+    assert m["status"] != "fail"
