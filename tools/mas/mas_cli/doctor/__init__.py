@@ -170,6 +170,9 @@ def run(args) -> int:
     if endpoint or zconf:
         try:
             from mas_protocol import zsession
+
+            from .. import secure
+            zconf = secure.config_for(zconf, secure.TOOL)     # a folder made by `epuck-mas certs`: the tool's
             session = zsession.open_client(endpoint or zsession.DEFAULT_ENDPOINT, zconf)
         except Exception as e:            # zenoh raises its own error types
             results.append(Result("-", "bus", "fail", f"cannot connect to {endpoint or zconf}: {e}", ""))
@@ -216,7 +219,8 @@ def add_parser(sub) -> None:
     d.add_argument("--origin", metavar="X,Z", help="arena origin offset, cm")
     d.add_argument("--rotation-deg", type=float, help="mocap frame rotation about the up axis")
     d.add_argument("--connect", metavar="ENDPOINT", help="Zenoh endpoint of the state server (clock offset, bus poses)")
-    d.add_argument("--zenoh-config", metavar="FILE", help="Zenoh JSON5 config instead of --connect")
+    d.add_argument("--zenoh-config", metavar="FILE|DIR", help="Zenoh JSON5 config instead of --connect (a folder made "
+                   "by `epuck-mas certs`: its epuck-mas.json5)")
     d.add_argument("--prefix", default="mas", help="Zenoh key prefix (default mas)")
     d.add_argument("--checks", type=lambda s: [c.strip() for c in s.split(",") if c.strip()], default=list(CHECKS),
                    help=f"comma-separated subset of {','.join(CHECKS)} (default all)")
