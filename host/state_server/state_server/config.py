@@ -94,6 +94,12 @@ class ServerConfig:
     time_limit_s: float = 0.0      # abort after this mission time; 0 = no limit
     heartbeat_hz: float = 1.0
     reject_log_interval_s: float = 10.0
+    # Physically impossible input is rejected (state_server/plausibility.py says why these).
+    check_plausibility: bool = True
+    max_speed_cm_s: float = 13.0       # e-puck top speed, cm per mission second
+    camera_range_cm: float = 120.0     # farthest camera target (or free claim) from the robot
+    proximity_range_cm: float = 12.0   # farthest proximity hit from the robot's centre
+    pose_slack_cm: float = 10.0        # mocap noise, cell rounding, pose age
 
 
 @dataclass
@@ -205,8 +211,10 @@ def _validate(c: Config) -> None:
     _check(0 < v.completion <= 1, "coverage.completion", "must be in (0, 1]")
     _check(0 < v.visit_fraction <= 1, "coverage.visit_fraction", "must be in (0, 1]")
     s = c.server
-    for k in ("step_hz", "map_rate_hz", "heartbeat_hz", "pose_timeout_s", "reject_log_interval_s"):
+    for k in ("step_hz", "map_rate_hz", "heartbeat_hz", "pose_timeout_s", "reject_log_interval_s",
+              "max_speed_cm_s", "camera_range_cm", "proximity_range_cm"):
         _check(getattr(s, k) > 0, f"server.{k}", "must be > 0")
+    _check(s.pose_slack_cm >= 0, "server.pose_slack_cm", "must be >= 0")
     _check(s.time_limit_s >= 0, "server.time_limit_s", "must be >= 0 (0 = no limit)")
     _check(s.start_on in ("first_pose", "ready"), "server.start_on", "must be 'first_pose' or 'ready'")
     r = c.records

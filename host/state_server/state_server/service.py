@@ -16,6 +16,7 @@ import os
 import math
 import threading
 import time
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,19 +25,21 @@ from mas_protocol import bus, zsession
 from mas_protocol.clock_offset import ClockResponder
 from mas_protocol.clock import MissionClock
 from mas_protocol.rejects import RejectCounter
+from mas_protocol import seq as seq_mod
+from mas_protocol.seq import SeqTracker
 
 from . import __version__
 from .config import Config
 from .engine import StepResult
 from .journal import Journal
 from .mcap_log import McapRecorder
+from .plausibility import Plausibility
 from .recorder import DiskError, JournalFeed, Recorder
 from .records import RunRecords, build_metrics, snapshot_state, write_fallback
 
 log = logging.getLogger("state_server")
 LIVE_REPORT_MIN_WALL_S = 10.0   # wall s between live metrics screens (the final one is always drawn)
-SEQ_RESTART_GAP = 1000   # a backward seq jump larger than this is a restarted publisher
-SEQ_MAX_GAP = 1000       # a forward jump larger than this is counted as a jump, not as lost messages
+MAP_SEQ_RESERVE = 4096   # map seqs reserved in the journal ahead of use: a restart resumes above them
 MAX_SENDERS = 256        # heartbeat senders remembered (oldest evicted, counted)
 MAX_ANY_ROBOTS = 256     # distinct robot ids accepted when no --robots list is given
 MAX_PENDING_OBS = 5000   # observations waiting for the next step (before the start they wait)
@@ -85,12 +88,22 @@ class StateServer:
         self.recovered = rec
         self.telemetry: dict[int, bus.Telemetry] = {}
         self.heartbeats: dict[str, float] = {}
-        self._obs_seq: dict[int, int] = {}
-        self.obs_gaps = 0
-        self.obs_seq_jumps = 0
+        # Our own incarnation on the bus: receivers reset our sequence state when it changes.
+        self.epoch = bus.new_epoch()
+        # Per-robot observation sequence state (mas_protocol.seq), resumed from the journal.
+        self._obs_seq: dict[int, SeqTracker] = {}
+        resumed = {int(r): st for r, st in self.meta.get("obs_seq", {}).items()}
+        resumed.update(rec.obs_seq)       # the log after the checkpoint is newer
+        for rid, st in resumed.items():
+            self._obs_tracker(rid).restore(st)
+        self._obs_base = dict(self.meta.get("obs_seq_counts", {}))
+        self.plausible = Plausibility(cfg.server)
         self.senders_evicted = 0
         self._robot_ids: set[int] = set()
-        self._map_seq = int(self.meta.get("map_seq", 0))
+        # The map seq never goes back: a restart resumes above the last reservation journaled
+        # before any map used it (the checkpoint's map_seq alone lagged, 674 after 700).
+        self._map_seq = max(int(self.meta.get("map_seq", 0)), int(self.meta.get("map_seq_reserved", 0)))
+        self._map_seq_reserved = self._map_seq
         self._event_seq = int(self.meta.get("event_seq", 0))
         self._hb_seq = 0
         self._last_event: bytes | None = bytes.fromhex(self.meta["last_event"]) if "last_event" in self.meta else None
@@ -211,13 +224,19 @@ class StateServer:
         if msg.tracking_valid and not self.engine.grid.in_arena(msg.x, msg.z):
             self.rejects.reject("out_of_arena", f"{key}: pose ({msg.x:.1f}, {msg.z:.1f})")
             return
-        self._record(key, payload)
         with self._lock:
             # The server's own receive time: bridge stamps may come from another host clock.
-            self.engine.set_pose(msg.robot_id, msg.x, msg.z, msg.heading, msg.tracking_valid,
-                                 self.clock.now())
+            now = self.clock.now()
+            if msg.tracking_valid:
+                why = self.plausible.pose(msg.robot_id, msg.x, msg.z, now)
+                if why is not None:
+                    self.rejects.reject(why, f"{key}: pose ({msg.x:.1f}, {msg.z:.1f}) is further "
+                                        f"than robot {msg.robot_id} can have driven")
+                    return
+            self.engine.set_pose(msg.robot_id, msg.x, msg.z, msg.heading, msg.tracking_valid, now)
             if msg.tracking_valid and self.start_stamp is None:
-                self._start(self.clock.now(), f"first pose from robot {msg.robot_id}")
+                self._start(now, f"first pose from robot {msg.robot_id}")
+        self._record(key, payload)
 
     def _on_obs(self, sample: zenoh.Sample) -> None:
         key, payload = str(sample.key_expr), sample.payload.to_bytes()
@@ -231,23 +250,62 @@ class StateServer:
                 self.rejects.reject("overload", f"{key}: {MAX_PENDING_OBS} observations already "
                                     "wait for the next step")
                 return
-            last = self._obs_seq.get(msg.robot_id)
-            if last is not None:
-                ahead = (msg.seq - last) % (1 << 32)
-                if ahead == 0 or (1 << 32) - ahead <= SEQ_RESTART_GAP:
-                    self.rejects.reject("duplicate", f"{key}: seq {msg.seq} after {last}")
-                    return
-                if 1 < ahead <= SEQ_MAX_GAP + 1:
-                    self.obs_gaps += ahead - 1
-                elif ahead > SEQ_MAX_GAP + 1:
-                    # A restart or a forged sequence number, not that many lost messages: one
-                    # such sample must not inflate the gap count by up to 2^31.
-                    self.obs_seq_jumps += 1
-            self._obs_seq[msg.robot_id] = msg.seq
+            t = self._obs_tracker(msg.robot_id)
+            before = (t.epoch, t.last)
+            v = t.check(msg.epoch, msg.seq, zlib.crc32(payload))
+            if not v.accept:
+                # A duplicate, or a far jump within the sender's epoch (forged or fuzzed: one
+                # such sample must neither be applied nor freeze the robot's later ones).
+                self.rejects.reject(v.reason, f"{key}: seq {msg.seq} after {before[1]} "
+                                    f"(epoch {msg.epoch:08x})")
+                return
+            if v.restart:
+                log.info("robot %d: its agent host restarted (epoch %08x after %08x, seq %d "
+                         "after %d)", msg.robot_id, msg.epoch, before[0], msg.seq, before[1])
+            elif v.resync:
+                log.warning("robot %d: observation seq re-anchored at %d after %d consistent "
+                            "far-jumped samples", msg.robot_id, msg.seq, t.resync_after)
+            now = self.clock.now()
+            kept = []
+            for e in msg.entries:
+                why = self.plausible.entry(msg.robot_id, e.sensor, e.x, e.z, msg.stamp, now)
+                if why is None:
+                    kept.append(e)
+                else:
+                    self.rejects.reject(why, f"{key}: sensor {e.sensor} entry ({e.x:.1f}, {e.z:.1f}) "
+                                        f"out of robot {msg.robot_id}'s reach")
+            if len(kept) != len(msg.entries):
+                # The journal replays what was applied, not what was sent.
+                msg.entries = kept
+                payload = msg.encode()
             for reason in self.engine.queue_observation(msg.robot_id, msg.entries):
                 self.rejects.reject(reason, f"{key}: entry outside the arena or bad sensor")
             self.jfeed.append("log_observation", payload, size=len(payload))
         self._record(key, payload)
+
+    def _obs_tracker(self, robot_id: int) -> SeqTracker:
+        t = self._obs_seq.get(robot_id)
+        if t is None:
+            # The late-message window: observations are reliable data, and a forged seq a
+            # little ahead of a running agent must not cost it the messages it overtook.
+            t = self._obs_seq[robot_id] = SeqTracker(window=seq_mod.MAX_JUMP)
+        return t
+
+    def _obs_count(self, name: str) -> int:
+        """A sequence counter over all robots, including those of earlier incarnations."""
+        return int(self._obs_base.get(name, 0)) + sum(getattr(t, name) for t in self._obs_seq.values())
+
+    @property
+    def obs_gaps(self) -> int:
+        return self._obs_count("gaps")
+
+    @property
+    def obs_seq_jumps(self) -> int:
+        return self._obs_count("jumps")
+
+    @property
+    def obs_restarts(self) -> int:
+        return self._obs_count("restarts")
 
     def _on_telemetry(self, sample: zenoh.Sample) -> None:
         key, payload = str(sample.key_expr), sample.payload.to_bytes()
@@ -322,11 +380,16 @@ class StateServer:
         with self._lock:
             if advance:
                 self._map_seq += 1
+                if self._map_seq + MAP_SEQ_RESERVE // 2 > self._map_seq_reserved:
+                    # Journaled long before a map uses it (half a block ahead), so a SIGKILL
+                    # at any point leaves a reservation at or above every published seq.
+                    self._map_seq_reserved = self._map_seq + MAP_SEQ_RESERVE
+                    self._set_meta(map_seq_reserved=self._map_seq_reserved)
             g = self.engine.grid
             return bus.MapMsg(self._map_seq, self.clock.now(), g.rows, g.cols, g.cell, 0.0, 0.0,
                               min(self.engine.coverage_n, 0xFFFF), self.engine.explored_fraction,
                               self.engine.step_count, g.quantised(),
-                              g.visits_u8() if visits else None, bus.ENCODING_ZLIB)
+                              g.visits_u8() if visits else None, bus.ENCODING_ZLIB, self.epoch)
 
     def publish_map(self) -> bytes:
         msg = self._map_msg(self.cfg.server.map_visits, advance=True)
@@ -342,7 +405,7 @@ class StateServer:
         self._event_seq += 1
         start = self.start_stamp if self.start_stamp is not None else now
         ev = bus.Event(bus.NO_ROBOT, self._event_seq, now, now - start,
-                       self.engine.explored_fraction, event, reason[:200])
+                       self.engine.explored_fraction, event, reason[:200], self.epoch)
         payload = ev.encode()
         self._last_event = payload
         self._own_events.add(payload)
@@ -364,7 +427,8 @@ class StateServer:
         self._hb_seq += 1
         state = bus.STATE_STOPPING if self._stop.is_set() else bus.STATE_RUNNING
         hb = bus.Heartbeat(bus.NO_ROBOT, self._hb_seq, now, bus.ROLE_SERVER, state,
-                           int((time.monotonic() - self._started_wall) * 1000) & 0xFFFFFFFF)
+                           int((time.monotonic() - self._started_wall) * 1000) & 0xFFFFFFFF,
+                           self.epoch)
         self._hb_pub.put(hb.encode())
 
     # --- the step ---------------------------------------------------------------------------
@@ -407,7 +471,11 @@ class StateServer:
         return r
 
     def _checkpoint_meta(self) -> dict:
-        return dict(self.meta, map_seq=self._map_seq)
+        return dict(self.meta, map_seq=self._map_seq,
+                    obs_seq={str(r): t.state() for r, t in self._obs_seq.items() if t.state()},
+                    obs_seq_counts={k: self._obs_count(k) for k in
+                                    ("gaps", "jumps", "duplicates", "restarts", "resyncs",
+                                     "collisions")})
 
     _last_live_report = -math.inf
     _stop_requested = ""
@@ -553,6 +621,12 @@ class StateServer:
                                  end_stamp=now, rejects=self.rejects.snapshot(),
                                  extra={"observation_seq_gaps": self.obs_gaps,
                                         "observation_seq_jumps": self.obs_seq_jumps,
+                                        "observation_seq_duplicates": self._obs_count("duplicates"),
+                                        "observation_sender_restarts": self.obs_restarts,
+                                        "observation_seq_resyncs": self._obs_count("resyncs"),
+                                        "observation_seq_collisions": self._obs_count("collisions"),
+                                        "pose_resyncs": self.plausible.pose_resyncs,
+                                        "epoch": self.epoch,
                                         "heartbeat_senders_evicted": self.senders_evicted,
                                         "exit_reason": self.exit_reason,
                                         "completion_fraction": self.cfg.coverage.completion,

@@ -15,15 +15,15 @@ def test_bad_payloads_are_counted_per_reason(live_server, endpoint):
     try:
         good = bus.Pose(1, 0, 0.0, 0.0, 50.0, 50.0, 0.0, True).encode()
         c.put("mas/pose/1", b"\x00garbage")                                   # bad_kind
-        c.put("mas/pose/1", good[:1] + b"\x02" + good[2:])                    # bad_version
+        c.put("mas/pose/1", good[:1] + b"\x03" + good[2:])                    # bad_version
         c.put("mas/pose/1", good[:-1])                                        # bad_size
-        c.put("mas/pose/1", good[:24] + np.float32(np.nan).tobytes() + good[28:])  # bad_value
+        c.put("mas/pose/1", good[:28] + np.float32(np.nan).tobytes() + good[32:])  # bad_value
         c.put("mas/pose/2", good)                                             # key mismatch
         c.pose(7, 10.0, 10.0)                                                 # unknown_robot
         c.pose(1, 500.0, 10.0)                                                # out_of_arena
         c.obs(2, (10.5, 10.5), (-3.0, 10.0), (10.0, 240.0))                   # 2 entries out
         c.obs(2, (11.5, 11.5), seq=0)                                         # duplicate
-        c.put("mas/telemetry/1", b"T\x01\x01\x00")                            # bad_size
+        c.put("mas/telemetry/1", b"T\x02\x01\x00")                            # bad_size
         want = {"bad_kind": 1, "bad_version": 1, "bad_size": 2, "bad_value": 2,
                 "unknown_robot": 1, "out_of_arena": 3, "duplicate": 1}
         assert wait_for(lambda: srv.rejects.snapshot() == want), srv.rejects.snapshot()
@@ -44,7 +44,7 @@ def test_bad_map_request_is_counted_and_still_answered(live_server, endpoint):
     srv = live_server().server
     c = Client(endpoint)
     try:
-        replies = list(c.s.get("mas/map/current", payload=b"Q\x01", timeout=3))
+        replies = list(c.s.get("mas/map/current", payload=b"Q\x02", timeout=3))
         assert len(replies) == 1 and bus.decode(replies[0].ok.payload.to_bytes(), "map").rows == 120
         assert srv.rejects.snapshot() == {"bad_size": 1}
     finally:

@@ -47,9 +47,11 @@ class Client:
         m = bus.Pose(rid, self._next("P", rid), 0.0, time.time(), x, z, heading, valid)
         self.put(bus.key_pose(self.prefix, rid), m.encode())
 
-    def obs(self, rid, *xz, sensor=bus.SENSOR_PROX, seq=None):
+    def obs(self, rid, *xz, sensor=bus.SENSOR_PROX, seq=None, epoch=None, stamp=None):
         seq = self._next("O", rid) if seq is None else seq
-        m = bus.Observation(rid, seq, time.time(), [bus.ObsEntry(sensor, 0, x, z) for x, z in xz])
+        m = bus.Observation(rid, seq, time.time() if stamp is None else stamp,
+                            [bus.ObsEntry(sensor, 0, x, z) for x, z in xz],
+                            bus.PROCESS_EPOCH if epoch is None else epoch)
         self.put(bus.key_obs(self.prefix, rid), m.encode())
 
     def telemetry(self, rid, left, right, prox=0, image=0):

@@ -1,7 +1,8 @@
 """Receiver side of the bus's sequence numbers (protocol/bus.md "Epochs and sequence numbers"):
 the state of one sender, so that a restarted sender (a new epoch) is taken as new, duplicates
 are dropped, lost messages are counted as gaps, and a forged far jump cannot freeze the
-receiver. protocol/cpp/include/mas_protocol/seq.hpp is the same rule in C++."""
+receiver. protocol/cpp/include/mas_protocol/seq.hpp is the same rule in C++ (without the
+late-message window, which only reliable data such as observations needs)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -18,6 +19,7 @@ class Verdict:
     gap: int = 0            # messages missing just before this accepted one
     restart: bool = False   # a new epoch: the sender restarted (its state was reset)
     resync: bool = False    # accepted after RESYNC_AFTER consistent far-jumped messages
+    late: bool = False      # (window) an unseen seq behind the newest: it fills a gap
 
 
 class SeqTracker:
@@ -30,36 +32,79 @@ class SeqTracker:
     rejected, but `resync_after` consecutive rejected messages that follow one another by
     1..max_jump re-anchor the sender at the last of them (accepted, counted as a resync, no gap
     counted): a single forged sequence number is dropped without effect, and no run of them
-    can stop a real sender for more than resync_after - 1 messages."""
+    can stop a real sender for more than resync_after - 1 messages.
 
-    def __init__(self, max_jump: int = MAX_JUMP, resync_after: int = RESYNC_AFTER):
-        if not 1 <= max_jump < SEQ_MOD // 2 or resync_after < 1:
-            raise ValueError("SeqTracker: 1 <= max_jump < 2^31 and resync_after >= 1")
+    With `window` (reliable data: nothing real may be dropped), a seq up to `window` behind the
+    newest that was never seen is accepted late and fills its gap (gaps counts the holes that
+    are still open), so a forged step ahead of a running sender costs none of its messages;
+    and when the caller passes a digest of the payload, a seq first seen on a message that
+    stepped ahead (over a gap) and now seen again with a different payload is accepted too
+    (counted in `collisions`: a forged message took that seq). Any other repeat of a seq is a
+    duplicate. After restore(), the first message of the same
+    epoch is accepted at any forward step (the messages the receiver missed while it was down
+    are gaps)."""
+
+    def __init__(self, max_jump: int = MAX_JUMP, resync_after: int = RESYNC_AFTER,
+                 window: int = 0):
+        if not 1 <= max_jump < SEQ_MOD // 2 or resync_after < 1 or not 0 <= window < SEQ_MOD // 2:
+            raise ValueError("SeqTracker: 1 <= max_jump < 2^31, resync_after >= 1, "
+                             "0 <= window < 2^31")
         self.max_jump = max_jump
         self.resync_after = resync_after
+        self.window = window
         self.epoch: int | None = None
         self.last = 0
+        self._low = 0            # (window) seqs at or before this are not gaps of this epoch
+        self._seen: dict[int, object] = {}
+        self._resumed = False
         self._cand: int | None = None
         self._chain = 0
         self.accepted = self.gaps = self.duplicates = self.jumps = 0
-        self.restarts = self.resyncs = 0
+        self.restarts = self.resyncs = self.collisions = 0
 
     def _step(self, a: int, b: int) -> int:
         return (b - a) % SEQ_MOD
 
-    def check(self, epoch: int, seq: int) -> Verdict:
+    def _anchor(self, seq: int) -> None:
+        self.last = self._low = seq
+        self._seen = {seq: None} if self.window else {}
+        self._cand, self._chain, self._resumed = None, 0, False
+
+    def _mark(self, seq: int, digest) -> None:
+        if not self.window:
+            return
+        self._seen[seq] = digest
+        if len(self._seen) > 2 * self.window:
+            self._seen = {s: v for s, v in self._seen.items()
+                          if self._step(s, self.last) <= self.window}
+
+    def check(self, epoch: int, seq: int, digest=None) -> Verdict:
         if self.epoch is None or epoch != self.epoch:
             restart = self.epoch is not None
-            self.epoch, self.last, self._cand, self._chain = epoch, seq, None, 0
+            self.epoch = epoch
+            self._anchor(seq)
             self.accepted += 1
             self.restarts += restart
             return Verdict(True, restart=restart)
         d = self._step(self.last, seq)
-        if 1 <= d <= self.max_jump:
-            self.last, self._cand, self._chain = seq, None, 0
+        if 1 <= d <= self.max_jump or (self._resumed and 1 <= d < SEQ_MOD // 2):
+            self.last, self._cand, self._chain, self._resumed = seq, None, 0, False
+            self._mark(seq, digest if d > 1 else None)
             self.accepted += 1
             self.gaps += d - 1
             return Verdict(True, gap=d - 1)
+        behind = SEQ_MOD - d if d else 0
+        if self.window and (d == 0 or d > SEQ_MOD // 2) and behind <= self.window:
+            if seq not in self._seen:
+                if 0 < self._step(self._low, seq) < SEQ_MOD // 2:
+                    self._mark(seq, None)
+                    self.accepted += 1
+                    self.gaps = max(0, self.gaps - 1)
+                    return Verdict(True, late=True)
+            elif digest is not None and self._seen[seq] is not None and self._seen[seq] != digest:
+                self.accepted += 1
+                self.collisions += 1
+                return Verdict(True, late=True)
         reason = "duplicate" if d == 0 or d > SEQ_MOD - SEQ_MOD // 2 else "seq_jump"
         if self._cand is not None and 1 <= self._step(self._cand, seq) <= self.max_jump:
             self._chain += 1
@@ -67,7 +112,7 @@ class SeqTracker:
             self._chain = 1
         self._cand = seq
         if self._chain >= self.resync_after:
-            self.last, self._cand, self._chain = seq, None, 0
+            self._anchor(seq)
             self.accepted += 1
             self.resyncs += 1
             return Verdict(True, resync=True)
@@ -84,5 +129,6 @@ class SeqTracker:
     def restore(self, state) -> None:
         """Resume from state(): the next message of that epoch counts its gap from there."""
         if state is not None:
-            self.epoch, self.last = int(state[0]), int(state[1])
-            self._cand, self._chain = None, 0
+            self.epoch = int(state[0])
+            self._anchor(int(state[1]))
+            self._resumed = True

@@ -91,3 +91,43 @@ def test_state_round_trip_counts_gaps_from_where_it_left_off():
     u.restore(t.state())
     assert u.check(8, 45).gap == 4
     assert SeqTracker().state() is None
+
+
+def test_window_forged_step_ahead_costs_a_running_sender_nothing():
+    """The issue's case: one forged observation with seq + 999 (within max_jump)."""
+    t = SeqTracker(window=MAX_JUMP)
+    for s in range(10):
+        assert t.check(5, s, digest=("real", s)).accept
+    assert t.check(5, 9 + 999, digest="forged").accept        # cannot be told from a real gap
+    assert t.gaps == 998
+    for s in range(10, 1100):                                 # every real one, including 1008
+        assert t.check(5, s, digest=("real", s)).accept, s
+    assert t.gaps == 0 and t.collisions == 1 and t.duplicates == 0
+    assert not t.check(5, 500, digest=("real", 500)).accept   # a true repeat is a duplicate
+    assert t.duplicates == 1
+
+
+def test_window_late_message_fills_its_gap_but_not_before_the_first():
+    t = SeqTracker(window=100)
+    t.check(1, 50)
+    assert t.check(1, 53).gap == 2 and t.gaps == 2
+    v = t.check(1, 51)
+    assert v.accept and v.late and t.gaps == 1
+    assert not t.check(1, 51).accept                           # now seen
+    assert not t.check(1, 49).accept                           # before the epoch's first
+    assert not t.check(1, 53 - 101).accept                     # beyond the window
+
+
+def test_resumed_tracker_accepts_the_first_message_after_an_outage_and_counts_its_gap():
+    t = SeqTracker(window=MAX_JUMP)
+    t.restore([9, 100])
+    v = t.check(9, 100 + 5 * MAX_JUMP)                         # sent while the receiver was down
+    assert v.accept and v.gap == 5 * MAX_JUMP - 1
+    assert not t.check(9, 90).accept                           # replayed from before the outage
+
+
+def test_window_same_seq_other_payload_in_sequence_is_still_a_duplicate():
+    t = SeqTracker(window=MAX_JUMP)
+    t.check(1, 0, digest="a")
+    t.check(1, 1, digest="b")
+    assert not t.check(1, 1, digest="c").accept and t.duplicates == 1
