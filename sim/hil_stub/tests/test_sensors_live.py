@@ -40,3 +40,21 @@ def test_target_visible_in_a_camera_frame_when_in_view(make_stub):
     st.wait_sim(0.05)
     assert len(dark_columns(batch(port, ["I"])["I"])) == 0
     port.close()
+
+
+def test_sensor_faults_stuck_ir_and_dead_camera(make_stub):
+    st = make_stub()
+    port = open_robot(st)
+    st.teleport(1, 60.0, 170.0, math.pi / 2)         # open floor, 30 cm from anything
+    st.stick_ir(1, 3, 3000)
+    st.wait_sim(0.1)
+    prox = batch(port, ["N"])["N"]
+    assert prox[3] == 3000 and max(prox[:3] + prox[4:]) < 100, prox
+    st.kill_camera(1)
+    img = batch(port, ["I"])["I"]
+    assert set(img.data) == {0}
+    st.stick_ir(1, 3, None)
+    st.kill_camera(1, False)
+    st.wait_sim(0.1)
+    assert batch(port, ["N"])["N"][3] < 100 and len(set(batch(port, ["I"])["I"].data)) > 1
+    port.close()
