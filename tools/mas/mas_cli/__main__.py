@@ -64,7 +64,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="epuck-mas", description=(
         "The e-puck multi-agent exploration system: run a simulated mission (sim), run real robots "
-        "(lab), parametric studies (batch), flash firmware (flash), regenerate a run's report (report)."))
+        "(lab), parametric studies (batch), flash firmware (flash), check robots before a mission (doctor), "
+        "regenerate a run's report (report)."))
     sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
 
     from . import mission
