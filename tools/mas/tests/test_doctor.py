@@ -225,11 +225,16 @@ def test_lab_file_checks_every_robot(hil, tmp_path):
                    f'[[robots]]\nid = 1\ndevice = "{hil.tty[1]}"\n[[robots]]\nid = 10\ndevice = "{hil.tty[10]}"\n')
     hil.send("freeze 10")
     out = tmp_path / "lab.json"
-    r = run_cli("doctor", "--lab", str(lab), "--checks", "firmware,mocap", "--json", str(out), "--quiet", timeout=120)
+    r = run_cli("doctor", "--lab", str(lab), "--checks", "firmware,mocap", "--json", str(out), "--quiet",
+                "--save-profile", str(tmp_path / "robot{id}.toml"), timeout=120)
     assert r.returncode == 1, r.stdout
     res = {(x["robot"], x["check"]): x["status"] for x in json.loads(out.read_text())}
     assert res[("1", "firmware")] == "pass" and res[("1", "mocap")] == "pass"
     assert res[("10", "firmware")] == "fail" and res[("10", "mocap")] == "pass"
+    assert res[("1", "profile")] == "pass" and (tmp_path / "robot1.toml").is_file()
+    assert res[("10", "profile")] == "fail" and not (tmp_path / "robot10.toml").exists()
+    r = run_cli("doctor", "--lab", str(lab), "--save-profile", str(tmp_path / "one.toml"), timeout=60)
+    assert r.returncode == 2 and "{id}" in r.stderr
 
 
 def test_bad_arguments_are_refused(tmp_path):
