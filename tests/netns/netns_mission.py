@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import subprocess
 import sys
 import time
 
@@ -61,6 +62,8 @@ class SpreadMission:
             "state_server", "--run-dir", os.path.join(self.run_dir, "server"), "--robots", ids,
             "--completion", "0.99", "--time-limit", "600", "--listen", ep, "--config", cfg],
             env, r"state_server ready")
+        for rid in self.robots:
+            self.reach(f"r{rid}", srv, 7447)
         hil = self._start("srv", "hil_stub", py + [
             "hil_stub", "--robots", str(len(self.robots)), "--time-scale", "1", "--seed", "1",
             "--run-dir", os.path.join(self.run_dir, "hil"), "--vrpn-port", "0", "--world", SMALL_WORLD],
@@ -88,6 +91,21 @@ class SpreadMission:
                 "--prefix", "mas", "--no-camera", "--control.status_period_s", "1"],
                 aenv, r"agent_host .*ready")
         return self
+
+    def reach(self, host: str, addr: str, port: int) -> None:
+        """Wait until `host` can open a TCP connection to addr:port (a fresh bridge port may
+        take a moment to forward), as a machine on a network that has just come up."""
+        probe = ("import socket, sys, time\n"
+                 "end = time.monotonic() + 30\n"
+                 "while True:\n"
+                 "    try:\n"
+                 f"        socket.create_connection(({addr!r}, {port}), 1).close(); break\n"
+                 "    except OSError as e:\n"
+                 "        if time.monotonic() > end: sys.exit(f'{e}')\n"
+                 "        time.sleep(0.1)\n")
+        r = subprocess.run(self.net.wrap(host, [sys.executable, "-c", probe]), capture_output=True, text=True,
+                           timeout=60)
+        assert r.returncode == 0, f"{host} cannot reach {addr}:{port}: {r.stderr.strip()}"
 
     def stop(self) -> None:
         self.sup.stop_all(list(self.agents.values()) +
