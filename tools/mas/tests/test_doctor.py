@@ -115,6 +115,21 @@ def test_healthy_robot_passes_and_its_profile_reproduces_the_link_in_the_hil(hil
     assert res2["throughput"]["data"]["bytes_per_s"] <= 1.1 * p.throughput, (p, r2.stdout)
 
 
+def test_narrow_link_and_slow_mocap_fail_throughput_camera_rate_and_mocap_rate(tmp_path):
+    narrow = tmp_path / "narrow.toml"
+    narrow.write_text("throughput = 2000.0\nlatency_ms = 15.0\n")        # a quarter of the thesis's link
+    h = Hil(tmp_path / "narrow", "--robots", "1", "--link-profile", str(narrow), "--mocap-rate", "5")
+    try:
+        r, res = doctor(h, 1, tmp_path, "--checks", "link,camera,mocap", "--requests", "10", "--images", "2",
+                        *mocap_args(h, 1))
+    finally:
+        h.stop()
+    assert r.returncode == 1
+    assert res["throughput"]["status"] == "fail" and res["throughput"]["data"]["bytes_per_s"] < 2000, r.stdout
+    assert res["camera"]["status"] == "fail" and res["camera"]["data"]["fps"] < 0.5, r.stdout
+    assert res["mocap"]["status"] == "fail" and res["mocap"]["data"]["rate_hz"] < 10, r.stdout
+
+
 def test_slow_link_fails_the_round_trip(hil, tmp_path):
     hil.send("fault 2 latency_ms=80")           # each way, on top of the bluetooth radio
     r, res = doctor(hil, 2, tmp_path, "--checks", "link", "--requests", "20")
@@ -130,6 +145,7 @@ def test_lossy_link_fails_the_round_trip_without_waiting_out_every_timeout(hil, 
     r, res = doctor(hil, 4, tmp_path, "--checks", "link", "--images", "1")
     assert r.returncode == 1
     assert res["round trip"]["status"] == "fail" and "lost" in res["round trip"]["note"], r.stdout
+    assert res["throughput"]["status"] == "fail"   # a 3203-byte image never arrives whole
     assert time.monotonic() - t0 < 60
 
 
