@@ -311,6 +311,7 @@ def test_sim_view_serves_the_live_mission(tmp_path):
         assert status["viewer"]["rejected"] == {}
         pids = json.loads((run_dir / "pids.json").read_text())
         assert "viewer" in pids
+        _frozen_viewer_does_not_hold_the_bus(run_dir, pids["viewer"], client)
     finally:
         if client:
             client.close()
@@ -324,6 +325,34 @@ def test_sim_view_serves_the_live_mission(tmp_path):
     assert "viewer" in pids and not _alive(pids["viewer"]), text[-3000:]
     log = (run_dir / "logs" / "viewer.log").read_text()
     assert "viewer stopped" in log, log[-2000:]
+
+
+def _frozen_viewer_does_not_hold_the_bus(run_dir, viewer_pid: int, client: FoxgloveClient) -> None:
+    """The viewer stopped (SIGSTOP) for 10 wall s: the state server still publishes its map at its
+    rate and the agent's telemetry flows (seen by a bus client of the test), and the viewer serves
+    again once continued. (Reliable BLOCK keys it subscribes to, obs and event, would wait on it
+    only once the socket buffers between it and the state server are full; by hand, a viewer
+    stopped for two minutes did not slow a mission.)"""
+    log = (run_dir / "logs" / "viewer.log").read_text()
+    endpoint = re.search(r"--connect (\S+)", log).group(1)
+    seen = {"map": [], "telemetry": []}
+    session = zsession.open_client(endpoint)
+    subs = [session.declare_subscriber("mas/map", lambda s: seen["map"].append(bus.decode(s.payload.to_bytes()).stamp)),
+            session.declare_subscriber("mas/telemetry/*", lambda s: seen["telemetry"].append(time.monotonic()))]
+    before = client.wait("/status")["viewer"]["received"]["map"]
+    os.kill(viewer_pid, signal.SIGSTOP)
+    try:
+        time.sleep(10)
+        maps, tel = list(seen["map"]), len(seen["telemetry"])
+    finally:
+        os.kill(viewer_pid, signal.SIGCONT)
+        for sub in subs:
+            sub.undeclare()
+        session.close()
+    span = maps[-1] - maps[0]            # mission seconds
+    assert span > 5 and (len(maps) - 1) / span > 8.0, f"{len(maps)} maps over {span:.1f} mission s"
+    assert tel >= 40, f"{tel} telemetry samples in 10 s"
+    client.wait("/status", lambda s: s["viewer"]["received"]["map"] > before + 20, timeout=60)
 
 
 def _alive(pid: int) -> bool:
