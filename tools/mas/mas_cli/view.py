@@ -531,6 +531,8 @@ def start(sup, args, run_dir: str, endpoint: str, robots: list[int], env: dict[s
     and before any robot moves, and say where to point Foxglove. Returns the WebSocket URL;
     raises ComponentError (with the viewer's own reason, e.g. the port in use)."""
     from .supervisor import Component
+    if not 0 <= args.view_port <= 65535:
+        raise ValueError(f"--view-port {args.view_port} is not a TCP port (0..65535)")
     argv = [sys.executable, "-u", "-m", "mas_cli.view", "--connect", endpoint, "--prefix", args.prefix,
             "--robots", ",".join(map(str, robots)), "--port", str(args.view_port)]
     if getattr(args, "no_camera", False):
@@ -543,7 +545,16 @@ def start(sup, args, run_dir: str, endpoint: str, robots: list[int], env: dict[s
     url = m.group(1)
     print(f"live view: open {url} in Foxglove (Open connection > Foxglove WebSocket); "
           f"layout {LAYOUT}", flush=True)
+    threading.Thread(target=_watch, args=(comp,), name="viewer-watch", daemon=True).start()
     return url
+
+
+def _watch(comp) -> None:
+    """Say so when the viewer exits on its own: the mission goes on without its view."""
+    rc = comp.proc.wait()
+    if not comp.stopping:
+        print(f"\nwarning: the live view stopped (exit status {rc}); the mission goes on; "
+              f"log {comp.log_path}", flush=True)
 
 
 def subscribe(session, state: LiveState) -> list:

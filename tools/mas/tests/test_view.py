@@ -20,7 +20,7 @@ import pytest
 from google.protobuf import descriptor_pb2, descriptor_pool, json_format, message_factory
 from websockets.sync.client import connect
 
-from cli_helpers import PKG, cli_env
+from cli_helpers import PKG, cli_env, run_cli
 from mas_cli import view
 from mas_protocol import bus, zsession
 
@@ -243,6 +243,31 @@ def test_viewer_port_in_use_is_a_clear_error():
                             "--port", str(port)], capture_output=True, text=True, env=cli_env(), timeout=60)
     assert r.returncode == 1
     assert f"cannot serve on 127.0.0.1:{port}" in r.stderr and "--view-port" in r.stderr
+
+
+def test_sim_view_port_in_use_fails_the_start_with_the_reason(tmp_path):
+    """`sim --view` on a port something else holds: no mission, the viewer's own reason and the
+    option to change, nothing left running."""
+    from procs import wait_none_with
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        r = run_cli("sim", "--robots", "1", "--world", SMALL_WORLD, "--time-scale", "1", "--quiet",
+                    "--run-dir", str(tmp_path / "run"), "--view", "--view-port", str(port), timeout=180)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "viewer exited with status 1 before it was ready" in r.stderr
+    assert f"cannot serve on 127.0.0.1:{port}" in r.stderr and "--view-port" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert wait_none_with(str(tmp_path / "run")) == []
+
+
+def test_view_flags_on_sim_and_lab():
+    from mas_cli.__main__ import build_parser
+    for argv in (["sim", "--view"], ["lab", "lab.toml", "--view", "--view-port", "9000"]):
+        a = build_parser().parse_args(argv)
+        assert a.view and a.view_port == (9000 if argv[0] == "lab" else 8765)
+    assert not build_parser().parse_args(["sim"]).view
 
 
 def test_layout_shows_the_viewer_topics():
