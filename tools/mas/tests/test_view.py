@@ -352,6 +352,50 @@ def test_sim_view_serves_the_live_mission(tmp_path):
     assert "viewer stopped" in log, log[-2000:]
 
 
+@pytest.mark.slow
+def test_lab_view_shows_a_camera_off_robot(tmp_path):
+    """`epuck-mas lab --view` against one HIL robot whose camera cannot fit its polled link
+    (the agent host says so on the bus): the status names the reason, with the robot's link up,
+    its heartbeat and its mocap tracking; the pose is the HIL's robot in the arena."""
+    from test_lab import POLL, _Hil
+    hil = _Hil(tmp_path)
+    poll = tmp_path / "poll.toml"
+    poll.write_text(POLL)
+    argv = [sys.executable, "-m", "mas_cli", "lab", str(hil.lab_file(tmp_path)), "--run-dir", str(tmp_path / "run"),
+            "--agent-config", str(poll), "--allow-no-camera", "--time-limit", "40", "--quiet", "--view",
+            "--view-port", "0"]
+    proc = subprocess.Popen(argv, cwd=REPO, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out, client = [], None
+    try:
+        url = None
+        for line in proc.stdout:
+            out.append(line)
+            m = re.search(r"live view: open (ws://\S+) in Foxglove", line)
+            if m:
+                url = m.group(1)
+                break
+        assert url, "".join(out)
+        threading.Thread(target=lambda: [out.append(x) for x in proc.stdout], daemon=True).start()
+        client = FoxgloveClient(url)
+        status = client.wait("/status", lambda s: _robot(s, 1)["camera"].startswith("off: ")
+                             and _robot(s, 1).get("tracking") == "ok", timeout=120)
+        r1 = _robot(status, 1)
+        assert "image strips cannot fit" in r1["camera"], r1
+        assert r1["heartbeat"] in ("running", "degraded") and r1["link"] == "up" and r1["tracking_rate_hz"] > 0, r1
+        assert 0 < r1["x_cm"] < 120 and 0 < r1["z_cm"] < 240, r1
+        log = client.wait("/events", lambda e: "camera off" in e["message"], timeout=30)
+        assert log["name"] == "robot 1"
+    finally:
+        if client:
+            client.close()
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=90)
+        finally:
+            hil.stop()
+    assert "viewer stopped" in (tmp_path / "run" / "logs" / "viewer.log").read_text()
+
+
 def _frozen_viewer_does_not_hold_the_bus(run_dir, viewer_pid: int, client: FoxgloveClient) -> None:
     """The viewer stopped (SIGSTOP) for 10 wall s: the state server still publishes its map at its
     rate and the agent's telemetry flows (seen by a bus client of the test), and the viewer serves
