@@ -9,8 +9,9 @@ the robot-to-host wire used; and what the profile's throughput allows a 40x40 co
                                          [--out runs/link_bench] [--plot docs/figures/link_bench.png]
 
 Where each figure comes from:
-- frames/s: the agent host's status lines (`images N` at mission `t=`), the rise between the
-  end of --warmup and the last line, over the same mission time;
+- frames/s: the agent host's status lines (`frames received N` by the link at mission `t=`),
+  the rise from the end of --warmup to the last line before the stop, over that mission time;
+  `used/s` the same for `images N`, the frames the control steps used (one per step at most);
 - proximity age: the agent host's `prox age ms median M p99 P` (mission ms from the sample's
   arrival on the host to the control step that uses it, every step of the run; the link's
   one-way transit, measured on the robot's side by the step counters, comes on top: see
@@ -49,6 +50,7 @@ SENSOR_PACKET = 6 + 16         # header 4 + proximity 12 + steps 4 + CRC 2
 CHUNK_OVERHEAD = 6 + 2         # header, CRC, offset
 STREAM_HZ = 20                 # the agent host's default link.stream_rate_hz
 _STATUS = re.compile(r"status t=([0-9.]+)s .* images (\d+) ")
+_RECEIVED = re.compile(r" frames received (\d+)")
 _AGE = re.compile(r"prox age ms median (\d+) p99 (\d+)")
 
 
@@ -69,28 +71,32 @@ def counts_arg(text: str) -> list[int]:
 
 
 def agent_log(run_dir: str, rid: int) -> dict:
-    """Frames-per-second samples and the last proximity-age figures of one agent host's log."""
+    """(mission t, frames received, frames used) of each status line but the one after the
+    stop, and the last proximity-age figures, of one agent host's log."""
     pts, age = [], None
     try:
         with open(os.path.join(run_dir, "logs", f"agent_host_{rid}.log"), encoding="utf-8", errors="replace") as f:
             for line in f:
                 m = _STATUS.search(line)
-                if m:
-                    pts.append((float(m.group(1)), int(m.group(2))))
+                if m and "stopping" not in line:
+                    got = _RECEIVED.search(line)
+                    pts.append((float(m.group(1)), int(got.group(1)) if got else None, int(m.group(2))))
                     a = _AGE.search(line)
                     if a:
                         age = (int(a.group(1)), int(a.group(2)))
     except OSError:
         pass
-    return {"status": pts, "age": age}
+    return {"status": pts[:-1], "age": age}     # the last line is the one after the stop
 
 
-def rate(points: list[tuple[float, float]], t0: float) -> float | None:
-    """Rise per second of a cumulative count, from the first point at or after t0 to the last."""
-    pts = [p for p in points if p[0] >= t0]
+def rate(points: list[tuple[float, float]], t0: float, t1: float = math.inf) -> float | None:
+    """Rise per second of a cumulative count between t0 and t1. A count that falls was reset
+    (the HIL's link counters restart with a robot reset): its new value is the rise."""
+    pts = [p for p in points if t0 <= p[0] <= t1 and p[1] is not None]
     if len(pts) < 2 or pts[-1][0] - pts[0][0] <= 0:
         return None
-    return (pts[-1][1] - pts[0][1]) / (pts[-1][0] - pts[0][0])
+    rise = sum(b[1] - a[1] if b[1] >= a[1] else b[1] for a, b in zip(pts, pts[1:]))
+    return rise / (pts[-1][0] - pts[0][0])
 
 
 def one_run(n: int, profile: str, mode: str, a, out: str) -> list[dict]:
@@ -105,7 +111,7 @@ def one_run(n: int, profile: str, mode: str, a, out: str) -> list[dict]:
         argv += ["--agent-config", cfg]
     t0 = time.monotonic()
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    hil: list[tuple[float, dict[int, int]]] = []
+    hil: list[tuple[float, dict[int, int], dict[int, int]]] = []
     control = None
     hil_log = os.path.join(run_dir, "logs", "hil_stub.log")
     while proc.poll() is None:
@@ -115,7 +121,8 @@ def one_run(n: int, profile: str, mode: str, a, out: str) -> list[dict]:
                 control = C.hil_control_path(f.read().splitlines())
         st = C.hil_status(control) if control else None
         if st:
-            hil.append((float(st["sim_time"]), {int(r["id"]): int(r["link"]["to_host"]) for r in st["robots"]}))
+            hil.append((float(st["sim_time"]), {int(r["id"]): int(r["link"]["to_host"]) for r in st["robots"]},
+                        {int(r["id"]): int(r["link"].get("pty_overflow", 0)) for r in st["robots"]}))
     output = proc.stdout.read()
     wall = time.monotonic() - t0
     prof = load_profile(profile)
@@ -123,14 +130,20 @@ def one_run(n: int, profile: str, mode: str, a, out: str) -> list[dict]:
     rows = []
     for rid in range(1, n + 1):
         lg = agent_log(run_dir, rid)
-        fps = rate(lg["status"], a.warmup)
+        fps = rate([(t, rx) for t, rx, _ in lg["status"]], a.warmup)
+        used = rate([(t, u) for t, _, u in lg["status"]], a.warmup)
         # The HIL's sim time starts before the agent host: its warm-up starts with the robot's
         # first kilobyte to the host (the boot banner is less).
-        series = [(t, c.get(rid, 0)) for t, c in hil]
+        series = [(t, c.get(rid, 0)) for t, c, _ in hil]
         begun = next((t for t, b in series if b > 1000), None)
-        bps = rate(series, begun + a.warmup) if begun is not None else None
+        # until the mission's end (the agent's last status line), not into the shutdown
+        span = lg["status"][-1][0] - a.warmup if lg["status"] else 0
+        bps = rate(series, begun + a.warmup, begun + a.warmup + span) if begun is not None else None
+        overflow = [o.get(rid, 0) for _, _, o in hil]
         rows.append({"profile": profile, "mode": mode, "robots": n, "robot": rid,
                      "frames_per_s": None if fps is None else round(fps, 3),
+                     "frames_used_per_s": None if used is None else round(used, 3),
+                     "pty_overflow_bytes": overflow[-1] if overflow else None,
                      "allowed_fps": round(allowed_fps(prof), 3),
                      "prox_age_median_ms": lg["age"][0] if lg["age"] else None,
                      "prox_age_p99_ms": lg["age"][1] if lg["age"] else None,
@@ -147,33 +160,40 @@ def fmt(v, spec: str) -> str:
 
 def plot(rows: list[dict], path: str, title: str) -> None:
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
-    keys = sorted({(r["profile"], r["mode"]) for r in rows})
-    for i, (prof, mode) in enumerate(keys):
+    keys = sorted({(r["profile"], r["mode"]) for r in rows}, key=lambda k: (k[0], k[1] != "stream"))
+    colour = {p: f"C{i}" for i, p in enumerate(dict.fromkeys(k[0] for k in keys))}
+    right = max(r["robots"] for r in rows) + 0.1
+    for prof, mode in keys:
         sel = [r for r in rows if r["profile"] == prof and r["mode"] == mode]
         ns = sorted({r["robots"] for r in sel})
-        style = dict(color=f"C{i}", marker="o" if mode == "stream" else "s",
+        style = dict(color=colour[prof], marker="o" if mode == "stream" else "s",
                      linestyle="-" if mode == "stream" else "--", label=f"{prof}, {mode}")
         for ax, key, scale in ((axes[0], "frames_per_s", 1.0), (axes[1], "prox_age_p99_ms", 1.0),
                                (axes[2], "wire_share", 100.0)):
             ys = []
             for n in ns:
                 vals = [r[key] for r in sel if r["robots"] == n and r[key] is not None]
-                ys.append(statistics.mean(vals) * scale if vals else float("nan"))
+                pick = max if key == "prox_age_p99_ms" else statistics.mean   # the worst robot's age
+                ys.append(pick(vals) * scale if vals else float("nan"))
             ax.plot(ns, ys, **style)
     for prof in sorted({r["profile"] for r in rows}):
         fps = next(r["allowed_fps"] for r in rows if r["profile"] == prof)
-        axes[0].axhline(fps, color="grey", linewidth=0.8, linestyle=":")
-        axes[0].annotate(f"{prof} allows {fps:.2f}", (1, fps), fontsize=8, va="bottom")
+        axes[0].axhline(fps, color=colour[prof], linewidth=0.8, linestyle=":")
+        axes[0].annotate(f"{prof} allows {fps:.2f}", (right, fps), fontsize=8, va="top", ha="right",
+                         color=colour[prof])
     axes[0].axhline(2.5, color="k", linewidth=0.6, linestyle="-.")
-    axes[0].annotate("thesis 2.5", (1, 2.5), fontsize=8, va="top")
+    axes[0].annotate("thesis 2.5", (right, 2.5), fontsize=8, va="bottom", ha="right")
     axes[1].axhline(100, color="r", linewidth=0.8, linestyle=":")
+    axes[1].annotate("target 100 ms", (right, 100), fontsize=8, va="bottom", ha="right", color="r")
+    axes[2].axhline(95, color="k", linewidth=0.6, linestyle=":")
+    for ax in axes:
+        ax.set_xticks(sorted({r["robots"] for r in rows}))
     for ax, label in zip(axes, ("camera frames per mission s (mean per robot)",
-                                "proximity age at use, p99 (mission ms, worst robot mean)",
+                                "proximity age at use, p99, worst robot (mission ms)",
                                 "robot-to-host wire used (%)")):
         ax.set_xlabel("robots")
         ax.set_ylabel(label, fontsize=9)
         ax.grid(True, alpha=0.3)
-    axes[1].set_ylabel("proximity age at use, p99 (mission ms)", fontsize=9)
     axes[0].legend(fontsize=8)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
@@ -221,13 +241,13 @@ def main() -> int:
                    "mission_s": a.mission, "warmup_s": a.warmup, "time_scale": a.time_scale}, f, indent=2)
     print(f"\n{a.mission:g} mission s per run at x{a.time_scale:g}, first {a.warmup:g} s left out; "
           f"{os.cpu_count()} CPUs, load average {load0[0]:.1f} before, {load1[0]:.1f} after")
-    print(f"{'profile':10} {'mode':6} {'N':>2} {'robot':>5} {'frames/s':>8} {'of allowed':>10} "
-          f"{'prox age med':>12} {'p99 ms':>6} {'wire':>6}")
+    print(f"{'profile':10} {'mode':6} {'N':>2} {'robot':>5} {'frames/s':>8} {'of allowed':>10} {'used/s':>6} "
+          f"{'prox age med':>12} {'p99 ms':>6} {'wire':>6} {'pty lost':>8}")
     for r in rows:
         share = r["frames_per_s"] / r["allowed_fps"] if r["frames_per_s"] is not None else None
         print(f"{r['profile']:10} {r['mode']:6} {r['robots']:2d} {r['robot']:5d} {fmt(r['frames_per_s'], '8.2f')} "
-              f"{fmt(share, '10.0%')} {fmt(r['prox_age_median_ms'], '12d')} {fmt(r['prox_age_p99_ms'], '6d')} "
-              f"{fmt(r['wire_share'], '6.0%')}")
+              f"{fmt(share, '10.0%')} {fmt(r['frames_used_per_s'], '6.2f')} {fmt(r['prox_age_median_ms'], '12d')} "
+              f"{fmt(r['prox_age_p99_ms'], '6d')} {fmt(r['wire_share'], '6.0%')} {fmt(r['pty_overflow_bytes'], '8d')}")
     print("\ntargets (streaming): proximity age p99 <= 100 ms; ideal >= 3.4 frames/s and >= 95 % of the wire; "
           "bluetooth >= 90 % of the allowed rate")
     for p in profiles:
