@@ -13,7 +13,7 @@ target_include_directories(agent_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(agent_app PUBLIC agent_control mas_protocol tomlplusplus::tomlplusplus CLI11::CLI11)
 
 if(TARGET agent_bus AND TARGET agent_link)
-  add_executable(agent_host src/main.cpp src/agent.cpp)
+  add_executable(agent_host src/main.cpp src/agent.cpp src/ir_calibration.cpp)
   target_link_libraries(agent_host PRIVATE agent_app agent_link agent_bus)
   target_sources(agent_host PRIVATE src/clock_sync.cpp)  # the clock offset to the state server
 else()

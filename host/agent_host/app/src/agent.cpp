@@ -5,11 +5,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <sstream>
 #include <thread>
 
 #include <opencv2/core.hpp>
 
+#include "ir_calibration.hpp"
 #include "upright.hpp"
 
 namespace agent_host::app {
@@ -69,6 +72,10 @@ cv::Mat to_mat(const mas::serial::Image& img) {
 
 }  // namespace
 
+int16_t Agent::wheel(int speed, int side) const {  // wheel.factors, within the firmware's range
+  return static_cast<int16_t>(std::clamp<long>(std::lround(speed * cfg_.wheel_factors[static_cast<std::size_t>(side)]), -1000, 1000));
+}
+
 Agent::Agent(AgentConfig cfg)
     : cfg_(std::move(cfg)),
       clock_(cfg_.time_scale, cfg_.time_origin),
@@ -80,6 +87,8 @@ Agent::~Agent() = default;
 
 bool Agent::start(const std::atomic<bool>& stop) {
   const auto patience = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cfg_.connect_timeout_s));
+  log_info("settings other than the defaults: " + changed_settings(cfg_));
+  if (!calibrate_at_start(patience, stop)) return false;
   if (!link_.start(patience, [&stop] { return stop.load(); })) {
     log_error("cannot use the robot on " + cfg_.device + ": " + link_.last_error());
     return false;
@@ -132,6 +141,30 @@ bool Agent::start(const std::atomic<bool>& stop) {
   return true;
 }
 
+bool Agent::calibrate_at_start(Clock::duration patience, const std::atomic<bool>& stop) {
+  const IrCalibration cal = calibrate_ir(cfg_, patience, stop);
+  if (cfg_.ir_calibrate && !cal.reached) {
+    log_error("cannot use the robot on " + cfg_.device + " (IR calibration): " + cal.error);
+    return false;
+  }
+  const std::string record = calibration_json(cfg_, cal);  // with the configured offsets
+  cfg_.ir_offsets = cal.offsets;
+  std::string offs;
+  for (int o : cal.offsets) offs += (offs.empty() ? "" : ",") + std::to_string(o);
+  if (cal.ran) log_info("IR calibration: K done in open space, offsets " + offs);
+  else if (!cal.error.empty()) log_warn("IR calibration: " + cal.error + "; offsets " + offs);
+  for (const auto& w : cal.warnings) log_warn("IR calibration: " + w);
+  if (!cfg_.ir_calibration_file.empty()) {
+    const std::string tmp = cfg_.ir_calibration_file + ".tmp";
+    std::ofstream f(tmp);
+    f << record;
+    f.close();
+    if (!f || std::rename(tmp.c_str(), cfg_.ir_calibration_file.c_str()) != 0)
+      log_warn("IR calibration: cannot write " + cfg_.ir_calibration_file);
+  }
+  return true;
+}
+
 void Agent::fetch_late_joiner_state() {
   const std::string& p = cfg_.bus_prefix;
   bus::MapRequest req;
@@ -171,7 +204,8 @@ void Agent::step(double now, Clock::time_point next_wall) {
   lk::StepResult r = link_.poll_step(command_);
   control::ControllerInputs in;
   if (r.sample) {
-    for (int i = 0; i < control::kNumIr; ++i) in.ir[static_cast<std::size_t>(i)] = r.sample->prox[static_cast<std::size_t>(i)];
+    for (std::size_t i = 0; i < control::kNumIr; ++i)  // the host's calibration (ir.offsets)
+      in.ir[i] = static_cast<int16_t>(std::max(0, r.sample->prox[i] - cfg_.ir_offsets[i]));
     if (!have_steps0_) {
       steps_left0_ = r.sample->steps_left;
       steps_right0_ = r.sample->steps_right;
@@ -214,9 +248,10 @@ void Agent::step(double now, Clock::time_point next_wall) {
   }
   control::DetectionResult detections;
   if (pending_image_) {
-    // Upright first: the robot reports how its sensor is mounted (streaming info packet).
-    detections = control::detect_targets(upright(to_mat(*pending_image_), link_.client().stream_info().orientation),
-                                         cfg_.detector);
+    // Upright first: the robot reports how its sensor is mounted (streaming info packet) unless
+    // camera.orientation says so for it.
+    const int mount = cfg_.camera_orientation >= 0 ? cfg_.camera_orientation : link_.client().stream_info().orientation;
+    detections = control::detect_targets(upright(to_mat(*pending_image_), static_cast<uint8_t>(mount)), cfg_.detector);
     if (!detections.error.empty()) rejects_.reject("bad_image", detections.error);
     else in.detections = &detections.targets;
     pending_image_.reset();
@@ -226,7 +261,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
   control::ControllerOutputs out = controller_.step(in);
   if (out.escape_event) publish_escape(now, *out.escape_event);
   if (!out.map_error.empty()) rejects_.reject("bad_value", "map refused: " + out.map_error);
-  command_ = r.sample ? lk::WheelSpeeds{out.speeds.left, out.speeds.right} : lk::WheelSpeeds{};
+  command_ = r.sample ? lk::WheelSpeeds{wheel(out.speeds.left, 0), wheel(out.speeds.right, 1)} : lk::WheelSpeeds{};
 
   const bool image_due = cfg_.camera && (cfg_.camera_rate_hz <= 0 || now >= next_image_);
   link_.fill_step(command_, next_wall, image_due, r);

@@ -41,6 +41,9 @@ class Agent {
     std::optional<mas::bus::Pose> last_pose;
   };
 
+  // Start-up IR calibration (ir.calibrate) and its record; false when the robot never answered.
+  bool calibrate_at_start(lk::Clock::duration patience, const std::atomic<bool>& stop);
+  int16_t wheel(int speed, int side) const;  // a commanded speed times its wheel.factors entry
   void step(double now, lk::Clock::time_point next_wall);
   void warn_camera_off();  // once per reason: "camera off: <why>" (tools/mas prints it)
   void publish_camera_off();  // the same as a bus event, once the session is up

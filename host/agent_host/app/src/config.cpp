@@ -272,6 +272,12 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
       integer("camera.height", "image height, px", c.camera_height, 1, 255),
       integer("camera.zoom", "sensor subsampling: 1, 2, 4 or 8", c.camera_zoom, 1, 8),
       integer("camera.strip_rows", "image rows per strip between polls; 0: automatic", c.strip_rows, 0, 255),
+      integer("camera.orientation", "how the camera sensor is mounted: -1 as the firmware reports (ours: the streaming info packet; stock firmware: upright), 0 upright, 1 turned +90, 2 turned -90, 3 upside down", c.camera_orientation, -1, 3),
+      boolean("ir.calibrate", "at start-up, with the robot in open space: send K (the firmware averages ~1 s of readings as its offsets), then read the proximity back and use the means as ir.offsets; false for a robot that does not start in open space", c.ir_calibrate),
+      array("ir.offsets", "subtracted from each proximity reading ps0..ps7 before the controller (clamped at 0); replaced by the start-up calibration's readback when ir.calibrate is true", c.ir_offsets, 0, 4095),
+      integer("ir.samples", "proximity readings averaged before and after the start-up K", c.ir_samples, 1, 256),
+      string("ir.calibration_file", "JSON file the start-up calibration is written to (epuck-mas: <run>/agent-<id>-calibration.json); empty: the log only", c.ir_calibration_file),
+      array("wheel.factors", "commanded left and right wheel speeds are multiplied by these (then clamped to +-1000): a robot whose wheels differ drives straight", c.wheel_factors, 0.5, 2),
       real("planner.agent_charge", "this robot's charge Q_i (thesis 100)", pl.agent_charge, 1e-9, 1e9),
       real("planner.mu1", "cell term coefficient mu1 (eq. 4-9)", pl.mu1, 0, 1e9),
       real("planner.mu2", "agent term coefficient mu2", pl.mu2, 0, 1e9),
@@ -289,7 +295,7 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
       integer("avoidance.base_right", "right wheel speed before the weighted sum, steps/s", av.base.right, -1000, 1000),
       integer("avoidance.clamp_min", "lowest wheel speed in avoidance, steps/s", av.clamp_min, -1000, 1000),
       integer("avoidance.clamp_max", "highest wheel speed in avoidance, steps/s", av.clamp_max, -1000, 1000),
-      array("avoidance.thresholds", "IR reading above which ps0..ps7 see an obstacle", av.thresholds, 0, 4096),
+      array("avoidance.thresholds", "IR reading above which ps0..ps7 see an obstacle; the default 235 is the Webots table's 3 cm value, not a measured robot: measure each robot's", av.thresholds, 0, 4096),
       array("avoidance.beta_cm", "hit distance from the robot centre per sensor, cm (eq. 2-9)", av.beta_cm, 0, 100),
       choice("avoidance.inputs", "sensors in the weighted sum", av.inputs,
              {{"over_threshold", ctl::BraitenbergInputs::kOverThreshold}, {"all", ctl::BraitenbergInputs::kAll}}),
@@ -421,6 +427,19 @@ std::vector<std::string> load_toml_file(AgentConfig& cfg, const std::string& pat
   std::stringstream ss;
   ss << f.rdbuf();
   return load_toml(cfg, ss.str(), path, apply_controller);
+}
+
+std::string changed_settings(AgentConfig& cfg) {
+  AgentConfig fresh;
+  apply_controller_preset(fresh, cfg.controller_name);
+  const auto mine = config_keys(cfg);
+  const auto base = config_keys(fresh);
+  std::string out;
+  for (std::size_t i = 0; i < mine.size(); ++i) {
+    const std::string v = mine[i].show();
+    if (v != base[i].show()) out += (out.empty() ? "" : ", ") + mine[i].path + " = " + v;
+  }
+  return out;
 }
 
 std::vector<std::string> apply_environment(AgentConfig& cfg) {

@@ -3,6 +3,7 @@
 // types and out-of-range values are errors that name the key.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <map>
 #include <optional>
@@ -46,6 +47,14 @@ struct AgentConfig {
   bool camera_grey = false;         // fetch grey (half the bytes) instead of RGB565
   int camera_width = 40, camera_height = 40, camera_zoom = 8;
   int strip_rows = 0;               // rows per image strip; 0: automatic
+  int camera_orientation = -1;      // -1: as the firmware reports; 0..3 (hal.h EPK_CAM_*) overrides
+  // [ir] the host's calibration of this robot's proximity sensors
+  bool ir_calibrate = true;         // K at start-up (robot in open space), then read back offsets
+  std::array<int, 8> ir_offsets{};  // subtracted from each reading (clamped at 0); measured by K
+  int ir_samples = 16;              // readings averaged before and after K
+  std::string ir_calibration_file;  // JSON record of the start-up calibration; empty: log only
+  // [wheel]
+  std::array<double, 2> wheel_factors{1.0, 1.0};  // commanded left, right speeds multiplied by these
   // Controller and detector parameters ([planner], [charge], [avoidance], [heading], [safety],
   // [grid], [stuck], [escape], [detector]): the named configuration control.controller
   // ("default", or "thesis": Appendix C as printed) with the other keys applied over it.
@@ -80,6 +89,9 @@ std::string set_key(AgentConfig& cfg, const std::string& path, const std::string
 std::vector<std::string> validate(const AgentConfig& cfg);
 // The effective configuration as a TOML document (for --print-config and the run log).
 std::string to_toml(AgentConfig& cfg);
+// "section.key = value" of every key that differs from a fresh configuration with the same
+// named controller, comma separated (the start-up log line that shows per-robot overrides).
+std::string changed_settings(AgentConfig& cfg);
 // MAS_TIME_SCALE / MAS_TIME_ORIGIN from the environment (protocol/bus.md "Clock").
 std::vector<std::string> apply_environment(AgentConfig& cfg);
 
