@@ -27,11 +27,17 @@ void BusInbox::on_map(const uint8_t* data, std::size_t n) {
   if (!d.ok()) return rejects_.reject(bus::reason_name(d.reason), "map: " + d.detail);
   if (d.value.rows == 0 || d.value.cols == 0) return rejects_.reject("bad_value", "map of zero size");
   std::lock_guard<std::mutex> lock(mu_);
-  // The periodic map and the reply to map/current can cross: never go back to an older one.
-  if (have_map_ && d.value.seq < last_map_seq_ && last_map_seq_ - d.value.seq < 0x80000000u) return;
-  if (have_map_ && d.value.seq == last_map_seq_) return;
-  have_map_ = true;
-  last_map_seq_ = d.value.seq;
+  const uint32_t before = map_seq_.last();
+  const auto v = map_seq_.check(d.value.epoch, d.value.seq);
+  if (!v.accept) {
+    // The periodic map and the reply to map/current can cross: an older or the same revision
+    // is dropped quietly. A far jump ahead is not the server's (it counts by 1).
+    if (std::string_view(v.reason) == "seq_jump")
+      rejects_.reject("seq_jump", "map seq " + std::to_string(d.value.seq) + " after " + std::to_string(before));
+    return;
+  }
+  if (v.restart) log_info("the state server restarted: its maps resume at revision " + std::to_string(d.value.seq));
+  if (v.resync) log_warn("map revisions re-anchored at " + std::to_string(d.value.seq));
   map_ = std::make_shared<const bus::MapMsg>(std::move(d.value));
   map_new_ = true;
   ++maps_;
@@ -44,8 +50,9 @@ void BusInbox::on_event(const uint8_t* data, std::size_t n) {
   if (e.event == bus::EVENT_ESCAPE || e.event == bus::EVENT_CAMERA_OFF)
     return;  // an agent's own sequence: not a run event
   std::lock_guard<std::mutex> lock(mu_);
-  if (last_event_seq_ && *last_event_seq_ == e.seq) return;  // event/last and the live one
-  last_event_seq_ = e.seq;
+  // event/last and the live one: the same sender (epoch) and seq.
+  if (last_event_ && last_event_->first == e.epoch && last_event_->second == e.seq) return;
+  last_event_ = std::make_pair(e.epoch, e.seq);
   ++events_;
   switch (e.event) {
     case bus::EVENT_START:
@@ -85,6 +92,7 @@ InboxSnapshot BusInbox::snapshot(double now, double peer_timeout) {
   s.maps = maps_;
   s.poses = poses_accepted_;
   s.events = events_;
+  s.server_restarts = map_seq_.restarts;
   return s;
 }
 

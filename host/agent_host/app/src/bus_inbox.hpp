@@ -14,6 +14,7 @@
 
 #include "log.hpp"
 #include "mas_protocol/bus.hpp"
+#include "mas_protocol/seq.hpp"
 
 namespace agent_host::app {
 
@@ -37,6 +38,7 @@ struct InboxSnapshot {
   std::shared_ptr<const mas::bus::MapMsg> new_map;       // set once per received map
   RunState run;
   uint64_t maps = 0, poses = 0, events = 0;             // accepted so far
+  uint64_t server_restarts = 0;                          // new map epochs seen (after the first)
 };
 
 class BusInbox {
@@ -60,9 +62,10 @@ class BusInbox {
   std::map<uint16_t, TimedPose> poses_;
   std::shared_ptr<const mas::bus::MapMsg> map_;
   bool map_new_ = false;
-  uint32_t last_map_seq_ = 0;
-  bool have_map_ = false;
-  std::optional<uint32_t> last_event_seq_;
+  // Map revisions by the server's epoch (protocol/bus.md): a restarted server is new, an older
+  // or repeated revision is dropped, a forged far jump neither taken nor able to freeze us.
+  mas::bus::SeqTracker map_seq_;
+  std::optional<std::pair<uint32_t, uint32_t>> last_event_;  // (epoch, seq) of the last run event
   RunState run_;
   uint64_t maps_ = 0, poses_accepted_ = 0, events_ = 0;
 };

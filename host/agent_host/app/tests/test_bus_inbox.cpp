@@ -22,18 +22,21 @@ std::vector<uint8_t> pose_bytes(uint16_t id, float x) {
   return bus::encode(p);
 }
 
-std::vector<uint8_t> map_bytes(uint32_t seq) {
+std::vector<uint8_t> map_bytes(uint32_t seq, uint32_t epoch = 0x5e) {
   bus::MapMsg m;
   m.seq = seq;
+  m.epoch = epoch;
   m.rows = 4;
   m.cols = 6;
   m.occupancy.assign(24, 127);
   return bus::encode(m);
 }
 
-std::vector<uint8_t> event_bytes(uint32_t seq, uint8_t kind, uint16_t robot = bus::kNoRobot) {
+std::vector<uint8_t> event_bytes(uint32_t seq, uint8_t kind, uint16_t robot = bus::kNoRobot,
+                                 uint32_t epoch = 0x5e) {
   bus::Event e;
   e.seq = seq;
+  e.epoch = epoch;
   e.event = kind;
   e.robot_id = robot;
   return bus::encode(e);
@@ -130,4 +133,60 @@ TEST(BusInbox, AnAgentsEscapeEventNeitherCountsNorHidesTheNextRunEvent) {
   inbox.on_event(done.data(), done.size());
   EXPECT_TRUE(inbox.snapshot(0, 1).run.complete);
   EXPECT_EQ(rejects.total(), 0u);
+}
+
+TEST(BusInbox, MapsOfARestartedServerAreTakenAtOnce) {
+  // What broke: the server's map seq went backwards after a restart (674 after 700) and the
+  // agent ignored its maps until the seq caught up.
+  RejectCounter rejects;
+  BusInbox inbox(1, "mas", rejects);
+  auto before = map_bytes(700, 0xAAAA), after = map_bytes(674, 0xBBBB), next = map_bytes(675, 0xBBBB);
+  inbox.on_map(before.data(), before.size());
+  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 700u);
+  inbox.on_map(after.data(), after.size());
+  auto s = inbox.snapshot(0, 1);
+  ASSERT_TRUE(s.new_map);
+  EXPECT_EQ(s.new_map->seq, 674u);
+  EXPECT_EQ(s.server_restarts, 1u);
+  inbox.on_map(next.data(), next.size());
+  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 675u);
+  EXPECT_EQ(rejects.total(), 0u);
+}
+
+TEST(BusInbox, ForgedMapSequenceJumpDoesNotFreezeMaps) {
+  // What broke: one valid map carrying a huge seq froze every agent's map counter.
+  RejectCounter rejects;
+  BusInbox inbox(1, "mas", rejects);
+  auto m5 = map_bytes(5), huge = map_bytes(5 + 2000000000u), m6 = map_bytes(6);
+  inbox.on_map(m5.data(), m5.size());
+  inbox.snapshot(0, 1);
+  inbox.on_map(huge.data(), huge.size());
+  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
+  EXPECT_EQ(rejects.snapshot().at("seq_jump"), 1u);
+  inbox.on_map(m6.data(), m6.size());
+  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 6u);
+  // A forged seq a little ahead is taken (it cannot be told from lost maps), but the real
+  // server's next maps take over after SeqTracker::kResyncAfter of them.
+  auto near = map_bytes(6 + 999);
+  inbox.on_map(near.data(), near.size());
+  inbox.snapshot(0, 1);
+  bool real_again = false;
+  for (uint32_t seq = 7; seq < 7 + bus::SeqTracker::kResyncAfter; ++seq) {
+    auto m = map_bytes(seq);
+    inbox.on_map(m.data(), m.size());
+    auto s = inbox.snapshot(0, 1);
+    if (s.new_map && s.new_map->seq == seq) real_again = true;
+  }
+  EXPECT_TRUE(real_again);
+}
+
+TEST(BusInbox, RunEventsOfTwoSendersWithTheSameSeqBothCount) {
+  RejectCounter rejects;
+  BusInbox inbox(3, "mas", rejects);
+  auto start = event_bytes(1, bus::EVENT_START, bus::kNoRobot, 0xAAAA);
+  auto abort_tool = event_bytes(1, bus::EVENT_ABORT, bus::kNoRobot, 0xCCCC);  // the tool's seq 1
+  inbox.on_event(start.data(), start.size());
+  inbox.on_event(abort_tool.data(), abort_tool.size());
+  EXPECT_TRUE(inbox.snapshot(0, 1).run.aborted);
+  EXPECT_EQ(inbox.snapshot(0, 1).events, 2u);
 }
