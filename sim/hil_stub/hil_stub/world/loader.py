@@ -45,6 +45,10 @@ def _convert(path: str, tp, v):
         return None if v is None else _convert(path, inner, v)
     if dataclasses.is_dataclass(tp):
         return _build(path, tp, v)
+    if tp is dict:        # a free-form table checked by its consumer (robots[].agent)
+        if not isinstance(v, dict) or not all(isinstance(x, dict) for x in v.values()):
+            raise WorldError(f"{path}: expected a table of [section] tables, got {v!r}")
+        return v
     if origin is tuple:
         if not isinstance(v, (list, tuple)) or len(v) != len(args):
             raise WorldError(f"{path}: expected a list of {len(args)} numbers, got {v!r}")
@@ -117,6 +121,7 @@ def _check_ranges(w: m.World) -> None:
         need(r.name and r.name not in names, f"robots[{i}].name: empty or duplicate {r.name!r}")
         need(0 <= r.selector <= 15, f"robots[{i}].selector: must be 0..15")
         need(0 <= r.camera_orientation <= 3, f"robots[{i}].camera_orientation: 0 upright, 1 +90, 2 -90, 3 upside down")
+        need(all(0 <= o <= 4095 for o in r.ir_offsets), f"robots[{i}].ir_offsets: ADC counts 0..4095")
         ids.add(r.id)
         names.add(r.name)
     for label, f in [("faults", w.faults)] + [(f"robots[{i}].faults", r.faults) for i, r in enumerate(w.robots)]:

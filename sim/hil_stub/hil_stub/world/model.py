@@ -105,6 +105,14 @@ class Robot:
     # 1 turned +90, 2 turned -90, 3 upside down. Frames are rendered as that sensor delivers
     # them and the firmware reports it (streaming info packet).
     camera_orientation: int = 0
+    # This robot's own differences from the model (not the host's calibration of them, which is
+    # the agent's [ir] and [wheel] settings): a per-sensor bias added to what each IR sensor
+    # reflects, as an uncalibrated sensor reads in open space (K removes it), ADC counts 0..4095.
+    # Its wheels' own factors are `odometry` (dL, dR).
+    ir_offsets: tuple[int, int, int, int, int, int, int, int] = (0, 0, 0, 0, 0, 0, 0, 0)
+    # Settings of this robot's agent host in `epuck-mas sim` (any agent configuration key, as
+    # {section = {key = value}}), applied over --agent-config; checked by the agent host.
+    agent: dict | None = None
 
 
 @dataclass

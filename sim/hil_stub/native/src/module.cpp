@@ -166,6 +166,7 @@ PYBIND11_MODULE(hil_world, m)
         .def("frames", &World::frames)
         .def("set_camera_orientation", &World::set_camera_orientation)
         .def("set_ir_stuck", &World::set_ir_stuck)
+        .def("set_ir_offsets", &World::set_ir_offsets)
         .def("set_camera_dead", &World::set_camera_dead)
         .def("advance", &World::advance, "Move robot i by (fractional) wheel steps (batch).")
         .def("drive", [](World &w, py::sequence speeds, double dt, int substeps) {

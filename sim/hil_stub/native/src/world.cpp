@@ -271,7 +271,8 @@ int World::run(int n, double stop_at, std::vector<ResetEvent> &resets)
                 if (r->fw)
                     for (unsigned s = 0; s < 8; s++)
                         r->fw_api->set_ir(r->fw, s, reading.ambient[s],
-                                          r->ir_stuck[s] >= 0 ? r->ir_stuck[s] : reading.reflected[s]);
+                                          r->ir_stuck[s] >= 0 ? r->ir_stuck[s]
+                                                              : std::clamp(reading.reflected[s] + r->ir_offset[s], 0, 4095));
             }
         }
         if (t_ >= stop_at)

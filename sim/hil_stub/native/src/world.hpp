@@ -84,6 +84,9 @@ public:
     // Sensor faults (tests of `epuck-mas doctor`): IR sensor s reads `reflected` whatever is in
     // front of it (-1: the world decides again); a dead camera delivers black frames.
     void set_ir_stuck(int i, int sensor, int reflected);
+    // Robot i's own sensor bias (world robots[].ir_offsets): added to what each IR sensor
+    // reflects, as an uncalibrated real sensor reads in open space; K removes it.
+    void set_ir_offsets(int i, const std::array<int, 8> &offsets) { robot(i).ir_offset = offsets; }
     void set_camera_dead(int i, bool dead) { robot(i).camera_dead = dead; }
     int size() const { return static_cast<int>(robots_.size()); }
 
@@ -114,6 +117,7 @@ private:
         uint64_t frames = 0;
         int orientation = 0;
         std::array<int, 8> ir_stuck{-1, -1, -1, -1, -1, -1, -1, -1};
+        std::array<int, 8> ir_offset{};
         bool camera_dead = false;
     };
     Robot &robot(int i) { return *robots_.at(i); }
