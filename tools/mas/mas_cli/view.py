@@ -8,14 +8,17 @@ cheap: a Zenoh callback decodes one payload (mas_protocol.bus, strict: a malform
 counted by reason and dropped) and stores it as the latest value; no callback publishes, waits
 or does I/O. A publishing thread samples that state at fixed wall rates (robots 10 Hz, map and
 status 2 Hz, trails 1 Hz) and hands messages to the SDK, which queues a bounded backlog per
-Foxglove client and drops the oldest for a slow one. Nothing is built while no client
-subscribes.
+Foxglove client and drops the oldest for a slow one. Grids and scene updates are not built
+while no client subscribes. Of the keys it subscribes to, only obs and event are reliable with
+congestion control BLOCK: those would wait on the viewer only once the socket buffers between
+it and the state server were full; a viewer stopped (SIGSTOP) for two minutes did not slow a
+mission, and the tests freeze it for 10 s.
 
 Frames are those of the run's MCAP (state_server.mcap_log): Foxglove frame "arena" has x = arena
 x, y = arena z, in metres, z up; a heading phi (from +x toward +z) is a yaw about +z. Topics:
   /map/occupancy     foxglove.Grid, fields occupancy (q = round(254 p)), explored (1 where
                      p < 0.4 or p > 0.6, the state server's default), visits (when published)
-  /map/coverage      JSON: explored_fraction, coverage_count, step, mission_time
+  /map/coverage      JSON: explored_fraction, coverage_count, step, seq, stamp (of each map)
   /robots            foxglove.SceneUpdate: one body (disc, heading arrow, id) per robot
   /robots/trails     foxglove.SceneUpdate: each robot's path (line strip)
   /robots/<id>/pose  foxglove.PoseInFrame
