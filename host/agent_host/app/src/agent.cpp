@@ -288,7 +288,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
     bus::Observation o;
     o.robot_id = static_cast<uint16_t>(cfg_.robot_id);
     o.seq = obs_seq_++;
-    o.stamp = now;
+    o.stamp = clock_sync_->to_server(now);  // every stamp we publish is on the server's clock
     for (const auto& ob : out.observations) {
       if (o.entries.size() == bus::kMaxObsEntries) break;
       o.entries.push_back(bus::ObsEntry{ob.sensor, ob.index, static_cast<float>(ob.x), static_cast<float>(ob.z)});
@@ -324,8 +324,9 @@ void Agent::publish_camera_off() {
   bus::Event ev;
   ev.robot_id = static_cast<uint16_t>(cfg_.robot_id);
   ev.seq = camera_off_seq_++;
-  ev.stamp = clock_.now();
-  ev.mission_time = std::max(0.0, ev.stamp - start_mission_);
+  const double now = clock_.now();
+  ev.stamp = clock_sync_ ? clock_sync_->to_server(now) : now;
+  ev.mission_time = std::max(0.0, now - start_mission_);
   ev.explored_fraction = std::clamp(last_explored_, 0.0f, 1.0f);
   ev.event = bus::EVENT_CAMERA_OFF;
   const std::string reason = "camera off: " + warned_camera_;
@@ -342,7 +343,7 @@ void Agent::publish_telemetry(double now, const control::ControllerOutputs& out,
   bus::Telemetry t;
   t.robot_id = static_cast<uint16_t>(cfg_.robot_id);
   t.seq = telemetry_seq_++;
-  t.stamp = now;
+  t.stamp = clock_sync_->to_server(now);
   if (last_sample_ && have_steps0_) {
     t.dist_left = static_cast<float>((last_sample_->steps_left - steps_left0_) * kCmPerStep);
     t.dist_right = static_cast<float>((last_sample_->steps_right - steps_right0_) * kCmPerStep);
@@ -373,7 +374,7 @@ void Agent::publish_escape(double now, const control::EscapeEvent& e) {
   bus::Event ev;
   ev.robot_id = static_cast<uint16_t>(cfg_.robot_id);
   ev.seq = escape_seq_++;
-  ev.stamp = now;
+  ev.stamp = clock_sync_->to_server(now);
   ev.mission_time = std::max(0.0, now - start_mission_);
   ev.explored_fraction = std::clamp(last_explored_, 0.0f, 1.0f);
   ev.event = bus::EVENT_ESCAPE;
@@ -389,7 +390,7 @@ void Agent::publish_heartbeat(double now, uint8_t state) {
   bus::Heartbeat h;
   h.robot_id = static_cast<uint16_t>(cfg_.robot_id);
   h.seq = heartbeat_seq_++;
-  h.stamp = now;
+  h.stamp = clock_sync_->to_server(now);
   h.role = bus::ROLE_AGENT;
   h.state = state;
   h.uptime_ms = static_cast<uint32_t>(std::max(0.0, (now - start_mission_) * 1000.0));

@@ -29,6 +29,8 @@ class ClockSync {
 
   // Server clock minus this host's (s): the last estimate, 0 until there is one.
   double offset() const;
+  // A local mission time on the server's clock: the stamps this host publishes.
+  double to_server(double local) const { return local + offset(); }
   // Age (mission s, >= 0) of a pose stamped on the server's machine at `stamp`, now = local
   // mission time. A pose from the future beyond the offset's uncertainty is counted (future_pose).
   double pose_age(double now, double stamp);
