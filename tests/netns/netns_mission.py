@@ -82,6 +82,8 @@ class SpreadMission:
         for rid in self.robots:
             argv += ["--source", f"vrpn://{ptys[rid][0]}@{vrpn}", "--body", f"{ptys[rid][0]}={rid}"]
         self._start("srv", "tracking_bridge", argv, env, r"tracking_bridge ready")
+        self.observer = self._start("srv", "observer", [sys.executable, "-u", os.path.join(
+            os.path.dirname(__file__), "bus_observer.py"), ep], env, r"observer ready")
         for rid in self.robots:
             aenv = dict(env)
             if rid in self.skew:
@@ -132,6 +134,15 @@ class SpreadMission:
                                      + "\n".join(f"--- {c.name}\n{c.tail(8)}" for c in self.sup.components))
             time.sleep(0.02)
             st = self.status()
+
+    def stamp_errors(self, rid: int) -> list[float]:
+        """Telemetry stamps of robot `rid` minus the server host's clock at receipt (s)."""
+        out = []
+        for line in list(self.observer.lines):
+            w = line.split()
+            if len(w) == 3 and w[0] == "telemetry" and w[1] == str(rid):
+                out.append(float(w[2]))
+        return out
 
     def wait_log(self, rid: int, pattern: str, sim_s: float = 30.0) -> re.Match:
         pat = re.compile(pattern)

@@ -39,3 +39,8 @@ def test_a_host_with_a_skewed_clock_drives_with_correct_pose_ages(spread):
     assert all(abs(float(s.group(3)) + SKEW_S) < 0.05 for s in status)
     assert sum(s.group(1) == "safety_stop" for s in status) <= 1, [s.group(0) for s in status]
     assert not stopped(m.robot(st1, 1)) or not stopped(m.robot(st0, 1))
+    # What it publishes is stamped on the server's clock (its own + the offset): its telemetry
+    # arrives as fresh as the other robot's (a stamp is taken at the start of a 0.1 s step), not
+    # 2.5 s from the future.
+    late = {rid: statistics.median(m.stamp_errors(rid)[-50:] or [99.0]) for rid in (1, 2)}
+    assert abs(late[2]) < 0.5 and abs(late[1] - late[2]) < 0.05, late
