@@ -87,6 +87,8 @@ def test_poses_status_and_dropout(endpoint, rendezvous):
     assert bridge.rejects.counts["all_zero"] == 1 and bridge.health[1].rejected == 1
     hb = beats.of(bus.NO_ROBOT)[-1]
     assert (hb.role, hb.state) == (bus.ROLE_BRIDGE, bus.STATE_RUNNING)
+    # Every header carries this bridge's epoch (a restarted bridge is new to its receivers).
+    assert {m.epoch for m in poses.items + status.items + beats.items} == {bridge.epoch}
 
 
 def test_natnet_bodies_by_name_and_id_with_untracked_status(endpoint, rendezvous):

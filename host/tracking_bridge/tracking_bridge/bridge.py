@@ -63,6 +63,9 @@ class Bridge:
         self._last: dict[int, tuple[float, float, float]] = {}  # last valid x cm, z cm, heading
         self._last_source: dict[int, float] = {}
         self._seq = collections.Counter()
+        # This bridge's incarnation in every header (protocol/bus.md): a restarted bridge
+        # starts its seqs at 0 again under a new epoch, and receivers take it as new.
+        self.epoch = bus.new_epoch()
         self._unmapped: set = set()
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -151,7 +154,7 @@ class Bridge:
             stamp = m0 + (recv_time - mono0) * scale
             try:
                 ready.append((robot, bus.encode_pose(robot, seq, source_time, stamp, x, z, heading,
-                                                     valid), recv_time))
+                                                     valid, self.epoch), recv_time))
             except bus.EncodeError as e:
                 self.rejects.reject("unencodable", f"robot {robot}: {e}")
         put, mono, lat = self.publisher.pose, time.monotonic, self.latency.append
@@ -175,6 +178,7 @@ class Bridge:
             for robot, h in self.health.items():
                 with self._lock:
                     msg = h.status(seq, stamp, now)
+                    msg.epoch = self.epoch
                     last = self._last.get(robot)
                     pseq = self._seq[robot]
                     if msg.state == bus.TRACK_STALE and last is not None:
@@ -200,7 +204,7 @@ class Bridge:
             state = bus.STATE_DEGRADED
         uptime = int((now - self._t0) * 1000) & 0xFFFFFFFF
         self.publisher.heartbeat(bus.Heartbeat(bus.NO_ROBOT, seq, stamp, bus.ROLE_BRIDGE, state,
-                                               uptime).encode())
+                                               uptime, self.epoch).encode())
 
     # ---- figures ---------------------------------------------------------------------------
     def stats(self) -> dict:
