@@ -5,7 +5,8 @@ control on the state server's session, which every other component connects to.
 `epuck-mas certs --out DIR --robots 1,2,3` writes, into DIR:
 - ca.pem, ca.key: the lab's authority (keep ca.key off the robots' machines);
 - <component>.pem, <component>.key: state_server, tracking_bridge, epuck-mas (the tool's own
-  session) and agent_host_<id> per robot, each with the common name in COMMON_NAMES;
+  sessions), viewer (the live view, read-only) and agent_host_<id> per robot, each with the
+  common name common_name() gives;
 - <component>.json5: that component's Zenoh config. `epuck-mas sim --zenoh-config DIR` and a lab
   file's `[zenoh] config = "DIR"` give each component its own.
 `epuck-mas zenoh-configs DIR` writes the configs again (another host, port or prefix) over the
@@ -14,7 +15,8 @@ certificates already there.
 The rules (access_control in state_server.json5, default deny) follow protocol/bus.md's key space:
 an agent host may publish only its own robot's keys and read poses, the map and run events; poses
 and tracking only from the bridge; maps and run events only from the state server (and run events
-from the tool, which aborts and reports dropped robots). Certificates are made with the
+from the tool, which aborts and reports dropped robots). Agents' escape and camera-off events
+share the event key, so this bus refuses them. Certificates are made with the
 `cryptography` package (ECDSA P-256, PKCS#8 keys, which Zenoh's TLS link loads)."""
 from __future__ import annotations
 
