@@ -14,8 +14,8 @@ Where each figure comes from:
   `used/s` the same for `images N`, the frames the control steps used (one per step at most);
 - proximity age: the agent host's `prox age ms median M p99 P` (mission ms from the sample's
   arrival on the host to the control step that uses it, every step of the run; the link's
-  one-way transit, measured on the robot's side by the step counters, comes on top: see
-  --transit);
+  one-way transit comes on top: --transit measures it on the robot's clock, the step counters
+  of a robot driving at 1000 steps/s);
 - wire share: the HIL's per-robot count of bytes delivered to the host (control socket
   `status`), over the sim time after --warmup, against the slower of the UART (11520 B/s) and the
   profile's throughput;
@@ -31,6 +31,7 @@ import json
 import math
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -48,18 +49,19 @@ UART = 11520.0                 # 115200 8N1, bytes/s
 FRAME = 3 + 40 * 40 * 2        # -'I' reply of a 40x40 RGB565 window (serial.md 4.1)
 SENSOR_PACKET = 6 + 16         # header 4 + proximity 12 + steps 4 + CRC 2
 CHUNK_OVERHEAD = 6 + 2         # header, CRC, offset
-STREAM_HZ = 20                 # the agent host's default link.stream_rate_hz
+STREAM_HZ = 20                 # the agent host's default link.stream_rate_hz (--stream-rate)
 _STATUS = re.compile(r"status t=([0-9.]+)s .* images (\d+) ")
 _RECEIVED = re.compile(r" frames received (\d+)")
 _AGE = re.compile(r"prox age ms median (\d+) p99 (\d+)")
 
 
-def allowed_fps(profile) -> float:
-    """Frames per second the profile's throughput leaves a 40x40 colour stream (serial.md 9)."""
+def allowed_fps(profile, hz: int = STREAM_HZ) -> float:
+    """Frames per second the profile's throughput leaves a 40x40 colour stream beside `hz`
+    sensor packets per second (serial.md 9)."""
     wire = min(UART, profile.throughput)
-    chunk = UART / STREAM_HZ - SENSOR_PACKET - CHUNK_OVERHEAD   # firmware: gaps at the UART rate
+    chunk = UART / hz - SENSOR_PACKET - CHUNK_OVERHEAD   # firmware: gaps at the UART rate
     per_frame = FRAME + CHUNK_OVERHEAD * math.ceil(FRAME / chunk)
-    return (wire - STREAM_HZ * SENSOR_PACKET) / per_frame
+    return (wire - hz * SENSOR_PACKET) / per_frame
 
 
 def counts_arg(text: str) -> list[int]:
@@ -99,15 +101,17 @@ def rate(points: list[tuple[float, float]], t0: float, t1: float = math.inf) -> 
     return rise / (pts[-1][0] - pts[0][0])
 
 
-def one_run(n: int, profile: str, mode: str, a, out: str) -> list[dict]:
+def one_run(n: int, profile: str, mode: str, a, out: str, attempt: int = 1) -> list[dict]:
     run_dir = os.path.join(out, f"{profile}_{mode}_{n}")
+    shutil.rmtree(run_dir, ignore_errors=True)      # this bench's own folder: figures of this run only
     argv = [sys.executable, "-m", "mas_cli", "sim", "--robots", str(n), "--time-scale", str(a.time_scale),
             "--time-limit", str(a.mission), "--link-profile", profile, "--seed", str(a.seed),
             "--run-dir", run_dir, "--quiet"]
-    if mode == "poll":
-        cfg = os.path.join(out, "poll.toml")
+    if mode == "poll" or a.stream_rate != STREAM_HZ:
+        cfg = os.path.join(out, f"{mode}.toml")
         with open(cfg, "w", encoding="utf-8") as f:
-            f.write("# link_bench.py: force polling even with our firmware\n[link]\nstream_rate_hz = 0\n")
+            f.write(f"# link_bench.py: {mode} (0 polls even with our firmware)\n[link]\n"
+                    f"stream_rate_hz = {0 if mode == 'poll' else a.stream_rate}\n")
         argv += ["--agent-config", cfg]
     t0 = time.monotonic()
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -125,6 +129,14 @@ def one_run(n: int, profile: str, mode: str, a, out: str) -> list[dict]:
                         {int(r["id"]): int(r["link"].get("pty_overflow", 0)) for r in st["robots"]}))
     output = proc.stdout.read()
     wall = time.monotonic() - t0
+    try:
+        with open(os.path.join(run_dir, "summary.json"), encoding="utf-8") as f:
+            result = json.load(f).get("result", "")
+    except (OSError, ValueError):
+        result = "no summary"
+    if result in ("failed to start", "no summary") and attempt < 2:
+        print(f"  {profile} {mode} {n} robots: {result}, once more; its output:\n{output}", flush=True)
+        return one_run(n, profile, mode, a, out, attempt + 1)
     prof = load_profile(profile)
     wire = min(UART, prof.throughput)
     rows = []
@@ -144,7 +156,7 @@ def one_run(n: int, profile: str, mode: str, a, out: str) -> list[dict]:
                      "frames_per_s": None if fps is None else round(fps, 3),
                      "frames_used_per_s": None if used is None else round(used, 3),
                      "pty_overflow_bytes": overflow[-1] if overflow else None,
-                     "allowed_fps": round(allowed_fps(prof), 3),
+                     "allowed_fps": round(allowed_fps(prof, a.stream_rate), 3),
                      "prox_age_median_ms": lg["age"][0] if lg["age"] else None,
                      "prox_age_p99_ms": lg["age"][1] if lg["age"] else None,
                      "wire_share": None if bps is None else round(bps / wire, 4),
@@ -152,6 +164,59 @@ def one_run(n: int, profile: str, mode: str, a, out: str) -> list[dict]:
     if not rows or all(r["frames_per_s"] is None for r in rows):
         print(f"  run {run_dir} gave no figures; its output:\n{output}", flush=True)
     return rows
+
+
+def transit(profile: str, seconds: float, hz: int = STREAM_HZ) -> dict:
+    """Robot-to-host transit of streamed sensor packets, on the robot's own clock: one HIL robot
+    (in this process) drives at 1000 steps/s, so a packet's step counter says when the robot
+    sampled it, to the millisecond. Returns the transit above the fastest packet (median, p99,
+    max; ms) and the host's byte rate. The fastest packet's own transit is its 22 bytes on the
+    UART (1.9 ms) plus the profile's latency draw (at least 0)."""
+    from hil_stub.stub import start_world
+    from hil_stub.world.loader import default_world
+    from mas_protocol import serial as sp
+    import serial as pyserial
+    w = default_world()
+    w.robots = w.robots[:1]
+    st = start_world(world=w, time_scale=1.0, link_profile=profile, vrpn_port=None)
+    rows, nbytes = [], 0
+    try:
+        port = pyserial.serial_for_url(str(st.robot(1).pty.link_path), baudrate=115200, timeout=0.05)
+        drive = sp.encode_batch([("D", 1000, 1000)])
+        port.write(b"\x00\r")
+        time.sleep(0.5)
+        port.reset_input_buffer()
+        port.write(drive + sp.stream_command(hz))
+        rx = sp.StreamReceiver()
+        t0 = time.monotonic()
+        next_drive = t0
+        while time.monotonic() - t0 < seconds:
+            data = port.read(port.in_waiting or 1)
+            now = time.monotonic()
+            nbytes += len(data) if now - t0 > 2 else 0
+            for pk in rx.feed(data):
+                f = pk.fields()
+                if pk.type == sp.ST_SENSORS and "steps" in f and now - t0 > 2:
+                    rows.append((now, f["steps"][0]))
+            if now >= next_drive:            # the speed again, as the agent host does each step
+                port.write(drive)
+                next_drive = now + 0.1
+        port.write(sp.STREAM_STOP)
+        port.close()
+    finally:
+        st.stop()
+    off, prev, x = 0, None, []
+    for t, steps in rows:                    # unwrap the 16-bit counter
+        if prev is not None and steps - prev < -32768:
+            off += 65536
+        prev = steps
+        x.append(t - (steps + off) / 1000.0)
+    if len(x) < 20:
+        return {}
+    ex = sorted((v - min(x)) * 1000.0 for v in x)
+    return {"profile": profile, "packets": len(ex), "median_ms": round(statistics.median(ex), 1),
+            "p99_ms": round(ex[int(0.99 * (len(ex) - 1))], 1), "max_ms": round(ex[-1], 1),
+            "bytes_per_s": round(nbytes / (seconds - 2))}
 
 
 def fmt(v, spec: str) -> str:
@@ -211,12 +276,17 @@ def main() -> int:
     ap.add_argument("--warmup", type=float, default=5.0, help="mission seconds left out at the start")
     ap.add_argument("--time-scale", type=float, default=1.0, help="x1: the links' figures as on a robot")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--stream-rate", type=int, default=STREAM_HZ, help="link.stream_rate_hz when streaming (20..100)")
     ap.add_argument("--quick", action="store_true", help="to try it: robots 1 and 3, 15 s missions")
+    ap.add_argument("--transit", type=float, default=12.0,
+                    help="wall s of the per-profile transit probe (one HIL robot in this process; 0: none)")
     ap.add_argument("--out", default="runs/link_bench")
     ap.add_argument("--plot", default=None, help="figure path (default <out>/link_bench.png)")
     a = ap.parse_args()
     a.robots = a.robots or ([1, 3] if a.quick else list(range(1, 7)))
     a.mission = a.mission or (15.0 if a.quick else 40.0)
+    if not 20 <= a.stream_rate <= 100:
+        ap.error("--stream-rate: 20..100 (the firmware's range)")
     modes = a.modes.split(",")
     bad = [m for m in modes if m not in ("stream", "poll")]
     if bad:
@@ -235,11 +305,13 @@ def main() -> int:
         print(f"[{i}/{len(runs)}] {p:9} {m:6} {n} robots: frames/s {fmt(min(fps) if fps else None, '.2f')}"
               f"..{fmt(max(fps) if fps else None, '.2f')} (allows {got[0]['allowed_fps']:.2f}), "
               f"wall {got[0]['wall_s']} s, load {os.getloadavg()[0]:.1f}", flush=True)
+    transits = [t for t in (transit(p, a.transit, a.stream_rate) for p in profiles if a.transit > 0) if t]
     load1 = os.getloadavg()
     with open(os.path.join(a.out, "link_bench.json"), "w", encoding="utf-8") as f:
-        json.dump({"rows": rows, "load_before": load0, "load_after": load1, "cpus": os.cpu_count(),
+        json.dump({"rows": rows, "transit": transits, "load_before": load0, "load_after": load1, "cpus": os.cpu_count(),
                    "mission_s": a.mission, "warmup_s": a.warmup, "time_scale": a.time_scale}, f, indent=2)
-    print(f"\n{a.mission:g} mission s per run at x{a.time_scale:g}, first {a.warmup:g} s left out; "
+    print(f"\n{a.mission:g} mission s per run at x{a.time_scale:g}, first {a.warmup:g} s left out, "
+          f"streams at {a.stream_rate} Hz; "
           f"{os.cpu_count()} CPUs, load average {load0[0]:.1f} before, {load1[0]:.1f} after")
     print(f"{'profile':10} {'mode':6} {'N':>2} {'robot':>5} {'frames/s':>8} {'of allowed':>10} {'used/s':>6} "
           f"{'prox age med':>12} {'p99 ms':>6} {'wire':>6} {'pty lost':>8}")
@@ -261,6 +333,10 @@ def main() -> int:
               f"{worst['frames_per_s'] / worst['allowed_fps']:.0%} of the {worst['allowed_fps']:.2f} allowed "
               f"({worst['robots']} robots); proximity age p99 at most {max(ages) if ages else '-'} ms; "
               f"wire {min(wires):.0%}..{max(wires):.0%}" if wires else "")
+    for t in transits:
+        print(f"  {t['profile']} transit of sensor packets (robot clock, {t['packets']} packets, streaming with the "
+              f"camera): above the fastest median {t['median_ms']} ms, p99 {t['p99_ms']} ms, max {t['max_ms']} ms; "
+              f"{t['bytes_per_s']} B/s")
     path = a.plot or os.path.join(a.out, "link_bench.png")
     plot(rows, path, f"link benchmark: full stack at x{a.time_scale:g}, {a.mission:g} s missions, "
                      f"40x40 RGB565, {os.cpu_count()} CPUs, load {load0[0]:.1f}-{load1[0]:.1f}")
