@@ -50,26 +50,103 @@ bool EpuckClient::connect() {
   }
   left_.rebase();
   right_.rebase();
-  if (fw_.has_watchdog() && opt_.watchdog_ms > 0) {
-    std::string reply;
-    if (!ascii(ser::watchdog_command(opt_.watchdog_ms), &reply)) {
-      error_ = "firmware did not accept the watchdog command: " + error_;
-      port_.close();
-      return false;
-    }
-  }
-  if (opt_.camera && !configure_camera()) {
-    port_.close();
-    return false;
-  }
-  camera_off_.clear();
-  if (fw_.has_streaming() && opt_.stream_rate_hz > 0 && !start_stream()) {
+  frame_mismatch_heals_ = 0;
+  if (!setup()) {
     port_.close();
     return false;
   }
   if (connected_once_) ++counters_.reconnects;
   connected_once_ = true;
   return true;
+}
+
+bool EpuckClient::setup() {
+  heal_due_.clear();
+  if (fw_.has_watchdog() && opt_.watchdog_ms > 0) {
+    std::string reply;
+    if (!ascii(ser::watchdog_command(opt_.watchdog_ms), &reply)) {
+      error_ = "firmware did not accept the watchdog command: " + error_;
+      return false;
+    }
+  }
+  if (opt_.camera && !configure_camera()) return false;
+  camera_off_.clear();
+  if (fw_.has_streaming() && opt_.stream_rate_hz > 0 && !start_stream()) return false;
+  rearm_watchdog_ = recheck_window_ = false;
+  reassert_at_ = Clock::now() + opt_.reassert_period;
+  bad_run_ = 0;
+  return true;
+}
+
+bool EpuckClient::reestablish(const std::string& why) {
+  if (!port_.is_open()) return false;
+  ++counters_.heals;
+  heal_reason_ = why;
+  heal_due_.clear();
+  if (streaming_) {  // stop it first: the drain in resync then ends as soon as the stream does
+    const auto stop = ser::stream::stop_command();
+    const Io w = port_.write_all(stop, Clock::now() + opt_.reply_timeout);
+    if (w != Io::Ok) {
+      on_hangup(w);
+      return false;
+    }
+  }
+  streaming_ = false;
+  rx_.clear();
+  resync();
+  if (!port_.is_open()) return false;
+  if (!setup()) {
+    error_ = "could not set the robot up again (" + why + "): " + error_;
+    port_.close();
+    return false;
+  }
+  return true;
+}
+
+bool EpuckClient::write_stop() {
+  // The zeros end a batch that lost bytes (and fill a pending argument), '\r' ends a line, so
+  // the -'D' 0 0 that follows is parsed as a command whatever state the parser was left in.
+  static const uint8_t seq[] = {0, 0, 0, 0, 0, '\r', 0xbc, 0, 0, 0, 0, 0};
+  const Io w = port_.write_all(seq, sizeof seq, Clock::now() + opt_.reply_timeout);
+  if (w != Io::Ok) {
+    on_hangup(w);
+    return false;
+  }
+  motors_stopped_ = true;
+  return true;
+}
+
+bool EpuckClient::stop_if_stale() {
+  // (A wait ends up to a millisecond before its deadline: SerialPort rounds to milliseconds.)
+  if (!port_.is_open() || motors_stopped_ || !stop_at_ || Clock::now() + milliseconds(1) < *stop_at_) return false;
+  if (!write_stop()) return false;
+  ++counters_.stale_stops;
+  return true;
+}
+
+Clock::time_point EpuckClient::guarded(Clock::time_point deadline) const {
+  if (motors_stopped_ || !stop_at_ || *stop_at_ >= deadline) return deadline;
+  return std::max(*stop_at_, Clock::now());
+}
+
+void EpuckClient::fresh_sample(Clock::time_point t) {
+  if (opt_.max_prox_age > Clock::duration::zero()) stop_at_ = t + opt_.max_prox_age;
+}
+
+void EpuckClient::reassert_timer() {
+  const auto now = Clock::now();
+  if (now < reassert_at_) return;
+  rearm_watchdog_ = recheck_window_ = true;
+  reassert_at_ = now + opt_.reassert_period;
+}
+
+void EpuckClient::bad_image(const std::string& why) {
+  recheck_window_ = true;  // the next strip sends its window again
+  if (++bad_run_ < opt_.garbage_run) return;
+  bad_run_ = 0;
+  ++counters_.garbage_streams;
+  heal_due_ = "garbage stream: " + std::to_string(opt_.garbage_run) +
+              " images in a row do not match the camera set up (last: " + why + ")";
 }
 
 void EpuckClient::close() {
@@ -94,12 +171,17 @@ void EpuckClient::resync() {
   // the batch; in ASCII mode a leading 0x00 is ignored. '\r' then ends any partial line. Then
   // -'s' 0 0 stops a stream our firmware may still send (a host that died while streaming);
   // stock firmware skips the unknown byte and the 0x00 ends that batch.
-  static const uint8_t seq[] = {0, 0, 0, 0, 0, '\r', 0x8d, 0, 0, 0};
+  // Last, -'D' 0 0: the sample is lost and the drain takes longer than the proximity bound, so
+  // the motors stop until the next good poll sends the speeds again.
+  static const uint8_t seq[] = {0, 0, 0, 0, 0, '\r', 0x8d, 0, 0, 0, 0xbc, 0, 0, 0, 0, 0};
   const Io st = port_.write_all(seq, sizeof seq, Clock::now() + opt_.reply_timeout);
   if (st != Io::Ok) {
     on_hangup(st);
     return;
   }
+  motors_stopped_ = true;
+  // Lost bytes may have reached the robot as commands: send the window and watchdog again.
+  rearm_watchdog_ = recheck_window_ = true;
   counters_.garbage_bytes += port_.drain(opt_.drain_quiet, opt_.drain_limit);
 }
 
@@ -112,9 +194,16 @@ bool EpuckClient::ascii(const ser::AsciiCommand& cmd, std::string* reply) {
     return false;
   }
   const auto deadline = Clock::now() + opt_.line_timeout;
-  std::string line;
+  std::string line, part;
   for (;;) {
-    const Io st = port_.read_line(line, deadline);
+    Io st = port_.read_line(line, guarded(deadline));
+    if (st == Io::Timeout && Clock::now() < deadline) {  // proximity outlived its bound: stop
+      part += line;
+      if (stop_if_stale()) continue;
+    }
+    line = part + line;
+    part.clear();
+    if (st == Io::Timeout && !port_.is_open()) st = Io::HangUp;
     if (st != Io::Ok) {
       error_ = "no '" + expect + "' reply (" + to_string(st) + ")";
       if (st == Io::Timeout) ++counters_.timeouts;
@@ -211,7 +300,15 @@ bool EpuckClient::transact(const ser::Bytes& req, uint8_t* reply, std::size_t n)
   }
   const auto deadline = Clock::now() + opt_.reply_timeout + wire_time(n) * 3 / 2;
   std::size_t got = 0;
-  const Io r = port_.read_exact(reply, n, deadline, &got);
+  Io r;
+  for (;;) {  // a wait that outlives the proximity bound stops the motors, then goes on
+    std::size_t more = 0;
+    r = port_.read_exact(reply + got, n - got, guarded(deadline), &more);
+    got += more;
+    if (r == Io::Timeout && Clock::now() < deadline && stop_if_stale()) continue;
+    break;
+  }
+  if (!port_.is_open()) return false;
   if (r == Io::Timeout) {
     ++counters_.timeouts;
     error_ = "reply timed out after " + std::to_string(got) + " of " + std::to_string(n) + " bytes";
@@ -243,7 +340,11 @@ bool EpuckClient::plausible(const ser::BinReply& r, Clock::time_point t) const {
 
 std::optional<Sample> EpuckClient::poll(WheelSpeeds cmd) {
   ser::BinRequest req;
+  reassert_timer();
+  if (rearm_watchdog_ && fw_.has_watchdog() && opt_.watchdog_ms > 0) req.set_watchdog(opt_.watchdog_ms);
+  rearm_watchdog_ = false;
   req.set_speeds(clamp_speed(cmd.left), clamp_speed(cmd.right)).get('N').get('Q');
+  motors_stopped_ = false;
   const ser::ReplyShape shape{};
   uint8_t buf[20];
   const auto t0 = Clock::now();
@@ -263,6 +364,7 @@ std::optional<Sample> EpuckClient::poll(WheelSpeeds cmd) {
     return std::nullopt;
   }
   poll_time_.add(t - t0);
+  fresh_sample(t);
   Sample s;
   s.prox = *rep->prox;
   s.steps_left = left_.update((*rep->steps)[0]);
@@ -284,9 +386,11 @@ bool EpuckClient::window_strip(unsigned strip) {
     w.y0 = static_cast<int16_t>(y0 + static_cast<int>(strip * rows_ * w.zoom));
     w.height = static_cast<uint16_t>(rows);
   }
+  if (recheck_window_) window_.height = 0;  // a byte may have changed it: send it again
+  recheck_window_ = false;
   if (w.height == window_.height && w.x0 == window_.x0 && w.y0 == window_.y0 && w.mode == window_.mode)
     return true;
-  if (!ascii(w.command(true), nullptr)) return false;
+  if (!ascii(w.command(fw_.j_takes_origin()), nullptr)) return false;
   window_ = w;
   return true;
 }
@@ -294,23 +398,39 @@ bool EpuckClient::window_strip(unsigned strip) {
 std::optional<ser::Image> EpuckClient::fetch_strip() {
   if (!port_.is_open() || !opt_.camera) return std::nullopt;
   const auto t0 = Clock::now();
-  if (!window_strip(next_strip_)) return std::nullopt;
+  const bool resent = recheck_window_;
+  if (!window_strip(next_strip_)) {
+    bad_image("camera window (J) not confirmed: " + error_);
+    next_strip_ = 0;
+    return std::nullopt;
+  }
   const std::size_t n = window_.image_bytes();
   ser::Bytes buf(n);
   ser::BinRequest req;
   req.get('I');
-  if (!transact(ser::encode(req), buf.data(), n)) return std::nullopt;
+  if (!transact(ser::encode(req), buf.data(), n)) {
+    ++counters_.bad_images;
+    bad_image("image strip: " + error_);
+    next_strip_ = 0;
+    return std::nullopt;
+  }
   const auto took = Clock::now() - t0;
-  strip_time_.add(took);
-  measured_.add(took);
-  ++measured_n_;
   auto img = ser::decode_image(buf.data(), n);
   const auto& cam = opt_.camera_config;
   if (!img || img->mode != cam.mode || img->width != cam.width || img->height != window_.height) {
     ++counters_.bad_images;
-    error_ = img ? "image strip of unexpected shape" : "bad image strip: " + img.error().detail;
+    error_ = img ? "image strip of unexpected shape (" + std::to_string(img->mode) + ", " +
+                       std::to_string(img->width) + "x" + std::to_string(img->height) + ")"
+                 : "bad image strip: " + img.error().detail;
+    bad_image(error_);
     next_strip_ = 0;
     return std::nullopt;
+  }
+  good_image();
+  if (!resent) {  // a strip that also sent its window again is not the strip time to plan for
+    strip_time_.add(took);
+    measured_.add(took);
+    ++measured_n_;
   }
   if (next_strip_ == 0) {
     partial_ = ser::Image{cam.mode, static_cast<uint8_t>(cam.width), static_cast<uint8_t>(cam.height), {}};
@@ -327,40 +447,74 @@ bool EpuckClient::start_stream() {
   namespace st = ser::stream;
   const uint8_t flags = static_cast<uint8_t>(st::kProx | st::kSteps | (opt_.camera ? st::kCamera : 0));
   const auto rate = static_cast<uint8_t>(std::clamp<unsigned>(opt_.stream_rate_hz, st::kRateMin, st::kRateMax));
-  rx_.clear();
-  const Io w = port_.write_all(st::start_command(rate, flags), Clock::now() + opt_.reply_timeout);
-  if (w != Io::Ok) {
-    error_ = std::string("cannot start streaming: ") + to_string(w);
-    on_hangup(w);
-    return false;
-  }
-  const auto deadline = Clock::now() + opt_.line_timeout;
-  uint8_t buf[512];
-  while (Clock::now() < deadline) {
-    std::size_t got = 0;
-    const Io r = port_.read_some(buf, sizeof buf, deadline, &got);
-    if (r == Io::HangUp || r == Io::Error) {
-      on_hangup(r);
+  // A corrupted or lost byte of -'s' starts another rate or flags: the info packet says what
+  // is in effect, and -'s' while streaming changes it, so send it again (three tries).
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    rx_.clear();
+    const Io w = port_.write_all(st::start_command(rate, flags), Clock::now() + opt_.reply_timeout);
+    if (w != Io::Ok) {
+      error_ = std::string("cannot start streaming: ") + to_string(w);
+      on_hangup(w);
       return false;
     }
-    rx_.feed(buf, got);
-    while (auto p = rx_.next()) {
-      if (p->type != st::Type::Info) continue;
-      info_ = st::info(*p);
-      if (info_.rate == 0) continue;
-      streaming_ = true;
-      last_packet_ = Clock::now();
-      frames_.set_frame_bytes(info_.frame_bytes);
-      if (opt_.camera && info_.frame_bytes == 0) camera_off_ = "the firmware streams no camera frames";
-      if (opt_.camera && info_.frame_bytes != opt_.camera_config.image_bytes())
-        camera_off_ = "streamed frames of " + std::to_string(info_.frame_bytes) + " bytes, want " +
-                      std::to_string(opt_.camera_config.image_bytes());
-      return true;
+    const auto deadline = Clock::now() + opt_.line_timeout;
+    uint8_t buf[512];
+    bool got_info = false;
+    while (!got_info && Clock::now() < deadline) {
+      std::size_t got = 0;
+      const Io r = port_.read_some(buf, sizeof buf, deadline, &got);
+      if (r == Io::HangUp || r == Io::Error) {
+        on_hangup(r);
+        return false;
+      }
+      rx_.feed(buf, got);
+      while (auto p = rx_.next()) {
+        if (p->type != st::Type::Info) continue;
+        info_ = st::info(*p);
+        if (info_.rate == 0) continue;
+        got_info = true;
+        break;
+      }
     }
+    if (!got_info) {
+      ++counters_.timeouts;
+      error_ = "firmware " + fw_.version + " did not start streaming (no info packet)";
+      return false;
+    }
+    if (info_.rate != rate || info_.flags != flags) {
+      ++counters_.garbage;
+      error_ = "the robot streams " + std::to_string(info_.rate) + " Hz flags " + std::to_string(info_.flags) +
+               ", asked " + std::to_string(rate) + " Hz flags " + std::to_string(flags);
+      continue;
+    }
+    streaming_ = true;
+    last_packet_ = Clock::now();
+    frames_.set_frame_bytes(info_.frame_bytes);
+    stream_set_ = info_;
+    gaps_at_frame_ = counters_.bad_packets = rx_.seq_gaps() + rx_.bad_crc();
+    if (opt_.camera && info_.frame_bytes == 0) camera_off_ = "the firmware streams no camera frames";
+    if (opt_.camera && info_.frame_bytes != 0 && info_.frame_bytes != opt_.camera_config.image_bytes()) {
+      camera_off_ = "streamed frames of " + std::to_string(info_.frame_bytes) + " bytes, want " +
+                    std::to_string(opt_.camera_config.image_bytes());
+      // I confirmed the window just before: a byte changed it since. Set it up again, twice at
+      // most (a firmware that streams another size for good keeps its camera off).
+      if (frame_mismatch_heals_ < 2) {
+        ++frame_mismatch_heals_;
+        ++counters_.garbage_streams;
+        heal_due_ = "garbage stream: " + camera_off_;
+      }
+    } else {
+      frame_mismatch_heals_ = 0;
+    }
+    return true;
   }
-  ++counters_.timeouts;
-  error_ = "firmware " + fw_.version + " did not start streaming (no info packet)";
   return false;
+}
+
+bool EpuckClient::stream_matches(const ser::stream::Info& i) const {
+  const auto& s = stream_set_;
+  return i.rate == s.rate && i.flags == s.flags && i.mode == s.mode && i.width == s.width && i.height == s.height &&
+         i.frame_bytes == s.frame_bytes;
 }
 
 void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample>* sample,
@@ -378,6 +532,7 @@ void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample
       out.steps_left = left_.update((*s.steps)[0]);
       out.steps_right = right_.update((*s.steps)[1]);
       out.time = Clock::now();
+      fresh_sample(out.time);
       if (last_) stream_gap_ = std::max(stream_gap_, out.time - last_->time);
       last_packet_ = out.time;
       ++counters_.polls;
@@ -386,9 +541,24 @@ void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample
       return;
     }
     case st::Type::Image: {
+      const uint64_t dropped = frames_.dropped();
       auto img = frames_.add(p, gap);
-      counters_.bad_images = frames_.dropped();
+      const auto& cam = opt_.camera_config;
+      const bool misfit = img && opt_.camera && (img->mode != cam.mode || img->width != cam.width || img->height != cam.height);
+      if (misfit) ++misfit_frames_;
+      counters_.bad_images = frames_.dropped() + misfit_frames_;
+      if (frames_.dropped() > dropped || misfit) {
+        // A frame lost to line noise (a bad CRC or lost packet since the last frame) says
+        // nothing about the set-up; one lost on a clean line does not fit it.
+        if (counters_.bad_packets > gaps_at_frame_) bad_run_ = 0;
+        else bad_image(misfit ? "a streamed frame of " + std::to_string(img->width) + "x" + std::to_string(img->height)
+                              : "a streamed frame that does not fit " + std::to_string(info_.frame_bytes) + " bytes");
+        gaps_at_frame_ = counters_.bad_packets;
+        if (misfit) return;
+      }
       if (img) {
+        gaps_at_frame_ = counters_.bad_packets;
+        good_image();
         ++counters_.images;
         *image = std::move(img);
       }
@@ -398,6 +568,13 @@ void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample
       info_ = st::info(p);
       if (info_.rate == 0) streaming_ = false;  // the robot stopped streaming (not asked to)
       frames_.set_frame_bytes(info_.frame_bytes);
+      if (streaming_ && !stream_matches(info_) && heal_due_.empty()) {  // a byte reached it as -'s' or J
+        ++counters_.garbage_streams;
+        heal_due_ = "garbage stream: the robot streams " + std::to_string(info_.rate) + " Hz flags " +
+                    std::to_string(info_.flags) + " frames of " + std::to_string(info_.frame_bytes) +
+                    " bytes, set up " + std::to_string(stream_set_.rate) + " Hz flags " +
+                    std::to_string(stream_set_.flags) + " frames of " + std::to_string(stream_set_.frame_bytes);
+      }
       return;
     case st::Type::Reply:
       return;  // replies to our setters do not exist; an ASCII reply is not awaited
@@ -409,6 +586,9 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
   if (!port_.is_open() || !streaming_) return false;
   if (send_speeds) {
     ser::BinRequest req;
+    reassert_timer();
+    if (rearm_watchdog_ && fw_.has_watchdog() && opt_.watchdog_ms > 0) req.set_watchdog(opt_.watchdog_ms);
+    rearm_watchdog_ = false;
     req.set_speeds(clamp_speed(cmd.left), clamp_speed(cmd.right));
     const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
     if (w != Io::Ok) {
@@ -417,11 +597,12 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
       on_hangup(w);
       return false;
     }
+    motors_stopped_ = false;
   }
   uint8_t buf[1024];
   for (;;) {
     std::size_t got = 0;
-    const Io r = port_.read_some(buf, sizeof buf, until, &got);
+    const Io r = port_.read_some(buf, sizeof buf, guarded(until), &got);
     if (r == Io::HangUp || r == Io::Error) {
       on_hangup(r);
       return false;
@@ -433,6 +614,8 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
       error_ = "the robot stopped streaming (rebooted?)";
       return false;
     }
+    if (r == Io::Timeout && stop_if_stale()) continue;  // no sensor packet within the bound
+    if (!port_.is_open()) return false;
     if (r == Io::Timeout || Clock::now() >= until) return true;
   }
 }

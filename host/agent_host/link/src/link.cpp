@@ -34,13 +34,21 @@ ClientOptions with_auto_rows(ClientOptions c, Clock::duration gap) {
   return c;
 }
 
+// The client stops the motors when proximity gets older than the gap bound (wall clock).
+ClientOptions with_prox_bound(ClientOptions c, Clock::duration gap) {
+  if (c.max_prox_age == Clock::duration::zero()) c.max_prox_age = gap;
+  return c;
+}
+
 }  // namespace
 
 // In a time-scaled HIL run the pty moves time_scale x 11520 bytes per wall second, so the
 // wall-clock gap holds time_scale times more bytes.
 Link::Link(LinkOptions opt)
     : opt_(opt),
-      client_(with_auto_rows(opt.client, std::chrono::duration_cast<Clock::duration>(opt.max_prox_gap * opt.client.time_scale))),
+      client_(with_prox_bound(
+          with_auto_rows(opt.client, std::chrono::duration_cast<Clock::duration>(opt.max_prox_gap * opt.client.time_scale)),
+          opt.max_prox_gap)),
       backoff_(opt.backoff_min) {}
 
 Link::~Link() { shutdown(); }
@@ -69,6 +77,7 @@ bool Link::start(Clock::duration patience, const std::function<bool()>& cancelle
 
 void Link::lost(const std::string& why) {
   error_ = why;
+  if (client_.is_open()) client_.write_stop();  // no proximity until the reconnect: stand still
   client_.close();
   state_ = LinkState::Reconnecting;
   retry_at_ = Clock::now() + backoff_;
@@ -84,6 +93,19 @@ void Link::note_poll(Clock::time_point t) {
     if (gap > opt_.stale_after) ++late_polls_;
   }
   last_poll_ = t;
+}
+
+// The client found the robot's camera or stream set-up changed under it (a garbage stream):
+// set everything up again on the open link, or reconnect if the robot does not take it.
+void Link::heal_if_due() {
+  if (state_ != LinkState::Up || !client_.heal_due()) return;
+  const std::string why = client_.heal_due_reason();
+  if (!client_.reestablish(why)) {
+    lost("set-up again after a " + why + " failed: " + client_.last_error());
+    return;
+  }
+  images_blocked_ = false;  // the camera was set up afresh: measure again
+  pending_sample_.reset();
 }
 
 bool Link::poll_into(WheelSpeeds cmd, StepResult& out) {
@@ -141,6 +163,11 @@ void Link::stream_poll(WheelSpeeds cmd, StepResult& out) {
 
 void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_image, StepResult& out) {
   if (stopped_ || state_ != LinkState::Up) return;
+  heal_if_due();
+  if (state_ != LinkState::Up) {
+    out.state = state_;
+    return;
+  }
   if (client_.streaming()) {  // read packets until the next step; nothing to schedule
     std::optional<Sample> s;
     std::optional<mas::serial::Image> img;

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -69,6 +70,41 @@ void PtyRobot::reconnect() {
   open_pty();
 }
 
+void PtyRobot::set_faults(double corrupt_rate, double drop_rate, bool to_robot, bool to_host) {
+  std::lock_guard<std::mutex> lock(mu_);
+  corrupt_rate_ = corrupt_rate;
+  drop_rate_ = drop_rate;
+  faults_to_robot_ = to_robot;
+  faults_to_host_ = to_host;
+}
+
+void PtyRobot::rewrite_to_robot(const std::string& from, const std::string& to, unsigned times) {
+  if (from.size() != to.size() || from.empty()) throw std::invalid_argument("rewrite_to_robot: same length, not empty");
+  std::lock_guard<std::mutex> lock(mu_);
+  rewrite_from_ = from;
+  rewrite_to_ = to;
+  rewrite_times_ = times;
+}
+
+void PtyRobot::apply_faults(std::vector<uint8_t>& bytes, std::size_t from, bool to_robot) {
+  if ((to_robot ? !faults_to_robot_ : !faults_to_host_) || (corrupt_rate_ <= 0 && drop_rate_ <= 0)) return;
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::size_t out = from;
+  for (std::size_t i = from; i < bytes.size(); ++i) {
+    if (drop_rate_ > 0 && u(rng_) < drop_rate_) {
+      ++dropped_;
+      continue;
+    }
+    uint8_t b = bytes[i];
+    if (corrupt_rate_ > 0 && u(rng_) < corrupt_rate_) {
+      b = static_cast<uint8_t>(b ^ (1u << (rng_() % 8)));
+      ++corrupted_;
+    }
+    bytes[out++] = b;
+  }
+  bytes.resize(out);
+}
+
 std::vector<uint8_t> PtyRobot::take_received() {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<uint8_t> out;
@@ -98,7 +134,17 @@ void PtyRobot::run() {
     out_budget = std::min(out_budget + dt * kBytesPerSecond, cap);
     if (master_ >= 0) {
       const ssize_t r = ::read(master_, buf, sizeof buf);
-      if (r > 0) pending_in.insert(pending_in.end(), buf, buf + r);
+      if (r > 0) {
+        const std::size_t from = pending_in.size();
+        pending_in.insert(pending_in.end(), buf, buf + r);
+        apply_faults(pending_in, from, true);
+        for (auto it = pending_in.begin(); rewrite_times_ > 0;) {
+          it = std::search(it, pending_in.end(), rewrite_from_.begin(), rewrite_from_.end());
+          if (it == pending_in.end()) break;
+          std::copy(rewrite_to_.begin(), rewrite_to_.end(), it);
+          --rewrite_times_;
+        }
+      }
     }
     std::size_t n_in = std::min<std::size_t>(pending_in.size(), static_cast<std::size_t>(in_budget));
     if (n_in > 0) {
@@ -127,6 +173,12 @@ void PtyRobot::run() {
       n_out = epuck_host_uart_out(host_, buf, room);
     }
     out_budget -= static_cast<double>(n_out);
+    if (n_out > 0 && faults_to_host_ && (corrupt_rate_ > 0 || drop_rate_ > 0)) {
+      std::vector<uint8_t> hit(buf, buf + n_out);
+      apply_faults(hit, 0, false);
+      std::copy(hit.begin(), hit.end(), buf);
+      n_out = hit.size();
+    }
     for (std::size_t i = 0; i < n_out; ++i) delayed_.emplace_back(now + latency_, buf[i]);
     std::size_t due = 0;
     while (due < delayed_.size() && due < sizeof buf && delayed_[due].first <= now) buf[due] = delayed_[due].second, ++due;

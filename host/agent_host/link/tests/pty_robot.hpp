@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <mutex>
+#include <random>
 #include <string>
 #include <thread>
 #include <utility>
@@ -47,6 +48,19 @@ class PtyRobot {
   void hang_up();
   // Opens a new pty and re-points device() at it.
   void reconnect();
+  // Link faults, as the HIL stub's [faults]: per byte, one random bit flipped with
+  // corrupt_rate, the byte lost with drop_rate; on host -> robot bytes (to_robot) and/or
+  // robot -> host bytes (to_host). Rates 0 clear them. Seeded: the same bytes are hit the same way.
+  void set_faults(double corrupt_rate, double drop_rate, bool to_robot = true, bool to_host = false);
+  // The next `times` occurrences of `from` in host -> robot bytes arrive as `to` (same length):
+  // a corrupted byte at a chosen place, e.g. a digit of a J line.
+  void rewrite_to_robot(const std::string& from, const std::string& to, unsigned times);
+  unsigned rewrites_left() { return with([&](epuck_host*) { return rewrite_times_; }); }
+  // Bytes hit so far (corrupted, dropped), both directions.
+  uint64_t corrupted() { return with([&](epuck_host*) { return corrupted_; }); }
+  uint64_t dropped() { return with([&](epuck_host*) { return dropped_; }); }
+  // The firmware clock in seconds: mission time of a 1x run (robot time of a scaled one).
+  double robot_seconds() { return with([](epuck_host* h) { return epuck_host_time_ticks(h) * 1e-4; }); }
   // Bytes the host sent since the last call (for checking what the client wrote).
   std::vector<uint8_t> take_received();
   // Times the robot thread was not scheduled for more than 15 ms (a loaded machine): timing
@@ -56,6 +70,7 @@ class PtyRobot {
  private:
   void open_pty();
   void run();
+  void apply_faults(std::vector<uint8_t>& bytes, std::size_t from, bool to_robot);  // under mu_
 
   const double scale_;
   const std::chrono::milliseconds latency_;
@@ -65,6 +80,12 @@ class PtyRobot {
   int master_ = -1;  // guarded by mu_
   std::string dir_, link_;
   std::vector<uint8_t> inject_, received_;
+  double corrupt_rate_ = 0, drop_rate_ = 0;  // guarded by mu_, as the fault counts
+  bool faults_to_robot_ = true, faults_to_host_ = false;
+  uint64_t corrupted_ = 0, dropped_ = 0;
+  std::string rewrite_from_, rewrite_to_;
+  unsigned rewrite_times_ = 0;
+  std::mt19937_64 rng_{20261217};
   std::atomic<bool> stop_{false};
   std::atomic<unsigned> stalls_{0};
   std::thread thread_;

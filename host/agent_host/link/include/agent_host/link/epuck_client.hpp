@@ -40,7 +40,10 @@ struct LinkCounters {
   uint64_t bad_images = 0;    // strips rejected (size/header), image dropped
   uint64_t packets = 0;       // streaming packets received
   uint64_t bad_packets = 0;   // streaming packets refused (CRC) or lost (sequence gaps)
-  uint64_t errors() const { return timeouts + garbage + hangups + reconnects; }
+  uint64_t garbage_streams = 0;  // runs of images that did not match the camera set (see heal_reason)
+  uint64_t heals = 0;         // camera / stream / watchdog set up again on an open link
+  uint64_t stale_stops = 0;   // zero speeds sent because proximity outlived max_prox_age
+  uint64_t errors() const { return timeouts + garbage + hangups + reconnects + garbage_streams; }
 };
 
 struct ClientOptions {
@@ -64,6 +67,16 @@ struct ClientOptions {
   // Streaming with our firmware (protocol/serial.md 9): sensor packets per robot second
   // (20..100); 0 polls as with stock firmware.
   unsigned stream_rate_hz = 20;
+  // Wall-clock bound on the age of the newest proximity sample while the motors run: a wait
+  // that outlasts it sends zero speeds (the next poll or speed command starts them again).
+  // Zero: no bound. Link sets it from its max_prox_gap.
+  Clock::duration max_prox_age{};
+  // Images in a row that do not match the camera set up (size, header, a reply that timed out
+  // or overran) before the camera, watchdog and stream are set up again (a "garbage stream").
+  unsigned garbage_run = 3;
+  // What was set on the robot (camera window, watchdog) is sent again this often, and after
+  // every resynchronisation: a corrupted host -> robot byte can change it unseen.
+  Clock::duration reassert_period = std::chrono::seconds(2);
 };
 
 class EpuckClient {
@@ -119,8 +132,23 @@ class EpuckClient {
   const std::string& camera_off_reason() const { return camera_off_; }
 
   // Sends the resynchronisation sequence: drain, 0x00 x5 (ends any binary batch, covers a
-  // pending argument), '\r' (ends any ASCII line), drain again.
+  // pending argument), '\r' (ends any ASCII line), stop stream, zero speeds, drain again.
   void resync();
+  // Sets up again what connect() set (watchdog, camera window checked with I, stream) on the
+  // open link, after a resync; counted in heals, `why` kept as heal_reason(). False (port
+  // closed) when the robot does not take it: the caller reconnects.
+  bool reestablish(const std::string& why);
+  // True when the client found the robot's camera or stream state differs from what it set
+  // (streaming: an info packet or frames that do not match): the caller calls reestablish().
+  bool heal_due() const { return !heal_due_.empty(); }
+  const std::string& heal_due_reason() const { return heal_due_; }
+  const std::string& heal_reason() const { return heal_reason_; }
+  // Sends zero speeds now (binary, no reply) if the newest proximity is older than
+  // max_prox_age and the motors were not stopped since; true if it sent them.
+  bool stop_if_stale();
+  // Zero speeds now (binary, no reply), prefixed so a batch or line that lost bytes cannot
+  // swallow them. False if it could not be written.
+  bool write_stop();
 
   const mas::serial::FirmwareInfo& firmware() const { return fw_; }
   const LinkCounters& counters() const { return counters_; }
@@ -129,7 +157,14 @@ class EpuckClient {
 
  private:
   bool identify();
+  bool setup();  // watchdog, camera, stream: what connect() and reestablish() set
   bool configure_camera();
+  Clock::time_point guarded(Clock::time_point deadline) const;  // earlier when a stop is due
+  void fresh_sample(Clock::time_point t);
+  void bad_image(const std::string& why);
+  void good_image() { bad_run_ = 0; }
+  void reassert_timer();  // sets the two flags below when reassert_period has passed
+  bool stream_matches(const mas::serial::stream::Info& i) const;
   bool ascii(const mas::serial::AsciiCommand& cmd, std::string* reply);
   bool transact(const mas::serial::Bytes& req, uint8_t* reply, std::size_t n);
   bool window_strip(unsigned strip);
@@ -168,6 +203,18 @@ class EpuckClient {
   Clock::time_point last_packet_{};
   Clock::duration stream_gap_{};
   std::string camera_off_;
+  // Self-healing: what was set may have been changed by a corrupted byte.
+  bool rearm_watchdog_ = false, recheck_window_ = false;  // send them again (after a resync)
+  Clock::time_point reassert_at_{};
+  mas::serial::stream::Info stream_set_{};  // the stream as it started (checked on every info)
+  unsigned frame_mismatch_heals_ = 0;
+  uint64_t gaps_at_frame_ = 0;     // bad_packets when the last frame completed or was dropped
+  uint64_t misfit_frames_ = 0;     // streamed frames of another shape than set up
+  unsigned bad_run_ = 0;           // images in a row that did not match the set-up
+  std::string heal_due_, heal_reason_;
+  Clock::time_point last_heal_{};
+  std::optional<Clock::time_point> stop_at_;  // proximity too old from then on
+  bool motors_stopped_ = true;     // no speed sent since the last stop
 };
 
 }  // namespace agent::link

@@ -87,6 +87,7 @@ class Link {
   void stream_poll(WheelSpeeds cmd, StepResult& out);
   std::optional<Sample> pending_sample_;  // streamed while fill_step waited
   void lost(const std::string& why);
+  void heal_if_due();
   void note_poll(Clock::time_point t);
 
   LinkOptions opt_;
