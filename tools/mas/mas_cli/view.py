@@ -536,8 +536,14 @@ def start(sup, args, run_dir: str, endpoint: str, robots: list[int], env: dict[s
     from .supervisor import Component
     if not 0 <= args.view_port <= 65535:
         raise ValueError(f"--view-port {args.view_port} is not a TCP port (0..65535)")
-    argv = [sys.executable, "-u", "-m", "mas_cli.view", "--connect", endpoint, "--prefix", args.prefix,
+    argv = [sys.executable, "-u", "-m", "mas_cli.view", "--prefix", args.prefix,
             "--robots", ",".join(map(str, robots)), "--port", str(args.view_port)]
+    zcfg = getattr(args, "zenoh_config", None)
+    if zcfg:        # the secure bus: the viewer's own identity (epuck-mas certs makes viewer.json5)
+        from . import secure
+        argv += ["--zenoh-config", secure.config_for(zcfg, secure.VIEWER)]
+    else:
+        argv += ["--connect", endpoint]
     if getattr(args, "no_camera", False):
         argv.append("--no-camera")
     comp = Component("viewer", argv, os.path.join(run_dir, "logs", "viewer.log"),

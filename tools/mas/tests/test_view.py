@@ -305,18 +305,9 @@ def test_sim_view_serves_the_live_mission(tmp_path):
     env.pop("MAS_TIME_ORIGIN", None)
     proc = subprocess.Popen(argv, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     out: list[str] = []
-    url = None
     client = None
     try:
-        for line in proc.stdout:
-            out.append(line)
-            m = re.search(r"live view: open (ws://\S+) in Foxglove", line)
-            if m:
-                url = m.group(1)
-                break
-        assert url, "".join(out)
-        threading.Thread(target=lambda: [out.append(x) for x in proc.stdout], daemon=True).start()
-        client = FoxgloveClient(url)
+        client = FoxgloveClient(_live_view_url(proc, out))
         grid = client.wait("/map/occupancy", timeout=120)
         names, cells = _grid(grid)
         assert grid["column_count"] == 60 and cells.shape[:2] == (90, 60)
@@ -334,7 +325,7 @@ def test_sim_view_serves_the_live_mission(tmp_path):
         cov = client.wait("/map/coverage", lambda c: c["explored_fraction"] > 0.0, timeout=60)
         assert cov["explored_fraction"] <= 1.0
         assert status["viewer"]["rejected"] == {}
-        pids = json.loads((run_dir / "pids.json").read_text())
+        pids = _pids(run_dir)
         assert "viewer" in pids
         _frozen_viewer_does_not_hold_the_bus(run_dir, pids["viewer"], client)
     finally:
@@ -353,6 +344,59 @@ def test_sim_view_serves_the_live_mission(tmp_path):
 
 
 @pytest.mark.slow
+def test_sim_view_on_the_secure_bus(tmp_path):
+    """`sim --view --zenoh-config DIR` (mutual TLS, access rules; epuck-mas certs): the viewer
+    joins with its own certificate, not a plain endpoint, and serves the map and the robot."""
+    certs = tmp_path / "certs"
+    r = run_cli("certs", "--out", str(certs), "--robots", "1", "--port", str(_free_port()),
+                "--listen-host", "127.0.0.1", timeout=120)
+    assert r.returncode == 0, r.stderr
+    run_dir = tmp_path / "run"
+    argv = [sys.executable, "-m", "mas_cli", "sim", "--robots", "1", "--world", SMALL_WORLD, "--time-scale", "1",
+            "--time-limit", "300", "--run-dir", str(run_dir), "--quiet", "--view", "--view-port", "0",
+            "--zenoh-config", str(certs)]
+    proc = subprocess.Popen(argv, cwd=REPO, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out, client = [], None
+    try:
+        client = FoxgloveClient(_live_view_url(proc, out))
+        grid = client.wait("/map/occupancy", timeout=120)
+        assert grid["column_count"] == 60
+        body = client.wait("/robots", lambda u: any(e["id"] == "robot_1" for e in u.get("entities", [])), timeout=60)
+        pos = next(e for e in body["entities"] if e["id"] == "robot_1")["cylinders"][0]["pose"]["position"]
+        assert 0 < pos["x"] < 0.6 and 0 < pos["y"] < 0.9
+        pids = _pids(run_dir)
+        cmdline = open(f"/proc/{pids['viewer']}/cmdline", "rb").read().split(b"\0")
+        assert str(certs / "viewer.json5").encode() in cmdline and b"--connect" not in cmdline, cmdline
+    finally:
+        if client:
+            client.close()
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=90)
+
+
+def _pids(run_dir, timeout: float = 120.0) -> dict:
+    """pids.json, which the tool writes once every component is up."""
+    end = time.monotonic() + timeout
+    while True:
+        try:
+            return json.loads((run_dir / "pids.json").read_text())
+        except (FileNotFoundError, ValueError):
+            assert time.monotonic() < end, "no pids.json"
+            time.sleep(0.2)
+
+
+def _live_view_url(proc: subprocess.Popen, out: list[str]) -> str:
+    """The URL the tool prints for --view; the rest of its output is collected in `out`."""
+    for line in proc.stdout:
+        out.append(line)
+        m = re.search(r"live view: open (ws://\S+) in Foxglove", line)
+        if m:
+            threading.Thread(target=lambda: [out.append(x) for x in proc.stdout], daemon=True).start()
+            return m.group(1)
+    raise AssertionError("".join(out))
+
+
+@pytest.mark.slow
 def test_lab_view_shows_a_camera_off_robot(tmp_path):
     """`epuck-mas lab --view` against one HIL robot whose camera cannot fit its polled link
     (the agent host says so on the bus): the status names the reason, with the robot's link up,
@@ -367,16 +411,7 @@ def test_lab_view_shows_a_camera_off_robot(tmp_path):
     proc = subprocess.Popen(argv, cwd=REPO, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     out, client = [], None
     try:
-        url = None
-        for line in proc.stdout:
-            out.append(line)
-            m = re.search(r"live view: open (ws://\S+) in Foxglove", line)
-            if m:
-                url = m.group(1)
-                break
-        assert url, "".join(out)
-        threading.Thread(target=lambda: [out.append(x) for x in proc.stdout], daemon=True).start()
-        client = FoxgloveClient(url)
+        client = FoxgloveClient(_live_view_url(proc, out))
         status = client.wait("/status", lambda s: _robot(s, 1)["camera"].startswith("off: ")
                              and _robot(s, 1).get("tracking") == "ok", timeout=120)
         r1 = _robot(status, 1)
