@@ -465,3 +465,21 @@ def _alive(pid: int) -> bool:
             return f.read().rsplit(")", 1)[1].split()[0] != "Z"
     except OSError:
         return False
+
+
+def test_state_without_a_robot_list_is_bounded():
+    """A viewer joining a bus on its own (no --robots) shows the robots it hears, up to
+    MAX_ROBOTS; more are unknown_robot. A trail stays within TRAIL_POINTS and keeps its ends."""
+    state = view.LiveState("mas")
+    for rid in range(1, view.MAX_ROBOTS + 6):
+        state.on_sample(f"mas/pose/{rid}", bus.Pose(rid, 1, 0.0, 1.0, 10.0, 10.0, 0.0, True).encode())
+    assert len(state.robots) == view.MAX_ROBOTS
+    assert state.rejects.snapshot() == {"unknown_robot": 5}
+    for i in range(3 * view.TRAIL_POINTS):
+        state.on_sample("mas/pose/1", bus.Pose(1, i, 0.0, 1.0 + i, 10.0 + i, 10.0, 0.0, True).encode())
+    trail = state.trails()[1]
+    assert len(trail) <= view.TRAIL_POINTS
+    assert trail[0] == (10.0, 10.0) and trail[-1][0] == pytest.approx(10.0 + 3 * view.TRAIL_POINTS - 1)
+    state.on_sample("mas/pose/1", bus.Pose(1, 0, 0.0, 1.0, 500.0, 10.0, 0.0, False).encode())
+    assert state.trails()[1][-1] != (500.0, 10.0)       # a pose without tracking is not drawn
+    assert state.status(0.0)["robots"][0]["tracking_valid"] is False
