@@ -12,7 +12,8 @@ from netns_mission import moved, stopped
 SKEW_S = 2.5
 MAX_POSE_AGE_S = 0.3       # safety.max_pose_age_s, the agent host's default
 _OFFSET = r"clock offset to the state server: ([-+][0-9.]+) s \(round trip ([0-9.]+) ms\)"
-_AGE = re.compile(r"status t=\S+ mode (\S+) .* pose age ([0-9.]+)s .* clock offset ([-+][0-9.]+)s")
+_AGE = re.compile(r"status t=\S+ mode (\S+) .* pose age ([0-9.]+)s .* clock offset ([-+][0-9.]+)s"
+                  r".*?(?: stop_reason (\d+))?$")
 
 
 @pytest.mark.slow
@@ -37,7 +38,8 @@ def test_a_host_with_a_skewed_clock_drives_with_correct_pose_ages(spread):
     ages = [float(s.group(2)) for s in status]
     assert statistics.median(ages) < MAX_POSE_AGE_S / 2, ages
     assert all(abs(float(s.group(3)) + SKEW_S) < 0.05 for s in status)
-    assert sum(s.group(1) == "safety_stop" for s in status) <= 1, [s.group(0) for s in status]
+    stale = [s.group(0) for s in status if s.group(1) == "stop" or int(s.group(4) or 0) & 1]
+    assert len(stale) <= 1, stale          # mode stop, or stop_reason bit 1: pose stale
     assert not stopped(m.robot(st1, 1)) or not stopped(m.robot(st0, 1))
     # What it publishes is stamped on the server's clock (its own + the offset): its telemetry
     # arrives as fresh as the other robot's (a stamp is taken at the start of a 0.1 s step), not
