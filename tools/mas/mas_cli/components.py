@@ -7,7 +7,7 @@ import re
 import socket
 import sys
 
-from . import secure
+from . import robot_settings, secure
 from .supervisor import Component
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
@@ -175,7 +175,7 @@ def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, en
 
 _LAB_KEYS = {"mocap": {"source", "preset", "origin_cm", "rotation_deg"},
              "zenoh": {"endpoint", "config"},
-             "robots": {"id", "device", "body"}}
+             "robots": robot_settings.ROBOT_KEYS}
 
 
 def load_lab_file(path: str) -> dict:
@@ -216,6 +216,7 @@ def load_lab_file(path: str) -> dict:
             raise ValueError(f"robots[{i}].device must be a path")
         if "body" in r and (not isinstance(r["body"], str) or not r["body"] or "=" in r["body"]):
             raise ValueError(f"robots[{i}].body must be a rigid-body name (no '='), got {r['body']!r}")
+        robot_settings.check_lab_robot(i, r)
         if r["id"] in ids:
             raise ValueError(f"robot id {r['id']} appears twice")
         ids.add(r["id"])

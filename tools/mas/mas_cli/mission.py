@@ -12,6 +12,7 @@ import time
 
 from . import components as C
 from . import timescale
+from . import robot_settings
 from . import runfolder
 from . import secure
 from .supervisor import Component, ComponentError, LinkWatch, Supervisor, term_as_interrupt
@@ -28,7 +29,8 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="Zenoh JSON5 config of every component (and of this tool's own session): one file they "
                    "all share, or a folder made by `epuck-mas certs` with one per component (mutual TLS and "
                    "access control, docs/secure-bus.md); lab: replaces the lab file's [zenoh] config")
-    p.add_argument("--agent-config", default=None, help="agent host TOML file applied to every robot")
+    p.add_argument("--agent-config", default=None, help="agent host TOML file applied to every robot; each robot's own settings (lab file "
+                   "[[robots]] keys, world robots[].agent) go over it for that robot only")
     p.add_argument("--controller", default=None, choices=("default", "thesis"),
                    help="named controller configuration of every agent host: default (escapes when stuck) or "
                         "thesis (Appendix C as printed); the --agent-config file's other keys modify it")
@@ -349,6 +351,15 @@ def run_sim(args) -> int:
         except ValueError as e:
             print(f"epuck-mas sim: {e}", file=sys.stderr)
             return 2
+    try:                    # the world's per-robot agent settings, checked before anything starts
+        robot_over = robot_settings.world_overrides(args)
+    except (OSError, ValueError) as e:
+        print(f"epuck-mas sim: {e}", file=sys.stderr)
+        return 2
+    bad = robot_settings.check_agent_settings(C.agent_binary(), {f"world robot {k} agent": v for k, v in robot_over.items()})
+    if bad:
+        print("\n".join(f"epuck-mas sim: {b}" for b in bad), file=sys.stderr)
+        return 2
     try:
         run_dir = _new_run_dir(args)
     except runfolder.RunFolderError as e:
@@ -378,6 +389,7 @@ def run_sim(args) -> int:
         for rid in robots:
             comp = C.agent_host(args, run_dir, endpoint, rid, ptys[rid][1], env,
                                 zenoh_config=secure.config_for(zcfg, secure.agent(rid)))
+            robot_settings.apply(comp, run_dir, rid, args.agent_config, robot_over.get(rid, {}))
             sup.start(comp, ready_timeout=30)
             agents[rid] = comp
     except (ComponentError, KeyError, OSError, ValueError, KeyboardInterrupt) as e:
@@ -483,6 +495,8 @@ def run_lab(args) -> int:
         return 2
     args.zenoh_config = zcfg = args.zenoh_config or lab["zenoh"].get("config")
     problems = C.check_lab(lab)
+    problems += robot_settings.check_agent_settings(
+        C.agent_binary(), {f"robots[{i}]": robot_settings.overrides(r) for i, r in enumerate(lab["robots"])})
     if problems:
         for p in problems:
             print(f"epuck-mas lab: {p}", file=sys.stderr)
@@ -513,6 +527,7 @@ def run_lab(args) -> int:
         for r in lab["robots"]:
             comp = C.agent_host(args, run_dir, endpoint, r["id"], r["device"], env,
                                 zenoh_config=secure.config_for(zcfg, secure.agent(r["id"])))
+            robot_settings.apply(comp, run_dir, r["id"], args.agent_config, robot_settings.overrides(r))
             sup.start(comp, ready_timeout=30)
             agents[r["id"]] = comp
             if guard:

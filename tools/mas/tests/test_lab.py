@@ -195,3 +195,136 @@ def test_sim_runs_on_without_the_camera_and_says_so_last(tmp_path):
     assert "mission aborted: time limit" in r.stdout, r.stdout + r.stderr
     last = r.stdout.strip().splitlines()[-1]
     assert last.startswith("  robot 1: CAMERA OFF: image strips cannot fit"), r.stdout
+
+
+# --- per-robot settings (lab file [[robots]] keys, world robots[].agent) ---------------------
+
+@pytest.mark.parametrize("extra, msg", [
+    ("ir_offset = [0, 0, 0, 0, 0, 0, 0, 0]\n", "unknown key 'robots[0].ir_offset'"),
+    ("ir_offsets = [0, 0, 0]\n", "robots[0].ir_offsets must be 8 integers 0..4095"),
+    ("ir_offsets = [0, 0, 0, 0, 0, 0, 0, 5000]\n", "robots[0].ir_offsets must be 8 integers"),
+    ("ir_threshold = -1\n", "robots[0].ir_threshold must be an integer 0..4096 or 8"),
+    ("ir_threshold = [300, 300]\n", "robots[0].ir_threshold must be an integer 0..4096 or 8"),
+    ('calibrate_ir = "no"\n', "robots[0].calibrate_ir must be true or false"),
+    ("wheel_factor = 1.02\n", "robots[0].wheel_factor must be [left, right]"),
+    ("wheel_factor = [1.0, 3.0]\n", "robots[0].wheel_factor must be [left, right], each 0.5..2"),
+    ("camera_orientation = 4\n", "robots[0].camera_orientation must be 0 upright"),
+    ('link_profile = "no-such-profile.toml"\n', "robots[0].link_profile: link profile"),
+    ("agent = 3\n", "robots[0].agent must be a table of [section] tables"),
+    ("[robots.agent]\nmu1 = 0.5\n", "robots[0].agent must be a table of [section] tables"),
+    ("ir_threshold = 300\n[robots.agent.avoidance]\nthresholds = [1, 1, 1, 1, 1, 1, 1, 1]\n",
+     "ir_threshold and agent.avoidance.thresholds set the same thing"),
+])
+def test_bad_per_robot_keys_are_named(tmp_path, extra, msg):
+    lab = tmp_path / "lab.toml"
+    lab.write_text(LAB.format(port=1, device="/dev/null") + extra)
+    with pytest.raises(ValueError) as e:
+        components.load_lab_file(str(lab))
+    assert msg in str(e.value)
+
+
+def test_per_robot_keys_become_that_robots_agent_settings(tmp_path):
+    from mas_cli import robot_settings
+    lab = tmp_path / "lab.toml"
+    lab.write_text(LAB.format(port=1, device="/dev/null")
+                   + "ir_threshold = 310\ncalibrate_ir = false\nir_offsets = [5, 0, 0, 0, 0, 0, 0, 9]\n"
+                     "wheel_factor = [1.0, 1.04]\ncamera_orientation = 2\nlink_profile = \"ideal\"\n"
+                     "[robots.agent.planner]\nmu1 = 0.5\n"
+                     '[[robots]]\nid = 2\ndevice = "/dev/null"\n')
+    first, second = components.load_lab_file(str(lab))["robots"]
+    assert robot_settings.overrides(first) == {
+        "planner": {"mu1": 0.5}, "avoidance": {"thresholds": [310] * 8},
+        "ir": {"calibrate": False, "offsets": [5, 0, 0, 0, 0, 0, 0, 9]},
+        "wheel": {"factors": [1.0, 1.04]}, "camera": {"orientation": 2}}
+    assert robot_settings.overrides(second) == {}
+
+
+def test_unknown_agent_key_of_a_robot_stops_the_lab_before_anything_starts(tmp_path):
+    r = _run(tmp_path, LAB.format(port=components.free_port(), device="/dev/null")
+             + "[robots.agent.planner]\nmu9 = 0.5\n")
+    assert r.returncode != 0
+    assert "robots[0]: unknown key 'planner.mu9'" in r.stderr, r.stderr
+    assert "not starting" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "run").exists()
+
+
+def test_unknown_agent_key_of_a_world_robot_stops_the_sim_before_anything_starts(tmp_path):
+    world = tmp_path / "w.toml"
+    world.write_text('[[robots]]\nid = 1\nname = "epuck1"\nstart = [30.0, 30.0, 90.0]\n'
+                     "[robots.agent.avoidance]\nthreshold = 300\n")
+    r = run_cli("sim", "--robots", "1", "--world", str(world), "--time-scale", "1",
+                "--run-dir", str(tmp_path / "run"), timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "world robot 1 agent: unknown key 'avoidance.threshold'" in r.stderr, r.stderr
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.slow
+def test_lab_robot_settings_reach_its_agent_host_and_the_calibration_is_recorded(hil, tmp_path):
+    import json
+    poll = tmp_path / "poll.toml"
+    poll.write_text(POLL)
+    lab = hil.lab_file(tmp_path)
+    lab.write_text(lab.read_text() + "ir_threshold = 310\ncamera_orientation = 1\n"
+                   "[robots.agent.planner]\nmu1 = 0.5\n")
+    run = tmp_path / "run"
+    r = run_cli("lab", str(lab), "--run-dir", str(run), "--agent-config", str(poll), "--no-camera",
+                "--time-limit", "3", "--quiet", timeout=150)
+    assert "mission aborted: time limit" in r.stdout, r.stdout + r.stderr
+    log = (run / "logs" / "agent_host_1.log").read_text()
+    said = next(line for line in log.splitlines() if "settings other than the defaults" in line)
+    for want in ("link.stream_rate_hz = 0", "camera.orientation = 1", "planner.mu1 = 0.5",
+                 "avoidance.thresholds = [310, 310, 310, 310, 310, 310, 310, 310]"):
+        assert want in said, said          # --agent-config and the robot's own keys over it
+    cal = json.loads((run / "agent-1-calibration.json").read_text())
+    assert cal["calibrated"] and cal["error"] == "" and cal["thresholds"] == [310] * 8, cal
+    assert len(cal["before_k"]) == 8 and len(cal["after_k"]) == 8
+    assert "IR calibration: K done in open space" in log
+
+
+SETTINGS_WORLD = """
+[arena]
+width = 60.0
+length = 90.0
+
+[[robots]]
+id = 1
+name = "epuck1"
+start = [15.0, 30.0, 90.0]
+ir_offsets = [40, 0, 0, 0, 0, 0, 0, 90]
+
+[[robots]]
+id = 2
+name = "epuck2"
+start = [45.0, 30.0, 90.0]
+[robots.agent.planner]
+mu1 = 0.5
+[robots.agent.ir]
+calibrate = false
+offsets = [1, 2, 3, 4, 5, 6, 7, 8]
+"""
+
+
+@pytest.mark.slow
+def test_sim_world_robot_settings_reach_that_robots_agent_host_only(tmp_path):
+    import json
+    world = tmp_path / "w.toml"
+    world.write_text(SETTINGS_WORLD)
+    run = tmp_path / "run"
+    r = run_cli("sim", "--robots", "2", "--world", str(world), "--time-scale", "1", "--time-limit", "3",
+                "--run-dir", str(run), "--quiet", "--no-camera", timeout=150)
+    assert "mission aborted: time limit" in r.stdout, r.stdout + r.stderr
+
+    def said(rid):
+        log = (run / "logs" / f"agent_host_{rid}.log").read_text()
+        return next(line for line in log.splitlines() if "settings other than the defaults" in line)
+    assert "planner.mu1 = 0.5" in said(2) and "ir.calibrate = false" in said(2)
+    assert "planner.mu1" not in said(1) and "ir.calibrate" not in said(1)
+    first = json.loads((run / "agent-1-calibration.json").read_text())
+    second = json.loads((run / "agent-2-calibration.json").read_text())
+    # Robot 1 calibrated in open space: its own sensor bias read before K, gone after it.
+    assert first["calibrated"], first
+    assert first["before_k"][0] == pytest.approx(40, abs=3) and first["before_k"][7] == pytest.approx(90, abs=3)
+    assert max(first["after_k"]) < 3, first
+    # Robot 2 was told not to: its configured offsets are what its host subtracts.
+    assert not second["calibrated"] and second["offsets"] == [1, 2, 3, 4, 5, 6, 7, 8], second
