@@ -265,6 +265,11 @@ void Agent::step(double now, Clock::time_point next_wall) {
 
   const bool image_due = cfg_.camera && (cfg_.camera_rate_hz <= 0 || now >= next_image_);
   link_.fill_step(command_, next_wall, image_due, r);
+  if (link_.counters().heals != logged_heals_) {  // the link found a garbage stream and set it up again
+    logged_heals_ = link_.counters().heals;
+    log_warn("link: " + link_.client().heal_reason() + "; camera, watchdog and stream set up again (" +
+             std::to_string(link_.counters().garbage_streams) + " garbage streams so far)");
+  }
   if (link_.images_blocked() && !warned_images_) {
     warned_images_ = true;
     const double rtt_ms = std::chrono::duration<double, std::milli>(link_.client().predicted_poll()).count() * cfg_.time_scale;
@@ -407,6 +412,7 @@ void Agent::log_status(double now) {
   if (pose_age_ < 0) s << "none"; else s << pose_age_ << "s";
   s << " link " << lk::to_string(last_link_) << " polls " << c.polls << " errors " << c.errors() << " (timeouts "
     << c.timeouts << " garbage " << c.garbage << " hangups " << c.hangups << " reconnects " << c.reconnects
+    << " garbage streams " << c.garbage_streams << " heals " << c.heals << " stale stops " << c.stale_stops
     << ") images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
     << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
     << " escapes " << controller_.escapes() << " rejects " << rejects_.total();

@@ -82,6 +82,7 @@ class Agent {
   uint64_t bus_errors_ = 0;
   std::string warned_camera_;
   bool warned_images_ = false;
+  uint64_t logged_heals_ = 0;  // link heals already logged
   double pose_age_ = -1;
   ProxAge prox_age_;  // of the sample each step uses (status line)
   InboxSnapshot last_snap_;
