@@ -1,6 +1,7 @@
 // The clock-offset exchanges of the agent host and the correction of pose ages.
 #include "clock_sync.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -13,6 +14,15 @@ constexpr auto kPeriod = std::chrono::seconds(1);            // wall time betwee
 constexpr auto kTimeout = std::chrono::milliseconds(500);    // wall time a reply may take
 constexpr double kFutureSlackS = 0.05;                       // beyond the offset's uncertainty
 
+// Exchanges run once per wall second: at a time scale above 1 the mission-time bounds stretch
+// so that they still span 10 (unknown) and 20 (drift) exchanges.
+OffsetEstimator::Params params(double scale) {
+  OffsetEstimator::Params p;
+  p.max_age_s = std::max(p.max_age_s, 10.0 * scale);
+  p.drift_span_s = std::max(p.drift_span_s, 20.0 * scale);
+  return p;
+}
+
 std::string fmt(const char* f, double v) {
   char b[48];
   std::snprintf(b, sizeof b, f, v);
@@ -22,7 +32,8 @@ std::string fmt(const char* f, double v) {
 
 ClockSync::ClockSync(const agent::bus::Session& session, const MissionClock& clock, const std::string& prefix,
                      uint16_t robot_id, RejectCounter& rejects)
-    : session_(session), clock_(clock), key_(mas::clock::key_clock(prefix)), robot_id_(robot_id), rejects_(rejects) {
+    : session_(session), clock_(clock), key_(mas::clock::key_clock(prefix)), robot_id_(robot_id), rejects_(rejects),
+      estimator_(params(clock.scale())) {
   thread_ = std::thread([this] { loop(); });
 }
 
