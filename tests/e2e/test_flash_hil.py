@@ -19,13 +19,11 @@ from hil_stub.control import send_command  # noqa: E402
 from mas_cli import hexfile  # noqa: E402
 
 
-@pytest.fixture
-def hil(tmp_path):
-    run = tmp_path / "hil"
-    proc = subprocess.Popen([sys.executable, "-u", "-m", "hil_stub", "--robots", "1", "--no-vrpn",
+def _start_hil(run, robots):
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "hil_stub", "--robots", str(robots), "--no-vrpn",
                              "--run-dir", str(run), "--time-scale", "1"],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    link = None
+    links = []
     said = []
     deadline = time.monotonic() + WALL_DEADLINE
     while time.monotonic() < deadline:
@@ -34,19 +32,28 @@ def hil(tmp_path):
             break
         said.append(line)
         if line.startswith("robot "):
-            link = line.split()[4]
+            links.append(line.split()[4])
         if line.strip() == "hil_stub ready":
             break
-    if not link:
+    if len(links) != robots:
         proc.kill()
         pytest.fail("HIL stub did not start:\n" + "".join(said) + proc.stdout.read()[-3000:], pytrace=False)
-    yield link, run
+    return proc, links
+
+
+@pytest.fixture
+def hil(tmp_path):
+    run = tmp_path / "hil"
+    proc, links = _start_hil(run, 1)
+    yield links[0], run
     proc.terminate()
     proc.wait(10)
 
 
 def _flash(hex_path, link, *extra):
-    return subprocess.run(mas_command("flash", str(hex_path), link, "--quiet", "--reset-wait", "15", *extra),
+    ids = () if "--robot-id" in extra else ("--robot-id", "1")
+    links = link if isinstance(link, list) else [link]
+    return subprocess.run(mas_command("flash", str(hex_path), *links, "--quiet", "--reset-wait", "15", *ids, *extra),
                           cwd=REPO, capture_output=True, text=True, timeout=300)
 
 
@@ -84,7 +91,8 @@ def test_flash_refuses_hex_overlapping_bootloader(tmp_path, hil):
 
 
 def _flash_async(hex_path, link, *extra):
-    return subprocess.Popen(mas_command("flash", str(hex_path), link, "--quiet", "--reset-wait", "15", *extra),
+    return subprocess.Popen(mas_command("flash", str(hex_path), link, "--quiet", "--reset-wait", "15",
+                                        "--robot-id", "1", *extra),
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
@@ -122,3 +130,36 @@ def test_pty_hang_up_for_good_fails_after_the_attempts_with_a_clear_error(tmp_pa
     assert proc.returncode == 1, out
     assert "attempt 1/2 failed: serial link lost" in out
     assert "FAILED: failed after 2 attempts" in out and "Traceback" not in out
+
+
+def _flash_log(run, rid):
+    deadline = time.monotonic() + WALL_DEADLINE
+    while not (seen := send_command(run / "control.sock", f"flash {rid}")).get("completed"):
+        assert time.monotonic() < deadline, f"robot {rid} never saw the end packet: {seen}"
+        time.sleep(0.1)
+    log = json.loads((run / f"robot{rid}.flash.json").read_text())
+    return {int(a, 16): bytes.fromhex(d) for a, d in log["rows"].items()}
+
+
+def test_each_device_gets_its_own_robot_id_and_duplicates_are_refused(tmp_path):
+    run = tmp_path / "hil"
+    proc, links = _start_hil(run, 2)
+    try:
+        hex_path = tmp_path / "app.hex"
+        hex_path.write_text(make_hex(program(entry_pc=0x100, code_words=70)))
+        r = _flash(hex_path, links, "--robot-id", "3,3")
+        assert r.returncode == 2 and "robot id 3 given to both" in r.stderr, r.stderr
+        r = subprocess.run(mas_command("flash", str(hex_path), *links, "--quiet"), cwd=REPO,
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2 and "give each robot its id" in r.stderr, r.stderr
+        for rid in (1, 2):      # refused before any port was opened
+            assert send_command(run / "control.sock", f"flash {rid}")["sessions"] == 0
+        r = _flash(hex_path, links, "--robot-id", "3,4")
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert f"{links[0]}: flashed, robot id 3" in r.stdout and f"{links[1]}: flashed, robot id 4" in r.stdout
+        img = hexfile.parse_hex(hex_path.read_text())
+        for rid, robot_id in ((1, 3), (2, 4)):
+            assert _flash_log(run, rid) == {row.pc: row.data for row in hexfile.build_rows(img, robot_id=robot_id)}
+    finally:
+        proc.terminate()
+        proc.wait(10)

@@ -6,28 +6,48 @@ import sys
 
 
 def _cmd_flash(args: argparse.Namespace) -> int:
-    from .flash import FlashOptions, flash_many
+    from .flash import FlashOptions, assign_ids, flash_many
     from .hexfile import HexError, build_rows, parse_hex
 
     if args.attempts < 1:
         print("epuck-mas flash: --attempts must be at least 1", file=sys.stderr)
         return 2
+    lab = None
+    if args.lab:
+        from .components import load_lab_file
+        try:
+            lab = load_lab_file(args.lab)["robots"]
+        except (OSError, ValueError) as e:
+            print(f"epuck-mas flash: {args.lab}: {e}", file=sys.stderr)
+            return 2
+    try:
+        ids = None if args.robot_id is None else [int(x) for x in args.robot_id.split(",")]
+    except ValueError:
+        print(f"epuck-mas flash: --robot-id: expected integers separated by commas, got {args.robot_id!r}",
+              file=sys.stderr)
+        return 2
+    try:
+        by_device = assign_ids(args.device, ids, args.same_id, lab)
+    except ValueError as e:
+        print(f"epuck-mas flash: {e}", file=sys.stderr)
+        return 2
     try:
         with open(args.hex, encoding="ascii", errors="strict") as f:
             img = parse_hex(f.read())
-        rows = build_rows(img, robot_id=args.robot_id)
+        rows = {d: build_rows(img, robot_id=i) for d, i in by_device.items()}
     except (OSError, UnicodeDecodeError, HexError) as e:
         print(f"epuck-mas flash: {args.hex}: {e}", file=sys.stderr)
         return 2
     lo, hi = img.used_pcs()
-    print(f"{args.hex}: program 0x{lo:05X}..0x{hi:05X}, {len(rows)} rows"
+    n = len(next(iter(rows.values())))
+    print(f"{args.hex}: program 0x{lo:05X}..0x{hi:05X}, {n} rows"
           + (f", {img.dropped_bytes} config/EEPROM bytes not flashed" if img.dropped_bytes else ""))
     opts = FlashOptions(reset_command=not args.no_reset, reset_wait_s=args.reset_wait,
                         attempts=args.attempts, success_light_s=args.success_light)
-    results = flash_many(args.device, rows, opts, show_progress=not args.quiet)
+    results = flash_many(list(by_device), rows, opts, show_progress=not args.quiet)
     bad = {d: r for d, r in results.items() if r != "ok"}
     for d, r in results.items():
-        print(f"{d}: {'flashed' if r == 'ok' else 'FAILED: ' + r}")
+        print(f"{d}: {f'flashed, robot id {by_device[d]}' if r == 'ok' else 'FAILED: ' + r}")
     return 1 if bad else 0
 
 
@@ -87,8 +107,16 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Upload an Intel HEX to one or more e-pucks with the stock Tiny "
                        "bootloader protocol. Refuses images that would overwrite the bootloader.")
     f.add_argument("hex", help="Intel HEX file (INHX32) built for the dsPIC30F6014A")
-    f.add_argument("device", nargs="+", help="serial device of each robot (RFCOMM tty such as /dev/rfcomm0, or a pty)")
-    f.add_argument("--robot-id", type=int, default=0, help="robot id stored in the bootloader slot (default 0)")
+    f.add_argument("device", nargs="*", help="serial device of each robot (RFCOMM tty such as /dev/rfcomm0, or a pty); "
+                   "with --lab: some of the lab file's devices (default all)")
+    ids = f.add_mutually_exclusive_group()
+    ids.add_argument("--robot-id", metavar="ID[,ID...]", default=None,
+                     help="the robot id stored in each device's bootloader slot, one per device in order; "
+                     "ids must differ")
+    ids.add_argument("--lab", metavar="LAB.toml", default=None,
+                     help="take each robot's id and device from a lab file's [[robots]]")
+    ids.add_argument("--same-id", type=int, metavar="ID", default=None,
+                     help="give every device this same id (e.g. 0); only when asked for")
     f.add_argument("--no-reset", action="store_true",
                    help="do not send R to the running firmware; reset the robot by hand instead")
     f.add_argument("--reset-wait", type=float, default=30.0, help="seconds to wait for the bootloader (default 30)")

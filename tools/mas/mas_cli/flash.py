@@ -150,18 +150,62 @@ def flash_device(device: str | serial.Serial, rows: list[Row], opts: FlashOption
                 pass
 
 
-def flash_many(devices: list[str], rows: list[Row], opts: FlashOptions | None = None,
+def assign_ids(devices: list[str], robot_ids: list[int] | None = None, same_id: int | None = None,
+               lab: list[dict] | None = None) -> dict[str, int]:
+    """The robot id each device gets, in the devices' order: one of `robot_ids` (one per device),
+    `same_id` (every device the same id: only when asked for) or a lab file's [[robots]] (id and
+    device; `devices`, if given, picks some of them). ValueError on duplicates, a count that does
+    not match, ids out of 0..65534, or no choice made."""
+    given = [x is not None for x in (robot_ids, same_id, lab)]
+    if sum(given) > 1:
+        raise ValueError("give one of --robot-id, --same-id and --lab")
+    if lab is not None:
+        by_dev = {r["device"]: r["id"] for r in lab}
+        unknown = [d for d in devices if d not in by_dev]
+        if unknown:
+            raise ValueError(f"{unknown[0]} is not a device of the lab file")
+        devices = devices or list(by_dev)
+        robot_ids = [by_dev[d] for d in devices]
+    if not devices:
+        raise ValueError("no device given")
+    dup = next((d for i, d in enumerate(devices) if d in devices[:i]), None)
+    if dup is not None:
+        raise ValueError(f"device {dup} given twice")
+    if same_id is not None:
+        robot_ids = [same_id] * len(devices)
+    elif robot_ids is None:
+        raise ValueError("give each robot its id: --robot-id 1,2,3 (one per device, in order), --lab lab.toml "
+                         "(each robot's id and device), or --same-id 0 to give every device the same id")
+    elif len(robot_ids) != len(devices):
+        raise ValueError(f"{len(robot_ids)} robot id{'s' if len(robot_ids) != 1 else ''} for "
+                         f"{len(devices)} device{'s' if len(devices) != 1 else ''}: give one id per device")
+    bad = next((i for i in robot_ids if not 0 <= i <= 65534), None)
+    if bad is not None:
+        raise ValueError(f"robot id {bad} is out of range 0..65534")
+    if same_id is None:
+        seen: dict[int, str] = {}
+        for d, i in zip(devices, robot_ids):
+            if i in seen:
+                raise ValueError(f"robot id {i} given to both {seen[i]} and {d}: ids must differ "
+                                 f"(--same-id to give every device the same id)")
+            seen[i] = d
+    return dict(zip(devices, robot_ids))
+
+
+def flash_many(devices: list[str], rows: list[Row] | dict[str, list[Row]], opts: FlashOptions | None = None,
                show_progress: bool = True) -> dict[str, str]:
-    """Flash several robots in parallel; returns device -> 'ok' or the error message."""
+    """Flash several robots in parallel, each with its own rows ({device: rows}, e.g. its own
+    robot id in the slot row) or all with the same; returns device -> 'ok' or the error message."""
     from tqdm import tqdm
 
+    per = rows if isinstance(rows, dict) else {d: rows for d in devices}
     results: dict[str, str] = {}
-    bars = {d: tqdm(total=len(rows), desc=d, unit="row", position=i, disable=not show_progress, leave=True)
+    bars = {d: tqdm(total=len(per[d]), desc=d, unit="row", position=i, disable=not show_progress, leave=True)
             for i, d in enumerate(devices)}
 
     def one(dev: str) -> None:
         try:
-            flash_device(dev, rows, opts, progress=bars[dev].update, log=lambda m: bars[dev].write(f"{dev}: {m}"))
+            flash_device(dev, per[dev], opts, progress=bars[dev].update, log=lambda m: bars[dev].write(f"{dev}: {m}"))
             results[dev] = "ok"
         except (FlashError, serial.SerialException, OSError, termios.error) as e:
             results[dev] = str(e)
