@@ -139,3 +139,27 @@ def test_lab_file_with_a_config_folder_is_checked_per_robot(tmp_path):
                    '[[robots]]\nid = 1\ndevice = "/dev/null"\n')
     with pytest.raises(ValueError, match="give one"):
         components.load_lab_file(str(lab))
+
+
+def test_each_executable_names_a_bad_config_file_at_start(tmp_path):
+    """Run by hand (not through the tool), each component refuses a bad Zenoh config at once,
+    naming the file; the agent host before it opens the robot's link."""
+    import subprocess
+    import sys
+    bad = tmp_path / "bad.json5"
+    bad.write_text('{ mode: "client", connect: { endpoints: [ }')
+    runs = {
+        "agent_host": [components.agent_binary(), "--robot-id", "2", "--device", str(tmp_path / "no-robot"),
+                       "--zenoh-config", str(bad)],
+        "state_server": [sys.executable, "-m", "state_server", "--run-dir", str(tmp_path / "ss"),
+                         "--zenoh-config", str(bad)],
+        "tracking_bridge": [sys.executable, "-m", "tracking_bridge", "--zenoh-config", str(bad),
+                            "--source", "vrpn://epuck1@127.0.0.1:1", "--body", "epuck1=1"],
+    }
+    for name, argv in runs.items():
+        r = subprocess.run(argv, capture_output=True, text=True, timeout=60)
+        assert r.returncode != 0, (name, r.stdout, r.stderr)
+        assert str(bad) in r.stderr and "Traceback" not in r.stderr, (name, r.stderr)
+        if name == "agent_host":
+            assert r.returncode == 2 and "agent_host 2: bus.zenoh_config" in r.stderr, r.stderr
+            assert "no-robot" not in r.stderr            # refused before the robot's link

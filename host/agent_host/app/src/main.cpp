@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "agent.hpp"
+#include "agent_host/bus/session.hpp"
 #include "cli.hpp"
 
 namespace {
@@ -23,6 +24,16 @@ int main(int argc, char** argv) {
   if (!cl.output.empty()) std::cout << cl.output << std::flush;
   for (const auto& e : cl.errors) std::cerr << "agent_host: " << e << "\n";
   if (cl.exit_now) return cl.exit_code;
+  if (!cl.config.zenoh_config.empty()) {
+    // Before the robot link: a bad Zenoh config is a start-up error, not one found after
+    // seconds of connecting to the robot.
+    try {
+      agent::bus::Session::check_config_file(cl.config.zenoh_config);
+    } catch (const std::exception& e) {
+      std::cerr << "agent_host " << cl.config.robot_id << ": bus.zenoh_config: " << e.what() << "\n";
+      return kExitUsage;
+    }
+  }
 
   struct sigaction sa {};
   sa.sa_handler = on_signal;

@@ -85,6 +85,10 @@ Session Session::from_config_file(const std::string& path) {
   return Session(o);
 }
 
+void Session::check_config_file(const std::string& path) {
+  check(zshim_config_check(path.c_str()), "Zenoh config");
+}
+
 Session Session::connect_to(const std::string& endpoint, const std::string& mode) {
   SessionOptions o;
   o.mode = mode;

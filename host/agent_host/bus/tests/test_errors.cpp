@@ -82,6 +82,19 @@ TEST(BusErrors, ConfigFileOpensSessionWithItsEndpoint) {
   EXPECT_NO_THROW(Session::connect_to(ep));
 }
 
+TEST(BusErrors, ConfigFileCheckOpensNothingAndSaysWhatIsWrong) {
+  const Error missing = expect_error([] { Session::check_config_file("/nonexistent/zenoh.json5"); });
+  EXPECT_EQ(missing.code(), ZSHIM_E_CONFIG);
+  EXPECT_TRUE(contains(missing.what(), "/nonexistent/zenoh.json5")) << missing.what();
+  const auto unknown = temp_file("bus_check_unknown.json5", "{ mode: \"client\", conect: { endpoints: [] } }");
+  const Error key = expect_error([&] { Session::check_config_file(unknown); });
+  EXPECT_TRUE(contains(key.what(), "conect")) << key.what();
+  // A good client config naming an endpoint nobody listens on: accepted, since nothing is opened.
+  const auto ok = temp_file("bus_check_ok.json5", "{ mode: \"client\", connect: { endpoints: [\"" +
+                                                      bus_test::loopback_endpoint() + "\"] } }");
+  EXPECT_NO_THROW(Session::check_config_file(ok));
+}
+
 TEST(BusErrors, InvalidKeyExpressionsThrowOrReturnCodes) {
   Session s = Session::listen_on(bus_test::loopback_endpoint());  // loopback only, never [::]
   for (const std::string bad : {"", "mas//pose", "mas/pose/", "mas/**/**", "mas/po*se?"}) {

@@ -169,6 +169,27 @@ pub(crate) fn build_config(o: &ZshimSessionOptions) -> ShimResult<Config> {
     Ok(cfg)
 }
 
+/// ZSHIM_OK when Zenoh accepts the JSON5 config file at path, opening nothing; otherwise
+/// ZSHIM_E_CONFIG ("Zenoh config file not found: ...", "bad Zenoh config file ...: ..."), so a
+/// program can refuse a bad file at start-up, before it does anything else.
+#[no_mangle]
+pub extern "C" fn zshim_config_check(path: *const c_char) -> c_int {
+    ffi_guard(|| {
+        arg_str(path, "config file path")?;
+        let o = ZshimSessionOptions {
+            config_file: path,
+            mode: std::ptr::null(),
+            connect: std::ptr::null(),
+            n_connect: 0,
+            listen: std::ptr::null(),
+            n_listen: 0,
+            multicast_scouting: ZSHIM_SCOUTING_DEFAULT,
+        };
+        build_config(&o)?;
+        Ok(ZSHIM_OK)
+    })
+}
+
 /// Opens a session. options may be NULL (zenoh defaults, peer mode, multicast scouting off).
 #[no_mangle]
 pub extern "C" fn zshim_session_open(

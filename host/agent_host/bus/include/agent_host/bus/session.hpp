@@ -35,6 +35,9 @@ class Session {
  public:
   explicit Session(const SessionOptions& options);
   static Session from_config_file(const std::string& path);
+  // Throws Error unless Zenoh accepts the config file at path (missing, bad JSON5, unknown
+  // key); opens nothing, so a program can refuse a bad file before it starts anything.
+  static void check_config_file(const std::string& path);
   // The one-machine default of bus.md: a client (or peer) connecting to the rendezvous endpoint.
   static Session connect_to(const std::string& endpoint, const std::string& mode = "client");
   // The rendezvous side: a peer listening on endpoint.

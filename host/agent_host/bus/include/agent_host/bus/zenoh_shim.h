@@ -72,6 +72,10 @@ typedef struct zshim_session_options {
   int multicast_scouting;      /* ZSHIM_SCOUTING_* */
 } zshim_session_options;
 
+/* ZSHIM_OK if Zenoh accepts the JSON5 config file at path (nothing is opened), else
+ * ZSHIM_E_CONFIG with the reason, as zshim_session_open would say it. */
+int zshim_config_check(const char *path);
+
 /* Opens a session (options may be NULL). On failure *out is NULL and the message says why:
  * "Zenoh config file not found: ...", "bad Zenoh config file ...: JSON error ...",
  * "invalid listen endpoint ...", "cannot open Zenoh session: ... Address already in use". */
