@@ -463,7 +463,7 @@ class Publisher:
                 if now >= due["trails"]:
                     due["trails"] = now + periods["trails"]
                     seen_targets = self.publish_trails(seen_targets)
-            except Exception:  # noqa: BLE001 - keep publishing; say it once per kind in the log
+            except Exception:  # noqa: BLE001 - keep publishing; the first three go to the log
                 self.errors += 1
                 if self.errors <= 3:
                     log.exception("viewer: publishing failed (%d so far)", self.errors)
@@ -529,6 +529,26 @@ LAYOUT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))
                       "epuck-mas-layout.json")
 
 
+def write_layout(path: str, width_cm: float, length_cm: float) -> str:
+    """The shipped layout with its top-down camera and 10 cm grid centred on an arena of this
+    size (the shipped file is placed for the thesis arena, 120 x 240 cm)."""
+    with open(LAYOUT, encoding="utf-8") as f:
+        layout = json.load(f)
+    cx, cy = width_cm / 200.0, length_cm / 200.0
+    for key, panel in layout["configById"].items():
+        if key.startswith("3D!"):
+            panel["cameraState"]["targetOffset"] = [cx, cy, 0]
+            panel["cameraState"]["distance"] = round(1.35 * max(width_cm, length_cm) / 100.0, 3)
+            for layer in panel.get("layers", {}).values():
+                if layer.get("layerId") == "foxglove.Grid":
+                    layer["position"] = [cx, cy, layer["position"][2]]
+                    layer["size"] = math.ceil(max(width_cm, length_cm) / 100.0 + 1)
+                    layer["divisions"] = layer["size"] * 10
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(layout, f, indent=2)
+    return path
+
+
 def start(sup, args, run_dir: str, endpoint: str, robots: list[int], env: dict[str, str]) -> str:
     """Start the viewer as a component of the mission (`--view`), once the state server is up
     and before any robot moves, and say where to point Foxglove. Returns the WebSocket URL;
@@ -550,10 +570,17 @@ def start(sup, args, run_dir: str, endpoint: str, robots: list[int], env: dict[s
                      {**env, "PYTHONPATH": os.pathsep.join(filter(None, [os.path.dirname(os.path.dirname(
                          os.path.abspath(__file__))), os.environ.get("PYTHONPATH", "")]))},
                      ready=r"viewer ready (ws://\S+)")
+    layout = LAYOUT
+    if not getattr(args, "lab_file", None):     # sim: a layout placed for this run's arena
+        from .components import world_arena
+        try:
+            layout = write_layout(os.path.join(run_dir, "foxglove-layout.json"), *world_arena(args))
+        except (OSError, ValueError, KeyError) as e:
+            print(f"warning: no layout for this arena ({e}); the shipped one is placed for the thesis arena")
     m = sup.start(comp, ready_timeout=30)
     url = m.group(1)
     print(f"live view: open {url} in Foxglove (Open connection > Foxglove WebSocket); "
-          f"layout {LAYOUT}", flush=True)
+          f"layout {layout}", flush=True)
     threading.Thread(target=_watch, args=(comp,), name="viewer-watch", daemon=True).start()
     return url
 

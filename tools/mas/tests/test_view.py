@@ -327,6 +327,9 @@ def test_sim_view_serves_the_live_mission(tmp_path):
         assert status["viewer"]["rejected"] == {}
         pids = _pids(run_dir)
         assert "viewer" in pids
+        layout = json.loads((run_dir / "foxglove-layout.json").read_text())   # placed for the small arena
+        cam = next(v for k, v in layout["configById"].items() if k.startswith("3D!"))["cameraState"]
+        assert cam["targetOffset"][:2] == [0.3, 0.45] and f"layout {run_dir / 'foxglove-layout.json'}" in "".join(out)
         _frozen_viewer_does_not_hold_the_bus(run_dir, pids["viewer"], client)
     finally:
         if client:
