@@ -328,3 +328,21 @@ def test_sim_world_robot_settings_reach_that_robots_agent_host_only(tmp_path):
     assert max(first["after_k"]) < 3, first
     # Robot 2 was told not to: its configured offsets are what its host subtracts.
     assert not second["calibrated"] and second["offsets"] == [1, 2, 3, 4, 5, 6, 7, 8], second
+
+
+def test_lab_refuses_to_start_when_an_agent_host_said_camera_off(tmp_path, capsys):
+    # the start-up path: the agent host logged the reason before it was ready
+    import threading
+    from mas_cli.mission import CameraGuard, CameraOff
+    (tmp_path / "logs").mkdir()
+    (tmp_path / "logs" / "agent_host_2.log").write_text(
+        "12:00:00.000Z warning: camera off: the firmware streams no camera frames\n")
+    g = CameraGuard.__new__(CameraGuard)          # no bus: only the log is read here
+    g.lock, g.off, g.allow = threading.Lock(), {}, False
+    with pytest.raises(CameraOff, match="robot 2: camera off: the firmware streams no camera frames. A camera "
+                                        "mission does not start without its cameras: pass --allow-no-camera"):
+        g.check_started(str(tmp_path), 2)
+    g.check_started(str(tmp_path), 1)              # robot 1 said nothing
+    g.allow = True
+    g.check_started(str(tmp_path), 2)
+    assert "running on without it (--allow-no-camera)" in capsys.readouterr().out
