@@ -163,9 +163,6 @@ def test_viewer_republishes_the_bus_and_counts_bad_payloads():
         hb = bus.Heartbeat(1, 1, t0, bus.ROLE_AGENT, bus.STATE_RUNNING, 1000)
         tel = bus.Telemetry(1, 1, t0, 1.0, 1.0, 0.0, 1.57, 100, 100, bus.MODE_PLANNER, bus.LINK_UP, 0,
                             10, 3, 1, 4, 2, 12.5)
-        server.put("mas/event", bus.Event(1, 1, t0, 3.0, 0.08, bus.EVENT_ESCAPE, "stuck: no new cells").encode())
-        server.put("mas/event", bus.Event(1, 1, t0, 3.0, 0.08, bus.EVENT_CAMERA_OFF, "no camera frames").encode())
-        server.put("mas/obs/1", obs.encode())
         junk = [("mas/pose/1", b"\x00junk"), ("mas/map", m.encode()[:60]), ("mas/telemetry/1", bytes([ord("T"), bus.VERSION + 1, 1, 0])),
                 ("mas/pose/9", bus.Pose(9, 1, 0.0, t0, 1.0, 1.0, 0.0, True).encode()),
                 ("mas/pose/2", pose.encode())]      # robot 1's pose on robot 2's key
@@ -179,6 +176,10 @@ def test_viewer_republishes_the_bus_and_counts_bad_payloads():
                 grid = client.wait("/map/occupancy", timeout=0.5)
             except AssertionError:
                 assert time.monotonic() < end, "no map in 60 s"
+        # The viewer's subscriptions are known to the bus now: one-shot messages reach it.
+        server.put("mas/event", bus.Event(1, 1, t0, 3.0, 0.08, bus.EVENT_ESCAPE, "stuck: no new cells").encode())
+        server.put("mas/event", bus.Event(1, 1, t0, 3.0, 0.08, bus.EVENT_CAMERA_OFF, "no camera frames").encode())
+        server.put("mas/obs/1", obs.encode())
         names, cells = _grid(grid)
         assert grid["frame_id"] == "arena" and grid["column_count"] == 60 and cells.shape[0] == 90
         assert names == ["occupancy", "explored", "visits"]
