@@ -216,7 +216,7 @@ def load_lab_file(path: str) -> dict:
             raise ValueError(f"robots[{i}].device must be a path")
         if "body" in r and (not isinstance(r["body"], str) or not r["body"] or "=" in r["body"]):
             raise ValueError(f"robots[{i}].body must be a rigid-body name (no '='), got {r['body']!r}")
-        robot_settings.check_lab_robot(i, r)
+        robot_settings.check_lab_robot(i, r, os.path.dirname(os.path.abspath(path)))
         if r["id"] in ids:
             raise ValueError(f"robot id {r['id']} appears twice")
         ids.add(r["id"])

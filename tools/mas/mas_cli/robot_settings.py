@@ -27,9 +27,9 @@ def _num(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def check_lab_robot(i: int, r: dict) -> None:
+def check_lab_robot(i: int, r: dict, base_dir: str | None = None) -> None:
     """The per-robot keys of robots[i] (unknown keys are refused by the caller); ValueError
-    naming the key."""
+    naming the key. A link profile file is relative to `base_dir` (the lab file's folder)."""
     at = f"robots[{i}]"
     if "ir_offsets" in r:
         o = r["ir_offsets"]
@@ -58,7 +58,8 @@ def check_lab_robot(i: int, r: dict) -> None:
         if not isinstance(p, str) or not p:
             raise ValueError(f"{at}.link_profile must be a profile name or file, got {p!r}")
         try:
-            load_profile(p)
+            from pathlib import Path
+            load_profile(p, Path(base_dir) if base_dir else None)
         except ProfileError as e:
             raise ValueError(f"{at}.link_profile: {e}") from None
     if "agent" in r:

@@ -346,3 +346,13 @@ def test_lab_refuses_to_start_when_an_agent_host_said_camera_off(tmp_path, capsy
     g.allow = True
     g.check_started(str(tmp_path), 2)
     assert "running on without it (--allow-no-camera)" in capsys.readouterr().out
+
+
+def test_a_robots_link_profile_file_is_found_beside_the_lab_file(tmp_path):
+    (tmp_path / "epuck1-link.toml").write_text("latency_ms = 40.0\n")
+    lab = tmp_path / "lab.toml"
+    lab.write_text(LAB.format(port=1, device="/dev/null") + 'link_profile = "epuck1-link.toml"\n')
+    assert components.load_lab_file(str(lab))["robots"][0]["link_profile"] == "epuck1-link.toml"
+    (tmp_path / "epuck1-link.toml").write_text("latency = 40.0\n")
+    with pytest.raises(ValueError, match="robots\\[0\\].link_profile: .*unknown key 'latency'"):
+        components.load_lab_file(str(lab))
