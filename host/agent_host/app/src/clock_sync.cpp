@@ -12,6 +12,8 @@ namespace agent_host::app {
 namespace {
 constexpr auto kPeriod = std::chrono::seconds(1);            // wall time between exchanges
 constexpr auto kTimeout = std::chrono::milliseconds(500);    // wall time a reply may take
+constexpr uint32_t kFirstBurst = 4;                          // exchanges at start-up ...
+constexpr auto kBurstPeriod = std::chrono::milliseconds(100);  // ... this far apart
 constexpr double kFutureSlackS = 0.05;                       // beyond the offset's uncertainty
 
 // Exchanges run once per wall second: at a time scale above 1 the mission-time bounds stretch
@@ -53,7 +55,8 @@ void ClockSync::loop() {
     exchange();
     report(clock_.now());
     lock.lock();
-    cv_.wait_for(lock, kPeriod, [this] { return stop_; });
+    // A quick first window, so that the first estimate is not one exchange's (a busy start-up).
+    cv_.wait_for(lock, seq_ < kFirstBurst ? kBurstPeriod : kPeriod, [this] { return stop_; });
   }
 }
 
