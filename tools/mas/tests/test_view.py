@@ -246,6 +246,7 @@ def test_viewer_port_in_use_is_a_clear_error():
     assert f"cannot serve on 127.0.0.1:{port}" in r.stderr and "--view-port" in r.stderr
 
 
+@pytest.mark.slow
 def test_sim_view_port_in_use_fails_the_start_with_the_reason(tmp_path):
     """`sim --view` on a port something else holds: no mission, the viewer's own reason and the
     option to change, nothing left running."""
