@@ -34,7 +34,9 @@ def test_secure_mission_completes_and_a_forged_abort_does_not_end_it(tmp_path, m
                        cwd=REPO, env=mas_env, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     run = tmp_path / "run"
-    mission = Mission(run, mas_env, "--zenoh-config", str(certs))
+    # A lower completion than the other mission tests (0.55): the run only has to outlast the
+    # forged aborts, and this keeps the test short.
+    mission = Mission(run, mas_env, "--zenoh-config", str(certs), "--completion", "0.4")
     stop = threading.Event()
     sent = []
     hostile = None
@@ -80,6 +82,6 @@ def test_secure_mission_completes_and_a_forged_abort_does_not_end_it(tmp_path, m
     summary = json.loads((run / "summary.json").read_text())
     assert summary["result"] == "completed", summary
     metrics = json.loads((run / "metrics.json").read_text())
-    assert metrics["explored_fraction"] >= 0.55
+    assert metrics["explored_fraction"] >= 0.4
     events = (run / "events.jsonl").read_text()
     assert "forged abort" not in events
