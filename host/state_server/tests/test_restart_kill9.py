@@ -37,7 +37,7 @@ def test_kill9_and_restart_resume_the_identical_map(tmp_path, endpoint):
         c = Client(endpoint)
         for k in range(15):
             c.pose(1, 20.0 + 3 * k, 30.0 + 5 * k)
-            c.pose(2, 100.0, 200.0 - 4 * k)
+            c.pose(2, 56.0, 75.0 - 0.25 * k)       # within IR reach of its hits below
             c.obs(2, (50.5 + k, 60.5), sensor=bus.SENSOR_PROX)
             wait_for(lambda: False, timeout=0.05)
         c.obs(1, (90.5, 150.5), sensor=bus.SENSOR_CAMERA)
