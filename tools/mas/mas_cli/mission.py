@@ -73,7 +73,9 @@ def add_lab_parser(sub) -> None:
     s = sub.add_parser("lab", help="run a mission on real robots from a lab file",
                        description="Launch the host processes for real e-pucks: checks every robot's serial "
                        "link and the mocap stream first, then runs the mission like sim.")
-    s.add_argument("lab_file", help="lab TOML file: robots (id, device, rigid body), mocap source URL, Zenoh config")
+    s.add_argument("lab_file", help="lab TOML file: robots (id, device, rigid body and each robot's own settings: IR "
+                   "threshold and offsets, start-up calibration, wheel factors, camera mounting, agent keys), "
+                   "mocap source URL, Zenoh config")
     s.add_argument("--allow-no-camera", action="store_true",
                    help="run on when a robot's agent host says its camera cannot run (without this, lab refuses "
                    "to start, or stops, a camera mission whose camera is off; --no-camera runs without cameras)")
