@@ -30,10 +30,13 @@ def f32(v: float) -> float:
     return struct.unpack("<f", struct.pack("<f", v))[0]
 
 
+PEER_EPOCH = 0x1E7E0001   # the C++ peer's fixed sender epoch (kInteropEpoch)
+
+
 def pose(i: int, robot: int) -> bus.Pose:
     """Message i of the C++ peer's "pose" format (tools/zenoh_interop_peer.cpp)."""
     return bus.Pose(robot, i, 1000.0 + i * 0.01, 1.7e9 + i * 0.01, f32(10.0 + i * 0.5),
-                    f32(20.0 + i * 0.25), f32(-3.0 + i * 0.01), i % 5 != 0)
+                    f32(20.0 + i * 0.25), f32(-3.0 + i * 0.01), i % 5 != 0, PEER_EPOCH)
 
 
 def obs(i: int, robot: int) -> bus.Observation:
@@ -42,7 +45,7 @@ def obs(i: int, robot: int) -> bus.Observation:
         sensor = 1 + k % 3
         entries.append(bus.ObsEntry(sensor, (i + k) % 8 if sensor == 1 else 0,
                                     f32(5.0 + i + k * 0.5), f32(100.0 - i - k * 0.25)))
-    return bus.Observation(robot, i, 1.7e9 + i * 0.1, entries)
+    return bus.Observation(robot, i, 1.7e9 + i * 0.1, entries, PEER_EPOCH)
 
 
 def pattern(i: int) -> bytes:
@@ -111,7 +114,7 @@ def test_python_queries_cpp_queryable_for_the_map(cpp_peer, endpoint):
         assert (m.seq, m.rows, m.cols, m.cell_size, m.coverage_count, m.step) == (0, 12, 24, 10.0, 3, 40)
         assert np.array_equal(m.occupancy, ((i * 13 + j * 7) % 255).astype(np.uint8))
         assert m.visits is not None and np.all(m.visits == 2)
-        bad = list(s.get("mas/map/current", payload=b"Q\x01", timeout=2.0))
+        bad = list(s.get("mas/map/current", payload=b"Q\x02", timeout=2.0))
         assert len(bad) == 1 and bad[0].err is not None
         assert bad[0].err.payload.to_bytes() == b"bad_size"
     assert p.finish() == 0

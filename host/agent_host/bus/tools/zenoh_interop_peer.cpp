@@ -45,10 +45,14 @@ std::vector<std::uint8_t> unhex(const std::string& s) {
   return out;
 }
 
+// The sender epoch of this peer's messages: fixed, so the Python test can build the same bytes.
+constexpr std::uint32_t kInteropEpoch = 0x1E7E0001u;
+
 // The i-th test message of each format; the Python test builds the same values independently.
 std::vector<std::uint8_t> make_payload(const std::string& format, int i, std::uint16_t robot) {
   if (format == "pose") {
     mb::Pose p;
+    p.epoch = kInteropEpoch;
     p.robot_id = robot;
     p.seq = static_cast<std::uint32_t>(i);
     p.source_time = 1000.0 + i * 0.01;
@@ -61,6 +65,7 @@ std::vector<std::uint8_t> make_payload(const std::string& format, int i, std::ui
   }
   if (format == "obs") {
     mb::Observation o;
+    o.epoch = kInteropEpoch;
     o.robot_id = robot;
     o.seq = static_cast<std::uint32_t>(i);
     o.stamp = 1.7e9 + i * 0.1;
@@ -102,6 +107,7 @@ std::string summary(ab::Bytes b) {
 // The map this peer serves: rows x cols, cell (i, j) = (i * 13 + j * 7 + seq) % 255.
 std::vector<std::uint8_t> make_map(std::uint32_t seq, bool visits) {
   mb::MapMsg m;
+  m.epoch = kInteropEpoch;
   m.seq = seq;
   m.stamp = 1.7e9 + seq;
   m.rows = 12;
