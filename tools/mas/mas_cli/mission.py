@@ -349,7 +349,7 @@ def run_sim(args) -> int:
     zcfg = args.zenoh_config
     if zcfg:
         try:
-            secure.check_configs(zcfg, list(range(1, args.robots + 1)))
+            secure.check_configs(zcfg, list(range(1, args.robots + 1)), args.prefix)
         except ValueError as e:
             print(f"epuck-mas sim: {e}", file=sys.stderr)
             return 2
@@ -490,8 +490,9 @@ def run_lab(args) -> int:
 
     try:
         lab = C.load_lab_file(args.lab_file)
-        if args.zenoh_config:
-            secure.check_configs(args.zenoh_config, [r["id"] for r in lab["robots"]])
+        if args.zenoh_config or lab["zenoh"].get("config"):
+            secure.check_configs(args.zenoh_config or lab["zenoh"]["config"], [r["id"] for r in lab["robots"]],
+                                 args.prefix)
     except (OSError, ValueError) as e:
         print(f"epuck-mas lab: {args.lab_file}: {e}", file=sys.stderr)
         return 2

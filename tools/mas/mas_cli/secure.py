@@ -239,9 +239,10 @@ def config_for(path: str | None, component: str) -> str | None:
     return os.path.join(path, f"{component}.json5") if os.path.isdir(path) else path
 
 
-def check_configs(path: str, robots: list[int]) -> None:
-    """Every component's config exists and Zenoh accepts it; ValueError naming the component
-    and the file otherwise (before anything starts)."""
+def check_configs(path: str, robots: list[int], prefix: str | None = None) -> None:
+    """Every component's config exists and Zenoh accepts it, and the state server's access
+    rules (if any) cover `prefix`; ValueError naming the component and the file otherwise
+    (before anything starts)."""
     import zenoh
     if not os.path.exists(path):
         raise ValueError(f"zenoh config: file or folder not found: {path}")
@@ -250,11 +251,25 @@ def check_configs(path: str, robots: list[int]) -> None:
         if not os.path.isfile(f):
             raise ValueError(f"zenoh config of {comp}: file not found: {f} (make the folder with `epuck-mas certs`)")
         try:
-            zenoh.Config.from_file(f)
+            cfg = zenoh.Config.from_file(f)
         except Exception as e:      # zenoh raises its own error type for a bad file
             raise ValueError(f"zenoh config of {comp}: {f} is not a valid Zenoh config: {e}") from None
+        if comp == SERVER and prefix:
+            _check_prefix(cfg, f, prefix)
         if not os.path.isdir(path):
             return                  # one shared file: checked once
+
+
+def _check_prefix(cfg, path: str, prefix: str) -> None:
+    """Rules made for another key prefix would refuse the whole mission without a word."""
+    if json.loads(cfg.get_json("access_control/enabled")) is not True:
+        return
+    keys = {k for r in json.loads(cfg.get_json("access_control/rules") or "[]") or [] for k in r["key_exprs"]}
+    other = sorted(k for k in keys if k.split("/", 1)[0] != prefix)
+    if other:
+        raise ValueError(f"zenoh config of {SERVER}: the access rules in {path} are for keys such as {other[0]}, "
+                         f"not the prefix '{prefix}' of this mission (make the configs with "
+                         f"`epuck-mas zenoh-configs --prefix {prefix}`)")
 
 
 # ---- command line -------------------------------------------------------------------------

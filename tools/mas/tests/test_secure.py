@@ -163,3 +163,13 @@ def test_each_executable_names_a_bad_config_file_at_start(tmp_path):
         if name == "agent_host":
             assert r.returncode == 2 and "agent_host 2: bus.zenoh_config" in r.stderr, r.stderr
             assert "no-robot" not in r.stderr            # refused before the robot's link
+
+
+def test_sim_refuses_rules_made_for_another_prefix(tmp_path):
+    out = _certs(tmp_path)                                       # rules for the prefix mas
+    run = tmp_path / "run"
+    r = run_cli("sim", "--robots", "2", "--time-scale", "1", "--prefix", "lab2", "--zenoh-config", str(out),
+                "--run-dir", str(run))
+    assert r.returncode == 2, r.stderr
+    assert "not the prefix 'lab2'" in r.stderr and "zenoh-configs --prefix lab2" in r.stderr, r.stderr
+    assert not run.exists()
