@@ -15,7 +15,7 @@ from . import timescale
 from . import robot_settings
 from . import runfolder
 from . import secure
-from .supervisor import Component, ComponentError, LinkWatch, Supervisor, term_as_interrupt
+from .supervisor import Component, ComponentError, LinkWatch, Restarter, Supervisor, term_as_interrupt
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -148,6 +148,7 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
     signal.signal(signal.SIGTERM, lambda *_: interrupted.set())
     dropped: dict[int, str] = {}
     links = LinkWatch(robots, clock.now())
+    restarter = Restarter(sup)          # a dead state server comes back from its journal
     wall0 = time.monotonic()
     reason = "completed"
     try:
@@ -186,7 +187,16 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
                         and prog.event.event == prog.bus.EVENT_COMPLETE:
                     reason = "completed"
                     break
+                if restarter.can_restart(dead[0]):
+                    rc = dead[0].returncode()
+                    if restarter.restart(dead[0], clock.now() - clock.origin) is not None:
+                        _write_pids(run_dir, sup)
+                        continue
+                    reason = f"aborted: {dead[0].name} exited with status {rc} and did not come up again"
+                    break
                 reason = f"aborted: {dead[0].name} exited with status {dead[0].returncode()}"
+                if restarter.count(dead[0].name):
+                    reason += f" (after {restarter.count(dead[0].name)} restarts)"
                 break
             if hil_control and time.monotonic() >= next_lag_check:
                 next_lag_check = time.monotonic() + 2.0
@@ -228,6 +238,7 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
     usage = {"time_scale": getattr(args, "time_scale", 1.0),
              "cpu_per_mission_s": {k: round(v / mission_s, 4) for k, v in cpu.items()}}
     usage["cpu_per_mission_s"]["total"] = round(sum(cpu.values()) / mission_s, 4)
+    usage["restarts"] = restarter.records()    # (merged into summary.json with the usage)
     return _summary(run_dir, reason, wall, dropped, robots, max_lag if hil_control else None, usage)
 
 

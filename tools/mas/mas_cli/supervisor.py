@@ -185,6 +185,16 @@ class Supervisor:
     def dead(self) -> list[Component]:
         return [c for c in self.components if not c.stopping and not c.alive()]
 
+    def restart(self, comp: Component, ready_timeout: float = 60.0) -> Component:
+        """A fresh process of a dead component in its place: the same command, environment,
+        log (appended) and ready line. Raises ComponentError (with the component's own error)
+        if it does not come up."""
+        new = Component(comp.name, comp.argv, comp.log_path, comp.env, comp.ready)
+        self.components[self.components.index(comp)] = new
+        new.start()
+        new.wait_ready(ready_timeout)
+        return new
+
     def stop_all(self, order: list[Component] | None = None, timeout: float = 10.0) -> None:
         """Stop every component; one that fails to stop never keeps the others running. Ctrl-C
         and SIGTERM are held off meanwhile (a second Ctrl-C must not leave orphans)."""
@@ -236,6 +246,67 @@ def term_as_interrupt() -> None:
         signal.signal(signal.SIGTERM, _raise)
     except ValueError:
         pass
+
+
+@dataclass
+class Restart:
+    """One restart of a component, for summary.json: when it died (mission seconds), how it
+    exited, and how long the mission was without it (wall seconds, death noticed to ready)."""
+    component: str
+    died_at_mission_s: float
+    exit_status: int | None
+    recovery_s: float | None = None      # None: it did not come up again
+    error: str | None = None
+
+    def record(self) -> dict:
+        out = {"component": self.component, "died_at_mission_s": round(self.died_at_mission_s, 2),
+               "exit_status": self.exit_status,
+               "recovery_s": None if self.recovery_s is None else round(self.recovery_s, 2)}
+        if self.error:
+            out["error"] = self.error
+        return out
+
+
+class Restarter:
+    """Restarts dead components that can resume where they were (the state server, from its
+    journal): at once, at most `max_restarts` times each per mission (a component that keeps
+    dying is a fault to report, not to hide). `poll()` is called from the mission loop."""
+
+    def __init__(self, sup: Supervisor, names: tuple[str, ...] = ("state_server",), max_restarts: int = 3,
+                 ready_timeout: float = 60.0, log=print):
+        self.sup = sup
+        self.names = names
+        self.max_restarts = max_restarts
+        self.ready_timeout = ready_timeout
+        self.log = log
+        self.restarts: list[Restart] = []
+
+    def count(self, name: str) -> int:
+        return sum(1 for r in self.restarts if r.component == name)
+
+    def can_restart(self, comp: Component) -> bool:
+        return comp.name in self.names and not comp.stopping and self.count(comp.name) < self.max_restarts
+
+    def restart(self, comp: Component, mission_s: float) -> Component | None:
+        """Restarts `comp` (dead); the new component, or None when it did not come up (the
+        Restart record says why)."""
+        t0 = time.monotonic()
+        r = Restart(comp.name, mission_s, comp.returncode())
+        self.restarts.append(r)
+        self.log(f"\n{comp.name} exited with status {r.exit_status} at mission {mission_s:.1f} s: restarting it "
+                 f"({self.count(comp.name)} of at most {self.max_restarts})", flush=True)
+        try:
+            new = self.sup.restart(comp, self.ready_timeout)
+        except ComponentError as e:
+            r.error = str(e).splitlines()[0]
+            self.log(f"{comp.name} did not come up again: {e}", flush=True)
+            return None
+        r.recovery_s = time.monotonic() - t0
+        self.log(f"{comp.name} back after {r.recovery_s:.1f} s (log: {new.log_path})", flush=True)
+        return new
+
+    def records(self) -> list[dict]:
+        return [r.record() for r in self.restarts]
 
 
 class LinkWatch:

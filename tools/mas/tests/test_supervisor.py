@@ -1,6 +1,7 @@
 """Process supervision: a component that exits at once is reported with its own error at once;
 the log copy survives a full disk (the component never blocks on its pipe); a tool killed with
-SIGKILL takes its components with it; a lost serial link is noticed from telemetry."""
+SIGKILL takes its components with it; a lost serial link is noticed from telemetry; a dead
+state server is restarted in place, a bounded number of times, and each restart is recorded."""
 import os
 import subprocess
 import sys
@@ -10,7 +11,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from mas_cli.supervisor import Component, ComponentError, LinkWatch, Supervisor
+from mas_cli.supervisor import Component, ComponentError, LinkWatch, Restarter, Supervisor
 from procs import wait_none_with
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "..", "host", "state_server", "tests"))
@@ -126,3 +127,87 @@ def test_link_watch_reports_a_robot_without_telemetry():
     w.update({3: same}, 1.0)
     lost, _ = w.update({3: same}, 20.0)              # the same (old) message: nothing new
     assert "no telemetry" in lost[3]
+
+
+# A component that keeps a count of its starts in a file (as the state server resumes from its
+# journal) and says which start it is in its ready line.
+_COUNTING = """
+    import os, sys, time
+    path = sys.argv[1]
+    n = int(open(path).read()) + 1 if os.path.exists(path) else 1
+    open(path, "w").write(str(n))
+    print(f"server ready start {n}", flush=True)
+    time.sleep(120)
+"""
+
+
+def _counting(tmp_path, name="state_server"):
+    return Component(name, _py(_COUNTING) + [str(tmp_path / "starts")], str(tmp_path / f"{name}.log"),
+                     ready=r"server ready start (\d+)")
+
+
+def test_dead_state_server_is_restarted_in_place_and_the_restart_recorded(tmp_path):
+    sup = Supervisor()
+    comp = _counting(tmp_path)
+    sup.start(comp, ready_timeout=60)
+    r = Restarter(sup, log=lambda *a, **k: None)
+    try:
+        comp.proc.kill()
+        comp.proc.wait(10)
+        assert sup.dead() == [comp] and r.can_restart(comp)
+        new = r.restart(comp, mission_s=12.5)
+        assert new is not None and new.alive() and new is not comp
+        assert sup.components == [new]                     # in its place: stop_all stops it
+        assert new._match.group(1) == "2"                  # its second start, same command
+        [rec] = r.records()
+        assert rec["component"] == "state_server" and rec["exit_status"] == -9
+        assert rec["died_at_mission_s"] == 12.5 and 0 <= rec["recovery_s"] < 60
+        log = (tmp_path / "state_server.log").read_text()
+        assert log.count(" start: ") == 2                   # one log, both runs
+    finally:
+        sup.stop_all()
+    assert not new.alive()
+
+
+def test_restarts_are_bounded_and_other_components_are_not_restarted(tmp_path):
+    sup = Supervisor()
+    r = Restarter(sup, max_restarts=2, log=lambda *a, **k: None)
+    comp = _counting(tmp_path)
+    sup.start(comp, ready_timeout=60)
+    other = _counting(tmp_path, name="hil_stub")
+    try:
+        for k in range(2):
+            comp.proc.kill()
+            comp.proc.wait(10)
+            comp = r.restart(comp, mission_s=float(k))
+            assert comp is not None
+        comp.proc.kill()
+        comp.proc.wait(10)
+        assert not r.can_restart(comp)                    # a component that keeps dying is reported
+        assert not r.can_restart(other)                   # only those that resume from a journal
+        assert r.count("state_server") == 2
+    finally:
+        sup.stop_all()
+
+
+def test_a_restart_that_does_not_come_up_is_recorded_with_its_error(tmp_path):
+    sup = Supervisor()
+    flag = tmp_path / "broken"
+    code = f"""
+        import os, sys, time
+        if os.path.exists({str(flag)!r}):
+            print("error: journal unreadable"); sys.exit(3)
+        print("server ready start 1", flush=True); time.sleep(120)
+    """
+    comp = Component("state_server", _py(code), str(tmp_path / "s.log"), ready=r"server ready")
+    sup.start(comp, ready_timeout=60)
+    r = Restarter(sup, log=lambda *a, **k: None)
+    try:
+        flag.write_text("x")
+        comp.proc.kill()
+        comp.proc.wait(10)
+        assert r.restart(comp, mission_s=3.0) is None
+        [rec] = r.records()
+        assert rec["recovery_s"] is None and "exited with status 3 before it was ready" in rec["error"]
+    finally:
+        sup.stop_all()
