@@ -1,5 +1,6 @@
 """Per-robot world keys: a robot's own IR sensor bias (robots[].ir_offsets) reads in open space
-as an uncalibrated e-puck's does and the firmware's K removes it, in both world implementations;
+as an uncalibrated e-puck's does and the firmware's K removes it, and its sensors' own
+sensitivity (robots[].ir_gains) scales what they see, in both world implementations;
 a robot's agent-host settings (robots[].agent) are kept for the launcher; unknown or malformed
 per-robot keys are refused naming the key."""
 from __future__ import annotations
@@ -41,7 +42,26 @@ def test_ir_offsets_read_in_open_space_until_k_removes_them(make_stub, impl, pro
     assert tuple(after) == (0,) * 8
 
 
+@pytest.mark.parametrize("impl", ["native", "python"])
+def test_ir_gains_scale_what_a_sensor_sees(make_stub, impl):
+    w = default_world()
+    w.robots = w.robots[:1]
+    w.boxes, w.cylinders, w.walls = [], [], []
+    w.robots[0].ir_gains = (2.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    w.ir.noise = w.ir.noise_near = 0.0
+    w.ir.ambient_noise = 0.0
+    st = make_stub(world=w, link_profile="ideal", world_impl=impl)
+    st.teleport(1, 60.0, w.arena.length - 7.0, math.pi / 2)   # facing the far wall, ~3 cm off
+    port = open_robot(st)
+    st.wait_sim(0.1)
+    prox = batch(port, ["N"])["N"]
+    port.close()
+    assert prox[7] > 100                                # ps7 and ps0 see the wall alike...
+    assert prox[0] == pytest.approx(2 * prox[7], abs=2)  # ...but ps0 is twice as sensitive
+
+
 @pytest.mark.parametrize("extra, msg", [
+    ({"ir_gains": [1.0] * 7 + [5.0]}, "robots[0].ir_gains: factors 0..4"),
     ({"ir_offset": [0] * 8}, "unknown key 'robots[0].ir_offset'"),
     ({"ir_offsets": [0] * 7}, "robots[0].ir_offsets: expected a list of 8"),
     ({"ir_offsets": [0] * 7 + [5000]}, "robots[0].ir_offsets: ADC counts 0..4095"),

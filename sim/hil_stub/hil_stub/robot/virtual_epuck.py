@@ -59,7 +59,7 @@ class VirtualEpuck:
         self.fw.set_camera_orientation(spec.camera_orientation)
         if self.native:
             self.native[0].set_camera_orientation(self.native[1], spec.camera_orientation)
-            self.native[0].set_ir_offsets(self.native[1], list(spec.ir_offsets))
+            self.native[0].set_ir_offsets(self.native[1], list(spec.ir_offsets), list(spec.ir_gains))
         self.pty = PtyPort(run_dir / f"robot{spec.id}.tty" if run_dir else None)
         self.run_dir = run_dir
         self.boot_tx = bytearray()    # bootloader replies waiting for the UART
@@ -193,7 +193,7 @@ class VirtualEpuck:
 
     def set_ir(self, readings: list[tuple[int, int]]) -> None:
         for i, (amb, refl) in enumerate(readings):
-            self.fw.set_ir(i, amb, min(4095, refl + self.spec.ir_offsets[i]))
+            self.fw.set_ir(i, amb, min(4095, round(refl * self.spec.ir_gains[i]) + self.spec.ir_offsets[i]))
 
     def io(self, t: float, readable: bool = True) -> None:
         """Exchange bytes with the pty (read only when `readable`, i.e. poll said so); reopen

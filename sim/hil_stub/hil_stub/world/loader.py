@@ -122,6 +122,7 @@ def _check_ranges(w: m.World) -> None:
         need(0 <= r.selector <= 15, f"robots[{i}].selector: must be 0..15")
         need(0 <= r.camera_orientation <= 3, f"robots[{i}].camera_orientation: 0 upright, 1 +90, 2 -90, 3 upside down")
         need(all(0 <= o <= 4095 for o in r.ir_offsets), f"robots[{i}].ir_offsets: ADC counts 0..4095")
+        need(all(0 <= g <= 4 for g in r.ir_gains), f"robots[{i}].ir_gains: factors 0..4")
         ids.add(r.id)
         names.add(r.name)
     for label, f in [("faults", w.faults)] + [(f"robots[{i}].faults", r.faults) for i, r in enumerate(w.robots)]:

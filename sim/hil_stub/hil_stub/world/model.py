@@ -110,6 +110,10 @@ class Robot:
     # reflects, as an uncalibrated sensor reads in open space (K removes it), ADC counts 0..4095.
     # Its wheels' own factors are `odometry` (dL, dR).
     ir_offsets: tuple[int, int, int, int, int, int, int, int] = (0, 0, 0, 0, 0, 0, 0, 0)
+    # ... and each sensor's own sensitivity: what it reflects is multiplied by this (0..4), so one
+    # robot's sensor sees a wall at 3 cm above or below the 235 its host assumes (measure the
+    # threshold per robot: the agent's avoidance.thresholds).
+    ir_gains: tuple[float, float, float, float, float, float, float, float] = (1.0,) * 8
     # Settings of this robot's agent host in `epuck-mas sim` (any agent configuration key, as
     # {section = {key = value}}), applied over --agent-config; checked by the agent host.
     agent: dict | None = None

@@ -272,7 +272,8 @@ int World::run(int n, double stop_at, std::vector<ResetEvent> &resets)
                     for (unsigned s = 0; s < 8; s++)
                         r->fw_api->set_ir(r->fw, s, reading.ambient[s],
                                           r->ir_stuck[s] >= 0 ? r->ir_stuck[s]
-                                                              : std::clamp(reading.reflected[s] + r->ir_offset[s], 0, 4095));
+                                                              : std::clamp(static_cast<int>(std::lround(reading.reflected[s] * r->ir_gain[s])) +
+                                                                               r->ir_offset[s], 0, 4095));
             }
         }
         if (t_ >= stop_at)

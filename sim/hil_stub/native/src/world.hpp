@@ -84,9 +84,14 @@ public:
     // Sensor faults (tests of `epuck-mas doctor`): IR sensor s reads `reflected` whatever is in
     // front of it (-1: the world decides again); a dead camera delivers black frames.
     void set_ir_stuck(int i, int sensor, int reflected);
-    // Robot i's own sensor bias (world robots[].ir_offsets): added to what each IR sensor
-    // reflects, as an uncalibrated real sensor reads in open space; K removes it.
-    void set_ir_offsets(int i, const std::array<int, 8> &offsets) { robot(i).ir_offset = offsets; }
+    // Robot i's own sensors (world robots[].ir_offsets, ir_gains): what each reflects is
+    // multiplied by its gain, then its bias added, as an uncalibrated real sensor reads (K
+    // removes the bias).
+    void set_ir_offsets(int i, const std::array<int, 8> &offsets, const std::array<double, 8> &gains)
+    {
+        robot(i).ir_offset = offsets;
+        robot(i).ir_gain = gains;
+    }
     void set_camera_dead(int i, bool dead) { robot(i).camera_dead = dead; }
     int size() const { return static_cast<int>(robots_.size()); }
 
@@ -118,6 +123,7 @@ private:
         int orientation = 0;
         std::array<int, 8> ir_stuck{-1, -1, -1, -1, -1, -1, -1, -1};
         std::array<int, 8> ir_offset{};
+        std::array<double, 8> ir_gain{1, 1, 1, 1, 1, 1, 1, 1};
         bool camera_dead = false;
     };
     Robot &robot(int i) { return *robots_.at(i); }
