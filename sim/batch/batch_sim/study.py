@@ -236,7 +236,8 @@ def run_study(study: Study, out_dir: str, workers: int | None = None, progress=N
     """Run every world x configuration x seed not already in out_dir/runs/; returns all the
     study's rows (also written to out_dir). `progress(done, total, row, resumed)` after each run."""
     os.makedirs(os.path.join(out_dir, "runs"), exist_ok=True)
-    _write(os.path.join(out_dir, "study.json"), json.dumps(asdict(study), indent=2).encode())
+    prov = provenance()
+    _write(os.path.join(out_dir, "study.json"), json.dumps({**asdict(study), "provenance": prov}, indent=2).encode())
     todo = jobs(study, out_dir)
     done = finished_runs(out_dir)
     rows = [done[j.key] for j in todo if j.key in done]
@@ -252,6 +253,8 @@ def run_study(study: Study, out_dir: str, workers: int | None = None, progress=N
             for f in ex.as_completed(futs):
                 text = json.dumps(f.result())
                 row = json.loads(text)          # as a resumed study reads it back
+                row["commit"] = prov["commit"]  # a resumed study may mix commits: each run says its own
+                text = json.dumps(row)
                 _write(os.path.join(out_dir, "runs", f"{row['key']}.json"), text.encode())
                 rows.append(row)
                 if progress:
@@ -261,7 +264,7 @@ def run_study(study: Study, out_dir: str, workers: int | None = None, progress=N
             ex.close(cancel)
     rows.sort(key=lambda r: (r["family"], r["world"], r["robots"], *(r.get(k, 0) for k in sorted(study.sweep)),
                              r["seed"]))
-    write_outputs(study, rows, out_dir)
+    write_outputs(study, rows, out_dir, prov)
     return rows
 
 
@@ -325,16 +328,36 @@ def fit_rows(study: Study, rows: list[dict]) -> list[dict]:
     return out
 
 
-def _commit() -> str | None:
+def commit_id() -> str:
+    """HEAD of the repository this package runs from, with "+dirty" when tracked files differ
+    from it; "unknown" outside git (an installed copy, an exported tree)."""
+    here = os.path.dirname(os.path.abspath(__file__))
     try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=os.path.dirname(os.path.abspath(__file__)),
-                              capture_output=True, text=True, timeout=10).stdout.strip() or None
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True,
+                              timeout=10).stdout.strip()
+        if not head:
+            return "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return head + ("+dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
-        return None
+        return "unknown"
 
 
-def write_outputs(study: Study, rows: list[dict], out_dir: str) -> None:
-    cols = [k for k in rows[0] if k != "explored_curve"] if rows else []
+def provenance() -> dict:
+    """What a study folder records of how it was made, beside the study itself (worlds, robot
+    counts, seeds, sweep, limits): the commit, the command line, the time, Python and numpy."""
+    import platform
+    import sys
+
+    import numpy
+    return {"commit": commit_id(), "command": list(sys.argv), "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ",
+            time.gmtime()), "python": platform.python_version(), "numpy": numpy.__version__}
+
+
+def write_outputs(study: Study, rows: list[dict], out_dir: str, prov: dict | None = None) -> None:
+    cols = list(dict.fromkeys(k for r in rows for k in r if k != "explored_curve"))   # rows resumed from an
+                                                                                      # older study may lack some
     with open(os.path.join(out_dir, "runs.csv"), "w", newline="", encoding="utf-8") as f:
         w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
@@ -342,7 +365,9 @@ def write_outputs(study: Study, rows: list[dict], out_dir: str) -> None:
     summary = summarise_rows(study, rows)
     fits = fit_rows(study, rows)
     with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump({"study": asdict(study), "commit": _commit(), "configurations": summary, "fits": fits}, f,
-                  indent=2)
+        prov = prov or provenance()
+        commits = sorted({r.get("commit", "unknown") for r in rows})
+        json.dump({"study": asdict(study), "commit": prov["commit"], "run_commits": commits, "provenance": prov,
+                   "configurations": summary, "fits": fits}, f, indent=2)
     from .plots import plot_study
     plot_study(study, rows, summary, fits, out_dir)
