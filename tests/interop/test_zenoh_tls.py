@@ -298,14 +298,18 @@ def test_cpp_agent_host_with_its_certificate_publishes_only_its_own_observations
             p = cpp_peer("--config", str(d / f"{component}.json5"), "pub", key, "5", "O", key.rsplit("/", 1)[1])
             assert p.expect("sent", timeout=30) == "sent 5"
             assert p.finish() == 0
+        def count(key, n):
+            end = time.monotonic() + 15
+            while sum(k == key for k, _ in inbox.got) < n and time.monotonic() < end:
+                time.sleep(0.05)
+            return sum(k == key for k, _ in inbox.got)
         publish("agent_host_1", "mas/obs/1")
-        time.sleep(0.5)
-        assert sum(k == "mas/obs/1" for k, _ in inbox.got) == 5
+        assert count("mas/obs/1", 5) == 5
         inbox.got.clear()
         publish("agent_host_2", "mas/obs/1")
         publish("agent_host_2", "mas/obs/2")
-        time.sleep(1.0)
-        assert sum(k == "mas/obs/2" for k, _ in inbox.got) == 5
+        assert count("mas/obs/2", 5) == 5          # robot 2's own, published after the refused ones
+        time.sleep(0.5)
         assert [k for k, _ in inbox.got if k == "mas/obs/1"] == []
     finally:
         inbox.sub.undeclare()
