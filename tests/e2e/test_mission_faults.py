@@ -21,6 +21,12 @@ from state_server.records import fallback_dir  # noqa: E402
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(mission_wall_budget() + 120)]
 
+# The restart bound the README states (wall seconds from the death to the new state server's
+# ready line: 2 s for the tool to notice and start it, plus a start-up on a loaded machine), and
+# how long an agent host waits for a silent state server before it holds its robot.
+RESTART_BOUND_S = 30.0
+SERVER_SILENCE_S = 3.0
+
 
 def _wait_dead(pids: dict, timeout: float = 60.0) -> list[str]:
     end = time.monotonic() + timeout
@@ -95,4 +101,66 @@ def test_second_ctrl_c_during_shutdown_still_stops_everything_and_writes_the_sum
     rc, out = mission.finish(timeout=WALL_DEADLINE)
     assert rc == 1 and "Traceback" not in out, out[-3000:]
     assert json.loads((run / "summary.json").read_text())["result"].startswith("interrupted")
+    assert _wait_dead(pids) == []
+
+
+def _robot_states(control_sock) -> tuple[float, dict[int, tuple[float, float, list]]] | None:
+    try:
+        st = send_command(control_sock, "status")
+    except OSError:
+        return None
+    return st["sim_time"], {r["id"]: (r["x"], r["z"], r["speeds"]) for r in st["robots"]}
+
+
+def test_state_server_hung_then_killed_is_restarted_from_its_journal_robots_held_meanwhile(tmp_path, mas_env):
+    """Issue 14: the state server was a single point of failure. It hangs (SIGSTOP), then dies
+    (SIGKILL): the agents notice the silence (SERVER_SILENCE_S of mission time without a map)
+    and hold their robots, which stand still until it is back; the tool restarts it from its
+    journal (summary.json records the restart and the time it took, within the bound the README
+    states); the mission completes."""
+    run = tmp_path / "run"
+    mission = Mission(run, mas_env, "--completion", "0.45")
+    pids = mission.wait_running()
+    sock = run / "hil" / "control.sock"
+    log = run / "logs" / "state_server.log"
+    time.sleep(3.0)                                   # let the robots drive and map a little
+    stopped_at = _robot_states(sock)[0]
+    os.kill(pids["state_server"], signal.SIGSTOP)
+    down: list = []                                   # robot states until the new one is ready
+    end = time.monotonic() + WALL_DEADLINE
+    killed = False
+    try:
+        while log.read_text(errors="replace").count("state_server ready") < 2:
+            assert mission.proc.poll() is None, f"the mission ended: {mission.output()[-3000:]}"
+            assert time.monotonic() < end, f"no restart within {WALL_DEADLINE} s: {mission.output()[-3000:]}"
+            s = _robot_states(sock)
+            if s:
+                down.append(s)
+                if not killed and s[0] >= stopped_at + SERVER_SILENCE_S + 2.0:
+                    os.kill(pids["state_server"], signal.SIGKILL)
+                    killed = True
+            time.sleep(0.05)
+    finally:
+        if not killed:
+            os.kill(pids["state_server"], signal.SIGKILL)
+    rc, out = mission.finish()
+    assert rc == 0 and "mission completed" in out, out[-3000:]
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["result"] == "completed"
+    [r] = summary["restarts"]
+    assert r["component"] == "state_server" and r["exit_status"] == -signal.SIGKILL, r
+    assert r["recovery_s"] is not None and r["recovery_s"] <= RESTART_BOUND_S, r
+    # Standing still once the agents' bound had passed, until the new state server was ready.
+    held = [(t, robots) for t, robots in down if t >= stopped_at + SERVER_SILENCE_S + 0.5]
+    assert len(held) >= 3, f"too few samples while the state server was away: {down}"
+    t0, first = held[0]
+    for t, robots in held:
+        for rid, (x, z, speeds) in robots.items():
+            x0, z0, _ = first[rid]
+            assert abs(x - x0) + abs(z - z0) < 0.5, f"robot {rid} moved {x0, z0} -> {x, z} at sim {t:.1f} s"
+            assert list(speeds) == [0, 0], f"robot {rid} speeds {speeds} at sim {t:.1f} s (away from {stopped_at:.1f})"
+    for rid in (1, 2):                                # they noticed, and went on
+        agent_log = (run / "logs" / f"agent_host_{rid}.log").read_text(errors="replace")
+        assert "no map from the state server" in agent_log and "resuming" in agent_log, agent_log[-2000:]
+    pids.update(json.loads((run / "pids.json").read_text()))    # the new state server too
     assert _wait_dead(pids) == []

@@ -24,6 +24,9 @@ using lk::Clock;
 namespace {
 
 constexpr double kCmPerStep = 3.14159265358979323846 * 4.1 / 1000.0;  // frames.md: 4.1 cm wheels
+// Mission seconds without a map from the state server (it publishes 10 per second) after which
+// it is taken for gone (dead, restarting): the robot is held until maps come again.
+constexpr double kServerSilenceS = 3.0;
 
 lk::LinkOptions link_options(const AgentConfig& c) {
   lk::LinkOptions o;
@@ -201,6 +204,16 @@ void Agent::step(double now, Clock::time_point next_wall) {
     last_run_starts_ = snap.run.starts;
     controller_.reset();
   }
+  if (snap.maps != maps_seen_ || last_map_at_ < 0) {  // (the first step starts the grace period)
+    maps_seen_ = snap.maps;
+    last_map_at_ = now;
+  }
+  if ((now - last_map_at_ > kServerSilenceS) != holding_) {
+    holding_ = !holding_;
+    if (holding_) log_warn("no map from the state server for " + std::to_string(static_cast<int>(kServerSilenceS)) +
+                           " s of mission time: holding the robot until it is back");
+    else log_info("maps from the state server again: resuming");
+  }
   lk::StepResult r = link_.poll_step(command_);
   control::ControllerInputs in;
   if (r.sample) {
@@ -262,6 +275,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
   if (out.escape_event) publish_escape(now, *out.escape_event);
   if (!out.map_error.empty()) rejects_.reject("bad_value", "map refused: " + out.map_error);
   command_ = r.sample ? lk::WheelSpeeds{wheel(out.speeds.left, 0), wheel(out.speeds.right, 1)} : lk::WheelSpeeds{};
+  if (holding_) command_ = {};  // the state server is away: nothing we see would be mapped
 
   const bool image_due = cfg_.camera && (cfg_.camera_rate_hz <= 0 || now >= next_image_);
   link_.fill_step(command_, next_wall, image_due, r);
@@ -441,7 +455,8 @@ int Agent::run(const std::atomic<bool>& stop) {
     if (now >= next_heartbeat_) {
       const bool healthy = last_link_ == lk::LinkState::Up && pose_age_ >= 0 &&
                            pose_age_ <= cfg_.controller.max_pose_age_s &&
-                           clock_sync_->status(now) == OffsetStatus::Ok;  // unknown or drifting: degraded
+                           clock_sync_->status(now) == OffsetStatus::Ok &&  // unknown or drifting: degraded
+                           !holding_;
       publish_heartbeat(now, healthy ? bus::STATE_RUNNING : bus::STATE_DEGRADED);
       next_heartbeat_ += 1.0;  // 1 Hz of mission time
       if (next_heartbeat_ < now) next_heartbeat_ = now + 1.0;

@@ -83,6 +83,9 @@ class Agent {
   std::string warned_camera_;
   bool warned_images_ = false;
   uint64_t logged_heals_ = 0;  // link heals already logged
+  uint64_t maps_seen_ = 0;     // the inbox's map count at last_map_at_
+  double last_map_at_ = -1;    // mission time a map last arrived (state server alive)
+  bool holding_ = false;       // no map for kServerSilenceS: robot held
   double pose_age_ = -1;
   ProxAge prox_age_;  // of the sample each step uses (status line)
   InboxSnapshot last_snap_;
