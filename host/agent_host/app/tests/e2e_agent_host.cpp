@@ -146,7 +146,7 @@ TEST(AgentHostE2E, LateJoinerDrivesReportsAndStopsOnSigterm) {
     EXPECT_EQ(observations[0].entries.at(0).sensor, bus::SENSOR_PROX);
   }
   // Malformed payloads on its subscriptions are counted, not fatal.
-  const std::vector<uint8_t> junk{'P', 1, 1, 0, 9, 9};
+  const std::vector<uint8_t> junk{'P', 2, 1, 0, 9, 9};  // layout 2, cut inside the header
   server.put(bus::key_pose(prefix, uint16_t{1}), zb::Bytes(junk));
   server.put(bus::key_map(prefix), zb::Bytes(junk));
   const auto steps_before = last().steps;
