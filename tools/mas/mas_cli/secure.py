@@ -257,7 +257,22 @@ def check_configs(path: str, robots: list[int], prefix: str | None = None) -> No
         if comp == SERVER and prefix:
             _check_prefix(cfg, f, prefix)
         if not os.path.isdir(path):
+            _check_shared(cfg, f)
             return                  # one shared file: checked once
+
+
+def _check_shared(cfg, path: str) -> None:
+    """A file every component shares must not listen on a fixed endpoint: the second component
+    would find it in use. (Port 0, a peer's default, is a free port for each.)"""
+    mode = json.loads(cfg.get_json("mode") or '"peer"')
+    listen = json.loads(cfg.get_json("listen/endpoints") or "[]") or []
+    if isinstance(listen, dict):            # mode-dependent: what this file's mode and a peer listen on
+        listen = [*(listen.get(mode) or []), *(listen.get("peer") or [])]
+    fixed = [e for e in listen if not e.split("?", 1)[0].endswith(":0")]
+    if fixed:
+        raise ValueError(f"zenoh config: {path} is given to every component and listens on {fixed[0]}: each "
+                         f"would listen there. Give a folder with one config per component (`epuck-mas certs`), "
+                         f"or a config that only connects (to a router such as zenohd)")
 
 
 def _check_prefix(cfg, path: str, prefix: str) -> None:

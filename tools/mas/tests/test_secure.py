@@ -173,3 +173,15 @@ def test_sim_refuses_rules_made_for_another_prefix(tmp_path):
     assert r.returncode == 2, r.stderr
     assert "not the prefix 'lab2'" in r.stderr and "zenoh-configs --prefix lab2" in r.stderr, r.stderr
     assert not run.exists()
+
+
+def test_a_shared_file_that_listens_on_a_fixed_endpoint_is_refused(tmp_path):
+    """Given to every component, it would make each listen on the same endpoint; a shared file
+    that only connects (clients of a router) is fine."""
+    listens = tmp_path / "listens.json5"
+    listens.write_text('{ mode: "peer", listen: { endpoints: ["tcp/127.0.0.1:7447"] } }')
+    with pytest.raises(ValueError, match="listens on tcp/127.0.0.1:7447: each would listen there"):
+        secure.check_configs(str(listens), [1, 2])
+    client = tmp_path / "client.json5"
+    client.write_text('{ mode: "client", connect: { endpoints: ["tcp/192.0.2.5:7447"] } }')
+    secure.check_configs(str(client), [1, 2])
