@@ -237,6 +237,7 @@ def run_study(study: Study, out_dir: str, workers: int | None = None, progress=N
     study's rows (also written to out_dir). `progress(done, total, row, resumed)` after each run."""
     os.makedirs(os.path.join(out_dir, "runs"), exist_ok=True)
     prov = provenance()
+    prov["controllers"] = controller_settings(study)
     _write(os.path.join(out_dir, "study.json"), json.dumps({**asdict(study), "provenance": prov}, indent=2).encode())
     todo = jobs(study, out_dir)
     done = finished_runs(out_dir)
@@ -353,6 +354,37 @@ def provenance() -> dict:
     import numpy
     return {"commit": commit_id(), "command": list(sys.argv), "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ",
             time.gmtime()), "python": platform.python_version(), "numpy": numpy.__version__}
+
+
+def _plain(obj):
+    """The agent_core parameter structs as JSON-ready values (enums by name)."""
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        return obj
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if type(obj).__module__ == "agent_core" and hasattr(obj, "name") and hasattr(obj, "value"):
+        return obj.name
+    return {k: _plain(getattr(obj, k)) for k in dir(obj) if not k.startswith("_") and not callable(getattr(obj, k))}
+
+
+def controller_settings(study: Study) -> list[dict]:
+    """Every controller configuration of the study resolved to all its parameters (the named
+    preset with the sweep's overrides; grid sizes come from each world): what the runs used, so
+    a reader needs neither the commit's C++ defaults nor the sweep syntax. Raises KeyError or
+    ValueError on an unknown or invalid parameter, before any run starts."""
+    from .mission import controller_params, detector_params
+    out, seen = [], set()
+    for c in _configs(study):
+        ctrl = {k: v for k, v in c.items() if k != "robots"}
+        tag = json.dumps(ctrl, sort_keys=True)
+        if tag in seen:
+            continue
+        seen.add(tag)
+        p = _plain(controller_params(ctrl, 120, 240, 1.0))
+        for k in ("grid_rows", "grid_cols", "grid_cell_cm"):
+            p.pop(k, None)
+        out.append({"configuration": ctrl, "controller": p, "detector": _plain(detector_params(ctrl))})
+    return out
 
 
 def write_outputs(study: Study, rows: list[dict], out_dir: str, prov: dict | None = None) -> None:

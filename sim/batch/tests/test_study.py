@@ -36,7 +36,8 @@ def _small_study(out, robots=(1,), seeds=(1, 2), limit=15.0):
 
 
 def _same(rows):
-    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+    """A run's outcome: not its wall time, nor the commit (HEAD can move between two studies)."""
+    return [{k: v for k, v in r.items() if k not in ("wall_s", "commit")} for r in rows]
 
 
 def test_layouts_and_world_files_in_one_study_are_recorded(tmp_path):

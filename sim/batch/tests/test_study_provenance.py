@@ -30,6 +30,10 @@ def test_study_records_commit_command_configuration_and_seeds(tmp_path):
     prov = meta["provenance"]
     assert COMMIT.fullmatch(prov["commit"]), prov
     assert prov["command"] and prov["python"] and prov["started_utc"].endswith("Z")
+    (ctrl,) = prov["controllers"]              # the thesis preset, every parameter resolved
+    assert ctrl["configuration"] == {"controller": "thesis"}
+    assert ctrl["controller"]["stuck"]["enabled"] is False and ctrl["controller"]["planner"]["agent_charge"] == 100.0
+    assert "min_width_px" in ctrl["detector"]
     with open(os.path.join(out, "runs.csv"), encoding="utf-8") as f:
         csv_rows = list(csv.DictReader(f))
     assert sorted(int(r["seed"]) for r in csv_rows) == [3, 7]
