@@ -50,9 +50,10 @@ void BusInbox::on_event(const uint8_t* data, std::size_t n) {
   if (e.event == bus::EVENT_ESCAPE || e.event == bus::EVENT_CAMERA_OFF)
     return;  // an agent's own sequence: not a run event
   std::lock_guard<std::mutex> lock(mu_);
-  // event/last and the live one: the same sender (epoch) and seq.
-  if (last_event_ && last_event_->first == e.epoch && last_event_->second == e.seq) return;
-  last_event_ = std::make_pair(e.epoch, e.seq);
+  // event/last and the live one: the same sender (epoch), seq, event and robot.
+  const auto id = std::make_tuple(e.epoch, e.seq, e.event, e.robot_id);
+  if (last_event_ && *last_event_ == id) return;
+  last_event_ = id;
   ++events_;
   switch (e.event) {
     case bus::EVENT_START:

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <tuple>
 #include <vector>
 
 #include "log.hpp"
@@ -65,7 +66,9 @@ class BusInbox {
   // Map revisions by the server's epoch (protocol/bus.md): a restarted server is new, an older
   // or repeated revision is dropped, a forged far jump neither taken nor able to freeze us.
   mas::bus::SeqTracker map_seq_;
-  std::optional<std::pair<uint32_t, uint32_t>> last_event_;  // (epoch, seq) of the last run event
+  // The last run event as (epoch, seq, event, robot): event/last repeats the live one exactly;
+  // the tool sends all its events with seq 0, so kind and robot tell those apart.
+  std::optional<std::tuple<uint32_t, uint32_t, uint8_t, uint16_t>> last_event_;
   RunState run_;
   uint64_t maps_ = 0, poses_accepted_ = 0, events_ = 0;
 };

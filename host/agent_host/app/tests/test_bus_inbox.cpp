@@ -190,3 +190,15 @@ TEST(BusInbox, RunEventsOfTwoSendersWithTheSameSeqBothCount) {
   EXPECT_TRUE(inbox.snapshot(0, 1).run.aborted);
   EXPECT_EQ(inbox.snapshot(0, 1).events, 2u);
 }
+
+TEST(BusInbox, TheToolsAbortAfterItsRobotDroppedEventIsNotTakenForARepeat) {
+  // The tool publishes every event with seq 0 under its one epoch.
+  RejectCounter rejects;
+  BusInbox inbox(3, "mas", rejects);
+  auto start = event_bytes(1, bus::EVENT_START, bus::kNoRobot, 0xAAAA);
+  auto dropped = event_bytes(0, bus::EVENT_ROBOT_DROPPED, 2, 0xCCCC);
+  auto abort_tool = event_bytes(0, bus::EVENT_ABORT, bus::kNoRobot, 0xCCCC);
+  for (const auto* e : {&start, &dropped, &abort_tool}) inbox.on_event(e->data(), e->size());
+  EXPECT_TRUE(inbox.snapshot(0, 1).run.aborted);
+  EXPECT_EQ(inbox.snapshot(0, 1).events, 3u);
+}
