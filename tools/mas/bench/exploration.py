@@ -1,0 +1,494 @@
+"""Exploration benchmark (prints figures; not a test): the thesis controller and the default one
+side by side, for N = 1..6 robots, on generated layouts of every difficulty class
+(hil_stub.world.layouts) and on the thesis arena. Per class and N: completion within 3 T*
+(T* = 649/N s, the ideal sweep of the thesis arena by N robots with the 13 cm footprint at the
+base speed), the Kaplan-Meier median time to complete with its 95 % interval, and the median
+efficiency T*/T, where a run not complete within 3 T* (censored at 3 T*) counts T*/T = 0; since
+every censored run stops at 3 T*, that median equals T*/(KM median). Also the study's
+throughput, in one process and on a local Dask cluster.
+
+    python tools/mas/bench/exploration.py [--classes open,clutter,rooms,corridors,maze,thesis]
+        [--robots 1-6] [--layouts 20] [--workers 2] [--camera] [--quick] [--out runs/bench/exploration]
+    python tools/mas/bench/exploration.py --charge-sweep [--charge-robots 3] [--charge-seeds 10]
+
+Layout k of a class runs once (seed 1) per N and controller; the thesis arena runs with seeds
+1..K. 75 % completion, cameras off unless --camera. Writes every run to <out>/runs.csv (and
+docs/figures/exploration_bench.csv), the plot to docs/figures/exploration_bench.png; runs are
+kept in <out>/n<N>-<layouts|thesis>/runs/ (batch_sim.study's layout), so a rerun resumes.
+
+--charge-sweep: the thesis's cell charge sweep (section 6.2.2.3, Fig. 34: agent charge 100,
+cell charge c in 0.01..10; here planner.charge.q_max = c / 2) on the thesis arena, and the time
+saved by the tuned charges (c = 0.1 and 0.5, the thesis's best range) against the extremes
+(c = 0.01 and 10) and against every other charge, with 95 % bootstrap intervals; plot
+docs/figures/exploration_charge_gain.png.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from dataclasses import asdict
+
+import numpy as np
+from scipy import stats as ss
+
+T1 = 649.0                  # s, T* of one robot on the thesis arena
+CONTROLLERS = ("thesis", "default")
+CLASSES = ("thesis", "open", "clutter", "rooms", "corridors", "maze")
+Q_KEY = "planner.charge.q_max"
+CELL_CHARGES = (0.01, 0.1, 0.5, 1.0, 5.0, 10.0)      # thesis Fig. 34, agent charge 100
+TUNED = (0.1, 0.5)                                   # "30 percent decrease ... at both 0.1 and 0.5"
+EXTREMES = (0.01, 10.0)
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+FIGURES = os.path.join(REPO, "docs", "figures")
+
+
+def tstar(n: int) -> float:
+    return T1 / n
+
+
+def limit(n: int) -> float:
+    """3 T* to 0.1 s, a whole number of 10 Hz control steps (a censored run then stops at it)."""
+    return round(3 * T1 / n, 1)
+
+
+# --- statistics helpers (scipy does the arithmetic) -------------------------------------------
+
+def efficiency(row: dict) -> float:
+    """T*/T of one run; 0 for a run that did not complete within its limit."""
+    t = row["time_to_complete_s"]
+    return tstar(int(row["robots"])) / float(t) if row["completed"] and t else 0.0
+
+
+def median_ci(values, seed: int = 0) -> tuple[float, float | None, float | None]:
+    """Median and its 95 % percentile-bootstrap interval (None when the values cannot vary)."""
+    x = np.asarray(values, dtype=float)
+    if len(x) == 0:
+        raise ValueError("median_ci needs at least one value")
+    med = float(np.median(x))
+    if len(x) < 3 or np.all(x == x[0]):
+        return med, None, None
+    r = ss.bootstrap((x,), np.median, vectorized=True, n_resamples=4000, method="percentile",
+                     rng=np.random.default_rng(seed))
+    return med, float(r.confidence_interval.low), float(r.confidence_interval.high)
+
+
+def time_saving(base, tuned, seed: int = 0) -> tuple[float, float | None, float | None]:
+    """Share of the mean time saved by `tuned` against `base`, 1 - mean(tuned) / mean(base), with
+    its 95 % BCa bootstrap interval (independent resampling of the two samples; None when either
+    sample has fewer than five values, too few for a bootstrap, or neither varies)."""
+    a, b = np.asarray(base, dtype=float), np.asarray(tuned, dtype=float)
+    if len(a) == 0 or len(b) == 0 or a.mean() <= 0:
+        raise ValueError("time_saving needs positive base times and at least one tuned time")
+    g = float(1 - b.mean() / a.mean())
+    if len(a) < 5 or len(b) < 5 or (a.var() == 0 and b.var() == 0):
+        return g, None, None
+    r = ss.bootstrap((a, b), lambda x, y, axis: 1 - np.mean(y, axis=axis) / np.mean(x, axis=axis),
+                     vectorized=True, n_resamples=4000, method="BCa", rng=np.random.default_rng(seed))
+    lo, hi = float(r.confidence_interval.low), float(r.confidence_interval.high)
+    if not (math.isfinite(lo) and math.isfinite(hi)):     # BCa degenerate (e.g. ties): percentile
+        r = ss.bootstrap((a, b), lambda x, y, axis: 1 - np.mean(y, axis=axis) / np.mean(x, axis=axis),
+                         vectorized=True, n_resamples=4000, method="percentile", rng=np.random.default_rng(seed))
+        lo, hi = float(r.confidence_interval.low), float(r.confidence_interval.high)
+    return g, lo, hi
+
+
+def restricted(rows: list[dict]) -> list[float]:
+    """min(T, limit) per run: a censored run counts its limit (which understates its time)."""
+    return [float(r["time_to_complete_s"]) if r["completed"] else float(r["mission_time_s"]) for r in rows]
+
+
+def group_figures(rows: list[dict], n: int) -> dict:
+    """Completion within 3 T*, KM median with its interval, median T*/T with its interval."""
+    from batch_sim import stats
+    s = stats.survival(restricted(rows), [bool(r["completed"]) for r in rows], limit(n))
+    eff, lo, hi = median_ci([efficiency(r) for r in rows])
+    return {"runs": s.runs, "completed": s.completed, "rate": s.completion_rate, "rate_ci": s.completion_ci95,
+            "km_median": s.km_median, "km_ci": s.km_median_ci95, "rmst": s.rmst, "eff": eff, "eff_ci": (lo, hi)}
+
+
+# --- running ----------------------------------------------------------------------------------
+
+def _fmt(v, f=".0f") -> str:
+    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, f)
+
+
+def _studies(a, out: str) -> list[tuple[object, str]]:
+    """(Study, folder) per robot count and world kind (layouts: seed 1 each; thesis: seeds 1..K).
+    Layouts are generated once and copied into every robot count's folder."""
+    from batch_sim.study import Study, WorldRef, prepare_worlds
+    from hil_stub.world.loader import default_world_path
+    common = dict(completion=0.75, camera=a.camera, sweep={"controller": list(a.controllers)})
+    classes = [c for c in a.classes if c != "thesis"]
+    src = os.path.join(out, "worlds-src")
+    lay_refs = prepare_worlds([], [f"{c}:{a.layouts}" for c in classes], os.path.join(src, "lay")) if classes else []
+    th_refs = prepare_worlds([str(default_world_path())], [], os.path.join(src, "thesis")) if "thesis" in a.classes else []
+    plan = []
+    for n in a.robots:
+        for kind, refs, seeds in (("layouts", lay_refs, [1]), ("thesis", th_refs, list(range(1, a.layouts + 1)))):
+            if not refs:
+                continue
+            d = os.path.join(out, f"n{n}-{kind}")
+            shutil.copytree(os.path.join(src, "lay" if kind == "layouts" else "thesis"), d, dirs_exist_ok=True)
+            refs_ = [WorldRef(**asdict(r)) for r in refs]
+            plan.append((Study(worlds=refs_, robots=[n], seeds=seeds, time_limit_s=limit(n), **common), d))
+    return plan
+
+
+def _save(d: str, row: dict) -> None:
+    os.makedirs(os.path.join(d, "runs"), exist_ok=True)
+    path = os.path.join(d, "runs", f"{row['key']}.json")
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(row, f)
+    os.replace(tmp, path)
+
+
+def _plain(rows):
+    return sorted(({k: v for k, v in r.items() if k != "wall_s"} for r in rows), key=lambda r: r["key"])
+
+
+def run_all(plan, a, cluster_address: str) -> tuple[list[dict], list[tuple[str, int, float]]]:
+    """Every job of every study in `plan` not already in its folder, on the Dask cluster; first
+    `a.throughput_runs` of them both in this process and on the cluster (throughput figures)."""
+    from distributed import Client, as_completed
+
+    from batch_sim.study import finished_runs, jobs, run_job
+    todo, rows = [], []
+    for study, d in plan:
+        with open(os.path.join(d, "study.json"), "w", encoding="utf-8") as f:
+            json.dump(asdict(study), f, indent=2)
+        done = finished_runs(d)
+        for j in jobs(study, d):
+            (rows.append(done[j.key]) if j.key in done else todo.append((j, d)))
+    print(f"{len(rows) + len(todo)} runs, {len(rows)} already done (resumed), {len(todo)} to run", flush=True)
+    figures = []
+    client = Client(cluster_address)
+    try:
+        if todo and a.throughput_runs > 0:
+            # The same few runs one after another in this process, then on the cluster.
+            sample = sorted(todo, key=lambda jd: (jd[0].conf["robots"] != 3, jd[0].key))[:a.throughput_runs]
+            t0 = time.monotonic()
+            local = [run_job(j) for j, _d in sample]
+            figures.append(("this process", len(local), time.monotonic() - t0))
+            t0 = time.monotonic()
+            remote = client.gather([client.submit(run_job, j, pure=False) for j, _d in sample])
+            figures.append((f"local Dask cluster, {a.workers} worker processes", len(remote), time.monotonic() - t0))
+            if _plain(local) != _plain(remote):
+                print("exploration: the same runs gave different rows in this process and on Dask", file=sys.stderr)
+            for r, (_j, d) in zip(remote, sample):
+                _save(d, r)
+                rows.append(r)
+            keys = {j.key for j, _d in sample}
+            todo = [jd for jd in todo if jd[0].key not in keys]
+        t0, n0 = time.monotonic(), len(todo)
+        futs = {client.submit(run_job, j, pure=False): d for j, d in todo}
+        for k, f in enumerate(as_completed(futs), 1):
+            r = f.result()
+            _save(futs[f], r)
+            rows.append(r)
+            if k % 10 == 0 or k == n0:
+                el = time.monotonic() - t0
+                print(f"  {k}/{n0} runs, {el / 60:.1f} wall min, {k / el * 60:.1f} runs/min", flush=True)
+        if n0:
+            figures.append((f"whole study on the cluster ({n0} runs)", n0, time.monotonic() - t0))
+    finally:
+        client.close()
+    return rows, figures
+
+
+def _cluster(workers: int):
+    import dask
+    from distributed import LocalCluster
+    # The workers' sampling profiler costs about a third of this Python-heavy loop (sim/batch/README.md).
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        return LocalCluster(n_workers=workers, processes=True, threads_per_worker=1, dashboard_address=None)
+
+
+def write_csv(rows: list[dict], path: str) -> None:
+    cols = ["family", "world", "robots", "controller", Q_KEY, "seed", "completed", "time_to_complete_s",
+            "mission_time_s", "limit_s", "efficiency", "explored_fraction", "total_distance_cm", "escapes",
+            "wall_s", "key"]
+    cols = [c for c in cols if c in ("limit_s", "efficiency") or any(c in r for r in rows)]
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        for r in sorted(rows, key=lambda r: (r["family"], r["robots"], r.get("controller", ""), r["world"], r["seed"])):
+            w.writerow({**r, "limit_s": limit(int(r["robots"])), "efficiency": round(efficiency(r), 4)})
+
+
+# --- the benchmark ----------------------------------------------------------------------------
+
+def _family_order(f: str):
+    return (f != "thesis_arena", CLASSES.index(f) if f in CLASSES else 99, f)
+
+
+def table(rows: list[dict], controllers) -> tuple[list[str], dict]:
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault((r["family"], int(r["robots"]), r["controller"]), []).append(r)
+    fams = sorted({k[0] for k in groups}, key=_family_order)
+    head = "| class | N | " + " | ".join(f"{c}: complete within 3 T* | {c}: KM median s (95 % CI) | {c}: median T*/T (95 % CI)"
+                                        for c in controllers) + " |"
+    L = [head, "|---|---|" + "---|---|---|" * len(controllers)]
+    figs = {}
+    for fam in fams:
+        for n in sorted({k[1] for k in groups if k[0] == fam}):
+            cells = []
+            for c in controllers:
+                rs = groups.get((fam, n, c))
+                if not rs:
+                    cells += ["-", "-", "-"]
+                    continue
+                g = figs[(fam, n, c)] = group_figures(rs, n)
+                cells += [f"{g['completed']}/{g['runs']}",
+                          f"{_fmt(g['km_median'])} ({_fmt(g['km_ci'][0])}-{_fmt(g['km_ci'][1])})",
+                          f"{g['eff']:.2f}" + (f" ({g['eff_ci'][0]:.2f}-{g['eff_ci'][1]:.2f})" if g["eff_ci"][0] is not None else "")]
+            L.append(f"| {fam.replace('thesis_arena', 'thesis')} | {n} | " + " | ".join(cells) + " |")
+    return L, figs
+
+
+def targets(figs: dict) -> list[str]:
+    """The issue's targets for the default controller, per class over every N."""
+    L = []
+    for fam in sorted({k[0] for k in figs if k[2] == "default"}, key=_family_order):
+        gs = {n: g for (f, n, c), g in figs.items() if f == fam and c == "default"}
+        done = all(g["completed"] == g["runs"] for g in gs.values())
+        want = 0.85 if fam == "thesis_arena" else 0.80
+        low = min(gs, key=lambda n: gs[n]["eff"])
+        L.append(f"- {fam.replace('thesis_arena', 'thesis')}: 100 % complete within 3 T* at every N: "
+                 f"{'met' if done else 'NOT met'}; median T*/T >= {want:.2f} at every N: "
+                 f"{'met' if gs[low]['eff'] >= want else 'NOT met'} (lowest {gs[low]['eff']:.2f} at N = {low})")
+    return L
+
+
+def plot(figs: dict, controllers, path: str, note: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fams = sorted({k[0] for k in figs}, key=_family_order)
+    fig, axs = plt.subplots(2, len(fams), figsize=(3.0 * len(fams), 5.6), sharey="row", squeeze=False)
+    for j, fam in enumerate(fams):
+        for i, c in enumerate(controllers):
+            pts = sorted((n, g) for (f, n, cc), g in figs.items() if f == fam and cc == c)
+            if not pts:
+                continue
+            ns = np.array([n for n, _ in pts]) + (i - 0.5) * 0.12
+            eff = np.array([g["eff"] for _, g in pts])
+            lo = np.array([g["eff_ci"][0] if g["eff_ci"][0] is not None else g["eff"] for _, g in pts])
+            hi = np.array([g["eff_ci"][1] if g["eff_ci"][1] is not None else g["eff"] for _, g in pts])
+            axs[0][j].errorbar(ns, eff, yerr=[eff - lo, hi - eff], marker="o", capsize=3, label=c)
+            axs[1][j].plot(ns, [g["rate"] for _, g in pts], marker="o", label=c)
+        axs[0][j].axhline(0.85 if fam == "thesis_arena" else 0.80, color="grey", ls=":", lw=1)
+        axs[0][j].set_title(fam.replace("thesis_arena", "thesis arena"))
+        axs[1][j].set_xlabel("robots N")
+        axs[0][j].set_ylim(0, 1.05)
+        axs[1][j].set_ylim(0, 1.05)
+    axs[0][0].set_ylabel("median T*/T (95 % CI)")
+    axs[1][0].set_ylabel("complete within 3 T*")
+    axs[0][0].legend(fontsize=8)
+    fig.suptitle(f"Exploration benchmark: thesis vs default controller ({note})", fontsize=10)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _throughput_lines(figures) -> list[str]:
+    L = [f"Throughput ({os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end; the machine is "
+         "shared, so these figures move with its load):"]
+    for name, n, w in figures:
+        L.append(f"- {name}: {n} runs in {w:.1f} s wall, {n / w * 60:.1f} runs per wall minute")
+    return L
+
+
+def benchmark(a) -> int:
+    t_start = time.monotonic()
+    plan = _studies(a, a.out)
+    with _cluster(a.workers) as cluster:
+        rows, figures = run_all(plan, a, cluster.scheduler_address)
+    rows = [r for r in rows if r["robots"] in a.robots]
+    write_csv(rows, os.path.join(a.out, "runs.csv"))
+    if a.csv:
+        write_csv(rows, a.csv)
+    size = (f"{a.layouts} layouts per class (seed 1 each), thesis arena seeds 1-{a.layouts}, N = "
+            f"{','.join(map(str, a.robots))}, 75 % completion, limit 3 T*, cameras {'on' if a.camera else 'off'}")
+    L, figs = table(rows, a.controllers)
+    print(f"\nExploration benchmark: {size}; {len(rows)} runs. T* = 649/N s; median T*/T counts a run not "
+          "complete within 3 T* as 0 (= T* / KM median); intervals 95 % (KM: lifelines; T*/T: bootstrap).\n")
+    print("\n".join(L))
+    if "default" in a.controllers:
+        print("\nTargets for the default controller:")
+        print("\n".join(targets(figs)))
+    print()
+    print("\n".join(_throughput_lines(figures)))
+    if a.plot:
+        plot(figs, a.controllers, a.plot, size.split(", 75 %")[0])
+        print(f"\nplot: {a.plot}; runs: {os.path.join(a.out, 'runs.csv')}" + (f", {a.csv}" if a.csv else ""))
+    print(f"benchmark wall time {(time.monotonic() - t_start) / 60:.1f} min")
+    return 0
+
+
+# --- the charge sweep -------------------------------------------------------------------------
+
+def charge_sweep(a) -> int:
+    from batch_sim import stats
+    from batch_sim.study import Study, prepare_worlds
+    t_start = time.monotonic()
+    n = a.charge_robots
+    d = os.path.join(a.out, f"charge-n{n}")
+    study = Study(worlds=prepare_worlds([], [], d), robots=[n], seeds=list(range(1, a.charge_seeds + 1)),
+                  sweep={"controller": list(a.controllers), Q_KEY: [c / 2 for c in a.charges]},
+                  completion=0.75, time_limit_s=limit(n), camera=a.camera)
+    with _cluster(a.workers) as cluster:
+        a.throughput_runs = 0
+        rows, figures = run_all([(study, d)], a, cluster.scheduler_address)
+    write_csv(rows, os.path.join(a.out, f"charge-n{n}.csv"))
+    cell = {c / 2: c for c in a.charges}
+    by = {}
+    for r in rows:
+        by.setdefault((r["controller"], cell[r[Q_KEY]]), []).append(r)
+    print(f"\nCell charge sweep (thesis Fig. 34): thesis arena, {n} robots, {a.charge_seeds} seeds per charge and "
+          f"controller, 75 % completion, limit 3 T* = {limit(n):g} s, cameras {'on' if a.camera else 'off'}; "
+          "agent charge 100, q_max = c / 2. Times: restricted mean min(T, limit) +/- 95 % (a run stopped at the "
+          "limit counts the limit, which understates its time), KM median.\n")
+    print("| cell charge c | " + " | ".join(f"{c}: complete | {c}: mean min(T, 3 T*) s | {c}: KM median s"
+                                          for c in a.controllers) + " |")
+    print("|---|" + "---|---|---|" * len(a.controllers))
+    summ = {}
+    for c in a.charges:
+        cells = []
+        for ctl in a.controllers:
+            rs = by.get((ctl, c), [])
+            s = summ[(ctl, c)] = stats.survival(restricted(rs), [r["completed"] for r in rs], limit(n))
+            cells += [f"{s.completed}/{s.runs}", f"{s.rmst:.0f} +/- {_fmt(s.rmst_ci95)}", _fmt(s.km_median)]
+        print(f"| {c:g} | " + " | ".join(cells) + " |")
+    gains = {}
+    print("\nTime saved by the tuned cell charges (c = 0.1 and 0.5 pooled), 1 - mean(tuned) / mean(other), "
+          "95 % BCa bootstrap; Welch interval and permutation p of the difference (batch_sim.stats.compare):")
+    for ctl in a.controllers:
+        tuned = [t for c in TUNED if c in a.charges for t in restricted(by.get((ctl, c), []))]
+        for label, base_c in (("extremes c = 0.01 and 10", EXTREMES),
+                              ("every other charge", [c for c in a.charges if c not in TUNED])):
+            base = [t for c in base_c if c in a.charges for t in restricted(by.get((ctl, c), []))]
+            if len(tuned) < 2 or len(base) < 2:
+                continue
+            g, lo, hi = time_saving(base, tuned)
+            cmp_ = stats.compare(base, tuned)
+            gains[(ctl, label)] = (g, lo, hi)
+            print(f"- {ctl}, tuned vs {label}: {g * 100:.0f} % saved (95 % CI {_fmt(lo and lo * 100)} to "
+                  f"{_fmt(hi and hi * 100)} %); mean {cmp_.mean_a:.0f} -> {cmp_.mean_b:.0f} s, difference "
+                  f"{cmp_.diff:.0f} +/- {cmp_.diff_ci95:.0f} s, p = {cmp_.p_value:.3g} ({len(base)} vs {len(tuned)} runs)")
+    print("\nThe thesis: 25 % shorter completion times from charge tuning (abstract, section 1.5: no baseline "
+          "named), 30 % less time at c = 0.1 and 0.5 than at the extremes (p. 100, Fig. 34; five runs per charge).")
+    print("\n".join(_throughput_lines(figures)))
+    if a.charge_plot:
+        _charge_plot(summ, gains, a, n, a.charge_plot)
+        print(f"\nplot: {a.charge_plot}")
+    print(f"charge sweep wall time {(time.monotonic() - t_start) / 60:.1f} min")
+    return 0
+
+
+def _charge_plot(summ, gains, a, n, path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [3, 2]})
+    for i, ctl in enumerate(a.controllers):
+        xs = [c / 100 * (1 + 0.08 * (i - 0.5)) for c in a.charges]
+        ys = [summ[(ctl, c)].rmst for c in a.charges]
+        es = [summ[(ctl, c)].rmst_ci95 if math.isfinite(summ[(ctl, c)].rmst_ci95) else 0 for c in a.charges]
+        ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=ctl)
+    ax.axhline(limit(n), color="grey", ls=":", lw=1)
+    ax.set(xscale="log", xlabel="cell / agent charge ratio (agent charge 100)", ylabel="mean min(T, 3 T*) s, 95 % CI",
+           title=f"time to 75 % vs cell charge, {n} robots, {a.charge_seeds} seeds")
+    ax.legend(fontsize=8)
+    labels, vals, los, his = [], [], [], []
+    for (ctl, label), (g, lo, hi) in gains.items():
+        labels.append(f"{ctl}\nvs {label.replace('extremes c = 0.01 and 10', 'extremes').replace('every other charge', 'others')}")
+        vals.append(g * 100)
+        los.append(g * 100 - (lo if lo is not None else g) * 100)
+        his.append((hi if hi is not None else g) * 100 - g * 100)
+    bx.bar(range(len(vals)), vals, yerr=[los, his], capsize=4, color="tab:green", alpha=0.7)
+    bx.axhline(25, color="tab:red", ls="--", lw=1, label="thesis: 25 %")
+    bx.axhline(0, color="black", lw=0.5)
+    bx.set_xticks(range(len(vals)), labels, fontsize=7)
+    bx.set(ylabel="time saved by c = 0.1, 0.5 (%), 95 % CI", title="charge-tuning gain")
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# --- command line -----------------------------------------------------------------------------
+
+def _counts(text: str) -> list[int]:
+    out = []
+    for part in filter(None, text.split(",")):
+        lo, dash, hi = part.partition("-")
+        out += list(range(int(lo), int(hi) + 1)) if dash else [int(lo)]
+    return out
+
+
+def parse(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--classes", default=",".join(CLASSES), help=f"of {', '.join(CLASSES)} (thesis: the thesis arena)")
+    ap.add_argument("--robots", default="1-6", help="robot counts, e.g. 1-6 or 1,3")
+    ap.add_argument("--layouts", type=int, default=20, help="K: layouts per class, and thesis-arena seeds (default 20)")
+    ap.add_argument("--controllers", default=",".join(CONTROLLERS), help="named configurations (agent_core presets)")
+    ap.add_argument("--camera", action="store_true", help="cameras on (default off)")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="Dask worker processes")
+    ap.add_argument("--throughput-runs", type=int, default=4, help="runs timed in this process and on Dask")
+    ap.add_argument("--quick", action="store_true", help="a smoke run: N = 3, 1 layout per class (charge sweep: 2 seeds, c = 0.1, 10); no numbers to quote")
+    ap.add_argument("--out", default="runs/bench/exploration")
+    ap.add_argument("--csv", default=os.path.join(FIGURES, "exploration_bench.csv"), help="'' for none")
+    ap.add_argument("--plot", default=os.path.join(FIGURES, "exploration_bench.png"), help="'' for none")
+    ap.add_argument("--charge-sweep", action="store_true", help="the cell charge sweep instead")
+    ap.add_argument("--charge-robots", type=int, default=3)
+    ap.add_argument("--charge-seeds", type=int, default=10)
+    ap.add_argument("--charges", default=",".join(f"{c:g}" for c in CELL_CHARGES), help="thesis cell charges c")
+    ap.add_argument("--charge-plot", default=os.path.join(FIGURES, "exploration_charge_gain.png"), help="'' for none")
+    a = ap.parse_args(argv)
+    try:
+        a.classes = [c for c in a.classes.split(",") if c]
+        a.robots = _counts(a.robots)
+        a.charges = [float(c) for c in a.charges.split(",") if c]
+    except ValueError as e:
+        ap.error(f"bad list: {e}")
+    a.controllers = [c for c in a.controllers.split(",") if c]
+    bad = [c for c in a.classes if c not in CLASSES]
+    if bad or not a.classes:
+        ap.error(f"--classes: unknown {', '.join(bad) or '(none given)'}; choose from {', '.join(CLASSES)}")
+    if not a.robots or min(a.robots) < 1 or max(a.robots) > 6 or a.layouts < 1 or a.workers < 1:
+        ap.error("--robots within 1..6, --layouts >= 1, --workers >= 1")
+    if a.charge_seeds < 2 or a.charge_robots < 1 or not a.charges or min(a.charges) <= 0:
+        ap.error("--charge-seeds >= 2, --charge-robots >= 1, positive --charges")
+    import agent_core as ac
+    for c in a.controllers:
+        try:
+            ac.controller_preset(c)
+        except ValueError as e:
+            ap.error(f"--controllers: {e}")
+    if a.quick:
+        a.robots, a.layouts, a.charge_seeds, a.charges = [3], 1, 2, [0.1, 10.0]
+        a.out = a.out + "-quick"
+        a.csv = a.plot = ""
+        a.charge_plot = ""
+        a.throughput_runs = min(a.throughput_runs, 2)
+    return a
+
+
+def main(argv=None) -> int:
+    a = parse(argv)
+    return charge_sweep(a) if a.charge_sweep else benchmark(a)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,43 @@
+"""The exploration benchmark's statistics helpers (tools/mas/bench/exploration.py): efficiency with
+censored runs, the median's interval, and the time-saving ratio with its bootstrap interval."""
+import importlib.util
+import os
+
+import numpy as np
+import pytest
+
+_PATH = os.path.join(os.path.dirname(__file__), "..", "bench", "exploration.py")
+_spec = importlib.util.spec_from_file_location("exploration_bench", _PATH)
+bench = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(bench)
+
+
+def test_efficiency_counts_a_censored_run_as_zero():
+    assert bench.efficiency({"robots": 2, "completed": True, "time_to_complete_s": 649.0}) == pytest.approx(0.5)
+    assert bench.efficiency({"robots": 2, "completed": False, "time_to_complete_s": None}) == 0.0
+    assert bench.limit(4) == 486.8 and bench.limit(3) == 649.0
+
+
+def test_median_interval_covers_the_median_and_degenerates_honestly():
+    rng = np.random.default_rng(1)
+    x = rng.normal(0.8, 0.05, 40)
+    med, lo, hi = bench.median_ci(x)
+    assert lo < med < hi and hi - lo < 0.1
+    assert bench.median_ci([0.7, 0.7, 0.7]) == (0.7, None, None)
+    with pytest.raises(ValueError):
+        bench.median_ci([])
+
+
+def test_time_saving_ratio_and_interval():
+    rng = np.random.default_rng(2)
+    base = rng.normal(400, 40, 30)
+    tuned = rng.normal(300, 30, 30)
+    g, lo, hi = bench.time_saving(base, tuned)
+    assert g == pytest.approx(1 - tuned.mean() / base.mean())
+    assert lo < g < hi and lo > 0.15 and hi < 0.35          # the true saving is 25 %
+    same = rng.normal(400, 40, 30)
+    _g, lo2, hi2 = bench.time_saving(base, same)
+    assert lo2 < 0 < hi2                                      # no saving: the interval spans 0
+    assert bench.time_saving([300, 300], [200]) == (pytest.approx(1 / 3), None, None)
+    with pytest.raises(ValueError):
+        bench.time_saving([], [1.0])
