@@ -54,8 +54,8 @@ class SeqTracker:
         self.window = window
         self.epoch: int | None = None
         self.last = 0
-        self._low = 0            # (window) seqs at or before this are not gaps of this epoch
-        self._seen: dict[int, object] = {}
+        self._holes: set[int] = set()          # (window) seqs skipped by a step over a gap
+        self._jumped: dict[int, object] = {}   # (window) seq -> digest of a payload that stepped over one
         self._resumed = False
         self._cand: int | None = None
         self._chain = 0
@@ -66,17 +66,21 @@ class SeqTracker:
         return (b - a) % SEQ_MOD
 
     def _anchor(self, seq: int) -> None:
-        self.last = self._low = seq
-        self._seen = {seq: None} if self.window else {}
+        self.last = seq
+        self._holes.clear()
+        self._jumped.clear()
         self._cand, self._chain, self._resumed = None, 0, False
 
-    def _mark(self, seq: int, digest) -> None:
-        if not self.window:
-            return
-        self._seen[seq] = digest
-        if len(self._seen) > 2 * self.window:
-            self._seen = {s: v for s, v in self._seen.items()
-                          if self._step(s, self.last) <= self.window}
+    def _prune(self) -> None:
+        """Holes and jumped seqs further back than the window are forgotten (the holes stay
+        counted as gaps: those messages are lost). Both hold at most `window` live entries, and
+        none while nothing is lost."""
+        limit = self.window + self.window // 4 + 1
+        if len(self._holes) > limit:
+            self._holes = {s for s in self._holes if self._step(s, self.last) <= self.window}
+        if len(self._jumped) > limit:
+            self._jumped = {s: v for s, v in self._jumped.items()
+                            if self._step(s, self.last) <= self.window}
 
     def check(self, epoch: int, seq: int, digest=None) -> Verdict:
         if self.epoch is None or epoch != self.epoch:
@@ -88,20 +92,24 @@ class SeqTracker:
             return Verdict(True, restart=restart)
         d = self._step(self.last, seq)
         if 1 <= d <= self.max_jump or (self._resumed and 1 <= d < SEQ_MOD // 2):
+            if self.window and 1 < d <= self.max_jump:
+                self._holes.update((self.last + k) % SEQ_MOD for k in range(1, d))
+                if digest is not None:
+                    self._jumped[seq] = digest
+                self._prune()
             self.last, self._cand, self._chain, self._resumed = seq, None, 0, False
-            self._mark(seq, digest if d > 1 else None)
             self.accepted += 1
             self.gaps += d - 1
             return Verdict(True, gap=d - 1)
         behind = SEQ_MOD - d if d else 0
-        if self.window and (d == 0 or d > SEQ_MOD // 2) and behind <= self.window:
-            if seq not in self._seen:
-                if 0 < self._step(self._low, seq) < SEQ_MOD // 2:
-                    self._mark(seq, None)
-                    self.accepted += 1
-                    self.gaps = max(0, self.gaps - 1)
-                    return Verdict(True, late=True)
-            elif digest is not None and self._seen[seq] is not None and self._seen[seq] != digest:
+        if self.window and behind <= self.window:
+            if seq in self._holes:
+                self._holes.discard(seq)
+                self.accepted += 1
+                self.gaps -= 1
+                return Verdict(True, late=True)
+            if digest is not None and self._jumped.get(seq, digest) != digest:
+                del self._jumped[seq]          # one collision per seq
                 self.accepted += 1
                 self.collisions += 1
                 return Verdict(True, late=True)

@@ -131,3 +131,17 @@ def test_window_same_seq_other_payload_in_sequence_is_still_a_duplicate():
     t.check(1, 0, digest="a")
     t.check(1, 1, digest="b")
     assert not t.check(1, 1, digest="c").accept and t.duplicates == 1
+
+
+def test_window_state_stays_bounded_under_random_sequence_numbers():
+    import random
+    rng = random.Random(4)
+    t = SeqTracker(window=MAX_JUMP)
+    for _ in range(20000):
+        t.check(1, rng.getrandbits(32), digest=rng.getrandbits(32))
+    assert len(t._holes) <= 1.25 * MAX_JUMP + 1 and len(t._jumped) <= 1.25 * MAX_JUMP + 1
+    assert t.gaps < 20000 * MAX_JUMP      # not ~2^31 per fuzzed sample
+    quiet = SeqTracker(window=MAX_JUMP)
+    for s in range(5000):
+        quiet.check(2, s, digest=s)
+    assert not quiet._holes and not quiet._jumped    # nothing lost, nothing kept
