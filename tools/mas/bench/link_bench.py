@@ -16,6 +16,8 @@ Where each figure comes from:
   arrival on the host to the control step that uses it, every step of the run; the link's
   one-way transit comes on top: --transit measures it on the robot's clock, the step counters
   of a robot driving at 1000 steps/s);
+- link errors: the agent host's `errors N` (timeouts, garbage, hang-ups, reconnects): a run
+  with errors lost link time, and its figures show it;
 - wire share: the HIL's per-robot count of bytes delivered to the host (control socket
   `status`), over the sim time after --warmup, against the slower of the UART (11520 B/s) and the
   profile's throughput;
@@ -52,6 +54,7 @@ CHUNK_OVERHEAD = 6 + 2         # header, CRC, offset
 STREAM_HZ = 20                 # the agent host's default link.stream_rate_hz (--stream-rate)
 _STATUS = re.compile(r"status t=([0-9.]+)s .* images (\d+) ")
 _RECEIVED = re.compile(r" frames received (\d+)")
+_ERRORS = re.compile(r" errors (\d+) \(")
 _AGE = re.compile(r"prox age ms median (\d+) p99 (\d+)")
 
 
@@ -75,7 +78,7 @@ def counts_arg(text: str) -> list[int]:
 def agent_log(run_dir: str, rid: int) -> dict:
     """(mission t, frames received, frames used) of each status line but the one after the
     stop, and the last proximity-age figures, of one agent host's log."""
-    pts, age = [], None
+    pts, age, errors = [], None, 0
     try:
         with open(os.path.join(run_dir, "logs", f"agent_host_{rid}.log"), encoding="utf-8", errors="replace") as f:
             for line in f:
@@ -83,12 +86,14 @@ def agent_log(run_dir: str, rid: int) -> dict:
                 if m and "stopping" not in line:
                     got = _RECEIVED.search(line)
                     pts.append((float(m.group(1)), int(got.group(1)) if got else None, int(m.group(2))))
+                    e = _ERRORS.search(line)
+                    errors = int(e.group(1)) if e else errors
                     a = _AGE.search(line)
                     if a:
                         age = (int(a.group(1)), int(a.group(2)))
     except OSError:
         pass
-    return {"status": pts[:-1], "age": age}     # the last line is the one after the stop
+    return {"status": pts[:-1], "age": age, "errors": errors}     # the last line is the one after the stop
 
 
 def rate(points: list[tuple[float, float]], t0: float, t1: float = math.inf) -> float | None:
@@ -156,6 +161,7 @@ def one_run(n: int, profile: str, mode: str, a, out: str, attempt: int = 1) -> l
                      "frames_per_s": None if fps is None else round(fps, 3),
                      "frames_used_per_s": None if used is None else round(used, 3),
                      "pty_overflow_bytes": overflow[-1] if overflow else None,
+                     "link_errors": lg["errors"],
                      "allowed_fps": round(allowed_fps(prof, a.stream_rate), 3),
                      "prox_age_median_ms": lg["age"][0] if lg["age"] else None,
                      "prox_age_p99_ms": lg["age"][1] if lg["age"] else None,
@@ -314,12 +320,13 @@ def main() -> int:
           f"streams at {a.stream_rate} Hz; "
           f"{os.cpu_count()} CPUs, load average {load0[0]:.1f} before, {load1[0]:.1f} after")
     print(f"{'profile':10} {'mode':6} {'N':>2} {'robot':>5} {'frames/s':>8} {'of allowed':>10} {'used/s':>6} "
-          f"{'prox age med':>12} {'p99 ms':>6} {'wire':>6} {'pty lost':>8}")
+          f"{'prox age med':>12} {'p99 ms':>6} {'wire':>6} {'pty lost':>8} {'link errors':>11}")
     for r in rows:
         share = r["frames_per_s"] / r["allowed_fps"] if r["frames_per_s"] is not None else None
         print(f"{r['profile']:10} {r['mode']:6} {r['robots']:2d} {r['robot']:5d} {fmt(r['frames_per_s'], '8.2f')} "
               f"{fmt(share, '10.0%')} {fmt(r['frames_used_per_s'], '6.2f')} {fmt(r['prox_age_median_ms'], '12d')} "
-              f"{fmt(r['prox_age_p99_ms'], '6d')} {fmt(r['wire_share'], '6.0%')} {fmt(r['pty_overflow_bytes'], '8d')}")
+              f"{fmt(r['prox_age_p99_ms'], '6d')} {fmt(r['wire_share'], '6.0%')} {fmt(r['pty_overflow_bytes'], '8d')} "
+              f"{fmt(r['link_errors'], '11d')}")
     print("\ntargets (streaming): proximity age p99 <= 100 ms; ideal >= 3.4 frames/s and >= 95 % of the wire; "
           "bluetooth >= 90 % of the allowed rate")
     for p in profiles:
