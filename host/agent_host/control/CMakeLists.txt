@@ -9,6 +9,7 @@ add_library(agent_control STATIC
   src/map_view.cpp
   src/braitenberg.cpp
   src/charge.cpp
+  src/geodesic.cpp
   src/planner.cpp
   src/planner_kernel_portable.cpp
   src/heading_control.cpp

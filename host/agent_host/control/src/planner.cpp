@@ -19,6 +19,7 @@ std::string validate(const PlannerParams& p) {
     return "distance_exponent must be in [0, 8]";
   if (!finite(p.min_r2) || p.min_r2 <= 0) return "min_r2 must be > 0";
   if (std::isnan(p.cell_force_clamp)) return "cell_force_clamp must not be NaN";
+  if (std::string e = validate(p.geodesic); !e.empty()) return e;
   return validate(p.charge);
 }
 
@@ -89,6 +90,7 @@ std::string PotentialPlanner::set_map(const MapView& map) {
   cell_size_ = map.cell_size;
   origin_x_ = map.origin_x;
   origin_z_ = map.origin_z;
+  if (params_.geodesic.enabled) geodesic_.set_map(map, charges(), params_.geodesic);
   return {};
 }
 
@@ -194,7 +196,13 @@ PlannerResult PotentialPlanner::plan(const Pose2& self, const std::vector<Peer>&
                                      const std::vector<Vec2>& payload_forces) const {
   PlannerResult r;
   if (!std::isfinite(self.x) || !std::isfinite(self.z)) return r;
-  r.cell_force = cell_sum(self);
+  if (params_.geodesic.enabled && geodesic_.ready()) {
+    const Vec2 g = geodesic_.pull(self, params_.distance_exponent);
+    const double scale = params_.agent_charge * params_.mu1;
+    r.cell_force = {scale * g.x, scale * g.z};
+  } else {
+    r.cell_force = cell_sum(self);
+  }
 
   const double k = params_.distance_exponent;
   for (const Peer& peer : peers) {

@@ -77,6 +77,14 @@ void bind_params(py::module_& m) {
       .def_readwrite("visit_gating", &ChargeParams::visit_gating)
       .def_readwrite("custom_table", &ChargeParams::custom_table);
 
+  py::class_<GeodesicParams> gp(m, "GeodesicParams", "Cells pull along paths around known walls (geodesic.hpp).");
+  kwargs_init(gp);
+  gp.def_readwrite("enabled", &GeodesicParams::enabled)
+      .def_readwrite("block_cm", &GeodesicParams::block_cm)
+      .def_readwrite("obstacle_p", &GeodesicParams::obstacle_p)
+      .def_readwrite("inflate", &GeodesicParams::inflate)
+      .def_readwrite("lookahead_cm", &GeodesicParams::lookahead_cm);
+
   py::class_<PlannerParams> pp(m, "PlannerParams", "Potential-field planner coefficients (eq. 4-9).");
   kwargs_init(pp);
   pp.def_readwrite("agent_charge", &PlannerParams::agent_charge)
@@ -87,6 +95,7 @@ void bind_params(py::module_& m) {
       .def_readwrite("min_r2", &PlannerParams::min_r2)
       .def_readwrite("cell_force_clamp", &PlannerParams::cell_force_clamp)
       .def_readwrite("charge", &PlannerParams::charge)
+      .def_readwrite("geodesic", &PlannerParams::geodesic)
       .def("validate", [](const PlannerParams& p) { return validate(p); });
 
   py::class_<BraitenbergParams> bp(m, "BraitenbergParams", "Table 1 weights, base, clamp, thresholds, beta.");

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "agent_host/control/charge.hpp"
+#include "agent_host/control/geodesic.hpp"
 #include "agent_host/control/map_view.hpp"
 #include "agent_host/control/types.hpp"
 
@@ -26,6 +27,7 @@ struct PlannerParams {
   double min_r2 = 1.0;             // cm^2, floor of |r|^2 (thesis: 1)
   double cell_force_clamp = 2.0;   // per cell and component (thesis: 2); <= 0 disables
   ChargeParams charge;
+  GeodesicParams geodesic;        // cells pull along paths around known walls (geodesic.hpp)
 };
 
 // Empty when usable, otherwise the first problem found.
@@ -95,6 +97,7 @@ class PotentialPlanner {
   std::vector<std::uint8_t> level_;
   mutable std::vector<float> charge_;
   mutable bool charge_stale_ = false;
+  GeodesicField geodesic_;
 };
 
 }  // namespace agent_host::control

@@ -1,0 +1,67 @@
+// Geodesic cell term (beyond the thesis; on in the default configuration, off in "thesis"):
+// the cell charges of eq. 4-9 pulled along the shortest path through the map instead of the
+// straight line. The thesis's sum q_j r_j / |r_j|^(k+1) lets a charged region behind a wall
+// pull the robot into the wall (a local minimum the avoidance reflex cannot leave); here each
+// cell pulls towards the first leg of its shortest path around what the map knows to be
+// occupied, with the path length as the distance:
+//
+//   F_cells = Q_i mu1 sum_j q_j u_j / max(d_j, s)^k
+//
+// d_j the 8-connected path length from the robot to coarse cell j (s cm on a side: the map is
+// pooled into s x s blocks, charges summed), u_j the unit vector from the robot to the point
+// where that path first gets `lookahead_cm` away (to the cell itself when nearer, and the
+// straight line and distance when the path is no longer than a straight 8-connected one). Blocks
+// holding a cell with p >= obstacle_p are walls; walls are grown by `inflate` blocks so a
+// path keeps the robot's body clear of them. Grown and wall blocks still pull (their
+// unexplored cells must be swept from outside) but no path runs through them. Blocks no path
+// reaches (the inside of a box, a room behind a wall nobody has found a way around) do not
+// pull. Without an obstacle in the map this is the thesis's term at block resolution.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "agent_host/control/map_view.hpp"
+#include "agent_host/control/types.hpp"
+
+namespace agent_host::control {
+
+struct GeodesicParams {
+  bool enabled = false;        // false: the thesis's straight-line sum
+  double block_cm = 4.0;       // side of a pooled block, cm (rounded to whole map cells), > 0
+  double obstacle_p = 0.6;     // a cell at or above this occupancy is a wall (coverage.occupied_above)
+  int inflate = 1;             // blocks a wall grows by, 0..8
+  double lookahead_cm = 12.0;  // where along the path the pull points, cm, >= 0
+};
+
+std::string validate(const GeodesicParams& p);
+
+// Pooled map and the path search; one per planner.
+class GeodesicField {
+ public:
+  // Pools a map's charges (one value per map cell, row-major like the map) and walls.
+  void set_map(const MapView& map, const std::vector<float>& charge, const GeodesicParams& p);
+  bool ready() const { return rows_ > 0; }
+  // The cell term (before Q_i mu1) at `self` with distance exponent k; zero when nothing
+  // reachable has charge. Thread-compatible: scratch is per thread.
+  Vec2 pull(const Pose2& self, double k) const;
+
+  int rows() const { return rows_; }
+  int cols() const { return cols_; }
+  // Shortest path length (cm) from `self` to every block, row-major; negative = unreached.
+  std::vector<float> distances(const Pose2& self) const;
+
+ private:
+  void search(int start, std::vector<float>& dist, std::vector<int>* via) const;
+  int block_of(double x, double z) const;
+
+  GeodesicParams p_;
+  int rows_ = 0, cols_ = 0;  // blocks
+  double block_ = 0;         // block side, cm
+  double origin_x_ = 0, origin_z_ = 0;
+  std::vector<float> q_;             // summed charge per block
+  std::vector<std::uint8_t> wall_;   // 1 wall, 2 grown around a wall
+};
+
+}  // namespace agent_host::control

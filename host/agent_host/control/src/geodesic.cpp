@@ -1,0 +1,149 @@
+// Geodesic cell term: the map pooled into blocks, walls grown, Dijkstra from the robot's block
+// (8-connected, diagonal steps sqrt 2 long), each block pulling along its path's first leg.
+#include "agent_host/control/geodesic.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <queue>
+#include <utility>
+
+namespace agent_host::control {
+
+std::string validate(const GeodesicParams& p) {
+  if (!(p.block_cm > 0) || !std::isfinite(p.block_cm)) return "geodesic.block_cm must be > 0";
+  if (!(p.obstacle_p > 0 && p.obstacle_p <= 1)) return "geodesic.obstacle_p must be in (0, 1]";
+  if (p.inflate < 0 || p.inflate > 8) return "geodesic.inflate must be in 0..8";
+  if (!(p.lookahead_cm >= 0) || !std::isfinite(p.lookahead_cm)) return "geodesic.lookahead_cm must be >= 0";
+  return {};
+}
+
+void GeodesicField::set_map(const MapView& map, const std::vector<float>& charge, const GeodesicParams& p) {
+  p_ = p;
+  const int f = std::max(1, static_cast<int>(std::lround(p.block_cm / map.cell_size)));
+  block_ = f * map.cell_size;
+  rows_ = (map.rows + f - 1) / f;
+  cols_ = (map.cols + f - 1) / f;
+  origin_x_ = map.origin_x;
+  origin_z_ = map.origin_z;
+  const std::size_t n = static_cast<std::size_t>(rows_) * static_cast<std::size_t>(cols_);
+  q_.assign(n, 0.0f);
+  std::vector<std::uint8_t> raw(n, 0);
+  const int wall_level = static_cast<int>(std::ceil(p.obstacle_p * kOccupancyMax - 1e-9));
+  for (int i = 0; i < map.rows; ++i) {
+    const std::size_t bi = static_cast<std::size_t>(i / f) * static_cast<std::size_t>(cols_);
+    const std::size_t row = static_cast<std::size_t>(i) * static_cast<std::size_t>(map.cols);
+    for (int j = 0; j < map.cols; ++j) {
+      const std::size_t b = bi + static_cast<std::size_t>(j / f);
+      q_[b] += charge[row + static_cast<std::size_t>(j)];
+      if (map.occupancy[row + static_cast<std::size_t>(j)] >= wall_level) raw[b] = 1;
+    }
+  }
+  wall_ = raw;
+  if (p.inflate > 0) {
+    for (int i = 0; i < rows_; ++i)
+      for (int j = 0; j < cols_; ++j) {
+        if (!raw[static_cast<std::size_t>(i) * cols_ + j]) continue;
+        for (int a = std::max(0, i - p.inflate); a <= std::min(rows_ - 1, i + p.inflate); ++a)
+          for (int b = std::max(0, j - p.inflate); b <= std::min(cols_ - 1, j + p.inflate); ++b) {
+            std::uint8_t& w = wall_[static_cast<std::size_t>(a) * cols_ + b];
+            if (w == 0) w = 2;
+          }
+      }
+  }
+}
+
+int GeodesicField::block_of(double x, double z) const {
+  const int i = static_cast<int>(std::floor((x - origin_x_) / block_));
+  const int j = static_cast<int>(std::floor((z - origin_z_) / block_));
+  return std::clamp(i, 0, rows_ - 1) * cols_ + std::clamp(j, 0, cols_ - 1);
+}
+
+void GeodesicField::search(int start, std::vector<float>& dist, std::vector<int>* via) const {
+  const std::size_t n = static_cast<std::size_t>(rows_) * static_cast<std::size_t>(cols_);
+  dist.assign(n, -1.0f);
+  if (via) via->assign(n, -1);
+  const int si = start / cols_, sj = start % cols_;
+  const float look = static_cast<float>(p_.lookahead_cm / block_);
+  // A robot pressed against a wall starts inside the grown band: it may leave through it.
+  auto passable = [&](int b) {
+    const std::uint8_t w = wall_[static_cast<std::size_t>(b)];
+    if (w == 0 || b == start) return true;
+    if (w == 1) return false;
+    return std::max(std::abs(b / cols_ - si), std::abs(b % cols_ - sj)) <= p_.inflate;
+  };
+  using Item = std::pair<float, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  dist[static_cast<std::size_t>(start)] = 0.0f;
+  if (via) (*via)[static_cast<std::size_t>(start)] = start;
+  open.push({0.0f, start});
+  static constexpr int kDi[8] = {-1, 1, 0, 0, -1, -1, 1, 1};
+  static constexpr int kDj[8] = {0, 0, -1, 1, -1, 1, -1, 1};
+  static constexpr float kLen[8] = {1, 1, 1, 1, 1.41421356f, 1.41421356f, 1.41421356f, 1.41421356f};
+  while (!open.empty()) {
+    const auto [d, u] = open.top();
+    open.pop();
+    if (d > dist[static_cast<std::size_t>(u)]) continue;
+    if (!passable(u)) continue;  // reached (it pulls) but no path goes on through it
+    const int ui = u / cols_, uj = u % cols_;
+    for (int k = 0; k < 8; ++k) {
+      const int vi = ui + kDi[k], vj = uj + kDj[k];
+      if (vi < 0 || vj < 0 || vi >= rows_ || vj >= cols_) continue;
+      if (k >= 4) {  // no corner cutting between two walls
+        if (!passable(ui * cols_ + vj) && !passable(vi * cols_ + uj)) continue;
+      }
+      const int v = vi * cols_ + vj;
+      const float nd = d + kLen[k];
+      float& dv = dist[static_cast<std::size_t>(v)];
+      if (dv >= 0.0f && nd >= dv) continue;
+      dv = nd;
+      if (via) (*via)[static_cast<std::size_t>(v)] = d < look ? v : (*via)[static_cast<std::size_t>(u)];
+      open.push({nd, v});
+    }
+  }
+}
+
+Vec2 GeodesicField::pull(const Pose2& self, double k) const {
+  if (!ready() || !std::isfinite(self.x) || !std::isfinite(self.z)) return {};
+  thread_local std::vector<float> dist;
+  thread_local std::vector<int> via;
+  search(block_of(self.x, self.z), dist, &via);
+  double fx = 0, fz = 0;
+  const double floor_cm = block_;
+  for (std::size_t b = 0; b < q_.size(); ++b) {
+    if (q_[b] <= 0.0f || dist[b] < 0.0f) continue;
+    const int bi = static_cast<int>(b) / cols_, bj = static_cast<int>(b) % cols_;
+    const double bx = origin_x_ + (bi + 0.5) * block_ - self.x;
+    const double bz = origin_z_ + (bj + 0.5) * block_ - self.z;
+    const double straight = std::hypot(bx, bz);
+    const double path = static_cast<double>(dist[b]) * block_;
+    double ax = bx, az = bz, d = straight;
+    // An 8-connected path is at most 8.3 % longer than the straight line, plus the robot's
+    // offset in its own block: within that the block is in plain view and pulls as in the
+    // thesis; beyond it a wall is in the way and it pulls along its path's first leg.
+    if (path > 1.09 * straight + block_) {
+      const int a = via[b];
+      ax = origin_x_ + (a / cols_ + 0.5) * block_ - self.x;
+      az = origin_z_ + (a % cols_ + 0.5) * block_ - self.z;
+      d = path;
+    }
+    const double len = std::hypot(ax, az);
+    if (len <= 1e-9) continue;
+    d = std::max(d, floor_cm);
+    const double w = q_[b] / std::pow(d, k) / len;
+    fx += w * ax;
+    fz += w * az;
+  }
+  return {fx, fz};
+}
+
+std::vector<float> GeodesicField::distances(const Pose2& self) const {
+  std::vector<float> dist;
+  if (!ready()) return dist;
+  search(block_of(self.x, self.z), dist, nullptr);
+  for (float& d : dist)
+    if (d >= 0.0f) d = static_cast<float>(d * block_);
+  return dist;
+}
+
+}  // namespace agent_host::control

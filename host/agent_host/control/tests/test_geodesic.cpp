@@ -1,0 +1,136 @@
+// The geodesic cell term: charged cells pull along the shortest path around known walls,
+// enclosed charge does not pull, and with no wall in the map it points where the thesis's
+// straight-line sum points.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "agent_host/control/geodesic.hpp"
+#include "agent_host/control/planner.hpp"
+
+using namespace agent_host::control;
+
+namespace {
+
+// A 120 x 240 cm map at 1 cm: everything free (0) unless set.
+struct Map {
+  std::vector<std::uint8_t> occ = std::vector<std::uint8_t>(120 * 240, 0);
+  MapView view() {
+    MapView v;
+    v.rows = 120;
+    v.cols = 240;
+    v.occupancy = occ.data();
+    return v;
+  }
+  void fill(int i0, int i1, int j0, int j1, std::uint8_t q) {
+    for (int i = i0; i < i1; ++i)
+      for (int j = j0; j < j1; ++j) occ[std::size_t(i) * 240 + j] = q;
+  }
+};
+
+PlannerParams geodesic_params() {
+  PlannerParams p;
+  p.geodesic.enabled = true;
+  return p;
+}
+
+double angle_between(Vec2 a, Vec2 b) {
+  return std::acos(std::clamp((a.x * b.x + a.z * b.z) / (std::hypot(a.x, a.z) * std::hypot(b.x, b.z)), -1.0, 1.0));
+}
+
+}  // namespace
+
+TEST(Geodesic, WithoutWallsPullsLikeTheStraightLineSum) {
+  Map m;
+  m.fill(80, 110, 150, 200, kOccupancyUnknown);  // one unexplored region ahead and to the right
+  PotentialPlanner euclid;
+  PotentialPlanner geo(geodesic_params());
+  const MapView v = m.view();
+  ASSERT_EQ(euclid.set_map(v), "");
+  ASSERT_EQ(geo.set_map(v), "");
+  const Pose2 at{30, 40, 0};
+  const Vec2 fe = euclid.plan(at, {}).cell_force, fg = geo.plan(at, {}).cell_force;
+  EXPECT_LT(angle_between(fe, fg), 0.1) << "both point at the region";
+  // Same scale: the pooled sum is the same charge at nearly the same distances.
+  EXPECT_NEAR(std::hypot(fg.x, fg.z) / std::hypot(fe.x, fe.z), 1.0, 0.3);
+}
+
+TEST(Geodesic, AWallBetweenRobotAndChargePullsTowardTheGapNotIntoTheWall) {
+  Map m;
+  m.fill(0, 120, 150, 240, kOccupancyUnknown);  // unexplored beyond z = 150
+  m.fill(0, 100, 118, 120, kOccupancyMax);      // a found wall at z = 118..120, gap at x > 100
+  PotentialPlanner euclid;
+  PotentialPlanner geo(geodesic_params());
+  ASSERT_EQ(euclid.set_map(m.view()), "");
+  ASSERT_EQ(geo.set_map(m.view()), "");
+  const Pose2 at{30, 100, 0};  // below the wall, far from the gap
+  const PlannerResult e = euclid.plan(at, {}), g = geo.plan(at, {});
+  // The straight-line sum points straight at the wall (+z); the geodesic term toward the gap (+x).
+  EXPECT_GT(e.cell_force.z, 2 * std::fabs(e.cell_force.x));
+  EXPECT_GT(g.cell_force.x, 0.0);
+  EXPECT_GT(g.cell_force.x, std::fabs(g.cell_force.z)) << "heading " << g.heading;
+}
+
+TEST(Geodesic, ChargeEnclosedByWallsDoesNotPull) {
+  Map m;
+  m.fill(60, 80, 60, 80, kOccupancyUnknown);  // the inside of a box
+  m.fill(56, 84, 56, 60, kOccupancyMax);
+  m.fill(56, 84, 80, 84, kOccupancyMax);
+  m.fill(56, 60, 56, 84, kOccupancyMax);
+  m.fill(80, 84, 56, 84, kOccupancyMax);
+  m.fill(100, 120, 200, 240, kOccupancyUnknown);  // an open unexplored corner far away
+  PotentialPlanner geo(geodesic_params());
+  ASSERT_EQ(geo.set_map(m.view()), "");
+  const Pose2 at{70, 40, 0};  // just below the box
+  const Vec2 f = geo.plan(at, {}).cell_force;
+  // Only the far corner pulls (+x, +z); the box's unknown inside, much nearer, does not.
+  EXPECT_GT(f.z, 0.0);
+  EXPECT_GT(f.x, 0.0);
+  // The box's wall band still pulls from outside (its cells must be swept), so the box side is
+  // reachable: the distance to a wall block is finite, to the inside it is not.
+  GeodesicField field;
+  PlannerParams p = geodesic_params();
+  PotentialPlanner tmp(p);
+  ASSERT_EQ(tmp.set_map(m.view()), "");
+  field.set_map(m.view(), tmp.charges(), p.geodesic);
+  const std::vector<float> d = field.distances(at);
+  const int inside = (70 / 4) * field.cols() + (70 / 4);
+  EXPECT_LT(d[static_cast<std::size_t>(inside)], 0.0f) << "the box's inside is unreachable";
+  const int corner = (110 / 4) * field.cols() + (220 / 4);
+  EXPECT_GT(d[static_cast<std::size_t>(corner)], 150.0f);
+}
+
+TEST(Geodesic, ARobotAgainstAWallStillFindsAWayOut) {
+  Map m;
+  m.fill(0, 120, 200, 240, kOccupancyUnknown);
+  m.fill(0, 120, 100, 102, kOccupancyMax);  // a long wall, the robot touching it from below
+  m.fill(0, 60, 102, 200, kOccupancyMax);   // and a solid block above the left half
+  PotentialPlanner geo(geodesic_params());
+  ASSERT_EQ(geo.set_map(m.view()), "");
+  // With the wall across the whole arena there is no path: nothing pulls, and plan() says so
+  // rather than pointing through the wall.
+  const PlannerResult none = geo.plan({30, 97, 0}, {});
+  EXPECT_FALSE(none.has_force);
+  m.fill(90, 120, 100, 102, 0);  // open a door at x = 90..120
+  ASSERT_EQ(geo.set_map(m.view()), "");
+  const PlannerResult out = geo.plan({30, 97, 0}, {});
+  ASSERT_TRUE(out.has_force);
+  EXPECT_GT(out.cell_force.x, 0.0) << "toward the door";
+}
+
+TEST(Geodesic, BadParametersAreRefused) {
+  PlannerParams p = geodesic_params();
+  p.geodesic.block_cm = 0;
+  EXPECT_NE(validate(p), "");
+  p = geodesic_params();
+  p.geodesic.inflate = 9;
+  EXPECT_NE(validate(p), "");
+  p = geodesic_params();
+  p.geodesic.obstacle_p = 1.5;
+  EXPECT_NE(validate(p), "");
+  p = geodesic_params();
+  p.geodesic.lookahead_cm = std::nan("");
+  EXPECT_NE(validate(p), "");
+  EXPECT_EQ(validate(geodesic_params()), "");
+}
