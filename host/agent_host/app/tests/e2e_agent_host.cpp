@@ -115,10 +115,16 @@ TEST(AgentHostE2E, LateJoinerDrivesReportsAndStopsOnSigterm) {
   });
   auto hsub = server.declare_subscriber(bus::key_heartbeat(prefix, "agent", 1), [&](const zb::Sample&) { ++heartbeats; });
   std::atomic<bool> posing{true};
-  std::thread poser([&] {  // the tracking bridge: robot 1 in the arena, robot 2 nearby
+  std::thread poser([&] {  // the tracking bridge: robot 1 in the arena, robot 2 nearby; and the
+                           // state server's maps (an agent holds its robot without them)
     auto pub = server.declare_publisher(bus::key_pose(prefix, uint16_t{1}), zb::qos::pose());
     auto pub2 = server.declare_publisher(bus::key_pose(prefix, uint16_t{2}), zb::qos::pose());
     for (uint32_t seq = 0; posing; ++seq) {
+      if (seq % 5 == 0) {
+        bus::MapMsg m = map;
+        m.seq = 8 + seq / 5;
+        server.put(bus::key_map(prefix), zb::Bytes(bus::encode(m)));
+      }
       bus::Pose p;
       p.robot_id = 1, p.seq = seq, p.stamp = unix_now(), p.x = 60, p.z = 120, p.tracking_valid = true;
       pub.put(zb::Bytes(bus::encode(p)));
