@@ -265,12 +265,21 @@ def plot(rows: list[dict], path: str, title: str) -> None:
         ax.set_xlabel("robots")
         ax.set_ylabel(label, fontsize=9)
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def replot(path_json: str, path_png: str) -> None:
+    """The figure again from a finished run's link_bench.json (--replot)."""
+    with open(path_json, encoding="utf-8") as f:
+        d = json.load(f)
+    plot(d["rows"], path_png, f"link benchmark: full stack at x{d['time_scale']:g}, {d['mission_s']:g} s missions, "
+                              f"40x40 RGB565, {d['cpus']} CPUs, load {d['load_before'][0]:.1f}-{d['load_after'][0]:.1f}")
 
 
 def main() -> int:
@@ -288,7 +297,11 @@ def main() -> int:
                     help="wall s of the per-profile transit probe (one HIL robot in this process; 0: none)")
     ap.add_argument("--out", default="runs/link_bench")
     ap.add_argument("--plot", default=None, help="figure path (default <out>/link_bench.png)")
+    ap.add_argument("--replot", metavar="JSON", default=None, help="only draw --plot from a finished run's json")
     a = ap.parse_args()
+    if a.replot:
+        replot(a.replot, a.plot or os.path.join(os.path.dirname(a.replot), "link_bench.png"))
+        return 0
     a.robots = a.robots or ([1, 3] if a.quick else list(range(1, 7)))
     a.mission = a.mission or (15.0 if a.quick else 40.0)
     if not 20 <= a.stream_rate <= 100:
