@@ -79,7 +79,7 @@ def survival(times: list[float], completed: list[bool], limit: float) -> Surviva
     it was stopped at (the limit). Under censoring at the limit only (a batch study's case)
     the restricted mean is the mean of min(T, limit), and its interval the Student one."""
     from lifelines import KaplanMeierFitter
-    from lifelines.utils import median_survival_times, restricted_mean_survival_time
+    from lifelines.utils import median_survival_times
 
     t = np.asarray(times, dtype=float)
     e = np.asarray(completed, dtype=bool)
@@ -92,8 +92,11 @@ def survival(times: list[float], completed: list[bool], limit: float) -> Surviva
         warnings.simplefilter("ignore")
         kmf = KaplanMeierFitter().fit(t, event_observed=e, alpha=0.05)
         lo_hi = median_survival_times(kmf.confidence_interval_).iloc[0]
-        rmst, var = restricted_mean_survival_time(kmf, t=limit, return_variance=True)
-    # lifelines gives the variance of min(T, limit) itself; the mean of n runs has var / (n - 1)
+    # Censored only at the limit (checked above), the Kaplan-Meier curve is the empirical one: the
+    # restricted mean and the variance of min(T, limit) are the sample's own, what lifelines'
+    # restricted_mean_survival_time integrates numerically (with quad, ~10 s a call on a busy machine).
+    rmst, var = float(t.mean()), float(t.var())
+    # var is the variance of min(T, limit) itself; the mean of n runs has var / (n - 1)
     # with the unbiased estimate, and a Student quantile on n - 1 degrees of freedom.
     half = float(ss.t.ppf(0.975, n - 1) * math.sqrt(max(float(var), 0.0) / (n - 1))) if n > 1 else float("nan")
     ci = ss.binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
