@@ -300,6 +300,19 @@ def plot(figs: dict, controllers, path: str, note: str) -> None:
     plt.close(fig)
 
 
+def _presets(controllers) -> str:
+    """What the named configurations were in this build (the default one changes over time)."""
+    import agent_core as ac
+    out = []
+    for c in controllers:
+        p = ac.controller_preset(c)
+        geo = getattr(p.planner, "geodesic", None)
+        out.append(f"{c}: stuck detection {'on' if p.stuck.enabled else 'off'}, visit gating "
+                   f"{'on' if p.planner.charge.visit_gating else 'off'}, q_max {p.planner.charge.q_max:g}"
+                   + (f", geodesic cell term {'on' if geo.enabled else 'off'}" if geo is not None else ""))
+    return "Configurations: " + "; ".join(out)
+
+
 def _throughput_lines(figures) -> list[str]:
     L = [f"Throughput ({os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end; the machine is "
          "shared, so these figures move with its load):"]
@@ -323,6 +336,7 @@ def benchmark(a) -> int:
     print(f"\nExploration benchmark: {size}; {len(rows)} runs. T* = 649/N s; median T*/T counts a run not "
           "complete within 3 T* as 0 (= T* / KM median); intervals 95 % (KM: lifelines; T*/T: bootstrap).\n")
     print("\n".join(L))
+    print(f"\n{_presets(a.controllers)}")
     if "default" in a.controllers:
         print("\nTargets for the default controller:")
         print("\n".join(targets(figs)))
