@@ -1,9 +1,11 @@
 """Faults during a whole `epuck-mas sim` mission, as a user meets them: a robot whose serial
 link hangs up for good is reported dropped; a tool killed with SIGKILL takes every component
 with it; a run folder whose disk fills up mid-mission stops the robots (the state server's abort
-event), says why, and leaves summary.json in the fallback folder it prints."""
+event), says why, and leaves summary.json in the fallback folder it prints; a state server that
+dies is restarted while the robots stand still; a link whose bytes were corrupted heals."""
 import json
 import os
+import re
 import shutil
 import signal
 import sys
@@ -164,3 +166,53 @@ def test_state_server_hung_then_killed_is_restarted_from_its_journal_robots_held
         assert "no map from the state server" in agent_log and "resuming" in agent_log, agent_log[-2000:]
     pids.update(json.loads((run / "pids.json").read_text()))    # the new state server too
     assert _wait_dead(pids) == []
+
+
+def _status_lines(agent_log) -> list[tuple[float, int]]:
+    """(mission time, images so far) of each status line of an agent host's log."""
+    out = []
+    for line in agent_log.read_text(errors="replace").splitlines():
+        m = re.search(r"status t=([0-9.]+)s .* images ([0-9]+) ", line)
+        if m:
+            out.append((float(m.group(1)), int(m.group(2))))
+    return out
+
+
+def test_corrupted_host_to_robot_bytes_then_a_clean_link_images_flow_again(tmp_path, mas_env):
+    """Issue 14: four corrupted host -> robot bytes at corrupt_rate 1e-3 left the agent
+    discarding images for over 100 s after the fault was cleared. Now the link sets the camera
+    up again: images come again within seconds of mission time (the HIL tests bound it to 1 s
+    of robot time; here the status lines' one-second granularity is added)."""
+    run = tmp_path / "run"
+    poll = tmp_path / "poll.toml"                     # as in the report: polling, strips with J lines
+    poll.write_text("[link]\nstream_rate_hz = 0\n")
+    mission = Mission(run, mas_env, "--completion", "0.95", "--link-profile", "ideal", "--agent-config", str(poll))
+    mission.wait_running()
+    sock = run / "hil" / "control.sock"
+    alog = run / "logs" / "agent_host_1.log"
+    end = time.monotonic() + WALL_DEADLINE
+    while not any(n >= 2 for _, n in _status_lines(alog)):
+        assert time.monotonic() < end and mission.proc.poll() is None, mission.output()[-3000:]
+        time.sleep(0.2)
+    assert send_command(sock, "fault 1 corrupt_rate=0.003 direction=rx")["ok"]
+    t_fault = time.monotonic()
+    while True:
+        [r1] = [r for r in send_command(sock, "status")["robots"] if r["id"] == 1]
+        if r1["link"]["corrupted"] >= 4 and time.monotonic() - t_fault > 5.0:
+            break
+        assert time.monotonic() < end and mission.proc.poll() is None, mission.output()[-3000:]
+        time.sleep(0.2)
+    assert send_command(sock, "fault 1 corrupt_rate=0")["ok"]
+    t0, n0 = _status_lines(alog)[-1]
+    while True:
+        after = [(t, n) for t, n in _status_lines(alog) if t > t0 and n >= n0 + 2]
+        if after:
+            break
+        assert time.monotonic() < end and mission.proc.poll() is None, \
+            f"no images after the fault was cleared: {alog.read_text(errors='replace')[-3000:]}"
+        time.sleep(0.2)
+    t1, _ = after[0]
+    assert t1 - t0 <= 6.0, f"two images took {t1 - t0:.1f} s of mission time after the link was clean"
+    mission.proc.send_signal(signal.SIGINT)
+    rc, out = mission.finish(timeout=WALL_DEADLINE)
+    assert "Traceback" not in out, out[-3000:]
