@@ -1,4 +1,4 @@
-"""An agent host killed and restarted mid-mission, as an operator would restart it: its new
+"""An agent host killed mid-mission and restarted by the tool's supervisor: its new
 process starts its sequence numbers at 0 again, and the state server applies its observations
 (it used to drop every one as a duplicate, "seq 0 after 114", with observation_seq_gaps 0)."""
 import json
@@ -76,9 +76,8 @@ def test_restarted_agent_host_observations_are_applied(tmp_path, mas_env):
         _wait(lambda: log.entries() >= 5, "observations from agent 1", mission)
         first = log.epochs()[0]
         os.kill(pids["agent_host_1"], signal.SIGKILL)
-        _wait(lambda: "robot 1 dropped out" in mission.output(), "dropped-out line", mission)
-        with open(run / "logs" / "agent_host_1.restarted.log", "w") as out:
-            restarted = subprocess.Popen(argv, env=env, cwd=cwd, stdout=out, stderr=subprocess.STDOUT)
+        # The tool's supervisor starts it again (same command, a new process: a new epoch).
+        _wait(lambda: "agent_host_1 back after" in mission.output(), "restarted agent host", mission)
         _wait(lambda: len(log.epochs()) == 2 and log.entries(log.epochs()[1]) >= 10,
               "observations from the restarted agent host", mission)
         second = log.epochs()[1]
@@ -108,4 +107,3 @@ def test_restarted_agent_host_observations_are_applied(tmp_path, mas_env):
     # entry (out of the arena or out of reach); the agent sent at least what the test saw.
     entry_rejects = sum(rejects.get(k, 0) for k in ("out_of_arena", "implausible_range"))
     assert applied >= log.entries() - entry_rejects, (applied, log.entries(), rejects)
-    assert not process_alive(restarted.pid)

@@ -51,5 +51,6 @@ def test_mission_goes_on_when_an_agent_host_is_killed(tmp_path, mas_env):
     assert rc == 0, out[-3000:]
     summary = json.loads((run / "summary.json").read_text())
     assert summary["result"] == "completed"
-    assert "2" in summary["dropped"]
-    assert "robot 2 dropped out" in out
+    # The tool's supervisor restarts it (a new epoch: its observations count from its first).
+    assert any(r["component"] == "agent_host_2" and r["recovery_s"] is not None for r in summary["restarts"]), summary
+    assert "agent_host_2 back after" in out

@@ -148,7 +148,9 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
     signal.signal(signal.SIGTERM, lambda *_: interrupted.set())
     dropped: dict[int, str] = {}
     links = LinkWatch(robots, clock.now())
-    restarter = Restarter(sup)          # a dead state server comes back from its journal
+    # A dead state server comes back from its journal; a dead tracking bridge or agent host
+    # comes back as a new incarnation (new epoch: nothing it sends is taken for a repeat).
+    restarter = Restarter(sup, names=("state_server", "tracking_bridge", *(c.name for c in agents.values())))
     wall0 = time.monotonic()
     reason = "completed"
     try:
@@ -160,7 +162,15 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
                 reason = "interrupted (Ctrl-C)"
                 prog.publish_event(args.prefix, prog.bus.EVENT_ABORT, "interrupted by the operator")
                 break
-            for rid, comp in agents.items():
+            for rid, comp in list(agents.items()):
+                if rid not in dropped and not comp.alive() and restarter.can_restart(comp):
+                    new_comp = restarter.restart(comp, clock.now() - clock.origin)
+                    if new_comp is not None:
+                        agents[rid] = new_comp
+                        _write_pids(run_dir, sup)
+                        continue
+                    # (the one that did not come up stands in its place)
+                    comp = agents[rid] = next(c for c in sup.components if c.name == comp.name)
                 if rid not in dropped and not comp.alive():
                     dropped[rid] = f"agent host exited with status {comp.returncode()}"
                     print(f"\nrobot {rid} dropped out: {dropped[rid]} (log: {comp.log_path})")
