@@ -673,6 +673,12 @@ std::string key_heartbeat(const std::string& prefix, const std::string& role, un
 }
 std::string key_event(const std::string& prefix) { return join(prefix, "event"); }
 std::string key_event_last(const std::string& prefix) { return join(prefix, "event/last"); }
+std::string key_event_agent(const std::string& prefix, const std::string& id) {
+  return join(prefix, "event/agent/" + id);
+}
+std::string key_event_agent(const std::string& prefix, std::uint16_t id) {
+  return key_event_agent(prefix, std::to_string(id));
+}
 std::string key_tracking(const std::string& prefix, std::uint16_t id) {
   return join(prefix, "tracking/" + std::to_string(id));
 }

@@ -112,6 +112,8 @@ TEST(BusEdges, KeyHelpers) {
   EXPECT_EQ(bus::key_heartbeat("mas", "agent", 4), "mas/heartbeat/agent/4");
   EXPECT_EQ(bus::key_event("mas"), "mas/event");
   EXPECT_EQ(bus::key_event_last("mas"), "mas/event/last");
+  EXPECT_EQ(bus::key_event_agent("mas", 3), "mas/event/agent/3");
+  EXPECT_EQ(bus::key_event_agent("lab/run7/", "*"), "lab/run7/event/agent/*");
   EXPECT_EQ(bus::key_tracking("mas", 5), "mas/tracking/5");
   EXPECT_THROW(bus::key_heartbeat("mas", "robot", 1), std::invalid_argument);
   EXPECT_THROW(bus::key_map(""), std::invalid_argument);

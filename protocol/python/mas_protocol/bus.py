@@ -608,5 +608,29 @@ def key_event_last(prefix: str) -> str:
     return _key(prefix, "event", "last")
 
 
+def key_event_agent(prefix: str, robot_id) -> str:
+    """An agent host's own events (escape, camera off): `<p>/event/agent/<robot_id>`."""
+    return _key(prefix, "event", "agent", robot_id)
+
+
+AGENT_EVENTS = frozenset({EVENT_ESCAPE, EVENT_CAMERA_OFF})
+
+
+def agent_event_error(prefix: str, key: str, ev: Event) -> str | None:
+    """Why an event received on `key` under `<p>/event/agent/` may not be taken (None if it
+    may): only an agent's own escapes and camera-off events travel there, with the robot_id of
+    the key, so an agent allowed to publish that key can neither speak for another robot nor
+    send a run event (protocol/bus.md)."""
+    head = _key(prefix, "event", "agent") + "/"
+    rid = key[len(head):] if key.startswith(head) else ""
+    if not (rid.isdigit() and len(rid) <= 5 and int(rid) < NO_ROBOT):
+        return f"{key[:80]!r} is not an agent's event key"
+    if ev.robot_id != int(rid):
+        return f"{key}: robot_id {ev.robot_id} does not match the key"
+    if ev.event not in AGENT_EVENTS:
+        return f"{key}: event {ev.event} is a run event, not an agent's"
+    return None
+
+
 def key_tracking(prefix: str, robot_id) -> str:
     return _key(prefix, "tracking", robot_id)

@@ -115,11 +115,26 @@ def test_key_helpers():
     assert bus.key_heartbeat("mas", "server", 0) == "mas/heartbeat/server/0"
     assert bus.key_event("mas") == "mas/event"
     assert bus.key_event_last("mas") == "mas/event/last"
+    assert bus.key_event_agent("mas", 3) == "mas/event/agent/3"
+    assert bus.key_event_agent("mas/", "*") == "mas/event/agent/*"
     assert bus.key_tracking("mas", 5) == "mas/tracking/5"
     with pytest.raises(ValueError):
         bus.key_heartbeat("mas", "robot", 1)
     with pytest.raises(ValueError):
         bus.key_map("")
+
+
+def test_agent_event_key_must_name_the_events_robot():
+    esc = bus.Event(3, 0, 1.0, 1.0, 0.2, bus.EVENT_ESCAPE, "stuck")
+    assert bus.agent_event_error("mas", "mas/event/agent/3", esc) is None
+    cam = bus.Event(3, 0, 1.0, 1.0, 0.2, bus.EVENT_CAMERA_OFF, "camera off: no frames")
+    assert bus.agent_event_error("mas", "mas/event/agent/3", cam) is None
+    assert "does not match" in bus.agent_event_error("mas", "mas/event/agent/2", esc)
+    abort = bus.Event(3, 0, 1.0, 1.0, 0.2, bus.EVENT_ABORT, "forged")
+    assert "run event" in bus.agent_event_error("mas", "mas/event/agent/3", abort)
+    for key in ("mas/event", "mas/event/agent/x", "mas/event/agent/65535", "other/event/agent/3",
+                "mas/event/agent/3/4"):
+        assert "not an agent's event key" in bus.agent_event_error("mas", key, esc), key
 
 
 def test_random_garbage_only_ever_raises_decode_error():

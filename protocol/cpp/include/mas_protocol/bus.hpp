@@ -228,6 +228,9 @@ std::string key_telemetry(const std::string& prefix, std::uint16_t robot_id);
 std::string key_heartbeat(const std::string& prefix, const std::string& role, unsigned id);
 std::string key_event(const std::string& prefix);
 std::string key_event_last(const std::string& prefix);
+// An agent host's own events (escape, camera off): <p>/event/agent/<robot_id>.
+std::string key_event_agent(const std::string& prefix, std::uint16_t robot_id);
+std::string key_event_agent(const std::string& prefix, const std::string& robot_id);
 std::string key_tracking(const std::string& prefix, std::uint16_t robot_id);
 
 }  // namespace mas::bus
