@@ -99,6 +99,7 @@ class StateServer:
         self._obs_base = dict(self.meta.get("obs_seq_counts", {}))
         self.plausible = Plausibility(cfg.server)
         self.senders_evicted = 0
+        self.agent_events_on_run_key = 0    # escapes / camera off from an agent host before event/agent
         self._robot_ids: set[int] = set()
         # The map seq never goes back: a restart resumes above the last reservation journaled
         # before any map used it (the checkpoint's map_seq alone lagged, 674 after 700).
@@ -165,6 +166,7 @@ class StateServer:
             s.declare_subscriber(f"{p}/telemetry/*", self._guard(self._on_telemetry)),
             s.declare_subscriber(f"{p}/heartbeat/**", self._guard(self._on_heartbeat)),
             s.declare_subscriber(bus.key_event(p), self._guard(self._on_event)),
+            s.declare_subscriber(bus.key_event_agent(p, "*"), self._guard(self._on_agent_event)),
             s.declare_queryable(bus.key_map_current(p), self._guard(self._on_map_query)),
             s.declare_queryable(bus.key_event_last(p), self._guard(self._on_event_query)),
         ]
@@ -354,11 +356,35 @@ class StateServer:
             return
         if payload in self._own_events:
             return
+        if ev.event in bus.AGENT_EVENTS:
+            # An agent host from before <p>/event/agent/<id>: kept (these change no state) but
+            # counted, since its robot_id cannot be checked against a key.
+            with self._lock:
+                self.agent_events_on_run_key += 1
+                first = self.agent_events_on_run_key == 1
+            if first:
+                log.warning("robot %d sent event %d on %s, not on %s (an older agent host)", ev.robot_id,
+                            ev.event, bus.key_event(self.opts.prefix), bus.key_event_agent(self.opts.prefix, ev.robot_id))
         self._record(str(sample.key_expr), payload)
         self._write(self.records.event, {"source": "bus", "event": ev.event, "robot_id": ev.robot_id,
                             "stamp": ev.stamp, "reason": ev.reason})
         if ev.event == bus.EVENT_ABORT:
             log.warning("abort event from the bus: %s", ev.reason)
+
+    def _on_agent_event(self, sample: zenoh.Sample) -> None:
+        """An agent host's escape or camera-off event, on <p>/event/agent/<id>: its robot_id must
+        be the key's (counted bad_value otherwise, like any robot key), and no run event travels
+        there; it goes into the event log like the tool's."""
+        key, payload = str(sample.key_expr), sample.payload.to_bytes()
+        ev = self._decode(payload, "event", key)
+        if ev is None:
+            return
+        if ev.event not in bus.AGENT_EVENTS:
+            self.rejects.reject("bad_value", f"{key}: event {ev.event} is a run event, not an agent's")
+            return
+        self._record(key, payload)
+        self._write(self.records.event, {"source": "bus", "event": ev.event, "robot_id": ev.robot_id,
+                                         "stamp": ev.stamp, "reason": ev.reason})
 
     def _on_map_query(self, query: zenoh.Query) -> None:
         visits = self.cfg.server.map_visits
@@ -628,6 +654,7 @@ class StateServer:
                                         "pose_resyncs": self.plausible.pose_resyncs,
                                         "epoch": self.epoch,
                                         "heartbeat_senders_evicted": self.senders_evicted,
+                                        "agent_events_on_run_key": self.agent_events_on_run_key,
                                         "exit_reason": self.exit_reason,
                                         "completion_fraction": self.cfg.coverage.completion,
                                         "update_model": self.cfg.update.model,

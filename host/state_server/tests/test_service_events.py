@@ -38,3 +38,35 @@ def test_complete_event_and_event_last(live_server, endpoint):
         for s in subs:
             s.undeclare()
         c.close()
+
+
+def test_agent_events_on_their_own_key_are_logged_and_checked(live_server, endpoint):
+    """An agent host's escape and camera-off events travel on <p>/event/agent/<id> (the secure
+    bus lets robot N publish only its own key there) and reach events.jsonl. One whose robot_id
+    is not the key's, or a run event (an abort) on an agent's key, is rejected and counted; an
+    escape on the run key from an older agent host is still logged, and counted."""
+    s = live_server(robots={1, 2})
+    srv = s.server
+    c = Client(endpoint)
+    log = srv.records.dir / "events.jsonl"
+    try:
+        esc = "escape 1 wall_follow (wall on the right) at (20.5, 130.0) cm: stuck, no_new_cells"
+        cam = "camera off: the firmware streams no camera frames"
+        c.put(bus.key_event_agent("mas", 1), bus.Event(1, 0, 3.0, 2.0, 0.1, bus.EVENT_ESCAPE, esc).encode())
+        c.put(bus.key_event_agent("mas", 2), bus.Event(2, 0, 3.5, 2.5, 0.1, bus.EVENT_CAMERA_OFF, cam).encode())
+        c.put(bus.key_event_agent("mas", 1), bus.Event(2, 1, 4.0, 3.0, 0.1, bus.EVENT_ESCAPE, "robot 2 as 1").encode())
+        c.put(bus.key_event_agent("mas", 2), bus.Event(2, 2, 4.0, 3.0, 0.1, bus.EVENT_ABORT, "forged abort").encode())
+        c.put(bus.key_event_agent("mas", 7), bus.Event(7, 0, 4.0, 3.0, 0.1, bus.EVENT_ESCAPE, "robot 7").encode())
+        c.put(bus.key_event("mas"), bus.Event(1, 1, 5.0, 4.0, 0.1, bus.EVENT_ESCAPE, "old agent host").encode())
+        assert wait_for(lambda: log.exists() and "old agent host" in log.read_text()
+                        and srv.rejects.snapshot() == {"bad_value": 2, "unknown_robot": 1}), srv.rejects.snapshot()
+        rows = [json.loads(line) for line in log.read_text().splitlines() if '"source": "bus"' in line]
+        assert [(r["event"], r["robot_id"], r["reason"]) for r in rows] == [
+            (bus.EVENT_ESCAPE, 1, esc), (bus.EVENT_CAMERA_OFF, 2, cam), (bus.EVENT_ESCAPE, 1, "old agent host")]
+        assert "forged abort" not in log.read_text() and "robot 2 as 1" not in log.read_text()
+    finally:
+        c.close()
+    s.stop()
+    metrics = json.loads((srv.records.dir / "metrics.json").read_text())
+    assert metrics["rejects"] == {"bad_value": 2, "unknown_robot": 1}
+    assert metrics["agent_events_on_run_key"] == 1
