@@ -461,14 +461,14 @@ def parse(argv=None):
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="Dask worker processes")
     ap.add_argument("--throughput-runs", type=int, default=4, help="runs timed in this process and on Dask")
     ap.add_argument("--quick", action="store_true", help="a smoke run: N = 3, 1 layout per class (charge sweep: 2 seeds, c = 0.1, 10); no numbers to quote")
-    ap.add_argument("--out", default="runs/bench/exploration")
-    ap.add_argument("--csv", default=os.path.join(FIGURES, "exploration_bench.csv"), help="'' for none")
-    ap.add_argument("--plot", default=os.path.join(FIGURES, "exploration_bench.png"), help="'' for none")
+    ap.add_argument("--out", default=None, help="work folder (default runs/bench/exploration, -quick with --quick)")
+    ap.add_argument("--csv", default=None, help="all runs (default docs/figures/exploration_bench.csv; '' for none)")
+    ap.add_argument("--plot", default=None, help="default docs/figures/exploration_bench.png; '' for none")
     ap.add_argument("--charge-sweep", action="store_true", help="the cell charge sweep instead")
     ap.add_argument("--charge-robots", type=int, default=3)
     ap.add_argument("--charge-seeds", type=int, default=10)
     ap.add_argument("--charges", default=",".join(f"{c:g}" for c in CELL_CHARGES), help="thesis cell charges c")
-    ap.add_argument("--charge-plot", default=os.path.join(FIGURES, "exploration_charge_gain.png"), help="'' for none")
+    ap.add_argument("--charge-plot", default=None, help="default docs/figures/exploration_charge_gain.png; '' for none")
     a = ap.parse_args(argv)
     try:
         a.classes = [c for c in a.classes.split(",") if c]
@@ -490,11 +490,15 @@ def parse(argv=None):
             ac.controller_preset(c)
         except ValueError as e:
             ap.error(f"--controllers: {e}")
+    # --quick never writes into docs/ unless told to.
+    for k, name in (("csv", "exploration_bench.csv"), ("plot", "exploration_bench.png"),
+                    ("charge_plot", "exploration_charge_gain.png")):
+        if getattr(a, k) is None:
+            setattr(a, k, "" if a.quick else os.path.join(FIGURES, name))
+    if a.out is None:
+        a.out = "runs/bench/exploration" + ("-quick" if a.quick else "")
     if a.quick:
         a.robots, a.layouts, a.charge_seeds, a.charges = [3], 1, 2, [0.1, 10.0]
-        a.out = a.out + "-quick"
-        a.csv = a.plot = ""
-        a.charge_plot = ""
         a.throughput_runs = min(a.throughput_runs, 2)
     return a
 
