@@ -161,7 +161,8 @@ def run_entry(e: Entry, quick: bool, out_root: str, root: str = ROOT) -> tuple[b
     """Run one entry; returns (ok, wall seconds, message)."""
     out = os.path.join(out_root, e.name)
     os.makedirs(out, exist_ok=True)
-    cmd = e.run_command(quick, out)
+    rel = os.path.relpath(out, root)          # the command as a user types it, no machine's path
+    cmd = e.run_command(quick, out if rel.startswith("..") else rel)
     log_path = os.path.join(out, "make_figures.log")
     t0 = time.monotonic()
     with open(log_path, "w", encoding="utf-8") as log:
