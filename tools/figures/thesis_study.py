@@ -182,20 +182,26 @@ def report(a, thesis, agents_rows, agents_sum, charge_rows, charge_sum, commit, 
         dists = [f"{_f(cby[(q, c)]['distance']['mean'], '.0f')}" if (q, c) in cby else "-" for c in CONTROLLERS]
         L.append(f"| {cell[q]:g} ({cell[q] / 100:g}) | {q:g} | {cells[0]} | {cells[1]} | {dists[0]} | {dists[1]} |")
     gains = {}
+    # Fixed before the runs, as the thesis states it (p. 100): the tuned charges 0.1 and 0.5
+    # against the extremes 0.01 and 10, pooled (picking the best and worst means after the fact
+    # would overstate the gain).
+    tuned = [q for q in cell if cell[q] in (0.1, 0.5)]
+    extremes = [q for q in cell if cell[q] in (0.01, 10.0)]
     for c in CONTROLLERS:
-        per = {q: _restricted([r for r in charge_rows if r[Q_KEY] == q and r["controller"] == c]) for q in cell}
-        per = {q: v for q, v in per.items() if v}
-        if len(per) < 2:
+        pick = lambda qs: _restricted([r for r in charge_rows if r[Q_KEY] in qs and r["controller"] == c])  # noqa: E731
+        t_, x_ = pick(tuned), pick(extremes)
+        if not t_ or not x_:
             continue
-        best = min(per, key=lambda q: np.mean(per[q]))
-        worst = max(per, key=lambda q: np.mean(per[q]))
-        g, ci = _ratio_ci(per[worst], per[best])
-        gains[c] = {"best_cell_charge": cell[best], "worst_cell_charge": cell[worst], "gain": g, "ci95": ci}
+        g, ci = _ratio_ci(x_, t_)
+        gains[c] = {"tuned_cell_charges": [cell[q] for q in tuned], "against": [cell[q] for q in extremes],
+                    "gain": g, "ci95": ci, "runs": [len(t_), len(x_)]}
         L.append("")
-        L.append(f"- `{c}`: best cell charge {cell[best]:g}, worst {cell[worst]:g}: tuning saves {g * 100:.0f} % "
-                 + (f"(95 % bootstrap interval {ci[0] * 100:.0f} to {ci[1] * 100:.0f} %)" if ci else "(no interval)")
-                 + f" of the time (the thesis: {thesis['fig34']['best_gain'] * 100:.0f} % at 0.1 and 0.5 against "
-                 f"the extremes, p. 100; {thesis['tuning_gain']['gain'] * 100:.0f} % in its summary).")
+        L.append(f"- `{c}`: cell charges {', '.join(f'{cell[q]:g}' for q in tuned)} against "
+                 f"{', '.join(f'{cell[q]:g}' for q in extremes)} ({len(t_)} and {len(x_)} runs): {g * 100:.0f} % less "
+                 "time " + (f"(95 % bootstrap interval {ci[0] * 100:.0f} to {ci[1] * 100:.0f} %)" if ci else
+                            "(no interval)")
+                 + f"; the thesis: {thesis['fig34']['best_gain'] * 100:.0f} % (p. 100), "
+                 f"{thesis['tuning_gain']['gain'] * 100:.0f} % in its summary.")
     L += ["", "The thesis's statements on Figs. 33 to 35 (no numbers printed): "
           + "; ".join(thesis["fig33"]["statements"] + thesis["fig34"]["statements"] + thesis["fig35"]["statements"])
           + ".", ""]

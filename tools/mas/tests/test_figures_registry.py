@@ -84,7 +84,13 @@ def test_every_row_of_the_readme_figures_table_names_a_registered_command(entrie
     with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
         text = f.read()
     section = text.split("\n## Figures\n", 1)[1].split("\n## ", 1)[0]
-    rows = [r for r in section.splitlines() if r.startswith("| ") and not r.startswith("| what")]
+    lines = section.splitlines()
+    start = next(i for i, r in enumerate(lines) if r.startswith("| what | figure | where from |"))
+    rows = []
+    for r in lines[start + 2:]:            # the table: header, rule, then rows up to the first other line
+        if not r.startswith("| "):
+            break
+        rows.append(r)
     assert len(rows) > 5
     for r in rows:
         where = r.rstrip(" |").rsplit("|", 1)[1].strip()
