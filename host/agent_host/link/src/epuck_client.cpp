@@ -481,7 +481,9 @@ bool EpuckClient::start_stream() {
       error_ = "firmware " + fw_.version + " did not start streaming (no info packet)";
       return false;
     }
-    if (info_.rate != rate || info_.flags != flags) {
+    // A rate other than asked on the last try is taken (a firmware may clamp otherwise); other
+    // flags are not: no proximity, or no camera, is no stream to use.
+    if (info_.flags != flags || (info_.rate != rate && attempt < 2)) {
       ++counters_.garbage;
       error_ = "the robot streams " + std::to_string(info_.rate) + " Hz flags " + std::to_string(info_.flags) +
                ", asked " + std::to_string(rate) + " Hz flags " + std::to_string(flags);
