@@ -45,6 +45,11 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--camera-hz", type=float, default=2.5,
                     help="camera frames per mission second per robot, at most the 10 Hz control rate "
                          "(default 2.5, the Bluetooth link's rate; a full-stack run at x4 gets about 1.1)")
+    ap.add_argument("--detection-drop", type=float, default=0.0, metavar="P",
+                    help="share of camera frames whose detections are lost before the controller (0..1, default 0)")
+    ap.add_argument("--detection-delay", type=float, default=0.0, metavar="S",
+                    help="mission seconds from taking a frame to its detections reaching the controller "
+                         "(rounded to control steps; default 0)")
     ap.add_argument("--workers", type=int, help="local worker processes (default: cores)")
     ap.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                     help="run on this Dask distributed scheduler's workers instead of local processes")
@@ -87,6 +92,9 @@ def run(a: argparse.Namespace) -> int:
     if not robots or not seeds or any(n < 1 for n in robots):
         print("batch_sim: need at least one robot count >= 1 and one seed", file=sys.stderr)
         return 2
+    if not 0 <= a.detection_drop <= 1 or not 0 <= a.detection_delay <= 60:
+        print("batch_sim: --detection-drop must be in [0, 1] and --detection-delay in [0, 60] s", file=sys.stderr)
+        return 2
     if a.workers is not None and a.workers < 1:
         print("batch_sim: --workers must be >= 1", file=sys.stderr)
         return 2
@@ -101,7 +109,8 @@ def run(a: argparse.Namespace) -> int:
         return 2
     study = Study(worlds=worlds, robots=robots, seeds=seeds, sweep=sweep, completion=a.completion,
                   time_limit_s=a.time_limit, camera=not a.no_camera,
-                  camera_every=max(1, round(10.0 / a.camera_hz)))
+                  camera_every=max(1, round(10.0 / a.camera_hz)), camera_delay_steps=round(a.detection_delay * 10.0),
+                  detection_drop=a.detection_drop)
     t0 = time.monotonic()
 
     def progress(done, total, row, resumed):

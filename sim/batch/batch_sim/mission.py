@@ -40,6 +40,9 @@ class MissionSpec:
     # places them from the pose it has then): over a real link a frame arrives a transfer time
     # after it was taken (camera_link(profile) derives both figures from a link profile).
     camera_delay_steps: int = 0
+    # Share of camera frames whose detections never reach the controller (1.0: the camera runs,
+    # no detection arrives), drawn per frame from the run's seed: a lossy link's frames.
+    detection_drop: float = 0.0
     camera: bool = True
     # {"controller": "thesis"} picks a named configuration (agent_core.CONTROLLER_PRESETS, default
     # "default"); other keys override fields, e.g. {"planner.charge.q_max": 0.5, "detector.min_width_px": 8}
@@ -229,6 +232,9 @@ def run_mission(spec: MissionSpec) -> MissionResult:
         c.params = p
     agent_q = params.planner.agent_charge
     det_params = detector_params(spec.controller)
+    if not 0.0 <= spec.detection_drop <= 1.0:
+        raise ValueError(f"detection_drop must be in [0, 1], got {spec.detection_drop:g}")
+    drop_rng = random.Random(spec.seed * 7919 + 17)   # its own stream: other draws stay as without it
 
     dt = 1.0 / spec.control_hz
     sub = dt / spec.substeps
@@ -254,7 +260,9 @@ def run_mission(spec: MissionSpec) -> MissionResult:
             dets = None
             if spec.camera and step % spec.camera_every == k % spec.camera_every:
                 view = physics.render(k)
-                in_flight[k].append((step + spec.camera_delay_steps, list(ac.detect_targets(view, det_params).targets)))
+                targets = list(ac.detect_targets(view, det_params).targets)
+                if not (spec.detection_drop and drop_rng.random() < spec.detection_drop):
+                    in_flight[k].append((step + spec.camera_delay_steps, targets))
             if in_flight[k] and in_flight[k][0][0] <= step:
                 dets = in_flight[k].pop(0)[1]
             out = ctrls[k].step(irv, ac.Pose2(b.x, b.z, b.phi), 0.0, True, peers, occ, vis, cell, 0.0, 0.0,

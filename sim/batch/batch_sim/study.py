@@ -43,6 +43,8 @@ class Study:
     time_limit_s: float = 1800.0
     camera: bool = True
     camera_every: int = 4          # control steps per camera frame (4 at 10 Hz: 2.5 Hz)
+    camera_delay_steps: int = 0    # control steps from taking a frame to its detections
+    detection_drop: float = 0.0    # share of frames whose detections are lost
 
 
 @dataclass
@@ -56,6 +58,8 @@ class Job:
     time_limit_s: float
     camera: bool
     camera_every: int
+    camera_delay_steps: int = 0
+    detection_drop: float = 0.0
 
 
 def _sha(data: bytes) -> str:
@@ -127,9 +131,12 @@ def jobs(study: Study, out_dir: str) -> list[Job]:
                 ident = {"world_sha256": w.sha256, "conf": c, "seed": s, "completion": study.completion,
                          "time_limit_s": study.time_limit_s, "camera": study.camera,
                          "camera_every": study.camera_every}
+                for k in ("camera_delay_steps", "detection_drop"):     # keyed only when set, so the
+                    if getattr(study, k):                                # studies before them still resume
+                        ident[k] = getattr(study, k)
                 key = _sha(json.dumps(ident, sort_keys=True).encode())[:20]
                 out.append(Job(key, w, text, c, s, study.completion, study.time_limit_s, study.camera,
-                               study.camera_every))
+                               study.camera_every, study.camera_delay_steps, study.detection_drop))
     return out
 
 
@@ -167,6 +174,7 @@ def run_job(job: Job) -> dict:
     ctrl = {k: v for k, v in job.conf.items() if k != "robots"}
     r = run_mission(MissionSpec(world=world, robots=job.conf["robots"], seed=job.seed, completion=job.completion,
                                 time_limit_s=job.time_limit_s, camera=job.camera, camera_every=job.camera_every,
+                                camera_delay_steps=job.camera_delay_steps, detection_drop=job.detection_drop,
                                 controller=ctrl))
     return {"family": job.world.family, "world": job.world.name, **job.conf, "seed": job.seed,
             "completed": r.completed, "time_to_complete_s": r.time_to_complete_s,
