@@ -153,6 +153,7 @@ def _exchange(puts, wanted, inboxes, settle=1.0, deadline=20.0):
     ("agent_host_2", "mas/obs/1", "agent_host_1"),        # another robot's observations
     ("agent_host_1", "mas/pose/1", "tracking_bridge"),    # a robot forging poses, even its own
     ("agent_host_1", "mas/event", "epuck-mas"),           # a robot forging an abort
+    ("agent_host_2", "mas/event/agent/1", "agent_host_1"),  # another robot's escape or camera off
     ("tracking_bridge", "mas/obs/1", "agent_host_1"),     # the bridge forging observations
     ("viewer", "mas/event", "epuck-mas"),                 # the read-only viewer publishing
 ])
@@ -176,6 +177,31 @@ def test_wrong_identity_cannot_publish(lab, publisher, key, owner):
         inbox.sub.undeclare()
         bad.close()
         good.close()
+
+
+def test_an_agents_escape_event_reaches_the_server_tool_and_viewer(lab):
+    """Robot 1's escape event on its own key, mas/event/agent/1, reaches the state server, the
+    tool and the viewer (the same event on the run key mas/event is refused: see above); robot
+    2's forged one on robot 1's key reaches none of them, and robot 2 does not read it."""
+    d, server = lab
+    a1, a2, tool, viewer = (_client(d, c) for c in ("agent_host_1", "agent_host_2", "epuck-mas", "viewer"))
+    key = bus.key_event_agent("mas", 1)
+    real = bus.Event(1, 0, 10.0, 5.0, 0.2, bus.EVENT_ESCAPE, "escape 1 random_walk: stuck").encode()
+    forged = bus.Event(1, 1, 10.0, 5.0, 0.2, bus.EVENT_ESCAPE, "forged by robot 2").encode()
+    at_server, at_tool, at_viewer = Inbox(server, "mas/event/agent/*"), Inbox(tool, "mas/event/agent/*"), \
+        Inbox(viewer, "mas/event/agent/*")
+    spy = Inbox(a2, "mas/event/agent/*")
+    try:
+        _exchange([(a1, key, real), (a2, key, forged)],
+                  [(at_server, key, real), (at_tool, key, real), (at_viewer, key, real)], [])
+        for box in (at_server, at_tool, at_viewer):
+            assert not box.has(key, forged)
+        assert not spy.has(key, real)            # (its own forged put it hears locally)
+    finally:
+        for b in (at_server, at_tool, at_viewer, spy):
+            b.sub.undeclare()
+        for s in (a1, a2, tool, viewer):
+            s.close()
 
 
 def test_only_the_state_server_publishes_maps(lab):

@@ -15,8 +15,9 @@ certificates already there.
 The rules (access_control in state_server.json5, default deny) follow protocol/bus.md's key space:
 an agent host may publish only its own robot's keys and read poses, the map and run events; poses
 and tracking only from the bridge; maps and run events only from the state server (and run events
-from the tool, which aborts and reports dropped robots). Agents' escape and camera-off events
-share the event key, so this bus refuses them. Certificates are made with the
+from the tool, which aborts and reports dropped robots). An agent host's escape and camera-off
+events go on its own `event/agent/<id>`, read by the state server, the tool and the viewer.
+Certificates are made with the
 `cryptography` package (ECDSA P-256, PKCS#8 keys, which Zenoh's TLS link loads)."""
 from __future__ import annotations
 
@@ -155,8 +156,10 @@ def access_control(robots: list[int], prefix: str = "mas") -> dict:
         _rule("state_answered", ["reply"], ["egress"], [f"{p}/map/current", f"{p}/event/last"]),
         _rule("bridge_publishes", ["put"], ["ingress"], [f"{p}/pose/*", f"{p}/tracking/*", f"{p}/heartbeat/bridge/*"]),
         _rule("tool_publishes", ["put"], ["ingress"], [f"{p}/event", f"{p}/heartbeat/cli/*"]),
-        _rule("tool_reads", ["declare_subscriber"], ["ingress"], [f"{p}/map", f"{p}/event", f"{p}/telemetry/*"]),
-        _rule("tool_receives", ["put"], ["egress"], [f"{p}/map", f"{p}/event", f"{p}/telemetry/*"]),
+        _rule("tool_reads", ["declare_subscriber"], ["ingress"],
+              [f"{p}/map", f"{p}/event", f"{p}/event/agent/*", f"{p}/telemetry/*"]),
+        _rule("tool_receives", ["put"], ["egress"],
+              [f"{p}/map", f"{p}/event", f"{p}/event/agent/*", f"{p}/telemetry/*"]),
         _rule("viewer_reads", ["declare_subscriber"], ["ingress"], [f"{p}/**"]),
         _rule("viewer_receives", ["put"], ["egress"], [f"{p}/**"]),
         _rule("agents_read", ["declare_subscriber"], ["ingress"], [f"{p}/pose/*", f"{p}/map", f"{p}/event"]),
@@ -173,7 +176,7 @@ def access_control(robots: list[int], prefix: str = "mas") -> dict:
                  "rules": [*common, "ask_state", "state_answered", "viewer_reads", "viewer_receives"]}]
     for r in robots:
         rules.append(_rule(f"agent_{r}_publishes", ["put"], ["ingress"],
-                           [f"{p}/obs/{r}", f"{p}/telemetry/{r}", f"{p}/heartbeat/agent/{r}"]))
+                           [f"{p}/obs/{r}", f"{p}/telemetry/{r}", f"{p}/heartbeat/agent/{r}", f"{p}/event/agent/{r}"]))
         subjects.append({"id": f"agent_{r}", "cert_common_names": [common_name(agent(r))]})
         policies.append({"id": f"agent_{r}", "subjects": [f"agent_{r}"],
                          "rules": [*common, "ask_state", "state_answered", "agents_read", "agents_receive",

@@ -150,6 +150,11 @@ class LiveState:
                     return
                 self.heartbeats[name] = (msg, now)
             elif kind == "event":
+                if rel != "event":      # an agent's own: event/agent/<id> (bus.md)
+                    why = bus.agent_event_error(self.prefix, key, msg)
+                    if why:
+                        self.rejects.reject("bad_value", why)
+                        return
                 self._on_event(msg)
             else:
                 view = self._robot(msg.robot_id, key)
@@ -600,7 +605,7 @@ def subscribe(session, state: LiveState) -> list:
     def cb(sample) -> None:
         state.on_sample(str(sample.key_expr), sample.payload.to_bytes())
     keys = [f"{p}/pose/*", f"{p}/map", f"{p}/obs/*", f"{p}/telemetry/*", f"{p}/heartbeat/**",
-            f"{p}/event", f"{p}/tracking/*"]
+            f"{p}/event", bus.key_event_agent(p, "*"), f"{p}/tracking/*"]
     return [session.declare_subscriber(k, cb) for k in keys]
 
 

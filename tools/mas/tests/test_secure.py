@@ -62,7 +62,7 @@ def test_access_rules_grant_each_robot_only_its_own_keys():
     assert {s["id"]: s["cert_common_names"] for s in acl["subjects"]}["agent_2"] == ["agent-host-2"]
     ingress_puts = [k for rid in by_subject["agent_2"] for k in rules[rid]["key_exprs"]
                     if rules[rid]["messages"] == ["put"] and rules[rid]["flows"] == ["ingress"]]
-    assert sorted(ingress_puts) == ["lab/heartbeat/agent/2", "lab/obs/2", "lab/telemetry/2"]
+    assert sorted(ingress_puts) == ["lab/event/agent/2", "lab/heartbeat/agent/2", "lab/obs/2", "lab/telemetry/2"]
     for rid in {r for rs in by_subject.values() for r in rs}:
         assert rid in rules                                   # every policy names existing rules
     assert all(r["permission"] == "allow" for r in acl["rules"])

@@ -177,7 +177,8 @@ def test_viewer_republishes_the_bus_and_counts_bad_payloads():
             except AssertionError:
                 assert time.monotonic() < end, "no map in 60 s"
         # The viewer's subscriptions are known to the bus now: one-shot messages reach it.
-        server.put("mas/event", bus.Event(1, 1, t0, 3.0, 0.08, bus.EVENT_ESCAPE, "stuck: no new cells").encode())
+        # an agent's events on its own key (and camera off on the run key, as older agent hosts sent it)
+        server.put("mas/event/agent/1", bus.Event(1, 1, t0, 3.0, 0.08, bus.EVENT_ESCAPE, "stuck: no new cells").encode())
         server.put("mas/event", bus.Event(1, 1, t0, 3.0, 0.08, bus.EVENT_CAMERA_OFF, "no camera frames").encode())
         server.put("mas/obs/1", obs.encode())
         names, cells = _grid(grid)
@@ -470,6 +471,18 @@ def _alive(pid: int) -> bool:
             return f.read().rsplit(")", 1)[1].split()[0] != "Z"
     except OSError:
         return False
+
+
+def test_an_agent_event_must_come_on_its_robots_key():
+    """Robot 2 cannot put an escape in robot 1's row, nor a run event, through event/agent/2."""
+    state = view.LiveState("mas", [1, 2])
+    state.on_sample("mas/event/agent/2", bus.Event(1, 0, 1.0, 1.0, 0.1, bus.EVENT_ESCAPE, "forged").encode())
+    state.on_sample("mas/event/agent/2", bus.Event(2, 1, 1.0, 1.0, 0.1, bus.EVENT_ABORT, "forged").encode())
+    state.on_sample("mas/event/agent/2", bus.Event(2, 2, 1.0, 1.0, 0.1, bus.EVENT_ESCAPE, "stuck").encode())
+    assert state.rejects.snapshot() == {"bad_value": 2}
+    assert state.robots[2].escapes == 1 and state.robots[2].last_escape == "stuck"
+    assert 1 not in state.robots or state.robots[1].escapes == 0
+    assert state.run_event is None
 
 
 def test_state_without_a_robot_list_is_bounded():

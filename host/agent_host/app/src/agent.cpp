@@ -124,7 +124,7 @@ bool Agent::start(const std::atomic<bool>& stop) {
     obs_pub_ = session_->declare_publisher(bus::key_obs(p, id), zb::qos::observation());
     telemetry_pub_ = session_->declare_publisher(bus::key_telemetry(p, id), zb::qos::telemetry());
     heartbeat_pub_ = session_->declare_publisher(bus::key_heartbeat(p, "agent", id), zb::qos::heartbeat());
-    event_pub_ = session_->declare_publisher(bus::key_event(p), zb::qos::event());  // escapes, camera off
+    event_pub_ = session_->declare_publisher(bus::key_event_agent(p, id), zb::qos::event());  // escapes, camera off
     clock_sync_ = std::make_unique<ClockSync>(*session_, clock_, p, id, rejects_);  // pose ages across hosts
   } catch (const std::exception& e) {
     log_error("cannot open the Zenoh session: " + std::string(e.what()));

@@ -181,7 +181,7 @@ TEST(AgentHostE2E, ACameraThatCannotRunIsSaidOnTheBus) {
   zb::Session server = zb::Session::listen_on(ep);
   std::mutex mu;
   std::vector<bus::Event> events;
-  auto esub = server.declare_subscriber(bus::key_event(prefix), [&](const zb::Sample& s) {
+  auto esub = server.declare_subscriber(bus::key_event_agent(prefix, 3), [&](const zb::Sample& s) {
     auto d = bus::decode_as<bus::Event>(s.payload.data, s.payload.size);
     std::lock_guard<std::mutex> l(mu);
     if (d.ok()) events.push_back(d.value);
