@@ -83,6 +83,18 @@ def add_lab_parser(sub) -> None:
     s.set_defaults(func=run_lab)
 
 
+_event_seq = iter(range(2**32))    # the tool's run events: one sender (the process's epoch)
+_event_seq_lock = threading.Lock()
+
+
+def _next_event_seq() -> int:
+    """seq of the tool's next run event, 0, 1, 2, ... over all its sessions (they share the
+    process's epoch): receivers drop a repeated (epoch, seq, event, robot), so a constant seq
+    could hide a second abort or drop report (protocol/bus.md, Epochs and sequence numbers)."""
+    with _event_seq_lock:
+        return next(_event_seq)
+
+
 class Progress:
     """Watches the bus: map coverage, run events, telemetry of each robot."""
 
@@ -127,7 +139,8 @@ class Progress:
 
     def publish_event(self, prefix: str, event: int, reason: str, robot_id: int = 0xFFFF, mission_time: float = 0.0):
         from mas_protocol.clock import MissionClock
-        msg = self.bus.Event(robot_id, 0, MissionClock().now(), mission_time, self.explored, event, reason)
+        msg = self.bus.Event(robot_id, _next_event_seq(), MissionClock().now(), mission_time, self.explored,
+                             event, reason)
         self.session.put(f"{prefix}/event", msg.encode())
 
     def close(self) -> None:
@@ -432,10 +445,10 @@ class CameraOff(ValueError):
 
 class CameraGuard:
     """epuck-mas lab's rule for cameras: when an agent host says its camera cannot run (its
-    `camera off: <why>` log line at start-up, or bus event 6 at any time), a camera mission does
-    not start, or stops with an abort event naming the robot and the reason, unless the user
-    passed --allow-no-camera. A mission without cameras (--no-camera, camera.enabled = false)
-    has nothing to report. Subscribed before the agent hosts start, so no report is missed."""
+    `camera off: <why>` log line at start-up, or bus event 6 on its `<p>/event/agent/<id>` at any
+    time), a camera mission does not start, or stops with an abort event naming the robot and
+    the reason, unless the user passed --allow-no-camera. A mission without cameras
+    (--no-camera, camera.enabled = false) has nothing to report. Subscribed before the agent hosts start, so no report is missed."""
 
     def __init__(self, args, endpoint: str, robots: list[int], zenoh_config: str | None):
         from mas_protocol import bus, zsession
@@ -445,7 +458,9 @@ class CameraGuard:
         self.armed = False
         self.lock = threading.Lock()
         self.session = zsession.open_client(endpoint, zenoh_config)
-        self.sub = self.session.declare_subscriber(f"{args.prefix}/event", self._on_event)
+        # The agents' own key, and the run key that agent hosts used before it.
+        self.subs = [self.session.declare_subscriber(bus.key_event_agent(args.prefix, "*"), self._on_event),
+                     self.session.declare_subscriber(bus.key_event(args.prefix), self._on_event)]
 
     def _on_event(self, sample) -> None:
         try:
@@ -454,6 +469,9 @@ class CameraGuard:
             return
         if e.event != self.bus.EVENT_CAMERA_OFF or e.robot_id not in self.robots:
             return
+        key = str(sample.key_expr)
+        if key != self.bus.key_event(self.prefix) and self.bus.agent_event_error(self.prefix, key, e):
+            return      # robot N's camera is said on event/agent/N only
         with self.lock:
             if e.robot_id in self.off:
                 return
@@ -472,7 +490,7 @@ class CameraGuard:
               "(--allow-no-camera runs on without it)", file=sys.stderr, flush=True)
         reason = f"robot {rid} camera off: {why}"[:200] + " (--allow-no-camera runs on)"
         from mas_protocol.clock import MissionClock
-        msg = self.bus.Event(0xFFFF, 0, MissionClock().now(), 0.0, 0.0, self.bus.EVENT_ABORT, reason)
+        msg = self.bus.Event(0xFFFF, _next_event_seq(), MissionClock().now(), 0.0, 0.0, self.bus.EVENT_ABORT, reason)
         try:
             self.session.put(f"{self.prefix}/event", msg.encode())
         except Exception as ex:
@@ -500,7 +518,8 @@ class CameraGuard:
 
     def close(self) -> None:
         try:
-            self.sub.undeclare()
+            for sub in self.subs:
+                sub.undeclare()
             self.session.close()
         except Exception:
             pass
