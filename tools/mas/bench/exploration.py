@@ -225,6 +225,13 @@ def write_csv(rows: list[dict], path: str) -> None:
 
 # --- the benchmark ----------------------------------------------------------------------------
 
+def _km(median, ci) -> str:
+    """'250 (240-260)'; an end the data do not reach is 'n.r.' (fewer than half the runs done)."""
+    if median is None:
+        return "n.r."
+    return f"{median:.0f} ({_fmt(ci[0]) if ci[0] is not None else 'n.r.'}-{_fmt(ci[1]) if ci[1] is not None else 'n.r.'})"
+
+
 def _family_order(f: str):
     return (f != "thesis_arena", CLASSES.index(f) if f in CLASSES else 99, f)
 
@@ -248,7 +255,7 @@ def table(rows: list[dict], controllers) -> tuple[list[str], dict]:
                     continue
                 g = figs[(fam, n, c)] = group_figures(rs, n)
                 cells += [f"{g['completed']}/{g['runs']}",
-                          f"{_fmt(g['km_median'])} ({_fmt(g['km_ci'][0])}-{_fmt(g['km_ci'][1])})",
+                          _km(g["km_median"], g["km_ci"]),
                           f"{g['eff']:.2f}" + (f" ({g['eff_ci'][0]:.2f}-{g['eff_ci'][1]:.2f})" if g["eff_ci"][0] is not None else "")]
             L.append(f"| {fam.replace('thesis_arena', 'thesis')} | {n} | " + " | ".join(cells) + " |")
     return L, figs
@@ -334,7 +341,7 @@ def benchmark(a) -> int:
             f"{','.join(map(str, a.robots))}, 75 % completion, limit 3 T*, cameras {'on' if a.camera else 'off'}")
     L, figs = table(rows, a.controllers)
     print(f"\nExploration benchmark: {size}; {len(rows)} runs. T* = 649/N s; median T*/T counts a run not "
-          "complete within 3 T* as 0 (= T* / KM median); intervals 95 % (KM: lifelines; T*/T: bootstrap).\n")
+          "complete within 3 T* as 0 (= T* / KM median); intervals 95 % (KM: lifelines; T*/T: bootstrap); n.r.: not reached within 3 T*.\n")
     print("\n".join(L))
     print(f"\n{_presets(a.controllers)}")
     if "default" in a.controllers:
