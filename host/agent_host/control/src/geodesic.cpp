@@ -15,6 +15,7 @@ std::string validate(const GeodesicParams& p) {
   if (!(p.obstacle_p > 0 && p.obstacle_p <= 1)) return "geodesic.obstacle_p must be in (0, 1]";
   if (p.inflate < 0 || p.inflate > 8) return "geodesic.inflate must be in 0..8";
   if (!(p.lookahead_cm >= 0) || !std::isfinite(p.lookahead_cm)) return "geodesic.lookahead_cm must be >= 0";
+  if (!(p.peer_share >= 0 && p.peer_share <= 1)) return "geodesic.peer_share must be in [0, 1]";
   return {};
 }
 
@@ -103,11 +104,23 @@ void GeodesicField::search(int start, std::vector<float>& dist, std::vector<int>
   }
 }
 
-Vec2 GeodesicField::pull(const Pose2& self, double k) const {
+Vec2 GeodesicField::pull(const Pose2& self, double k, const std::vector<Peer>& peers) const {
   if (!ready() || !std::isfinite(self.x) || !std::isfinite(self.z)) return {};
   thread_local std::vector<float> dist;
   thread_local std::vector<int> via;
+  thread_local std::vector<float> nearest_peer, peer_dist;
   search(block_of(self.x, self.z), dist, &via);
+  const bool split = p_.peer_share < 1.0 && !peers.empty();
+  if (split) {
+    nearest_peer.assign(dist.size(), -1.0f);
+    for (const Peer& peer : peers) {
+      if (!std::isfinite(peer.pose.x) || !std::isfinite(peer.pose.z)) continue;
+      search(block_of(peer.pose.x, peer.pose.z), peer_dist, nullptr);
+      for (std::size_t b = 0; b < dist.size(); ++b)
+        if (peer_dist[b] >= 0.0f && (nearest_peer[b] < 0.0f || peer_dist[b] < nearest_peer[b]))
+          nearest_peer[b] = peer_dist[b];
+    }
+  }
   double fx = 0, fz = 0;
   const double floor_cm = block_;
   for (std::size_t b = 0; b < q_.size(); ++b) {
@@ -130,7 +143,8 @@ Vec2 GeodesicField::pull(const Pose2& self, double k) const {
     const double len = std::hypot(ax, az);
     if (len <= 1e-9) continue;
     d = std::max(d, floor_cm);
-    const double w = q_[b] / std::pow(d, k) / len;
+    double w = q_[b] / std::pow(d, k) / len;
+    if (split && nearest_peer[b] >= 0.0f && nearest_peer[b] < dist[b]) w *= p_.peer_share;
     fx += w * ax;
     fz += w * az;
   }

@@ -197,7 +197,7 @@ PlannerResult PotentialPlanner::plan(const Pose2& self, const std::vector<Peer>&
   PlannerResult r;
   if (!std::isfinite(self.x) || !std::isfinite(self.z)) return r;
   if (params_.geodesic.enabled && geodesic_.ready()) {
-    const Vec2 g = geodesic_.pull(self, params_.distance_exponent);
+    const Vec2 g = geodesic_.pull(self, params_.distance_exponent, peers);
     const double scale = params_.agent_charge * params_.mu1;
     r.cell_force = {scale * g.x, scale * g.z};
   } else {

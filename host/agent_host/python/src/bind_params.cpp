@@ -83,7 +83,8 @@ void bind_params(py::module_& m) {
       .def_readwrite("block_cm", &GeodesicParams::block_cm)
       .def_readwrite("obstacle_p", &GeodesicParams::obstacle_p)
       .def_readwrite("inflate", &GeodesicParams::inflate)
-      .def_readwrite("lookahead_cm", &GeodesicParams::lookahead_cm);
+      .def_readwrite("lookahead_cm", &GeodesicParams::lookahead_cm)
+      .def_readwrite("peer_share", &GeodesicParams::peer_share);
 
   py::class_<PlannerParams> pp(m, "PlannerParams", "Potential-field planner coefficients (eq. 4-9).");
   kwargs_init(pp);

@@ -33,6 +33,10 @@ struct GeodesicParams {
   double obstacle_p = 0.6;     // a cell at or above this occupancy is a wall (coverage.occupied_above)
   int inflate = 1;             // blocks a wall grows by, 0..8
   double lookahead_cm = 12.0;  // where along the path the pull points, cm, >= 0
+  // Share of its pull a block keeps when a peer is nearer to it (by path) than this robot:
+  // 1 = every robot is pulled by every cell (the thesis's sum); below 1 the robots split the
+  // unexplored area among them, each sweeping what it is nearest to (a Voronoi split).
+  double peer_share = 1.0;     // 0..1
 };
 
 std::string validate(const GeodesicParams& p);
@@ -45,7 +49,8 @@ class GeodesicField {
   bool ready() const { return rows_ > 0; }
   // The cell term (before Q_i mu1) at `self` with distance exponent k; zero when nothing
   // reachable has charge. Thread-compatible: scratch is per thread.
-  Vec2 pull(const Pose2& self, double k) const;
+  // Peers (their poses) discount the blocks they are nearer to by params.peer_share.
+  Vec2 pull(const Pose2& self, double k, const std::vector<Peer>& peers = {}) const;
 
   int rows() const { return rows_; }
   int cols() const { return cols_; }
