@@ -178,12 +178,11 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
             for rid, comp in list(agents.items()):
                 if rid not in dropped and not comp.alive() and restarter.can_restart(comp):
                     new_comp = restarter.restart(comp, clock.now() - clock.origin)
-                    if new_comp is not None:
-                        agents[rid] = new_comp
-                        _write_pids(run_dir, sup)
-                        continue
-                    # (the one that did not come up stands in its place)
-                    comp = agents[rid] = next(c for c in sup.components if c.name == comp.name)
+                    # One that did not come up (e.g. its bus was restarting too) stands in its
+                    # place and is tried again at the next look, up to the restart bound.
+                    agents[rid] = new_comp or next(c for c in sup.components if c.name == comp.name)
+                    _write_pids(run_dir, sup)
+                    continue
                 if rid not in dropped and not comp.alive():
                     dropped[rid] = f"agent host exited with status {comp.returncode()}"
                     print(f"\nrobot {rid} dropped out: {dropped[rid]} (log: {comp.log_path})")
@@ -215,6 +214,8 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
                     if restarter.restart(dead[0], clock.now() - clock.origin) is not None:
                         _write_pids(run_dir, sup)
                         continue
+                    if restarter.can_restart(next(c for c in sup.components if c.name == dead[0].name)):
+                        continue        # tried again at the next look (a peer it needs may be restarting)
                     reason = f"aborted: {dead[0].name} exited with status {rc} and did not come up again"
                     break
                 reason = f"aborted: {dead[0].name} exited with status {dead[0].returncode()}"
