@@ -508,8 +508,14 @@ def run_mission(k: int, args, out: Path, t_offset: float, timeline: list) -> dic
                 _control(control, u[1])
             time.sleep(0.1)
     except KeyboardInterrupt:
-        os.killpg(proc.pid, signal.SIGINT)
-        proc.wait()
+        try:
+            os.killpg(proc.pid, signal.SIGTERM)  # the tool stops its components on it
+        except ProcessLookupError:
+            pass
+        try:
+            proc.wait(120)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
         raise
     finally:
         log.close()
@@ -763,6 +769,12 @@ def main(argv=None) -> int:
         return 0 if all(figures["targets"].values()) else 1
     if args.quick:
         args.minutes, args.fault_gap = min(args.minutes, 3.0), min(args.fault_gap, 8.0)
+    def _interrupt(*_):
+        raise KeyboardInterrupt
+    # Ctrl-C or SIGTERM (also when started in the background, where SIGINT is ignored) stops the
+    # running mission cleanly and prints the figures so far.
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
     out = Path(args.out or ROOT / "runs" / "soak" / time.strftime("%Y%m%d-%H%M%S"))
     out.mkdir(parents=True, exist_ok=True)
     print(f"soak: {args.minutes:g} mission minutes, {args.robots} robots, faults every {args.fault_gap:g} mission s "
