@@ -134,3 +134,27 @@ TEST(Geodesic, BadParametersAreRefused) {
   EXPECT_NE(validate(p), "");
   EXPECT_EQ(validate(geodesic_params()), "");
 }
+
+TEST(Geodesic, PeerShareLeavesTheCellsAPeerIsNearerToForThatPeer) {
+  Map m;
+  m.fill(0, 20, 0, 240, kOccupancyUnknown);     // unexplored strip along x = 0..20
+  m.fill(100, 120, 0, 240, kOccupancyUnknown);  // and along x = 100..120
+  PlannerParams p = geodesic_params();
+  const Pose2 self{45, 120, 0};                 // nearer to the left strip
+  const std::vector<Peer> peers{Peer{2, {75, 120, 0}, 100.0}};  // the peer nearer to the right one
+  PotentialPlanner shared(p);
+  ASSERT_EQ(shared.set_map(m.view()), "");
+  p.geodesic.peer_share = 0.0;
+  PotentialPlanner split(p);
+  ASSERT_EQ(split.set_map(m.view()), "");
+  // The cell term only (no peer repulsion in cell_force): with the split, the right strip no
+  // longer pulls this robot at all, so the pull to the left is stronger on balance.
+  const double fx_shared = shared.plan(self, peers).cell_force.x;
+  const double fx_split = split.plan(self, peers).cell_force.x;
+  EXPECT_LT(fx_shared, 0.0);
+  EXPECT_LT(fx_split, fx_shared);
+  // Without peers the split changes nothing.
+  EXPECT_DOUBLE_EQ(split.plan(self, {}).cell_force.x, shared.plan(self, {}).cell_force.x);
+  p.geodesic.peer_share = 1.5;
+  EXPECT_NE(validate(p), "");
+}
