@@ -25,6 +25,8 @@ VARIANTS = {
     "default": {"controller": "default"},
     "random_walk": {"controller": "default", "escape.kind": "random_walk"},
     "no_gating": {"controller": "default", "planner.charge.visit_gating": False},
+    "geodesic": {"controller": "default", "planner.geodesic.enabled": True},
+    "geodesic_split": {"controller": "default", "planner.geodesic.enabled": True, "planner.geodesic.peer_share": 0.3},
 }
 
 
