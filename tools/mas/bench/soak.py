@@ -31,7 +31,8 @@ Figures, from records the stack keeps anyway plus a bus monitor of our own:
 - forged ones applied: any forged observation entry (matched by its exact coordinates) in the
   journal, any forged pose in trajectories.csv;
 - the longest drive without fresh data: pose, from the agents' telemetry (wheel speeds not 0)
-  against the newest valid real pose the monitor had (bound: safety.max_pose_age_s = 0.3 s);
+  against the newest valid real pose the monitor had (bound: safety.max_pose_age_s = 0.3 s; the
+  monitor's own delays on a loaded machine count too, so this is an upper bound);
   proximity, from the HIL's status polled every 0.1 s wall: the robot's body moving while no byte
   reached its host (resolution one poll; the bound is link.max_prox_gap_ms, stopped at once by
   the agent, and the firmware's 500 ms command watchdog when the host is cut off);
@@ -749,7 +750,8 @@ def _load(out: Path) -> tuple[list[dict], list]:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--minutes", type=float, default=30.0, help="mission minutes in all (default 30)")
-    p.add_argument("--quick", action="store_true", help="about 3 mission minutes, faults every 8 s")
+    p.add_argument("--quick", action="store_true",
+                   help="about 3 mission minutes: one mission to 50 %%, faults every 8 mission s")
     p.add_argument("--robots", type=int, default=3)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--time-scale", default="auto")
@@ -769,6 +771,7 @@ def main(argv=None) -> int:
         return 0 if all(figures["targets"].values()) else 1
     if args.quick:
         args.minutes, args.fault_gap = min(args.minutes, 3.0), min(args.fault_gap, 8.0)
+        args.completion = min(args.completion, 0.5)
     def _interrupt(*_):
         raise KeyboardInterrupt
     # Ctrl-C or SIGTERM (also when started in the background, where SIGINT is ignored) stops the
