@@ -107,6 +107,9 @@ def test_measure_offset_against_a_skewed_responder_over_zenoh():
             assert responder.answered >= len(r.samples)
             # A bad request is counted, not answered.
             assert list(client.get(co.key_clock("t"), payload=b"C\x07", timeout=0.5)) == []
+            deadline = time.monotonic() + 10.0    # the responder counts it on its own thread
+            while rejects.snapshot().get("bad_version") != 1 and time.monotonic() < deadline:
+                time.sleep(0.05)
             assert rejects.snapshot().get("bad_version") == 1
             # Nobody on the key: a result that says so, no exception.
             none = co.measure_offset(client, "t", role="bridge", count=2, timeout=0.2)
