@@ -104,6 +104,9 @@ def test_measure_offset_against_a_skewed_responder_over_zenoh():
                     break
             assert r.ok, r.error
             assert abs(r.offset - 2.5) <= r.uncertainty + 0.002
+            deadline = time.monotonic() + 10.0    # it counts an answer after sending it
+            while responder.answered < len(r.samples) and time.monotonic() < deadline:
+                time.sleep(0.05)
             assert responder.answered >= len(r.samples)
             # A bad request is counted, not answered.
             assert list(client.get(co.key_clock("t"), payload=b"C\x07", timeout=0.5)) == []
