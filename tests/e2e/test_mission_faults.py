@@ -5,7 +5,6 @@ event), says why, and leaves summary.json in the fallback folder it prints; a st
 dies is restarted while the robots stand still; a link whose bytes were corrupted heals."""
 import json
 import os
-import re
 import shutil
 import signal
 import sys
