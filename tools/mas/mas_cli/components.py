@@ -28,16 +28,20 @@ def _log(run_dir: str, name: str) -> str:
     return os.path.join(run_dir, "logs", f"{name}.log")
 
 
-def world_arena(args) -> tuple[float, float]:
-    """Arena width and length (cm) of the world the HIL stub will load."""
+def sim_world(args):
+    """The world the HIL stub will load for `epuck-mas sim` (--world, --random-world or the default)."""
     from hil_stub.world.generator import random_world
     from hil_stub.world.loader import default_world, load_world
     if args.world:
-        w = load_world(args.world)
-    elif getattr(args, "random_world", False):
-        w = random_world(args.seed, robots=args.robots)
-    else:
-        w = default_world()
+        return load_world(args.world)
+    if getattr(args, "random_world", False):
+        return random_world(args.seed, robots=args.robots)
+    return default_world()
+
+
+def world_arena(args) -> tuple[float, float]:
+    """Arena width and length (cm) of the world the HIL stub will load."""
+    w = sim_world(args)
     return w.arena.width, w.arena.length
 
 

@@ -154,12 +154,5 @@ def apply(comp, run_dir: str, robot_id: int, base_config: str | None, over: dict
 
 def world_overrides(args) -> dict[int, dict]:
     """{robot id: agent settings} of the world `epuck-mas sim` runs (robots[].agent)."""
-    from hil_stub.world.generator import random_world
-    from hil_stub.world.loader import default_world, load_world
-    if args.world:
-        w = load_world(args.world)
-    elif getattr(args, "random_world", False):
-        w = random_world(args.seed, robots=args.robots)
-    else:
-        w = default_world()
-    return {r.id: dict(r.agent) for r in w.robots if r.agent}
+    from .components import sim_world          # components imports this module
+    return {r.id: dict(r.agent) for r in sim_world(args).robots if r.agent}
