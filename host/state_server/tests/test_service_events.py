@@ -58,11 +58,15 @@ def test_agent_events_on_their_own_key_are_logged_and_checked(live_server, endpo
         c.put(bus.key_event_agent("mas", 2), bus.Event(2, 2, 4.0, 3.0, 0.1, bus.EVENT_ABORT, "forged abort").encode())
         c.put(bus.key_event_agent("mas", 7), bus.Event(7, 0, 4.0, 3.0, 0.1, bus.EVENT_ESCAPE, "robot 7").encode())
         c.put(bus.key_event("mas"), bus.Event(1, 1, 5.0, 4.0, 0.1, bus.EVENT_ESCAPE, "old agent host").encode())
-        assert wait_for(lambda: log.exists() and "old agent host" in log.read_text()
+        # Zenoh orders samples per key, not across keys: the rows may be logged in any order.
+        def bus_rows():
+            text = log.read_text() if log.exists() else ""
+            whole = text.split("\n")[:-1]  # a line still being written is not read yet
+            return [json.loads(line) for line in whole if '"source": "bus"' in line]
+        assert wait_for(lambda: len(bus_rows()) >= 3
                         and srv.rejects.snapshot() == {"bad_value": 2, "unknown_robot": 1}), srv.rejects.snapshot()
-        rows = [json.loads(line) for line in log.read_text().splitlines() if '"source": "bus"' in line]
-        assert [(r["event"], r["robot_id"], r["reason"]) for r in rows] == [
-            (bus.EVENT_ESCAPE, 1, esc), (bus.EVENT_CAMERA_OFF, 2, cam), (bus.EVENT_ESCAPE, 1, "old agent host")]
+        assert sorted((r["event"], r["robot_id"], r["reason"]) for r in bus_rows()) == sorted([
+            (bus.EVENT_ESCAPE, 1, esc), (bus.EVENT_CAMERA_OFF, 2, cam), (bus.EVENT_ESCAPE, 1, "old agent host")])
         assert "forged abort" not in log.read_text() and "robot 2 as 1" not in log.read_text()
     finally:
         c.close()
