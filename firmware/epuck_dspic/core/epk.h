@@ -20,6 +20,8 @@
 #define EPK_ST_CHUNK_MAX 1024u    /* image bytes per chunk packet */
 #define EPK_ST_REPLY_BASE (3u + EPK_IMG_MAX) /* replies while streaming: out[3459..3600) */
 #define EPK_ST_AHEAD 512u         /* bytes the core leaves queued in the port at most */
+#define EPK_ST_PACE_MIN 10u       /* byte budget, 100 B/s units: 1000 B/s at least */
+#define EPK_ST_PACE_MAX 115u      /* 11500 B/s; 0 or above: the wire (11520 B/s) */
 
 /* Parser states (serial.md §2-4). */
 enum { EPK_P_IDLE, EPK_P_LINE, EPK_P_DISCARD, EPK_P_BIN_CMD, EPK_P_BIN_ARGS };
@@ -45,7 +47,10 @@ typedef struct {
     volatile uint16_t now;     /* ISR: tick counter */
     uint8_t active;            /* packets flow */
     uint8_t start_rate, start_flags, start_pending;  /* -'s' parsed, applied when idle */
+    uint8_t start_pace;        /* -'s' byte budget, 100 B/s (0: the wire); 0xff: old form */
     uint8_t rate, flags;       /* in effect */
+    uint8_t pace;              /* in effect, as start_pace: 0xff sends version 1 info packets */
+    uint16_t mpt;              /* output pace, 1/1000 byte per tick (1152: the wire) */
     uint8_t stop_pending;      /* rate 0 received: final info packet, then normal mode */
     uint8_t info_pending;      /* an info packet is owed (start, new rate, camera window) */
     uint8_t leaving;           /* the packet being sent is the last one */
@@ -58,7 +63,7 @@ typedef struct {
     /* Packet being sent: head[] (header and small payloads), then out[body..body+body_len),
      * then the CRC. */
     uint8_t sending;
-    uint8_t head[20];
+    uint8_t head[20];          /* header 4 + the largest small payload (info 12) */
     uint8_t head_len, head_pos, crc_pos;
     uint16_t body, body_len, body_pos;
     uint16_t crc;

@@ -130,7 +130,13 @@ void epk_bin_exec(epk_ctx *c)
         epk_wd_set(c, (uint16_t)arg16(c, 0));
         break;
     case 's':
-        epk_stream_command(c, c->bin_args[0], c->bin_args[1]);
+        if (c->bin_need == 2u && (c->bin_args[1] & EPK_ST_F_PACE)) {
+            c->bin_need = 3u;           /* the budget byte follows (serial.md 9) */
+            c->pstate = EPK_P_BIN_ARGS;
+            return;
+        }
+        epk_stream_command(c, c->bin_args[0], c->bin_args[1],
+                           c->bin_need == 3u ? c->bin_args[2] : 0xffu);
         break;
     case 'y':
         if ((p = epk_out_reserve(c, 6)) != 0) {

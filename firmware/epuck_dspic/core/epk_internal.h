@@ -64,7 +64,9 @@ void epk_wd_poll(epk_ctx *c);
 
 /* Streaming (epk_stream.c). */
 void epk_stream_reset(epk_ctx *c);
-void epk_stream_command(epk_ctx *c, uint8_t rate, uint8_t flags);   /* -'s' */
+/* -'s' rate flags [budget]: pace 0xff is the old two-byte form (no budget). */
+void epk_stream_command(epk_ctx *c, uint8_t rate, uint8_t flags, uint8_t pace);
+#define EPK_ST_F_PACE 0x08u    /* -'s' flags bit 3: a budget byte follows */
 void epk_stream_poll(epk_ctx *c);      /* command loop: schedule and send packets */
 void epk_stream_camera_changed(epk_ctx *c);
 uint16_t epk_crc16(uint16_t crc, const uint8_t *p, uint16_t n);  /* CRC-16/CCITT-FALSE step */

@@ -21,7 +21,7 @@ static long max_len(uint8_t type)
     switch (type) {
     case SRX_SENSORS: return 16;
     case SRX_IMAGE: return 2 + 1024;
-    case SRX_INFO: return 11;
+    case SRX_INFO: return 12;
     case SRX_REPLY: return 141;
     default: return -1;
     }
@@ -32,7 +32,7 @@ static int len_ok(uint8_t type, uint16_t len)
     if (type == SRX_SENSORS)
         return len == 0 || len == 4 || len == 12 || len == 16;
     if (type == SRX_INFO)
-        return len == 11;
+        return len == 11 || len == 12;      /* version 1, or 2 with the byte budget */
     if (type == SRX_IMAGE)
         return len > 2 && len <= max_len(type);
     return len >= 1 && len <= max_len(type);
