@@ -13,6 +13,7 @@ void epk_init(epk_ctx *c, epk_port *p)
         b[i] = 0;
     c->port = p;
     c->halted = 1;
+    c->st.tx_cap = hal_uart_tx_space(p);    /* nothing is queued yet: the port's whole queue */
 }
 
 void epk_power_on(epk_ctx *c)

@@ -27,11 +27,13 @@ static void drain(epuck_host *h)
         ;
 }
 
-/* Sends like a well-behaved client: never more than the receive ring has room for. */
+/* Sends like a well-behaved client: never more than the receive ring has room for. The ring
+ * may stay full while the K commands queued in it run, 1 s each (up to 32 of them plus the one
+ * in progress, see below), so the client waits up to 36 s of robot time. */
 static void send_all(epuck_host *h, const char *s, size_t n)
 {
     unsigned guard;
-    for (guard = 0; n && guard < 20000u; guard++) {
+    for (guard = 0; n && guard < 360000u; guard++) {
         size_t room = epuck_host_rx_space(h), k = n < room ? n : room;
         k = epuck_host_uart_in(h, (const uint8_t *)s, k);
         s += k;
@@ -42,7 +44,7 @@ static void send_all(epuck_host *h, const char *s, size_t n)
         }
     }
     if (n)
-        abort();                        /* the firmware stopped reading for 2 s */
+        abort();                        /* the firmware stopped reading for 36 s */
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)

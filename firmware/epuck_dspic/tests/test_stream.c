@@ -174,6 +174,38 @@ TEST(stream_stop_sends_a_final_info_and_returns_to_commands)
     epuck_host_free(h);
 }
 
+TEST(stream_restarted_while_bytes_are_queued_still_queues_at_most_512)
+{
+    /* A stream stopped, then plain replies left queued in the port (a stalled radio), then a
+     * new start: the new stream must count those bytes in its 512-byte look-ahead, not take
+     * the queue for empty (found by the fuzzer). */
+    epuck_host *h = r_boot();
+    run_stats s;
+    uint32_t i;
+    size_t most = 0, queued;
+    stats_init(&s);
+    r_send(h, start_20_all, sizeof start_20_all);
+    run_stream(h, &s, 2000);
+    r_send(h, stop_stream, sizeof stop_stream);
+    run_stream(h, &s, 1000);
+    CHECK_INT(epuck_host_stream_rate(h), 0);
+    for (i = 0; i < 4; i++) {           /* nobody reads: the replies stay queued */
+        r_sends(h, "V\r");
+        epuck_host_run(h, 100);
+    }
+    queued = epuck_host_tx_pending(h);
+    CHECK(queued >= 200u);
+    r_send(h, start_20_all, sizeof start_20_all);
+    for (i = 0; i < 5000; i++) {
+        epuck_host_run(h, 1);
+        if (epuck_host_tx_pending(h) > most)
+            most = epuck_host_tx_pending(h);
+    }
+    CHECK_INT(epuck_host_stream_rate(h), 20);
+    CHECK(most <= 512u);
+    epuck_host_free(h);
+}
+
 TEST(stream_stopped_by_the_hosts_resync_prefix)
 {
     /* the agent host's resync: 00 x5, CR, then -'s' 0 0 and 00 (serial.md 7) */
