@@ -1,7 +1,7 @@
 /* epk_stream.c: the streaming extension (serial.md §9): after -'s' the robot pushes framed
  * packets by itself (sensors at the host's rate, camera frames chunked into the gaps, replies
- * to commands framed too), paced at the wire's byte rate so a sensor packet never waits
- * behind a queue. Packet: [0xA0|type][seq][len u16][payload][CRC-16/CCITT-FALSE u16]. */
+ * to commands framed too), paced at the wire's byte rate, or at the host's byte budget when
+ * a slower radio lies behind the UART, so a sensor packet never waits behind a queue. Packet: [0xA0|type][seq][len u16][payload][CRC-16/CCITT-FALSE u16]. */
 #include "epk_internal.h"
 
 #define SYNC 0xA0u
@@ -14,7 +14,7 @@
 #define F_CAMERA 0x04u
 #define F_ALL (F_PROX | F_STEPS | F_CAMERA)
 #define VERSION 1u
-#define INFO_LEN 11u
+#define INFO_LEN 11u               /* version 1; version 2 (a budget was given) adds it: 12 */
 #define CHUNK_HDR 2u               /* offset u16 in the frame */
 #define OVERHEAD 6u                /* header 4 + CRC 2 */
 #define MIN_CHUNK 8u               /* image bytes below which a gap is left to the sensors */
@@ -54,7 +54,18 @@ void epk_stream_reset(epk_ctx *c)
                              * still queued must not take the queue for empty (fuzz finding) */
 }
 
-void epk_stream_command(epk_ctx *c, uint8_t rate, uint8_t flags)
+/* Output pace of a budget byte (100 B/s units; 0 and above the maximum: the wire), in
+ * 1/1000 byte per 100 us tick. */
+static uint16_t pace_mpt(uint8_t pace)
+{
+    if (pace == 0u || pace == 0xffu || pace > EPK_ST_PACE_MAX)
+        return MILLI_PER_TICK;
+    if (pace < EPK_ST_PACE_MIN)
+        pace = EPK_ST_PACE_MIN;
+    return (uint16_t)(pace * 10u);
+}
+
+void epk_stream_command(epk_ctx *c, uint8_t rate, uint8_t flags, uint8_t pace)
 {
     epk_stream *s = &c->st;
     if (rate == 0) {
@@ -69,6 +80,11 @@ void epk_stream_command(epk_ctx *c, uint8_t rate, uint8_t flags)
         rate = EPK_ST_RATE_MAX;
     s->start_rate = rate;
     s->start_flags = (uint8_t)(flags & F_ALL);
+    if (pace != 0xffu && pace > EPK_ST_PACE_MAX)
+        pace = 0;                   /* the wire */
+    else if (pace != 0xffu && pace != 0u && pace < EPK_ST_PACE_MIN)
+        pace = EPK_ST_PACE_MIN;
+    s->start_pace = pace;
     s->start_pending = 1;
 }
 
@@ -114,7 +130,13 @@ static void begin_info(epk_ctx *c, uint8_t rate)
     put16(&p[6], c->cam.height);
     put16(&p[8], cam ? (uint16_t)(3u + c->cam.size) : 0u);
     p[10] = epk_cam_orientation(c);
-    begin(s, T_INFO, INFO_LEN, 0, 0);
+    if (s->pace == 0xffu) {
+        begin(s, T_INFO, INFO_LEN, 0, 0);
+        return;
+    }
+    p[0] = 2u;                  /* version 2: the budget in effect follows */
+    p[11] = s->pace;
+    begin(s, T_INFO, INFO_LEN + 1u, 0, 0);
 }
 
 static void begin_sensors(epk_ctx *c)
@@ -154,6 +176,8 @@ static void enter(epk_ctx *c)
     s->start_pending = 0;
     s->rate = s->start_rate;
     s->flags = s->start_flags;
+    s->pace = s->start_pace;
+    s->mpt = pace_mpt(s->pace);
     s->period = (uint16_t)(10000u / s->rate);
     s->due = s->now;
     s->info_pending = 1;
@@ -240,7 +264,7 @@ static uint16_t chunk_fit(epk_ctx *c)
         uint32_t bytes;
         if (ticks <= 0)
             return 0;
-        bytes = ((uint32_t)(uint16_t)ticks * MILLI_PER_TICK + s->credit) / 1000u;
+        bytes = ((uint32_t)(uint16_t)ticks * s->mpt + s->credit) / 1000u;
         if (bytes < OVERHEAD + CHUNK_HDR + MIN_CHUNK)
             return 0;
         bytes -= OVERHEAD + CHUNK_HDR;
@@ -326,7 +350,7 @@ void epk_stream_poll(epk_ctx *c)
         return;
     elapsed = (uint16_t)(now - s->last_now);
     s->last_now = now;
-    credit = (uint32_t)s->credit + (uint32_t)elapsed * MILLI_PER_TICK;
+    credit = (uint32_t)s->credit + (uint32_t)elapsed * s->mpt;
     s->credit = (uint16_t)(credit > CREDIT_CAP ? CREDIT_CAP : credit);
     for (;;) {
         if (!s->sending) {
