@@ -3,13 +3,15 @@
 protocol/bus.md with `struct` (not through the codecs it tests). `--check` compares instead."""
 from __future__ import annotations
 
-import argparse
 import math
-import re
 import struct
 import sys
 import zlib
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import vecgen  # noqa: E402
+from vecgen import VecLines  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "bus.vec"
@@ -37,49 +39,12 @@ HEADER = """\
 """
 
 
-_RUN = re.compile(rb"(.)\1*", re.S)
-
-
-def fmt_bytes(data: bytes) -> str:
-    """Space-separated hex, runs of 4 or more equal bytes as hh*N."""
-    toks = []
-    for m in _RUN.finditer(data):
-        n = m.end() - m.start()
-        h = f"{data[m.start()]:02x}"
-        toks += [f"{h}*{n}"] if n >= 4 else [h] * n
-    return " ".join(toks)
-
-
-def fmt_value(v) -> str:
-    if isinstance(v, bool):
-        return str(int(v))
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v == math.inf else repr(v))
-    if isinstance(v, str):
-        if v.isidentifier() and v.isascii() and v not in ("nan", "inf"):
-            return v
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return ",".join(str(int(x)) for x in v)
-    return str(v)
-
-
 def f32(x: float) -> float:
     return struct.unpack("<f", struct.pack("<f", x))[0]
 
 
-lines: list[str] = []
-
-
-def vec(name: str, message: str, data: bytes, **fields) -> None:
-    body = " ".join(f"{k}={fmt_value(v)}" for k, v in fields.items())
-    lines.append(f"{name} | bus.{message} | {fmt_bytes(data)} | {body}")
-
-
-def section(title: str) -> None:
-    lines.append("")
-    lines.append(f"# {title}")
-
+lines = VecLines("bus")
+vec, section = lines.vec, lines.section
 
 EPOCH = 0x5EED0001   # the sender epoch of the vectors that do not name one
 
@@ -436,20 +401,5 @@ def generate() -> str:
     return HEADER + "\n".join(lines) + "\n"
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--check", action="store_true", help="fail if bus.vec is out of date")
-    args = ap.parse_args()
-    text = generate()
-    if args.check:
-        if OUT.read_text(encoding="utf-8") != text:
-            print(f"{OUT.name} is out of date: run {Path(__file__).name}", file=sys.stderr)
-            return 1
-        return 0
-    OUT.write_text(text, encoding="utf-8")
-    print(f"wrote {OUT.name}: {sum(1 for ln in lines if ln and not ln.startswith('#'))} vectors")
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(vecgen.main(OUT, lines, generate, __doc__, Path(__file__).name))

@@ -4,10 +4,13 @@ offset"), straight from bus.md's tables with `struct` (not through the codecs it
 `--check` compares instead."""
 from __future__ import annotations
 
-import argparse
 import struct
 import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import vecgen  # noqa: E402
+from vecgen import VecLines  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "clock.vec"
@@ -23,24 +26,8 @@ HEADER = """\
 # reject=<reason> vectors must be rejected with that reason and are not re-encoded.
 """
 
-lines: list[str] = []
-
-
-def fmt_bytes(data: bytes) -> str:
-    toks, i = [], 0
-    while i < len(data):
-        j = i
-        while j < len(data) and data[j] == data[i]:
-            j += 1
-        n = j - i
-        toks += [f"{data[i]:02x}*{n}"] if n >= 4 else [f"{data[i]:02x}"] * n
-        i = j
-    return " ".join(toks)
-
-
-def vec(name: str, message: str, data: bytes, **fields) -> None:
-    body = " ".join(f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}" for k, v in fields.items())
-    lines.append(f"{name} | clock.{message} | {fmt_bytes(data)} | {body}")
+lines = VecLines("clock")
+vec = lines.vec
 
 
 def request(robot: int, seq: int, t1: float, kind: str = "C", version: int = 1) -> bytes:
@@ -82,20 +69,5 @@ def generate() -> str:
     return HEADER + "\n" + "\n".join(lines) + "\n"
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--check", action="store_true", help="fail if clock.vec is out of date")
-    args = ap.parse_args()
-    text = generate()
-    if args.check:
-        if not OUT.exists() or OUT.read_text(encoding="utf-8") != text:
-            print(f"{OUT.name} is out of date: run {Path(__file__).name}", file=sys.stderr)
-            return 1
-        return 0
-    OUT.write_text(text, encoding="utf-8")
-    print(f"wrote {OUT.name}: {sum(1 for ln in lines if ln and not ln.startswith('#'))} vectors")
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(vecgen.main(OUT, lines, generate, __doc__, Path(__file__).name))
