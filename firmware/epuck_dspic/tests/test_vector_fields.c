@@ -43,6 +43,8 @@ static const char *check_bin_req(const vec_t *v)
             return "bad_command";
         snprintf(cmds + strlen(cmds), sizeof cmds - strlen(cmds), "%s%c", *cmds ? "," : "",
                  256 - b);
+        if (need == 2u && 256 - b == 's' && i + 1 < v->n && (v->data[i + 1] & 0x08u))
+            need = 3;                   /* -'s' with a byte budget (serial.md 9) */
         if (i + need > v->n)
             return "truncated";
         s = strchr(setters, 256 - b);
@@ -202,7 +204,8 @@ static const char *check_stream_pkt(const vec_t *v)
     if (p.type == SRX_INFO &&
         (!field_is(v, "rate", p.payload[1]) || !field_is(v, "flags", p.payload[2]) ||
          !field_is(v, "frame_bytes", p.payload[8] | p.payload[9] << 8) ||
-         !field_is(v, "orientation", p.payload[10])))
+         !field_is(v, "orientation", p.payload[10]) || !field_is(v, "version", p.payload[0]) ||
+         (p.len == 12 && !field_is(v, "budget", p.payload[11]))))
         return "info differs";
     if (p.type == SRX_IMAGE &&
         (!field_is(v, "offset", p.payload[0] | p.payload[1] << 8) ||

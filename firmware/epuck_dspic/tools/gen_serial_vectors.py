@@ -181,7 +181,10 @@ def bin_req(cmds, args, terminated=True):
         out += bytes([256 - ord(c)])
         if c in SETTER:
             n = SETTER[c]
-            a = used[c][:{"D": 2, "P": 2, "L": 2, "W": 3, "x": 1, "s": 2}[c]]
+            k = {"D": 2, "P": 2, "L": 2, "W": 3, "x": 1, "s": 2}[c]
+            if c == "s" and used[c][1] & ST_PACE:
+                k = 3                   # the budget byte follows (serial.md §9)
+            a = used[c][:k]
             del used[c][:len(a)]
             if c in "DP":
                 out += i16(*a)
@@ -224,6 +227,7 @@ def ramp(n):
 # ------------------------------------------------------------------ streaming (serial.md §9)
 ST_SENSORS, ST_IMAGE, ST_INFO, ST_REPLY = 1, 2, 3, 4
 ST_NAMES = {ST_SENSORS: "sensors", ST_IMAGE: "image", ST_INFO: "info", ST_REPLY: "reply"}
+ST_PACE = 0x08                      # -'s' flags bit 3: a byte budget follows
 
 
 def crc16_ccitt(data):
@@ -257,8 +261,11 @@ def sensors_payload(prox_values=None, steps=None):
         (i16(*steps) if steps is not None else b"")
 
 
-def info_payload(rate, flags, mode, w, h, frame_bytes, orient=0):
-    return bytes([1, rate, flags, mode]) + struct.pack("<HHH", w, h, frame_bytes) + bytes([orient])
+def info_payload(rate, flags, mode, w, h, frame_bytes, orient=0, budget=None):
+    """Version 1 (11 bytes), or version 2 with the byte budget in effect (12 bytes)."""
+    ver = 1 if budget is None else 2
+    out = bytes([ver, rate, flags, mode]) + struct.pack("<HHH", w, h, frame_bytes) + bytes([orient])
+    return out if budget is None else out + bytes([budget])
 
 
 def image_payload(offset, data):
@@ -280,6 +287,8 @@ def pkt_fields(ptype, seq, payload):
         w, h, fb = struct.unpack("<HHH", payload[4:10])
         f.update(version=ver, rate=rate, flags=flags, mode=mode, width=w, height=h,
                  frame_bytes=fb, orientation=payload[10])
+        if len(payload) == 12:
+            f["budget"] = payload[11]
     elif ptype == ST_IMAGE:
         f.update(offset=struct.unpack("<H", payload[:2])[0], data_len=len(payload) - 2,
                  byte0=payload[2])
@@ -303,14 +312,15 @@ def stream_seq(name, packets, x_req):
         x_req=x_req)
 
 
-def camera_stream_bytes(ticks, frame, rate, flags, mode, w, h):
+def camera_stream_bytes(ticks, frame, rate, flags, mode, w, h, budget=None):
     """What a camera-only stream sends in `ticks` ticks after the one that parsed the start:
-    the wire's byte rate (1.152 bytes per 100 us tick, remainder carried) over the packets
-    info, then frame after frame, each one chunk (frames here are below 1024 bytes)."""
+    the wire's byte rate (1.152 bytes per 100 us tick), or the budget's (budget x 100 B/s:
+    budget x 10 thousandths of a byte per tick), remainder carried, over the packets info, then
+    frame after frame, each one chunk (frames here are below 1024 bytes)."""
     fb = len(frame)
-    out = packet(ST_INFO, 0, info_payload(rate, flags, mode, w, h, fb))
+    out = packet(ST_INFO, 0, info_payload(rate, flags, mode, w, h, fb, budget=budget))
     seq, k = 1, 0
-    need = (ticks - 1) * 1152 // 1000
+    need = (ticks - 1) * (budget * 10 if budget else 1152) // 1000
     while len(out) < need:
         out += packet(ST_IMAGE, seq, image_payload(0, frame))
         seq, k = seq + 1, k + 1
@@ -345,6 +355,29 @@ def stream_vectors(n_ir):
     frame = image(0, 16, 8, ramp(128))
     vec("stream_start_camera_r", "serial.raw.reply",
         camera_stream_bytes(300, frame, 30, 4, 0, 16, 8), x_req="stream_start_camera")
+
+    comment("Streaming with a byte budget: -'s' rate flags|8 budget (100 B/s units), info version 2")
+    binary("stream_start_paced", ["s"], {"s": [20, 3 | ST_PACE, 80]}, meta={**n_ir, "x_wait_ms": 120})
+    lines.pop()
+    names.discard("stream_start_paced_r")
+    stream_seq("stream_start_paced_r",
+               [(ST_INFO, 0, info_payload(20, 3, 1, 40, 40, 0, budget=80)), (ST_SENSORS, 1, sp),
+                (ST_SENSORS, 2, sp), (ST_SENSORS, 3, sp)], "stream_start_paced")
+    binary("stream_start_paced_wire", ["s"], {"s": [20, 3 | ST_PACE, 0]}, meta={"x_wait_ms": 10})
+    lines.pop()
+    names.discard("stream_start_paced_wire_r")
+    stream_seq("stream_start_paced_wire_r",
+               [(ST_INFO, 0, info_payload(20, 3, 1, 40, 40, 0, budget=0)),
+                (ST_SENSORS, 1, sensors_payload([0] * 8, [0, 0]))], "stream_start_paced_wire")
+    binary("stream_start_camera_paced", ["s"], {"s": [30, 4 | ST_PACE, 40]},
+           meta={"x_setup": "ascii_j_tiny_grey", "x_cam": "ramp", "x_wait_ms": 30})
+    lines.pop()
+    names.discard("stream_start_camera_paced_r")
+    vec("stream_start_camera_paced_r", "serial.raw.reply",
+        camera_stream_bytes(300, frame, 30, 4, 0, 16, 8, budget=40), x_req="stream_start_camera_paced")
+    stream_pkt("pkt_info_paced", ST_INFO, 0, info_payload(20, 7, 1, 40, 40, 3203, budget=78))
+    stream_pkt("pkt_info_paced_wire", ST_INFO, 5, info_payload(0, 7, 1, 40, 40, 0, budget=0))
+    vec("pkt_bad_info_len_13", "serial.stream.pkt", packet(ST_INFO, 0, b"\2" * 13), reject="bad_size")
 
     comment("Streaming packets one by one (codecs decode and re-encode; no firmware exchange)")
     stream_pkt("pkt_sensors", ST_SENSORS, 7, sensors_payload(p, [-5, 1234]))
@@ -609,13 +642,15 @@ HEADER = """\
 #   serial.raw.req/.reply  bytes with no decoded fields (garbage, resync); codecs skip them.
 #   serial.stream.pkt   one streaming packet (serial.md §9): type (sensors image info reply),
 #                       seq, len (payload bytes) and by type: prox (8 x 12-bit), steps (i16 x2);
-#                       version rate flags mode width height frame_bytes orientation (info);
+#                       version rate flags mode width height frame_bytes orientation, and
+#                       budget when version 2 (info);
 #                       offset data_len byte0 (image: data_len bytes of the frame from
 #                       offset, byte0 the first); data_len and, for a text reply, line1
 #                       (its first line without CR LF) (reply).
 #   serial.stream       whole packets back to back: packets=N, types, seqs (each packet must
 #                       decode; the concatenation of their encodings is the bytes).
-#   -'s' (streaming start/stop) is a binary setter: args_s = rate, flags (2 x u8).
+#   -'s' (streaming start/stop) is a binary setter: args_s = rate, flags (2 x u8), and the
+#                       byte budget (u8, 100 B/s) when flags has bit 3 (0x08).
 # reject=<reason>: the codec must refuse the bytes: bad_command (unknown command letter or
 #   code), truncated (bytes end inside arguments or a packet), too_long (line over 63 bytes),
 #   no_terminator, bad_size (reply length does not match cmds; packet length wrong for its

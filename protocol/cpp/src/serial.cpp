@@ -137,8 +137,9 @@ Result<BinRequest> decode_bin_request(const uint8_t* data, std::size_t n) {
     }
     if (code < 0x80) return err("bad_command", "positive byte " + hex(code) + " where a command was expected");
     const char letter = bin_letter(code);
-    const int nargs = bin_arg_count(letter);
+    int nargs = bin_arg_count(letter);
     if (nargs < 0) return err("bad_command", "unknown binary command " + hex(code));
+    if (letter == 's' && i + 2 < n && (data[i + 2] & 0x08)) nargs = 3;  // a byte budget follows (serial.md 9)
     if (i + 1 + static_cast<std::size_t>(nargs) > n)
       return err("truncated", std::string("bytes end inside the arguments of -'") + letter + "'");
     req.commands.push_back(BinCommand{letter, Bytes(data + i + 1, data + i + 1 + nargs)});

@@ -15,7 +15,7 @@ bool known(uint8_t t) { return t >= 1 && t <= 4; }
 bool length_ok(Type t, std::size_t n) {
   switch (t) {
     case Type::Sensors: return n == 0 || n == 4 || n == 12 || n == 16;
-    case Type::Info: return n == 11;
+    case Type::Info: return n == 11 || n == 12;  // version 1, or 2 with the budget
     case Type::Image: return n > 2 && n <= 2 + kChunkMax;
     case Type::Reply: return n >= 1 && n <= kReplyMax;
   }
@@ -58,6 +58,10 @@ uint16_t crc16(const uint8_t* data, std::size_t n, uint16_t crc) {
 }
 
 Bytes start_command(uint8_t rate, uint8_t flags) { return Bytes{bin_code('s'), rate, flags, 0x00}; }
+
+Bytes start_command(uint8_t rate, uint8_t flags, uint8_t budget) {
+  return Bytes{bin_code('s'), rate, static_cast<uint8_t>(flags | kPace), budget, 0x00};
+}
 
 Bytes encode(const Packet& p) {
   Bytes b{static_cast<uint8_t>(0xA0 | static_cast<uint8_t>(p.type)), p.seq};
@@ -123,6 +127,7 @@ Info info(const Packet& p) {
   i.height = get16(b + 6);
   i.frame_bytes = get16(b + 8);
   i.orientation = b[10];
+  if (p.payload.size() >= 12) i.budget = b[11];
   return i;
 }
 
@@ -132,6 +137,7 @@ Packet encode_info(uint8_t seq, const Info& i) {
   put16(p.payload, i.height);
   put16(p.payload, i.frame_bytes);
   p.payload.push_back(i.orientation);
+  if (i.budget) p.payload.push_back(*i.budget);
   return p;
 }
 

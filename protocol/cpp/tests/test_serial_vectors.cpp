@@ -188,6 +188,8 @@ void check_stream_pkt(const Vector& v, Problems& p) {
       same(p, "height", i.height, v.as_int("height"));
       same(p, "frame_bytes", i.frame_bytes, v.as_int("frame_bytes"));
       same(p, "orientation", i.orientation, v.as_int("orientation"));
+      if (v.has("budget") != i.budget.has_value()) p.push_back("budget presence differs");
+      else if (i.budget) same(p, "budget", *i.budget, v.as_int("budget"));
       again = st::encode(st::encode_info(r->seq, i));
       break;
     }

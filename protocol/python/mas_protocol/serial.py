@@ -233,8 +233,11 @@ def encode_batch(commands, terminate: bool = True) -> bytes:
     out = bytearray()
     for c in map(_command, commands):
         if c.letter in BIN_SETTERS:
+            fmt = BIN_SETTERS[c.letter]
+            if c.letter == "s" and len(c.args) == 3:
+                fmt = "<BBB"
             try:
-                out += bytes([cmd_byte(c.letter)]) + struct.pack(BIN_SETTERS[c.letter], *c.args)
+                out += bytes([cmd_byte(c.letter)]) + struct.pack(fmt, *c.args)
             except struct.error as e:
                 raise ValueError(f"bad arguments {c.args!r} for -'{c.letter}': {e}") from None
         elif c.letter in BIN_GETTERS:
@@ -264,6 +267,8 @@ def decode_batch(data: bytes) -> BinBatch:
         i += 1
         if letter in BIN_SETTERS:
             fmt = BIN_SETTERS[letter]
+            if letter == "s" and i + 1 < len(data) and data[i + 1] & ST_PACE:
+                fmt = "<BBB"                    # a byte budget follows (serial.md §9)
             n = struct.calcsize(fmt)
             if i + n > len(data):
                 raise SerialError("truncated", f"-'{letter}' needs {n} argument bytes")
@@ -404,6 +409,8 @@ class StepUnwrapper:
 ST_SENSORS, ST_IMAGE, ST_INFO, ST_REPLY = 1, 2, 3, 4
 ST_NAMES = {ST_SENSORS: "sensors", ST_IMAGE: "image", ST_INFO: "info", ST_REPLY: "reply"}
 ST_PROX, ST_STEPS, ST_CAMERA = 1, 2, 4          # -'s' flags
+ST_PACE = 8                                     # -'s' flags bit 3: a byte budget follows
+ST_BUDGET_UNIT = 100                            # bytes per second (budget 0: the wire)
 ST_CHUNK_MAX = 1024
 ST_REPLY_MAX = 141
 
@@ -417,16 +424,20 @@ def crc16_ccitt(data: bytes, crc: int = 0xFFFF) -> int:
     return crc
 
 
-def stream_command(rate: int, flags: int = ST_PROX | ST_STEPS | ST_CAMERA) -> bytes:
-    """-'s' rate flags 00: start (rate 20..100 Hz) or, with rate 0, stop streaming."""
-    return encode_batch([("s", rate, flags)])
+def stream_command(rate: int, flags: int = ST_PROX | ST_STEPS | ST_CAMERA,
+                   budget: int | None = None) -> bytes:
+    """-'s' rate flags 00: start (rate 20..100 Hz) or, with rate 0, stop streaming. With a
+    budget (100 B/s units, 0 the wire): -'s' rate flags|8 budget 00, the stream paced at it."""
+    if budget is None:
+        return encode_batch([("s", rate, flags)])
+    return encode_batch([("s", rate, flags | ST_PACE, budget)])
 
 
 def _len_ok(ptype: int, n: int) -> bool:
     if ptype == ST_SENSORS:
         return n in (0, 4, 12, 16)
     if ptype == ST_INFO:
-        return n == 11
+        return n in (11, 12)                    # version 1, or 2 with the byte budget
     if ptype == ST_IMAGE:
         return 2 < n <= 2 + ST_CHUNK_MAX
     if ptype == ST_REPLY:
@@ -466,6 +477,8 @@ class StreamPacket:
             f.update(zip(("version", "rate", "flags", "mode"), p[:4]))
             f.update(zip(("width", "height", "frame_bytes"), struct.unpack("<HHH", p[4:10])))
             f["orientation"] = p[10]
+            if len(p) == 12:
+                f["budget"] = p[11]
         elif self.type == ST_IMAGE:
             f.update(offset=struct.unpack("<H", p[:2])[0], data_len=len(p) - 2, byte0=p[2])
         else:

@@ -159,3 +159,5 @@ def test_stream_receiver_finds_packets_after_corrupted_and_lost_bytes():
 def test_stream_command_bytes():
     assert serial.stream_command(20, 7) == bytes([0x8D, 20, 7, 0])
     assert serial.stream_command(0, 0) == bytes([0x8D, 0, 0, 0])
+    assert serial.stream_command(20, 7, budget=78) == bytes([0x8D, 20, 15, 78, 0])   # paced 7800 B/s
+    assert serial.decode_batch(bytes([0x8D, 20, 15, 78, 0])).commands[0].args == (20, 15, 78)

@@ -17,6 +17,10 @@ const char* to_string(Type t);
 
 // -'s' flags.
 constexpr uint8_t kProx = 1, kSteps = 2, kCamera = 4;
+constexpr uint8_t kPace = 8;  // -'s' flags bit 3: a byte budget follows (not a stream flag)
+// Byte budget (100 B/s units): 0 the wire's 11520 B/s; the firmware clamps 1..9 to 10, above 115 to 0.
+constexpr unsigned kBudgetMin = 10, kBudgetMax = 115;
+constexpr double kBudgetUnit = 100.0;  // bytes per second
 constexpr unsigned kRateMin = 20, kRateMax = 100;  // sensor packets per second
 constexpr std::size_t kChunkMax = 1024;            // frame bytes per image packet
 constexpr std::size_t kReplyMax = 141;             // reply bytes per reply packet
@@ -26,6 +30,9 @@ uint16_t crc16(const uint8_t* data, std::size_t n, uint16_t crc = 0xFFFF);
 
 // -'s' rate flags 0x00: start streaming (rate clamped to 20..100 by the firmware) or stop (rate 0).
 Bytes start_command(uint8_t rate, uint8_t flags);
+// -'s' rate flags|8 budget 0x00: the same, paced at budget x 100 B/s (0: the wire); the info
+// packets are version 2 and carry the budget in effect. A firmware without it sends version 1.
+Bytes start_command(uint8_t rate, uint8_t flags, uint8_t budget);
 inline Bytes stop_command() { return start_command(0, 0); }
 
 struct Packet {
@@ -54,6 +61,9 @@ struct Info {
   uint16_t width = 0, height = 0;
   uint16_t frame_bytes = 0;  // bytes of one streamed frame (3 + pixels); 0: no camera
   uint8_t orientation = 0;   // camera mounting: 0 upright, 1 +90, 2 -90 degrees, 0xFF unknown
+  // Version 2 (the stream was started with a budget): the budget in effect, 100 B/s units,
+  // 0 the wire. Empty in version 1 packets (11 bytes).
+  std::optional<uint8_t> budget;
 };
 Info info(const Packet& p);  // p.type == Info
 Packet encode_info(uint8_t seq, const Info& i);
