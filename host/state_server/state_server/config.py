@@ -100,6 +100,9 @@ class ServerConfig:
     camera_range_cm: float = 120.0     # farthest camera target (or free claim) from the robot
     proximity_range_cm: float = 12.0   # farthest proximity hit from the robot's centre
     pose_slack_cm: float = 10.0        # mocap noise, cell rounding, pose age
+    # Another agent-host epoch takes over a robot's observations after its current one was
+    # silent this long, mission s (protocol/bus.md "Epochs and sequence numbers").
+    epoch_takeover_s: float = 1.0
 
 
 @dataclass
@@ -215,6 +218,7 @@ def _validate(c: Config) -> None:
               "max_speed_cm_s", "camera_range_cm", "proximity_range_cm"):
         _check(getattr(s, k) > 0, f"server.{k}", "must be > 0")
     _check(s.pose_slack_cm >= 0, "server.pose_slack_cm", "must be >= 0")
+    _check(s.epoch_takeover_s >= 0, "server.epoch_takeover_s", "must be >= 0")
     _check(s.time_limit_s >= 0, "server.time_limit_s", "must be >= 0 (0 = no limit)")
     _check(s.start_on in ("first_pose", "ready"), "server.start_on", "must be 'first_pose' or 'ready'")
     r = c.records

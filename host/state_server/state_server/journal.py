@@ -39,9 +39,9 @@ class Recovered:
     pending_observations: int = 0     # accepted but not yet stepped: applied at the next step
     truncated_bytes: int = 0          # torn tail of the log that was cut off
     last_result: StepResult | None = None
-    # robot id -> [sender epoch, seq] of the last observation in the log (the receiver's
-    # sequence state resumes from it, so a resumed server counts the gaps of the outage)
-    obs_seq: dict = field(default_factory=dict)
+    # (robot id, sender epoch, seq, crc32 of the payload) of each observation in the log, in
+    # order: the receiver's sequence state is replayed from the checkpoint's through them
+    obs_log: list = field(default_factory=list)
 
 
 def _fsync_dir(path: Path) -> None:
@@ -126,7 +126,7 @@ class Journal:
             msg = bus.decode(payload, "obs")
             engine.queue_observation(msg.robot_id, msg.entries)
             rec.observations_replayed += 1
-            rec.obs_seq[msg.robot_id] = [msg.epoch, msg.seq]
+            rec.obs_log.append((msg.robot_id, msg.epoch, msg.seq, zlib.crc32(payload)))
         elif kind == REC_STEP:
             step, now, n = struct.unpack_from("<IdH", payload)
             poses = [_POSE.unpack_from(payload, 14 + _POSE.size * k) for k in range(n)]

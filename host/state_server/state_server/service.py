@@ -44,6 +44,8 @@ MAX_SENDERS = 256        # heartbeat senders remembered (oldest evicted, counted
 MAX_ANY_ROBOTS = 256     # distinct robot ids accepted when no --robots list is given
 MAX_PENDING_OBS = 5000   # observations waiting for the next step (before the start they wait)
 CLOSE_DRAIN_S = 30.0     # wall s close() waits for queued records to reach the disk
+OBS_SEQ_COUNTS = ("gaps", "jumps", "duplicates", "restarts", "resyncs", "collisions", "reverts",
+                  "conflicts", "stale", "reclaims")   # SeqTracker counters kept across restarts
 
 
 @dataclass
@@ -92,11 +94,16 @@ class StateServer:
         self.epoch = bus.new_epoch()
         # Per-robot observation sequence state (mas_protocol.seq), resumed from the journal.
         self._obs_seq: dict[int, SeqTracker] = {}
-        resumed = {int(r): st for r, st in self.meta.get("obs_seq", {}).items()}
-        resumed.update(rec.obs_seq)       # the log after the checkpoint is newer
-        for rid, st in resumed.items():
-            self._obs_tracker(rid).restore(st)
+        # The checkpoint keeps each tracker's open holes and digests (a forged step ahead must
+        # not make the resumed server drop the real late ones); the log after it replays the
+        # observations accepted since, in order.
+        for rid, st in self.meta.get("obs_seq", {}).items():
+            self._obs_tracker(int(rid)).restore(st)
         self._obs_base = dict(self.meta.get("obs_seq_counts", {}))
+        for rid, epoch, seq, digest in rec.obs_log:
+            self._obs_tracker(rid).replay(epoch, seq, digest)
+        for t in self._obs_seq.values():
+            t.mark_resumed()
         self.plausible = Plausibility(cfg.server)
         self.senders_evicted = 0
         self.agent_events_on_run_key = 0    # escapes / camera off from an agent host before event/agent
@@ -254,20 +261,27 @@ class StateServer:
                 return
             t = self._obs_tracker(msg.robot_id)
             before = (t.epoch, t.last)
-            v = t.check(msg.epoch, msg.seq, zlib.crc32(payload))
+            now = self.clock.now()
+            v = t.check(msg.epoch, msg.seq, zlib.crc32(payload), now)
             if not v.accept:
-                # A duplicate, or a far jump within the sender's epoch (forged or fuzzed: one
-                # such sample must neither be applied nor freeze the robot's later ones).
+                # A duplicate, a far jump within the sender's epoch, or another epoch while the
+                # robot's is live (forged or fuzzed: one such sample must neither be applied
+                # nor freeze the robot's later ones).
                 self.rejects.reject(v.reason, f"{key}: seq {msg.seq} after {before[1]} "
-                                    f"(epoch {msg.epoch:08x})")
+                                    f"(epoch {msg.epoch:08x}, the robot's {before[0]:08x})")
                 return
             if v.restart:
                 log.info("robot %d: its agent host restarted (epoch %08x after %08x, seq %d "
                          "after %d)", msg.robot_id, msg.epoch, before[0], msg.seq, before[1])
+            elif v.reclaim:
+                log.warning("robot %d: epoch %08x is back (seq %d): the takeover by %08x is "
+                            "undone", msg.robot_id, msg.epoch, msg.seq, before[0])
             elif v.resync:
                 log.warning("robot %d: observation seq re-anchored at %d after %d consistent "
                             "far-jumped samples", msg.robot_id, msg.seq, t.resync_after)
-            now = self.clock.now()
+            elif v.reverted:
+                log.warning("robot %d: observation seq jump undone: its agent went on at %d, "
+                            "not from %d", msg.robot_id, msg.seq, before[1])
             kept = []
             for e in msg.entries:
                 why = self.plausible.entry(msg.robot_id, e.sensor, e.x, e.z, msg.stamp, now)
@@ -290,7 +304,8 @@ class StateServer:
         if t is None:
             # The late-message window: observations are reliable data, and a forged seq a
             # little ahead of a running agent must not cost it the messages it overtook.
-            t = self._obs_seq[robot_id] = SeqTracker(window=seq_mod.MAX_JUMP)
+            t = self._obs_seq[robot_id] = SeqTracker(
+                window=seq_mod.MAX_JUMP, takeover_s=self.cfg.server.epoch_takeover_s)
         return t
 
     def _obs_count(self, name: str) -> int:
@@ -499,9 +514,7 @@ class StateServer:
     def _checkpoint_meta(self) -> dict:
         return dict(self.meta, map_seq=self._map_seq,
                     obs_seq={str(r): t.state() for r, t in self._obs_seq.items() if t.state()},
-                    obs_seq_counts={k: self._obs_count(k) for k in
-                                    ("gaps", "jumps", "duplicates", "restarts", "resyncs",
-                                     "collisions")})
+                    obs_seq_counts={k: self._obs_count(k) for k in OBS_SEQ_COUNTS})
 
     _last_live_report = -math.inf
     _stop_requested = ""
@@ -651,6 +664,10 @@ class StateServer:
                                         "observation_sender_restarts": self.obs_restarts,
                                         "observation_seq_resyncs": self._obs_count("resyncs"),
                                         "observation_seq_collisions": self._obs_count("collisions"),
+                                        "observation_seq_reverts": self._obs_count("reverts"),
+                                        "observation_epoch_conflicts": self._obs_count("conflicts"),
+                                        "observation_epoch_stale": self._obs_count("stale"),
+                                        "observation_epoch_reclaims": self._obs_count("reclaims"),
                                         "pose_resyncs": self.plausible.pose_resyncs,
                                         "epoch": self.epoch,
                                         "heartbeat_senders_evicted": self.senders_evicted,

@@ -21,8 +21,10 @@ def test_bad_payloads_are_counted_per_reason(live_server, endpoint):
         c.put("mas/pose/2", good)                                             # key mismatch
         c.pose(7, 10.0, 10.0)                                                 # unknown_robot
         c.pose(1, 500.0, 10.0)                                                # out_of_arena
-        c.obs(2, (10.5, 10.5), (-3.0, 10.0), (10.0, 240.0))                   # 2 entries out
-        c.obs(2, (11.5, 11.5), seq=0)                                         # duplicate
+        first = bus.Observation(2, 0, 0.0, [bus.ObsEntry(bus.SENSOR_PROX, 0, x, z) for x, z in
+                                            ((10.5, 10.5), (-3.0, 10.0), (10.0, 240.0))]).encode()
+        c.put("mas/obs/2", first)                                             # 2 entries out
+        c.put("mas/obs/2", first)                                             # duplicate
         c.put("mas/telemetry/1", b"T\x02\x01\x00")                            # bad_size
         want = {"bad_kind": 1, "bad_version": 1, "bad_size": 2, "bad_value": 2,
                 "unknown_robot": 1, "out_of_arena": 3, "duplicate": 1}
@@ -32,7 +34,7 @@ def test_bad_payloads_are_counted_per_reason(live_server, endpoint):
         assert wait_for(lambda: srv.engine.grid.p[10, 10] > 0.5)
         m = c.get_map()
         assert m is not None and m.occupancy[10, 10] > 127
-        assert srv.engine.grid.p[11, 11] == 0.5                               # duplicate dropped
+        assert abs(srv.engine.grid.p[10, 10] - 0.6) < 1e-9                   # duplicate dropped
     finally:
         c.close()
     s.stop()

@@ -1,8 +1,8 @@
 """Receiver side of the bus's sequence numbers (protocol/bus.md "Epochs and sequence numbers"):
 the state of one sender, so that a restarted sender (a new epoch) is taken as new, duplicates
-are dropped, lost messages are counted as gaps, and a forged far jump cannot freeze the
-receiver. protocol/cpp/include/mas_protocol/seq.hpp is the same rule in C++ (without the
-late-message window, which only reliable data such as observations needs)."""
+are dropped, lost messages are counted as gaps, and neither a forged far jump nor a forged epoch
+can freeze the receiver. protocol/cpp/include/mas_protocol/seq.hpp is the same rule in C++
+(without the late-message window, which only reliable data such as observations needs)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -10,24 +10,39 @@ from dataclasses import dataclass
 SEQ_MOD = 1 << 32
 MAX_JUMP = 1000      # a forward step of more than this within one epoch is suspicious
 RESYNC_AFTER = 3     # this many consecutive consistent suspicious messages re-anchor the sender
+TAKEOVER_S = 1.0     # another epoch takes over after the current one was silent this long
+RECENT = 8           # (window) payload digests kept of the newest accepted seqs
 
 
 @dataclass(frozen=True)
 class Verdict:
     accept: bool
-    reason: str = ""        # when rejected: "duplicate" (at or behind the last) or "seq_jump"
+    # when rejected: "duplicate" (at or behind the last), "seq_jump", "epoch_conflict" (another
+    # epoch while the current one is live) or "stale_epoch" (the other epoch of the last takeover)
+    reason: str = ""
     gap: int = 0            # messages missing just before this accepted one
-    restart: bool = False   # a new epoch: the sender restarted (its state was reset)
+    restart: bool = False   # a new epoch took over: the sender restarted (its state was reset)
     resync: bool = False    # accepted after RESYNC_AFTER consistent far-jumped messages
     late: bool = False      # (window) an unseen seq behind the newest: it fills a gap
+    reverted: bool = False  # (window) it undid a forward jump the sender's run contradicts
+    reclaim: bool = False   # the epoch a takeover had replaced came back: the takeover is undone
+
+
+_EPOCH_FIELDS = ("last", "_holes", "_jumped", "_recent", "_resumed", "_cand", "_chain", "_jump")
 
 
 class SeqTracker:
     """Sequence state of one sender. check(epoch, seq) says whether to accept a message and
     keeps the counters. Not thread-safe (callers hold their own lock).
 
-    Rule, in order: the first message, and the first of a new epoch, is accepted (the latter
-    counts a restart). Within an epoch, a step of 1..max_jump is accepted and counts step - 1
+    Rule, in order: the first message is accepted. A message of another epoch takes over (a
+    restart: the sequence state is reset) unless the current epoch is live, i.e. had a message
+    accepted less than `takeover_s` ago on the caller's clock (`now`, passed on every call):
+    then it is rejected as "epoch_conflict", or "stale_epoch" for the other epoch of the last
+    takeover. Without `now` another epoch takes over at once. The epoch a takeover replaced
+    comes back with its sequence state (a reclaim) while the new one has had fewer than
+    `resync_after` messages accepted, so a forged epoch sent while the real sender was quiet
+    costs it nothing. Within an epoch, a step of 1..max_jump is accepted and counts step - 1
     gaps; a step of 0 or backwards is a duplicate; a larger forward step is a seq_jump. Both are
     rejected, but `resync_after` consecutive rejected messages that follow one another by
     1..max_jump re-anchor the sender at the last of them (accepted, counted as a resync, no gap
@@ -36,40 +51,50 @@ class SeqTracker:
 
     With `window` (reliable data: nothing real may be dropped), a seq up to `window` behind the
     newest that was never seen is accepted late and fills its gap (gaps counts the holes that
-    are still open), so a forged step ahead of a running sender costs none of its messages;
-    and when the caller passes a digest of the payload, a seq first seen on a message that
-    stepped ahead (over a gap) and now seen again with a different payload is accepted too
-    (counted in `collisions`: a forged message took that seq). Any other repeat of a seq is a
-    duplicate. After restore(), the first message of the same
-    epoch is accepted at any forward step (the messages the receiver missed while it was down
-    are gaps)."""
+    are still open), so a forged step ahead of a running sender costs none of its messages; and
+    when `resync_after` such late messages continue one another from where the sender was
+    before a forward jump, the jump is taken as forged and undone (counted in `reverts`): the
+    sender is re-anchored at the newest of them and the holes ahead of it are no gaps. When the
+    caller passes a digest of the payload, a seq that stepped ahead over a gap, or one of the
+    `RECENT` newest, seen again with a different payload is accepted once too (counted in
+    `collisions`: a forged message took that seq first). Any other repeat is a duplicate.
+    state() keeps all of this for a checkpoint (digests must then be JSON numbers or strings);
+    after restore(), the first message of the same epoch is accepted at any forward step (the
+    messages the receiver missed while it was down are gaps)."""
 
     def __init__(self, max_jump: int = MAX_JUMP, resync_after: int = RESYNC_AFTER,
-                 window: int = 0):
-        if not 1 <= max_jump < SEQ_MOD // 2 or resync_after < 1 or not 0 <= window < SEQ_MOD // 2:
+                 window: int = 0, takeover_s: float = TAKEOVER_S):
+        if not 1 <= max_jump < SEQ_MOD // 2 or resync_after < 1 or not 0 <= window < SEQ_MOD // 2 \
+                or not takeover_s >= 0:
             raise ValueError("SeqTracker: 1 <= max_jump < 2^31, resync_after >= 1, "
-                             "0 <= window < 2^31")
+                             "0 <= window < 2^31, takeover_s >= 0")
         self.max_jump = max_jump
         self.resync_after = resync_after
         self.window = window
+        self.takeover_s = takeover_s
         self.epoch: int | None = None
         self.last = 0
         self._holes: set[int] = set()          # (window) seqs skipped by a step over a gap
         self._jumped: dict[int, object] = {}   # (window) seq -> digest of a payload that stepped over one
+        self._recent: dict[int, object] = {}   # (window) the RECENT newest accepted seq -> digest
+        self._jump: list[int] | None = None    # (window) [seq before the jump, run's newest, run length]
         self._resumed = False
         self._cand: int | None = None
         self._chain = 0
+        self._live_at: float | None = None     # caller's time of the epoch's last accepted message
+        self._established = 0                  # messages accepted in the epoch since it took over
+        self._prev: dict | None = None         # the epoch the last takeover replaced, its state
         self.accepted = self.gaps = self.duplicates = self.jumps = 0
-        self.restarts = self.resyncs = self.collisions = 0
+        self.restarts = self.resyncs = self.collisions = self.reverts = 0
+        self.conflicts = self.stale = self.reclaims = 0
 
     def _step(self, a: int, b: int) -> int:
         return (b - a) % SEQ_MOD
 
     def _anchor(self, seq: int) -> None:
         self.last = seq
-        self._holes.clear()
-        self._jumped.clear()
-        self._cand, self._chain, self._resumed = None, 0, False
+        self._holes, self._jumped, self._recent = set(), {}, {}
+        self._jump, self._cand, self._chain, self._resumed = None, None, 0, False
 
     def _prune(self) -> None:
         """Holes and jumped seqs further back than the window are forgotten (the holes stay
@@ -82,22 +107,80 @@ class SeqTracker:
             self._jumped = {s: v for s, v in self._jumped.items()
                             if self._step(s, self.last) <= self.window}
 
-    def check(self, epoch: int, seq: int, digest=None) -> Verdict:
-        if self.epoch is None or epoch != self.epoch:
-            restart = self.epoch is not None
-            self.epoch = epoch
-            self._anchor(seq)
-            self.accepted += 1
-            self.restarts += restart
-            return Verdict(True, restart=restart)
+    def _remember(self, seq: int, digest) -> None:
+        if self.window and digest is not None:
+            self._recent[seq] = digest
+            if len(self._recent) > RECENT:
+                del self._recent[next(iter(self._recent))]
+
+    # --- epochs ---------------------------------------------------------------------------
+    def check(self, epoch: int, seq: int, digest=None, now: float | None = None) -> Verdict:
+        """now: the receiver's clock (mission s), the same clock on every call; None turns the
+        liveness rule off (another epoch takes over at once)."""
+        if self.epoch is None:
+            return self._take_over(epoch, seq, digest, now, restart=False)
+        if epoch != self.epoch:
+            back = self._prev is not None and self._prev["epoch"] == epoch
+            if back and self._established < self.resync_after:
+                # The takeover was not confirmed by the new epoch: the old one resumes where it was.
+                cur = self._save()
+                self._load(self._prev)
+                self._prev = cur
+                self.reclaims += 1
+                self._established = self.resync_after
+                v = self._in_epoch(seq, digest, now)
+                return Verdict(v.accept, v.reason, v.gap, False, v.resync, v.late, v.reverted, True)
+            if now is not None and self._live_at is not None and now - self._live_at < self.takeover_s:
+                if back:
+                    self.stale += 1
+                else:
+                    self.conflicts += 1
+                return Verdict(False, "stale_epoch" if back else "epoch_conflict")
+            self._prev = self._save()
+            return self._take_over(epoch, seq, digest, now, restart=True)
+        return self._in_epoch(seq, digest, now)
+
+    def _take_over(self, epoch: int, seq: int, digest, now, restart: bool) -> Verdict:
+        self.epoch = epoch
+        self._anchor(seq)
+        self._remember(seq, digest)
+        self._live_at, self._established = now, 1
+        self.accepted += 1
+        self.restarts += restart
+        return Verdict(True, restart=restart)
+
+    def _save(self) -> dict:
+        return {"epoch": self.epoch, **{k: getattr(self, k) for k in _EPOCH_FIELDS}}
+
+    def _load(self, st: dict) -> None:
+        self.epoch = st["epoch"]
+        for k in _EPOCH_FIELDS:
+            setattr(self, k, st[k])
+
+    # --- within an epoch -------------------------------------------------------------------
+    def _in_epoch(self, seq: int, digest, now) -> Verdict:
+        v = self._seq(seq, digest)
+        if v.accept:
+            if now is not None:
+                self._live_at = now
+            self._established += 1
+        return v
+
+    def _seq(self, seq: int, digest) -> Verdict:
         d = self._step(self.last, seq)
         if 1 <= d <= self.max_jump or (self._resumed and 1 <= d < SEQ_MOD // 2):
-            if self.window and 1 < d <= self.max_jump:
-                self._holes.update((self.last + k) % SEQ_MOD for k in range(1, d))
-                if digest is not None:
-                    self._jumped[seq] = digest
-                self._prune()
+            if self.window:
+                if 1 < d <= self.max_jump:
+                    self._holes.update((self.last + k) % SEQ_MOD for k in range(1, d))
+                    if digest is not None:
+                        self._jumped[seq] = digest
+                    if self._jump is None:
+                        self._jump = [self.last, self.last, 0]
+                    self._prune()
+                elif d == 1:
+                    self._jump = None     # the sender continues from the jump: it was real
             self.last, self._cand, self._chain, self._resumed = seq, None, 0, False
+            self._remember(seq, digest)
             self.accepted += 1
             self.gaps += d - 1
             return Verdict(True, gap=d - 1)
@@ -107,9 +190,12 @@ class SeqTracker:
                 self._holes.discard(seq)
                 self.accepted += 1
                 self.gaps -= 1
-                return Verdict(True, late=True)
-            if digest is not None and self._jumped.get(seq, digest) != digest:
-                del self._jumped[seq]          # one collision per seq
+                self._remember(seq, digest)
+                return Verdict(True, late=True, reverted=self._contradicts_jump(seq))
+            seen = self._jumped.get(seq, self._recent.get(seq))
+            if digest is not None and seen is not None and seen != digest:
+                self._jumped.pop(seq, None)        # one collision per seq
+                self._recent.pop(seq, None)
                 self.accepted += 1
                 self.collisions += 1
                 return Verdict(True, late=True)
@@ -130,13 +216,86 @@ class SeqTracker:
             self.jumps += 1
         return Verdict(False, reason)
 
-    def state(self) -> list[int] | None:
-        """[epoch, last seq] for a checkpoint, None before the first message."""
-        return None if self.epoch is None else [self.epoch, self.last]
+    def _contradicts_jump(self, seq: int) -> bool:
+        """A late `seq` continues the run from the seq before the unconfirmed jump: after
+        resync_after of them the jump is undone (the sender is where the run is)."""
+        j = self._jump
+        if j is None or not 1 <= self._step(j[1], seq) <= self.max_jump \
+                or self._step(j[0], seq) > self._step(j[0], self.last):
+            return False
+        j[1], j[2] = seq, j[2] + 1
+        if j[2] < self.resync_after:
+            return False
+        ahead = lambda s: 1 <= self._step(seq, s) < SEQ_MOD // 2
+        dropped = {s for s in self._holes if ahead(s)}
+        self._holes -= dropped
+        self.gaps -= len(dropped)
+        self._jumped = {s: v for s, v in self._jumped.items() if not ahead(s)}
+        self._recent = {s: v for s, v in self._recent.items() if not ahead(s)}
+        self.last, self._jump, self._cand, self._chain = seq, None, None, 0
+        self.reverts += 1
+        return True
+
+    # --- checkpoints -----------------------------------------------------------------------
+    def replay(self, epoch: int, seq: int, digest=None) -> None:
+        """Apply a message known to have been accepted (a journal's log): the state change
+        check() made, without a rejection (a resync whose rejected run was not logged)."""
+        v = self.check(epoch, seq, digest)
+        if not v.accept:
+            if v.reason == "duplicate":
+                self.duplicates -= 1
+            else:
+                self.jumps -= 1
+            self._anchor(seq)
+            self._remember(seq, digest)
+            self.accepted += 1
+            self.resyncs += 1
+
+    def mark_resumed(self) -> None:
+        """The receiver was down (call after restore() and replay()): the next message of the
+        epoch is accepted at any forward step, its gap counting what was missed meanwhile."""
+        self._resumed = self.epoch is not None
+
+    def state(self) -> dict | None:
+        """The sequence state for a checkpoint (JSON), None before the first message."""
+        if self.epoch is None:
+            return None
+        st = {"epoch": self.epoch, "last": self.last}
+        if self._holes:
+            st["holes"] = _ranges(sorted(self._holes, key=lambda s: -self._step(s, self.last)))
+        if self._jumped:
+            st["jumped"] = [[s, v] for s, v in self._jumped.items()]
+        if self._recent:
+            st["recent"] = [[s, v] for s, v in self._recent.items()]
+        if self._jump is not None:
+            st["jump"] = list(self._jump)
+        return st
 
     def restore(self, state) -> None:
-        """Resume from state(): the next message of that epoch counts its gap from there."""
-        if state is not None:
-            self.epoch = int(state[0])
-            self._anchor(int(state[1]))
-            self._resumed = True
+        """Resume from state() (or an older checkpoint's [epoch, last]): the next message of
+        that epoch counts its gap from there, and late messages still fill the holes."""
+        if state is None:
+            return
+        if isinstance(state, dict):
+            epoch, last = state["epoch"], state["last"]
+        else:
+            epoch, last, state = state[0], state[1], {}
+        self.epoch = int(epoch)
+        self._anchor(int(last))
+        self.mark_resumed()
+        self._holes = {(int(a) + k) % SEQ_MOD for a, n in state.get("holes", []) for k in range(int(n))}
+        self._jumped = {int(s): v for s, v in state.get("jumped", [])}
+        self._recent = {int(s): v for s, v in state.get("recent", [])}
+        j = state.get("jump")
+        self._jump = [int(x) for x in j] if j is not None else None
+
+
+def _ranges(seqs: list[int]) -> list[list[int]]:
+    """[[first, count], ...] of runs of consecutive seqs (modulo 2^32), in the given order."""
+    out: list[list[int]] = []
+    for s in seqs:
+        if out and (out[-1][0] + out[-1][1]) % SEQ_MOD == s:
+            out[-1][1] += 1
+        else:
+            out.append([s, 1])
+    return out

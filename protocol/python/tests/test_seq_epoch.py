@@ -2,10 +2,12 @@
 broke was a restarted sender dropped as duplicates and a forged jump freezing a receiver."""
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from mas_protocol import bus
-from mas_protocol.seq import MAX_JUMP, RESYNC_AFTER, SeqTracker
+from mas_protocol.seq import MAX_JUMP, RECENT, RESYNC_AFTER, SeqTracker
 
 
 def test_every_payload_carries_its_senders_epoch():
@@ -102,7 +104,7 @@ def test_window_forged_step_ahead_costs_a_running_sender_nothing():
     assert t.gaps == 998
     for s in range(10, 1100):                                 # every real one, including 1008
         assert t.check(5, s, digest=("real", s)).accept, s
-    assert t.gaps == 0 and t.collisions == 1 and t.duplicates == 0
+    assert t.gaps == 0 and t.reverts == 1 and t.duplicates == 0
     assert not t.check(5, 500, digest=("real", 500)).accept   # a true repeat is a duplicate
     assert t.duplicates == 1
 
@@ -126,11 +128,19 @@ def test_resumed_tracker_accepts_the_first_message_after_an_outage_and_counts_it
     assert not t.check(9, 90).accept                           # replayed from before the outage
 
 
-def test_window_same_seq_other_payload_in_sequence_is_still_a_duplicate():
+def test_window_forged_message_that_took_the_next_seq_costs_the_real_one_nothing():
+    """The soak's forged seq + 1 with the real epoch, just before the real seq + 1."""
     t = SeqTracker(window=MAX_JUMP)
     t.check(1, 0, digest="a")
-    t.check(1, 1, digest="b")
-    assert not t.check(1, 1, digest="c").accept and t.duplicates == 1
+    assert t.check(1, 1, digest="forged").accept
+    v = t.check(1, 1, digest="b")                              # the real one
+    assert v.accept and v.late and t.collisions == 1
+    assert not t.check(1, 1, digest="b").accept                # a true repeat
+    assert not t.check(1, 1, digest="c").accept                # one collision per seq
+    assert t.duplicates == 2 and t.check(1, 2, digest="d").gap == 0
+    for s in range(3, 3 + 2 * RECENT):
+        t.check(1, s, digest=s)
+    assert not t.check(1, 2, digest="e").accept                # older than RECENT: a duplicate
 
 
 def test_window_state_stays_bounded_under_random_sequence_numbers():
@@ -145,3 +155,100 @@ def test_window_state_stays_bounded_under_random_sequence_numbers():
     for s in range(5000):
         quiet.check(2, s, digest=s)
     assert not quiet._holes and not quiet._jumped    # nothing lost, nothing kept
+
+
+def _real(t, seqs, now=None):
+    return [t.check(5, s, digest=s, now=None if now is None else now + 0.1 * s).accept for s in seqs]
+
+
+def test_forged_jump_is_undone_when_the_sender_continues_from_before_it():
+    t = SeqTracker(window=MAX_JUMP)
+    _real(t, range(10))
+    assert t.check(5, 9 + 999, digest=-1).accept
+    out = [t.check(5, s, digest=s) for s in range(10, 10 + RESYNC_AFTER)]
+    assert all(v.accept and v.late for v in out) and [v.reverted for v in out][-1]
+    assert t.last == 9 + RESYNC_AFTER and t.reverts == 1 and t.gaps == 0
+    assert all(_real(t, range(10 + RESYNC_AFTER, 1100)))      # 1008 is a plain step now
+    assert (t.gaps, t.duplicates, t.collisions) == (0, 0, 0)
+    assert t.state() == {"epoch": 5, "last": 1099, "recent": [[s, s] for s in range(1092, 1100)]}
+
+
+def test_a_real_jump_is_kept_when_the_sender_continues_from_it():
+    t = SeqTracker(window=MAX_JUMP)
+    _real(t, range(10))
+    assert all(_real(t, [50, 51, 52]))                         # 10..49 lost
+    assert all(_real(t, [10, 11, 12]))                         # late: they fill holes, no revert
+    assert t.reverts == 0 and t.last == 52 and t.gaps == 40 - 3
+
+
+def test_forged_jump_then_server_restart_loses_no_real_observation():
+    """What broke in the soak: the checkpoint kept only the forged seq, and the resumed
+    server rejected the real ones behind it as duplicates until three re-anchored it."""
+    t = SeqTracker(window=MAX_JUMP)
+    _real(t, range(10))
+    t.check(5, 9 + 999, digest=-1)
+    _real(t, [10])
+    u = SeqTracker(window=MAX_JUMP)
+    u.restore(json.loads(json.dumps(t.state())))               # through a JSON checkpoint
+    assert all(_real(u, range(11, 1100)))
+    assert (u.duplicates, u.gaps, u.reverts) == (0, -(998 - 1), 1)   # t counted the 998 holes
+    assert t.gaps + u.gaps == 0
+
+
+def test_old_checkpoint_state_without_holes_still_restores():
+    u = SeqTracker(window=MAX_JUMP)
+    u.restore([9, 100])
+    assert u.check(9, 103).gap == 2 and u.state()["holes"] == [[101, 2]]
+
+
+def test_replay_applies_a_resync_whose_rejected_run_was_not_logged():
+    t = SeqTracker(window=MAX_JUMP)
+    t.replay(5, 0, 0)
+    t.replay(5, 20000, 1)                                      # live: the 3rd of a far run
+    assert (t.last, t.accepted, t.resyncs, t.jumps) == (20000, 2, 1, 0)
+    t.replay(5, 20001, 2)
+    assert t.accepted == 3 and t.gaps == 0
+
+
+def test_forged_epoch_while_the_sender_is_live_is_rejected_as_epoch_conflict():
+    """What broke: a forged fresh epoch reset the receiver (counted as a restart) and took the
+    real sender's seq state with it."""
+    t = SeqTracker(window=MAX_JUMP)
+    _real(t, range(10), now=0.0)
+    v = t.check(0xF0F0, 123, digest=1, now=1.0)               # 0.1 s after the real seq 9
+    assert not v.accept and v.reason == "epoch_conflict"
+    assert all(_real(t, range(10, 20), now=0.0))
+    assert (t.restarts, t.conflicts, t.gaps, t.epoch) == (0, 1, 0, 5)
+
+
+def test_new_epoch_takes_over_after_takeover_s_of_silence_and_the_old_one_is_then_stale():
+    t = SeqTracker(takeover_s=1.0)
+    for s in range(5):
+        t.check(1, s, now=0.25 * s)
+    assert t.check(2, 0, now=1.5).reason == "epoch_conflict"
+    v = t.check(2, 0, now=2.0)                                 # 1 s after the old one's last
+    assert v.accept and v.restart
+    assert all(t.check(2, s, now=2.0 + 0.25 * s).accept for s in range(1, 5))
+    old = t.check(1, 5, now=3.1)
+    assert not old.accept and old.reason == "stale_epoch"
+    assert (t.stale, t.conflicts, t.restarts) == (1, 1, 1)
+    assert t.check(2, 5, now=3.25).accept
+
+
+def test_forged_epoch_after_a_silence_is_undone_by_the_real_senders_next_message():
+    t = SeqTracker(window=MAX_JUMP)
+    for s in range(5):
+        t.check(1, s, digest=s, now=2.0 * s)                   # one message per 2 s
+    t.check(1, 7, digest=7, now=8.5)                           # 5 and 6 lost: two holes
+    assert t.check(0xBAD, 77, digest=-1, now=10.0).restart    # silent 1.5 s: taken over
+    v = t.check(1, 5, digest=5, now=10.5)                      # late, into its old hole
+    assert v.accept and v.reclaim and v.late and t.epoch == 1
+    assert t.check(1, 8, digest=8, now=11.0).gap == 0
+    assert not t.check(0xBAD, 78, digest=-2, now=11.2).accept
+    assert (t.reclaims, t.gaps) == (1, 1)
+
+
+def test_without_a_time_another_epoch_takes_over_at_once():
+    t = SeqTracker()
+    t.check(1, 0, now=0.0)
+    assert t.check(2, 0).restart and t.check(3, 0).restart and t.restarts == 2
