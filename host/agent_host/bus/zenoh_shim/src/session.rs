@@ -29,6 +29,21 @@ pub struct ZshimSessionOptions {
     pub multicast_scouting: c_int,
 }
 
+impl ZshimSessionOptions {
+    /// What a NULL options pointer stands for: nothing set (zenoh defaults, peer mode, scouting off).
+    const fn unset() -> Self {
+        ZshimSessionOptions {
+            config_file: std::ptr::null(),
+            mode: std::ptr::null(),
+            connect: std::ptr::null(),
+            n_connect: 0,
+            listen: std::ptr::null(),
+            n_listen: 0,
+            multicast_scouting: ZSHIM_SCOUTING_DEFAULT,
+        }
+    }
+}
+
 /// A publisher slot shared by its handle and its session, so closing the session can undeclare
 /// publishers first (zenoh 1.10 leaks its session state when a publisher outlives the session).
 pub(crate) type PublisherSlot = RwLock<Option<Publisher<'static>>>;
@@ -176,15 +191,7 @@ pub(crate) fn build_config(o: &ZshimSessionOptions) -> ShimResult<Config> {
 pub extern "C" fn zshim_config_check(path: *const c_char) -> c_int {
     ffi_guard(|| {
         arg_str(path, "config file path")?;
-        let o = ZshimSessionOptions {
-            config_file: path,
-            mode: std::ptr::null(),
-            connect: std::ptr::null(),
-            n_connect: 0,
-            listen: std::ptr::null(),
-            n_listen: 0,
-            multicast_scouting: ZSHIM_SCOUTING_DEFAULT,
-        };
+        let o = ZshimSessionOptions { config_file: path, ..ZshimSessionOptions::unset() };
         build_config(&o)?;
         Ok(ZSHIM_OK)
     })
@@ -202,15 +209,7 @@ pub extern "C" fn zshim_session_open(
         }
         // SAFETY: out is non-null and points to writable storage for one pointer.
         unsafe { *out = std::ptr::null_mut() };
-        let zero = ZshimSessionOptions {
-            config_file: std::ptr::null(),
-            mode: std::ptr::null(),
-            connect: std::ptr::null(),
-            n_connect: 0,
-            listen: std::ptr::null(),
-            n_listen: 0,
-            multicast_scouting: ZSHIM_SCOUTING_DEFAULT,
-        };
+        let zero = ZshimSessionOptions::unset();
         // SAFETY: a non-null options pointer refers to a valid struct for the call.
         let o = if options.is_null() {
             &zero
