@@ -108,6 +108,8 @@ class RunRecords:
         self.dir = Path(run_dir)
         for sub in ("", "snapshots", "report", "journal"):
             (self.dir / sub).mkdir(parents=True, exist_ok=True)
+        for part in (self.dir / "snapshots").glob(".map-*.npz.part"):
+            part.unlink(missing_ok=True)      # a snapshot being written when the server died
         self._series = _CsvAppender(self.dir / "series.csv", SERIES_FIELDS)
         self._traj = _CsvAppender(self.dir / "trajectories.csv", TRAJ_FIELDS)
         self._events = open(self.dir / "events.jsonl", "a", encoding="utf-8")
@@ -153,10 +155,15 @@ class RunRecords:
     def snapshot_arrays(self, state: dict[str, Any], stamp: float) -> Path:
         """Write a snapshot from snapshot_state() (a copy taken between steps)."""
         path = self.dir / "snapshots" / f"map-{int(state['step']):06d}.npz"
-        np.savez_compressed(path, p=state["p"], visits=state["visits"],
-                            step=np.array(state["step"]), stamp=np.array(stamp),
-                            coverage_n=np.array(state["coverage_n"]),
-                            cell_cm=np.array(state["cell_cm"]))
+        # Written aside and renamed, so a server killed mid-write leaves no half snapshot under
+        # the name readers glob (not fsynced: a power loss costs a snapshot, the journal has it).
+        tmp = path.with_name("." + path.name + ".part")
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, p=state["p"], visits=state["visits"],
+                                step=np.array(state["step"]), stamp=np.array(stamp),
+                                coverage_n=np.array(state["coverage_n"]),
+                                cell_cm=np.array(state["cell_cm"]))
+        os.replace(tmp, path)
         return path
 
     def write_metrics(self, metrics: dict[str, Any]) -> None:

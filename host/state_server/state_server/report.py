@@ -7,6 +7,8 @@ Axes as in the thesis: arena z horizontal (0..length), arena x vertical (0..widt
 from __future__ import annotations
 
 import csv
+import logging
+import zipfile
 from pathlib import Path
 
 import matplotlib
@@ -18,6 +20,8 @@ import numpy as np  # noqa: E402
 from . import config as config_mod  # noqa: E402
 from .coverage import completion_cells, gated_charge  # noqa: E402
 from .records import SERIES_FIELDS  # noqa: E402
+
+log = logging.getLogger("state_server")
 
 
 def load_series(run_dir: Path) -> dict[str, np.ndarray]:
@@ -54,11 +58,25 @@ def load_trajectories(run_dir: Path) -> dict[int, np.ndarray]:
 
 
 def latest_snapshot(run_dir: Path) -> dict[str, np.ndarray] | None:
+    """The newest readable map snapshot. An unreadable one (truncated by a kill before
+    snapshots were renamed into place, or damaged) is skipped with a warning that counts them."""
     snaps = sorted((Path(run_dir) / "snapshots").glob("map-*.npz"))
-    if not snaps:
-        return None
-    with np.load(snaps[-1]) as z:
-        return {k: z[k] for k in z.files}
+    bad: list[str] = []
+    out = None
+    for path in reversed(snaps):
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                out = {k: z[k] for k in z.files}
+            if "p" in out and "visits" in out:
+                break
+            raise ValueError("no p or visits array")
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+            bad.append(f"{path.name} ({type(e).__name__}: {e})")
+            out = None
+    if bad:
+        log.warning("report: skipped %d unreadable map snapshot(s), newest first: %s",
+                    len(bad), "; ".join(bad[:3]))
+    return out
 
 
 def metrics_screen(path: Path, *, p: np.ndarray, visits: np.ndarray, coverage_n: int,

@@ -100,6 +100,7 @@ class StateServer:
         for rid, st in self.meta.get("obs_seq", {}).items():
             self._obs_tracker(int(rid)).restore(st)
         self._obs_base = dict(self.meta.get("obs_seq_counts", {}))
+        self._rejects_base = self._earlier_rejects(rec)
         for rid, epoch, seq, digest in rec.obs_log:
             self._obs_tracker(rid).replay(epoch, seq, digest)
         for t in self._obs_seq.values():
@@ -298,6 +299,31 @@ class StateServer:
                 self.rejects.reject(reason, f"{key}: entry outside the arena or bad sensor")
             self.jfeed.append("log_observation", payload, size=len(payload))
         self._record(key, payload)
+
+    def _earlier_rejects(self, rec) -> dict[str, int]:
+        """Reject counts of this run's earlier server processes: the newer of the checkpoint's
+        and the last metrics.json's (both are totals over the run, so per reason the larger)."""
+        if not (rec.meta or rec.steps_replayed or rec.observations_replayed):
+            return {}        # a fresh run: a metrics.json in the folder is not ours
+        base = {k: int(v) for k, v in self.meta.get("rejects", {}).items()}
+        try:
+            old = json.loads((self.records.dir / "metrics.json").read_text()).get("rejects") or {}
+        except (OSError, ValueError, AttributeError) as e:
+            old = {}
+            if not isinstance(e, FileNotFoundError):
+                log.warning("earlier metrics.json unreadable (%s): reject counts resume from "
+                            "the checkpoint's", e)
+        for k, v in old.items():
+            if isinstance(v, int) and v > base.get(k, 0):
+                base[k] = v
+        return base
+
+    def reject_counts(self) -> dict[str, int]:
+        """Rejected inputs per reason over the whole run, earlier server processes included."""
+        out = dict(self._rejects_base)
+        for k, v in self.rejects.snapshot().items():
+            out[k] = out.get(k, 0) + v
+        return out
 
     def _obs_tracker(self, robot_id: int) -> SeqTracker:
         t = self._obs_seq.get(robot_id)
@@ -514,7 +540,8 @@ class StateServer:
     def _checkpoint_meta(self) -> dict:
         return dict(self.meta, map_seq=self._map_seq,
                     obs_seq={str(r): t.state() for r, t in self._obs_seq.items() if t.state()},
-                    obs_seq_counts={k: self._obs_count(k) for k in OBS_SEQ_COUNTS})
+                    obs_seq_counts={k: self._obs_count(k) for k in OBS_SEQ_COUNTS},
+                    rejects=self.reject_counts())
 
     _last_live_report = -math.inf
     _stop_requested = ""
@@ -657,7 +684,7 @@ class StateServer:
             rec["journal_records_skipped"] = self.jfeed.skipped
             return build_metrics(engine=self.engine, telemetry=dict(self.telemetry),
                                  start_stamp=self.start_stamp, complete_stamp=self.complete_stamp,
-                                 end_stamp=now, rejects=self.rejects.snapshot(),
+                                 end_stamp=now, rejects=self.reject_counts(),
                                  extra={"observation_seq_gaps": self.obs_gaps,
                                         "observation_seq_jumps": self.obs_seq_jumps,
                                         "observation_seq_duplicates": self._obs_count("duplicates"),

@@ -60,3 +60,29 @@ def test_cli_report(tmp_path, cfg):
     bad = subprocess.run([sys.executable, "-m", "state_server", "report", str(tmp_path / "nope")],
                          capture_output=True, text=True, env=zbus.env(), timeout=60)
     assert bad.returncode == 2 and "not found" in bad.stderr
+
+
+def test_truncated_snapshot_after_a_kill_is_skipped_with_a_counted_warning(tmp_path, cfg, caplog):
+    """What broke: report regeneration logged an EOFError on a half-written snapshot."""
+    run, _ = make_run(tmp_path, cfg)
+    good = sorted((run / "snapshots").glob("map-*.npz"))[-1]
+    data = good.read_bytes()
+    (run / "snapshots" / "map-999998.npz").write_bytes(data[: len(data) // 2])
+    (run / "snapshots" / "map-999999.npz").write_bytes(b"")
+    with caplog.at_level("WARNING", logger="state_server"):
+        snap = report.latest_snapshot(run)
+        paths = report.regenerate(run, "after-kill")
+    assert snap is not None and int(snap["step"]) == 30
+    assert "skipped 2 unreadable map snapshot(s)" in caplog.text
+    assert paths and all(is_png(p) for p in paths)
+
+
+def test_snapshot_is_written_aside_and_renamed(tmp_path, cfg):
+    rec = RunRecords(tmp_path / "run")
+    (rec.dir / "snapshots" / ".map-000100.npz.part").write_bytes(b"half")   # a killed writer's
+    rec2 = RunRecords(tmp_path / "run")
+    path = rec2.snapshot(MapEngine(cfg), 1.0)
+    assert sorted(p.name for p in (rec2.dir / "snapshots").iterdir()) == [path.name]
+    assert report.latest_snapshot(rec2.dir)["p"].shape == (120, 240)
+    rec.close()
+    rec2.close()

@@ -123,3 +123,34 @@ def test_forged_fresh_epoch_is_rejected_while_the_robot_is_live(tmp_path):
     m = srv.write_metrics(clock.now())
     assert (m["observation_epoch_conflicts"], m["observation_epoch_stale"]) == (1, 1)
     srv.close()
+
+
+@pytest.mark.parametrize("checkpointed", [True, False], ids=["from_checkpoint", "from_metrics"])
+def test_reject_counts_survive_a_server_restart(tmp_path, checkpointed):
+    """What broke: metrics.json's rejects started from zero with each server process."""
+    clock = FakeClock()
+    srv = _server(tmp_path / "run", clock)
+    for s in (0, 1, 1, 1):
+        _obs(srv, clock, s)                            # the repeats are other payloads: ...
+    _obs(srv, clock, 1, x=10.5)                        # ... 1 collision, then duplicates
+    srv.do_step(clock.now())
+    if checkpointed:
+        srv.jfeed.checkpoint(srv.engine.state_arrays(), srv._checkpoint_meta())
+    srv.write_metrics(clock.now())
+    before = srv.reject_counts()
+    assert before.get("duplicate", 0) >= 1
+    _crash(srv)
+    srv = _server(tmp_path / "run", clock)
+    _obs(srv, clock, 1)
+    assert srv.reject_counts()["duplicate"] == before["duplicate"] + 1
+    srv.close()
+    m = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert m["rejects"]["duplicate"] == before["duplicate"] + 1
+
+
+def test_a_fresh_run_does_not_take_a_stray_metrics_json_for_its_own(tmp_path):
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "metrics.json").write_text(json.dumps({"rejects": {"duplicate": 7}}))
+    srv = _server(tmp_path / "run", FakeClock())
+    assert srv.reject_counts() == {}
+    srv.close()

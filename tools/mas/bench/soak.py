@@ -527,9 +527,9 @@ def run_mission(k: int, args, out: Path, t_offset: float, timeline: list) -> dic
     jt.close()
     _read_metrics(run_dir, by_epoch)
     rejects: dict[str, int] = {}
-    for m in by_epoch.values():
+    for m in by_epoch.values():        # each incarnation's counts are totals over the mission
         for k2, v in (m.get("rejects") or {}).items():
-            rejects[k2] = rejects.get(k2, 0) + v
+            rejects[k2] = max(rejects.get(k2, 0), v)
     try:
         summary = json.loads((run_dir / "summary.json").read_text())
     except (OSError, ValueError):
@@ -541,7 +541,9 @@ def run_mission(k: int, args, out: Path, t_offset: float, timeline: list) -> dic
                rejects=rejects, server_incarnations=len(by_epoch), time_scale=scale,
                seq={k2: metrics.get(k2) for k2 in ("observation_seq_gaps", "observation_seq_duplicates",
                                                     "observation_seq_jumps", "observation_seq_collisions",
-                                                    "observation_sender_restarts", "pose_resyncs")})
+                                                    "observation_seq_reverts", "observation_sender_restarts",
+                                                    "observation_epoch_conflicts", "observation_epoch_stale",
+                                                    "observation_epoch_reclaims", "pose_resyncs")})
     # observations: sent (seen, plus holes in an epoch's seq range), applied (journal)
     sent, unseen, lost, lost_list = 0, 0, 0, []
     sent_entries, applied_entries = 0, 0
