@@ -156,9 +156,9 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
     max_lag = 0.0
     warned_lag = False
     next_lag_check = time.monotonic() + 2.0
-    interrupted = threading.Event()
-    old = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
-    signal.signal(signal.SIGTERM, lambda *_: interrupted.set())
+    interrupted: list[int] = []         # a handler only appends: it takes no lock
+    old = signal.signal(signal.SIGINT, lambda *_: interrupted.append(1))
+    signal.signal(signal.SIGTERM, lambda *_: interrupted.append(1))
     dropped: dict[int, str] = {}
     links = LinkWatch(robots, clock.now())
     # A dead state server comes back from its journal; a dead tracking bridge or agent host
@@ -171,7 +171,7 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
             if prog.completed.wait(0.5):
                 reason = "completed" if prog.event.event == prog.bus.EVENT_COMPLETE else f"aborted: {prog.event.reason}"
                 break
-            if interrupted.is_set():
+            if interrupted:
                 reason = "interrupted (Ctrl-C)"
                 prog.publish_event(args.prefix, prog.bus.EVENT_ABORT, "interrupted by the operator")
                 break
