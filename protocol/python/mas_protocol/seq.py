@@ -54,7 +54,8 @@ class SeqTracker:
     are still open), so a forged step ahead of a running sender costs none of its messages; and
     when `resync_after` such late messages continue one another from where the sender was
     before a forward jump, the jump is taken as forged and undone (counted in `reverts`): the
-    sender is re-anchored at the newest of them and the holes ahead of it are no gaps. When the
+    sender is re-anchored at the newest of them and the holes ahead of it are no gaps (nor are
+    they when another epoch takes over before anything confirmed the jump). When the
     caller passes a digest of the payload, a seq that stepped ahead over a gap, or one of the
     `RECENT` newest, seen again with a different payload is accepted once too (counted in
     `collisions`: a forged message took that seq first). Any other repeat is a duplicate.
@@ -126,6 +127,7 @@ class SeqTracker:
                 cur = self._save()
                 self._load(self._prev)
                 self._prev = cur
+                self.gaps += len(self._unconfirmed_holes())
                 self.reclaims += 1
                 self._established = self.resync_after
                 v = self._in_epoch(seq, digest, now)
@@ -137,6 +139,9 @@ class SeqTracker:
                     self.conflicts += 1
                 return Verdict(False, "stale_epoch" if back else "epoch_conflict")
             self._prev = self._save()
+            # Holes of a forward jump nothing confirmed were never sent (a forged jump the
+            # sender restarted before undoing): not gaps of the epoch that ends here.
+            self.gaps -= len(self._unconfirmed_holes())
             return self._take_over(epoch, seq, digest, now, restart=True)
         return self._in_epoch(seq, digest, now)
 
@@ -215,6 +220,12 @@ class SeqTracker:
         else:
             self.jumps += 1
         return Verdict(False, reason)
+
+    def _unconfirmed_holes(self) -> set[int]:
+        j = self._jump
+        if j is None:
+            return set()
+        return {s for s in self._holes if 1 <= self._step(j[1], s) < SEQ_MOD // 2}
 
     def _contradicts_jump(self, seq: int) -> bool:
         """A late `seq` continues the run from the seq before the unconfirmed jump: after

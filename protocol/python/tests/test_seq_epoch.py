@@ -252,3 +252,14 @@ def test_without_a_time_another_epoch_takes_over_at_once():
     t = SeqTracker()
     t.check(1, 0, now=0.0)
     assert t.check(2, 0).restart and t.check(3, 0).restart and t.restarts == 2
+
+
+def test_a_restart_before_a_forged_jump_was_undone_counts_its_holes_as_no_gaps():
+    """The quick soak's 2991 gaps: a forged seq + 999, then the agent host restarted."""
+    t = SeqTracker(window=MAX_JUMP)
+    _real(t, range(10), now=0.0)
+    t.check(5, 9 + 999, digest=-1, now=1.1)
+    t.check(5, 10, digest=10, now=1.2)                        # one late real one, then killed
+    assert t.gaps == 997
+    assert t.check(6, 0, digest=0, now=5.0).restart           # its new incarnation
+    assert t.gaps == 0
