@@ -5,7 +5,6 @@ instead (tests compare the two)."""
 from __future__ import annotations
 
 import copy
-import math
 import random
 from dataclasses import dataclass, field
 
@@ -23,6 +22,8 @@ from mas_protocol.bus import quantise
 from state_server import config as server_config
 from state_server.engine import MapEngine
 
+from .robot_ir import robot_ir
+
 
 @dataclass
 class MissionSpec:
@@ -35,11 +36,14 @@ class MissionSpec:
     time_limit_s: float = 1800.0
     control_hz: float = 10.0          # thesis control step; the state server steps with it
     substeps: int = 10                # physics steps per control step
-    camera_every: int = 4             # control steps per camera frame (2.5 Hz at 10 Hz, as the link)
+    # Control steps per camera frame; may be fractional (4.305 over the bluetooth profile: a frame
+    # is taken at the first step at or after each multiple of it, so the mean rate is the link's).
+    camera_every: float = 4
     # Control steps between taking a frame and handing its detections to the controller (which
-    # places them from the pose it has then): over a real link a frame arrives a transfer time
-    # after it was taken (camera_link(profile) derives both figures from a link profile).
-    camera_delay_steps: int = 0
+    # places them from the pose it has then; fractional: the first step at or after it): over a
+    # real link a frame arrives a transfer time after it was taken (camera_link(profile) derives
+    # both figures from a link profile).
+    camera_delay_steps: float = 0
     # Share of camera frames whose detections never reach the controller (1.0: the camera runs,
     # no detection arrives), drawn per frame from the run's seed: a lossy link's frames.
     detection_drop: float = 0.0
@@ -69,6 +73,7 @@ class MissionResult:
     trajectories: dict[int, list[tuple[float, float]]]
     escapes: list[int] = field(default_factory=list)            # escapes started, per robot
     escape_events: list[dict] = field(default_factory=list)     # {"t", "robot_id", "start", "reason"}
+    camera_frames: list[int] = field(default_factory=list)      # frames taken, per robot
 
     @property
     def total_escapes(self) -> int:
@@ -104,12 +109,24 @@ def _set_param(params, dotted: str, value) -> None:
         setattr(chain[k], parts[k], chain[k + 1])
 
 
-def camera_link(profile, control_hz: float = 10.0, sensor_hz: float = 20.0) -> tuple[int, int]:
+def camera_link(profile, control_hz: float = 10.0, sensor_hz: float = 20.0,
+                frame_bytes: int = 3203) -> tuple[float, float]:
     """(camera_every, camera_delay_steps) that model streaming 40x40 RGB565 frames over a link
-    profile (hil_stub.robot.profiles): the frame rate the link leaves beside the sensor packets,
-    and the transfer time of one frame, in control steps."""
-    seconds = profile.stream_frame_seconds(sensor_hz)
-    return max(1, math.ceil(control_hz * seconds - 1e-9)), int(round(control_hz * seconds))
+    profile (hil_stub.robot.profiles), as the firmware streams them (epk_stream.c): it takes
+    the next frame as soon as the last chunk of the previous one has left its buffer, so frames
+    come one wire time of a frame apart (the link's rate beside `sensor_hz` sensor packets,
+    LinkProfile.stream_frame_seconds). A frame reaches the host after its own wire time, behind
+    what the radio's buffer still holds of the previous frame then (buffer_bytes, at the same
+    rate) and one radio latency; the agent host detects on it in the control step after the one
+    it arrived in (agent.cpp: the frame read while filling a step is used by the next)."""
+    if control_hz <= 0 or sensor_hz < 0:
+        raise ValueError("camera_link: control_hz > 0 and sensor_hz >= 0")
+    frame_s = profile.stream_frame_seconds(sensor_hz, frame_bytes)
+    delay_s = frame_s + 1.0 / control_hz
+    if profile.radio:
+        rate = max(min(11520.0, profile.throughput) - sensor_hz * 28, 1.0)
+        delay_s += min(profile.buffer_bytes, frame_bytes) / rate + profile.latency_ms / 1000.0
+    return control_hz * frame_s, control_hz * delay_s
 
 
 def controller_params(overrides: dict, rows: int, cols: int, cell: float):
@@ -154,8 +171,9 @@ class NativePhysics:
         from hil_stub.native import poses
         return poses(self.w)
 
-    def ir(self, k: int) -> list[int]:
-        return [refl for _amb, refl in self.w.ir(k)]
+    def ir(self, k: int) -> list[tuple[float, float]]:
+        """(ambient, reflected) per sensor, with noise: what the host port hands the firmware."""
+        return self.w.ir(k)
 
     def render(self, k: int) -> np.ndarray:
         return self.w.render(k)
@@ -180,10 +198,10 @@ class PythonPhysics:
     def poses(self):
         return self.bodies
 
-    def ir(self, k: int) -> list[int]:
+    def ir(self, k: int) -> list[tuple[float, float]]:
         b = self.bodies[k]
         others = [(o.x, o.z) for j, o in enumerate(self.bodies) if j != k]
-        return [refl for _amb, refl in self.ir_model.read(b.x, b.z, b.phi, others, self.nprng, key=self.ids[k])]
+        return list(self.ir_model.read(b.x, b.z, b.phi, others, self.nprng, key=self.ids[k]))
 
     def render(self, k: int) -> np.ndarray:
         b = self.bodies[k]
@@ -215,6 +233,7 @@ def run_mission(spec: MissionSpec) -> MissionResult:
     engine = MapEngine(cfg)
     rows, cols, cell = cfg.arena.rows, cfg.arena.cols, cfg.arena.cell_cm
 
+    irs = [robot_ir(r, i) for i, r in enumerate(world.robots)]   # ValueError: an agent key not modelled
     drives = [Drive(r.odometry or world.odometry, rng) for r in world.robots]
     if spec.world_impl == "native":
         physics = NativePhysics(world, drives, spec.seed)
@@ -229,7 +248,11 @@ def run_mission(spec: MissionSpec) -> MissionResult:
     for k, c in enumerate(ctrls):                  # each robot its own random-walk stream
         p = c.params
         p.escape.seed = (spec.seed * 1000 + k) & 0xFFFFFFFF
+        if irs[k].thresholds is not None:
+            p.avoidance.thresholds = irs[k].thresholds
         c.params = p
+    for k, s in enumerate(irs):                    # the agent hosts' start-up IR calibration
+        s.start_up(lambda k=k: physics.ir(k))
     agent_q = params.planner.agent_charge
     det_params = detector_params(spec.controller)
     if not 0.0 <= spec.detection_drop <= 1.0:
@@ -246,7 +269,15 @@ def run_mission(spec: MissionSpec) -> MissionResult:
     max_steps = int(spec.time_limit_s * spec.control_hz)
     completed_at = None
     escape_events: list[dict] = []
-    in_flight: list[list[tuple[int, list]]] = [[] for _ in ids]   # (due step, detections) per robot
+    in_flight: list[list[tuple[float, list]]] = [[] for _ in ids]   # (due step, detections) per robot
+    if spec.camera and not (spec.camera_every >= 1 and spec.camera_delay_steps >= 0):
+        raise ValueError(f"camera_every must be >= 1 and camera_delay_steps >= 0, got "
+                         f"{spec.camera_every:g} and {spec.camera_delay_steps:g}")
+    # Each robot's next frame, in control steps: robot k starts at step k mod the period (the
+    # period's own step for k = 0), as an integer period always did.
+    phases = max(1, int(spec.camera_every))
+    next_frame = [float(k % phases or spec.camera_every) for k in range(n)]
+    frames = [0] * n
     step = 0
     for step in range(1, max_steps + 1):
         occ = quantise(engine.grid.p)
@@ -255,19 +286,21 @@ def run_mission(spec: MissionSpec) -> MissionResult:
         bodies = physics.poses()
         for k, rid in enumerate(ids):
             b = bodies[k]
-            irv = physics.ir(k)                     # the firmware's prox = ambient - lit
+            irv = irs[k].controller(physics.ir(k))  # the firmware's prox = ambient - lit, less offsets
             peers = [ac.Peer(ids[j], ac.Pose2(o.x, o.z, o.phi), agent_q) for j, o in enumerate(bodies) if j != k]
             dets = None
-            if spec.camera and step % spec.camera_every == k % spec.camera_every:
+            if spec.camera and step >= next_frame[k] - 1e-9:
+                next_frame[k] += spec.camera_every
+                frames[k] += 1
                 view = physics.render(k)
                 targets = list(ac.detect_targets(view, det_params).targets)
                 if not (spec.detection_drop and drop_rng.random() < spec.detection_drop):
                     in_flight[k].append((step + spec.camera_delay_steps, targets))
-            if in_flight[k] and in_flight[k][0][0] <= step:
+            if in_flight[k] and in_flight[k][0][0] <= step + 1e-9:
                 dets = in_flight[k].pop(0)[1]
             out = ctrls[k].step(irv, ac.Pose2(b.x, b.z, b.phi), 0.0, True, peers, occ, vis, cell, 0.0, 0.0,
                                 engine.coverage_n, dets, time_s=(step - 1) * dt)
-            speeds.append((out.speeds.left, out.speeds.right))
+            speeds.append(irs[k].wheels(out.speeds.left, out.speeds.right))
             ev = out.escape_event
             if ev is not None:
                 escape_events.append({"t": round((step - 1) * dt, 3), "robot_id": rid, "start": ev.start,
@@ -297,4 +330,4 @@ def run_mission(spec: MissionSpec) -> MissionResult:
         mission_time_s=step * dt, explored_fraction=engine.explored_fraction, steps=step,
         robots=n, seed=spec.seed, dist_left_cm=dist_l, dist_right_cm=dist_r,
         prox_detections=int(prox), image_detections=int(img), explored_curve=curve, trajectories=traj,
-        escapes=[int(c.escapes) for c in ctrls], escape_events=escape_events)
+        escapes=[int(c.escapes) for c in ctrls], escape_events=escape_events, camera_frames=frames)

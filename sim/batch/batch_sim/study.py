@@ -42,8 +42,8 @@ class Study:
     completion: float = 0.75
     time_limit_s: float = 1800.0
     camera: bool = True
-    camera_every: int = 4          # control steps per camera frame (4 at 10 Hz: 2.5 Hz)
-    camera_delay_steps: int = 0    # control steps from taking a frame to its detections
+    camera_every: float = 4        # control steps per camera frame (4 at 10 Hz: 2.5 Hz; may be fractional)
+    camera_delay_steps: float = 0  # control steps from taking a frame to its detections
     detection_drop: float = 0.0    # share of frames whose detections are lost
 
 
@@ -57,8 +57,8 @@ class Job:
     completion: float
     time_limit_s: float
     camera: bool
-    camera_every: int
-    camera_delay_steps: int = 0
+    camera_every: float
+    camera_delay_steps: float = 0
     detection_drop: float = 0.0
 
 

@@ -52,3 +52,25 @@ def test_bad_values_are_refused(tmp_path, capsys):
     assert run(ap.parse_args(["--detection-drop", "2", "--out", str(tmp_path / "s")])) == 2
     assert "--detection-drop must be in [0, 1]" in capsys.readouterr().err
     assert run(ap.parse_args(["--detection-delay", "-1", "--out", str(tmp_path / "s")])) == 2
+
+
+def test_the_camera_follows_the_link_profile_at_its_fractional_frame_period():
+    from batch_sim.mission import camera_link
+    from hil_stub.robot.profiles import load_profile
+    bt = load_profile("bluetooth")
+    every, delay = camera_link(bt)
+    # One frame per wire time of a frame beside the 20 Hz sensor packets (not rounded to whole steps) ...
+    assert every == pytest.approx(10.0 * bt.stream_frame_seconds(20.0))
+    assert 4 < every < 5
+    # ... reaching the controller after its own wire time, the previous frame's tail in the radio's
+    # buffer, one latency and one control step: 0.68 s over bluetooth; a bare wire has no buffer.
+    assert delay == pytest.approx(every + 1 + 10 * (1024 / (8000 - 20 * 28) + 0.015))
+    ideal_every, ideal_delay = camera_link(load_profile("ideal"))
+    assert ideal_delay == pytest.approx(ideal_every + 1)
+    spec = dict(world=load_world(THESIS), robots=2, seed=1, completion=1.0, time_limit_s=60.0, camera=True)
+    r = run_mission(MissionSpec(**spec, camera_every=every, camera_delay_steps=delay))
+    assert r.steps == 600
+    assert all(abs(f - 600 / every) <= 1 for f in r.camera_frames), r.camera_frames   # 139, not 120
+    assert run_mission(MissionSpec(**spec, camera_every=4)).camera_frames == [150, 150]
+    with pytest.raises(ValueError, match="camera_every"):
+        run_mission(MissionSpec(**spec, camera_every=0.5))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -24,6 +25,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from batch_sim import stats  # noqa: E402
+from mas_protocol import bus  # noqa: E402
 from batch_sim.mission import MissionSpec, camera_link, run_mission  # noqa: E402
 from hil_stub.robot.profiles import load_profile  # noqa: E402
 from hil_stub.world.loader import default_world  # noqa: E402
@@ -37,9 +39,51 @@ def seeds_arg(text: str) -> list[int]:
     return list(range(int(lo), int(hi or lo) + 1))
 
 
+def run_health(run_dir: str, control_hz: float = 10.0) -> dict:
+    """What slowed a full-stack run beside the model: mission seconds the agents stood still on a
+    stale pose (older than the controller's limit) or a down link, summed over robots and read
+    from the recorded telemetry (bus.mcap, one record per control step), and the link errors and
+    the link's own stale-command stops (the agent logs' last status line)."""
+    from mcap.reader import make_reader
+    stale = down = 0
+    errors = 0
+    path = os.path.join(run_dir, "bus.mcap")
+    if os.path.exists(path):
+        last: dict[str, int] = {}
+        try:
+            with open(path, "rb") as f:
+                for _schema, ch, msg in make_reader(f).iter_messages():
+                    if not ch.topic.startswith("mas/telemetry/"):
+                        continue
+                    try:
+                        t = bus.decode(msg.data, bus.Telemetry)
+                    except bus.DecodeError:
+                        continue
+                    if t.stop_reason & bus.STOP_RUN_COMPLETE:
+                        continue
+                    stale += bool(t.stop_reason & bus.STOP_POSE_STALE)
+                    down += bool(t.stop_reason & bus.STOP_LINK_DOWN)
+                    last[ch.topic] = t.link_errors
+        except Exception as e:  # noqa: BLE001 - a cut recording (killed run) is reported, not fatal
+            print(f"warning: {path}: telemetry unreadable ({type(e).__name__}: {e})", file=sys.stderr)
+            stale = down = -1
+        errors = sum(last.values())
+    link_stale = 0
+    logs = os.path.join(run_dir, "logs")
+    for name in sorted(os.listdir(logs)) if os.path.isdir(logs) else []:
+        if not name.startswith("agent_host_"):
+            continue
+        with open(os.path.join(logs, name), encoding="utf-8", errors="replace") as f:
+            found = re.findall(r"stale stops (\d+)", f.read())
+        link_stale += int(found[-1]) if found else 0
+    return {"pose_stale_stop_s": round(stale / control_hz, 1), "link_down_stop_s": round(down / control_hz, 1),
+            "link_errors": errors, "link_stale_stops": link_stale}
+
+
 def full_stack(robots: int, seed: int, a, out: str) -> dict:
     run_dir = os.path.join(out, f"full_seed{seed}")
     t0 = time.monotonic()
+    load0 = os.getloadavg()[0]
     rc = subprocess.call([sys.executable, "-m", "mas_cli", "sim", "--robots", str(robots), "--seed", str(seed),
                           "--completion", str(a.completion), "--time-scale", str(a.time_scale),
                           "--link-profile", a.link_profile,
@@ -55,7 +99,8 @@ def full_stack(robots: int, seed: int, a, out: str) -> dict:
             lag, scale = summ.get("world_max_lag_s"), summ.get("time_scale")
     return {"way": "full", "seed": seed, "rc": rc, "wall_s": round(time.monotonic() - t0, 1),
             "world_max_lag_s": lag, "time_scale": scale, "time_to_complete_s": metrics.get("time_to_complete_s"),
-            "total_distance_cm": metrics.get("total", {}).get("distance_cm")}
+            "total_distance_cm": metrics.get("total", {}).get("distance_cm"),
+            "load_before": round(load0, 2), "load_after": round(os.getloadavg()[0], 2), **run_health(run_dir)}
 
 
 def batch(robots: int, seed: int, a) -> dict:
@@ -112,8 +157,11 @@ def main() -> int:
             ttc = r["time_to_complete_s"]
             print(f"[{len(rows)}/{total}] {way:5} seed {seed}: time to complete "
                   f"{'-' if ttc is None else f'{ttc:.1f} s'}, distance {r['total_distance_cm'] or 0:.0f} cm, "
-                  f"wall {r['wall_s']} s" + (f", x{r['time_scale']}, world lag {r['world_max_lag_s']} s"
-                                             if way == "full" else ""),
+                  f"wall {r['wall_s']} s" + (f", x{r['time_scale']}, world lag {r['world_max_lag_s']} s, "
+                                             f"load {r['load_before']}->{r['load_after']}, stopped on a stale "
+                                             f"pose {r['pose_stale_stop_s']} s, link down {r['link_down_stop_s']} s, "
+                                             f"link errors {r['link_errors']}, link stale stops "
+                                             f"{r['link_stale_stops']}" if way == "full" else ""),
                   flush=True)
     with open(os.path.join(a.out, "agreement.json"), "w", encoding="utf-8") as f:
         json.dump(rows, f, indent=2)
@@ -126,6 +174,15 @@ def main() -> int:
     if failed:
         print(f"left out (did not complete): {', '.join(failed)}")
     ok = [r for r in rows if r["rc"] == 0]
+    full = [r for r in rows if r["way"] == "full"]
+    if full:
+        def mean(key):
+            return sum(r[key] for r in full) / len(full)
+        print(f"full stack per run: machine load (1 min) {mean('load_before'):.2f} before, "
+              f"{mean('load_after'):.2f} after; stopped on a stale pose {mean('pose_stale_stop_s'):.1f} "
+              f"robot-s, on a down link {mean('link_down_stop_s'):.1f} robot-s; link errors "
+              f"{sum(r['link_errors'] for r in full)} in all, link stale-command stops "
+              f"{sum(r['link_stale_stops'] for r in full)}")
     for key, _label in QUANTITIES:
         samples = {w: [r[key] for r in ok if r["way"] == w] for w in ("full", "batch")}
         for w, ys in samples.items():
