@@ -3,16 +3,12 @@ seen with its fault injected (slow or lossy link, dead or turned camera, IR sens
 a robot against a wall, mocap body gone, frozen robot, no device, state server clock ahead).
 The saved link profile is loaded by the HIL and reproduces the measured link."""
 import json
-import signal
-import subprocess
-import sys
 import time
 
 import pytest
 
-from cli_helpers import cli_env, run_cli
+from cli_helpers import HilProcess, run_cli
 from mas_cli import components
-from procs import wait_none_with
 
 pytestmark = pytest.mark.slow
 
@@ -22,49 +18,14 @@ WORLD = "[arena]\nwidth = 120.0\nlength = 240.0\n" + "".join(
     + ("camera_orientation = 1\n" if i == 3 else "") for i in range(1, 11))
 
 
-class Hil:
+class Hil(HilProcess):
+    """Ten robots on the open floor above (robot 3's camera turned +90)."""
+
     def __init__(self, tmp, *extra):
-        self.dir = tmp
         tmp.mkdir(parents=True, exist_ok=True)
         world = tmp / "world.toml"
         world.write_text(WORLD)
-        self.proc = subprocess.Popen(
-            [sys.executable, "-u", "-m", "hil_stub", "--world", str(world), "--time-scale", "1", "--vrpn-port", "0",
-             "--run-dir", str(tmp / "hil"), "--no-priority", "--boot-window", "0.05", *extra],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=cli_env())
-        self.lines = []
-        end = time.monotonic() + 90
-        while time.monotonic() < end:
-            line = self.proc.stdout.readline()
-            if not line:
-                break
-            self.lines.append(line.strip())
-            if line.startswith("hil_stub ready"):
-                break
-        if not self.lines or self.lines[-1] != "hil_stub ready":
-            self.stop()
-            raise RuntimeError("the HIL stub did not start:\n" + "\n".join(self.lines))
-        ptys, (host, port) = components.parse_hil_ready(self.lines)
-        self.tty = {rid: path for rid, (_, path) in ptys.items()}
-        self.vrpn = f"{host}:{port}"
-        self.control = components.hil_control_path(self.lines)
-        time.sleep(0.3)                          # the firmwares boot (0.05 s window)
-
-    def send(self, line):
-        from hil_stub.control import send_command
-        reply = send_command(self.control, line)
-        assert reply["ok"], reply
-        return reply
-
-    def stop(self):
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(20)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        assert wait_none_with(str(self.dir / "hil")) == []
+        super().__init__(tmp, "--world", str(world), *extra)
 
 
 @pytest.fixture(scope="module")

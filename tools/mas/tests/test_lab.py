@@ -1,7 +1,7 @@
 """`epuck-mas lab`: the lab file is validated and nothing starts when a robot's device is missing."""
 import pytest
 
-from cli_helpers import run_cli
+from cli_helpers import HilProcess, run_cli
 from mas_cli import components
 
 LAB = """
@@ -87,55 +87,18 @@ def test_invalid_zenoh_config_file_is_refused_before_start(tmp_path):
 POLL = "[link]\nstream_rate_hz = 0\n"
 
 
-class _Hil:
+class _Hil(HilProcess):
     """One HIL robot at x1 over the bluetooth link profile, with its VRPN server."""
 
     def __init__(self, tmp):
-        import subprocess
-        import sys
-        import time
-        from cli_helpers import cli_env
-        self.dir = tmp
-        self.proc = subprocess.Popen(
-            [sys.executable, "-u", "-m", "hil_stub", "--robots", "1", "--time-scale", "1", "--vrpn-port", "0",
-             "--link-profile", "bluetooth", "--run-dir", str(tmp / "hil"), "--no-priority", "--boot-window", "0.05"],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=cli_env())
-        self.lines = []
-        end = time.monotonic() + 90
-        while time.monotonic() < end:
-            line = self.proc.stdout.readline()
-            if not line:
-                break
-            self.lines.append(line.strip())
-            if line.startswith("hil_stub ready"):
-                break
-        if not self.lines or self.lines[-1] != "hil_stub ready":
-            self.stop()
-            raise RuntimeError("the HIL stub did not start:\n" + "\n".join(self.lines))
-        ptys, (host, port) = components.parse_hil_ready(self.lines)
-        self.tty = ptys[1][1]
-        self.vrpn = f"{host}:{port}"
-        time.sleep(0.3)                          # the firmware boots (0.05 s window)
+        super().__init__(tmp, "--robots", "1", "--link-profile", "bluetooth")
+        self.tty = self.tty[1]
 
     def lab_file(self, tmp_path):
         lab = tmp_path / "lab.toml"
         lab.write_text(f'[mocap]\nsource = "vrpn://epuck1@{self.vrpn}"\npreset = "sim"\n\n'
                        f'[[robots]]\nid = 1\ndevice = "{self.tty}"\n')
         return lab
-
-    def stop(self):
-        import signal
-        import subprocess
-        from procs import wait_none_with
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(20)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self.proc.stdout.close()
-        assert wait_none_with(str(self.dir / "hil")) == []
 
 
 @pytest.fixture(scope="module")
