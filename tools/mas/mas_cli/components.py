@@ -154,6 +154,11 @@ def prox_gap_ms(args) -> int | None:
     return None if scale <= 2 else int(min(250, 90 + 15 * scale))   # x4: 150 ms, x10: 240 ms
 
 
+# An agent host is up once ready, or once it waits for a robot device that is not there (a
+# restart while the robot's pty is hung up): it stays up, the robot absent, until the device comes.
+AGENT_READY = r"agent_host .*(ready|waiting for its device)"
+
+
 def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, env: dict[str, str],
                zenoh_config: str | None = None) -> Component:
     argv = [agent_binary(), "--robot-id", str(robot_id), "--device", device, *_bus(endpoint, zenoh_config),
@@ -174,7 +179,7 @@ def agent_host(args, run_dir: str, endpoint: str, robot_id: int, device: str, en
     if gap:
         argv += ["--link.max_prox_gap_ms", str(gap)]
     return Component(f"agent_host_{robot_id}", argv, _log(run_dir, f"agent_host_{robot_id}"), env,
-                     ready=r"agent_host .*ready")
+                     ready=AGENT_READY)
 
 
 _LAB_KEYS = {"mocap": {"source", "preset", "origin_cm", "rotation_deg"},

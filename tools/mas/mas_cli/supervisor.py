@@ -129,6 +129,10 @@ class Component:
             raise ComponentError(f"{self.name} exited with status {rc} before it was ready:\n    {tail}")
         raise ComponentError(f"{self.name} not ready after {timeout:.0f} s:\n    {tail}")
 
+    def ready_line(self) -> str:
+        """The output line that matched the ready pattern ("" before one did)."""
+        return self._match.string.rstrip("\n") if self._match else ""
+
     def tail(self, n: int = 12) -> str:
         return "\n".join(self.lines[-n:])
 
@@ -257,6 +261,7 @@ class Restart:
     exit_status: int | None
     recovery_s: float | None = None      # None: it did not come up again
     error: str | None = None
+    waiting: str | None = None           # up, but waiting for what it needs (an agent's device)
 
     def record(self) -> dict:
         out = {"component": self.component, "died_at_mission_s": round(self.died_at_mission_s, 2),
@@ -264,6 +269,8 @@ class Restart:
                "recovery_s": None if self.recovery_s is None else round(self.recovery_s, 2)}
         if self.error:
             out["error"] = self.error
+        if self.waiting:
+            out["waiting"] = self.waiting
         return out
 
 
@@ -302,7 +309,15 @@ class Restarter:
             self.log(f"{comp.name} did not come up again: {e}", flush=True)
             return None
         r.recovery_s = time.monotonic() - t0
-        self.log(f"{comp.name} back after {r.recovery_s:.1f} s (log: {new.log_path})", flush=True)
+        line = new.ready_line()
+        if "waiting for its device" in line:
+            # An agent host whose robot's device is not there (a hung-up pty): it stays up and
+            # waits (link.device_wait_s); its robot stays absent (LinkWatch) until the link is up.
+            r.waiting = "its device"
+            self.log(f"{comp.name} up again after {r.recovery_s:.1f} s, waiting for its device "
+                     f"(log: {new.log_path})", flush=True)
+        else:
+            self.log(f"{comp.name} back after {r.recovery_s:.1f} s (log: {new.log_path})", flush=True)
         return new
 
     def records(self) -> list[dict]:

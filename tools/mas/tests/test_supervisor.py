@@ -211,3 +211,34 @@ def test_a_restart_that_does_not_come_up_is_recorded_with_its_error(tmp_path):
         assert rec["recovery_s"] is None and "exited with status 3 before it was ready" in rec["error"]
     finally:
         sup.stop_all()
+
+
+def test_an_agent_host_restarted_without_its_device_is_up_and_waiting(tmp_path):
+    """The soak's agent host restarted while its pty was hung up exited at once, three times: it
+    now waits for the device; the tool takes it as up (no 60 s ready wait), says so, records it."""
+    from mas_cli.components import AGENT_READY
+    flag = tmp_path / "hung_up"
+    code = f"""
+        import os, time
+        if os.path.exists({str(flag)!r}):
+            print("warning: agent_host 1 waiting for its device /tmp/robot1.tty: it does not exist", flush=True)
+        else:
+            print("agent_host 1 ready: device /tmp/robot1.tty", flush=True)
+        time.sleep(120)
+    """
+    sup = Supervisor()
+    comp = Component("agent_host_1", _py(code), str(tmp_path / "a.log"), ready=AGENT_READY)
+    sup.start(comp, ready_timeout=60)
+    said = []
+    r = Restarter(sup, names=("agent_host_1",), log=lambda *a, **k: said.append(" ".join(map(str, a))))
+    try:
+        flag.write_text("x")
+        comp.proc.kill()
+        comp.proc.wait(10)
+        new = r.restart(comp, mission_s=40.0)
+        assert new is not None and new.alive()
+        [rec] = r.records()
+        assert rec["waiting"] == "its device" and rec["recovery_s"] < 60
+        assert any("up again" in s and "waiting for its device" in s for s in said), said
+    finally:
+        sup.stop_all()

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <thread>
 
+#include <unistd.h>
+
 #include <opencv2/core.hpp>
 
 #include "ir_calibration.hpp"
@@ -89,11 +91,20 @@ Agent::Agent(AgentConfig cfg)
 Agent::~Agent() = default;
 
 bool Agent::start(const std::atomic<bool>& stop) {
+  process_start_ = clock_.now();
   const auto patience = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cfg_.connect_timeout_s));
   log_info("settings other than the defaults: " + changed_settings(cfg_));
-  if (!calibrate_at_start(patience, stop)) return false;
-  if (!link_.start(patience, [&stop] { return stop.load(); })) {
-    log_error("cannot use the robot on " + cfg_.device + ": " + link_.last_error());
+  const double give_up_at = clock_.now() + cfg_.device_wait_s;
+  for (;;) {
+    if (cfg_.device_wait_s > 0 && !device_exists() && !wait_for_device(stop, give_up_at)) return false;
+    const bool calibrated = calibrate_at_start(patience, stop);
+    if (calibrated && link_.start(patience, [&stop] { return stop.load(); })) break;
+    // The device went again while it was being set up (a pty hung up once more): wait again.
+    if (!device_exists() && !stop.load() && clock_.now() < give_up_at) continue;
+    if (calibrated) log_error("cannot use the robot on " + cfg_.device + ": " + link_.last_error());
+    else if (!device_exists() && !stop.load() && cfg_.device_wait_s > 0)
+      log_error("giving up: device " + cfg_.device + " went away during start-up and was not back within " +
+                "link.device_wait_s of mission time");
     return false;
   }
   const auto& fw = link_.firmware();
@@ -102,6 +113,24 @@ bool Agent::start(const std::atomic<bool>& stop) {
            (link_.streaming() ? ", streaming " + std::to_string(link_.client().stream_info().rate) + " Hz"
                               : ", polling"));
   warn_camera_off();
+  if (!session_ && !open_bus(true)) {
+    link_.shutdown();
+    return false;
+  }
+  fetch_late_joiner_state();
+  publish_camera_off();   // a reason found while connecting the link
+  std::ostringstream bus_desc;
+  if (!cfg_.zenoh_config.empty()) bus_desc << "config " << cfg_.zenoh_config;
+  for (const auto& e : cfg_.connect) bus_desc << " connect " << e;
+  std::ostringstream ready;
+  ready << "agent_host " << cfg_.robot_id << " ready: device " << cfg_.device << ", bus" << bus_desc.str()
+        << ", prefix '" << cfg_.bus_prefix << "', " << cfg_.rate_hz << " Hz, time scale " << cfg_.time_scale
+        << (cfg_.camera ? ", camera on" : ", camera off");
+  log_info(ready.str());
+  return true;
+}
+
+bool Agent::open_bus(bool fatal) {
   try {
     zb::SessionOptions so;
     so.config_file = cfg_.zenoh_config;
@@ -126,28 +155,75 @@ bool Agent::start(const std::atomic<bool>& stop) {
     heartbeat_pub_ = session_->declare_publisher(bus::key_heartbeat(p, "agent", id), zb::qos::heartbeat());
     event_pub_ = session_->declare_publisher(bus::key_event_agent(p, id), zb::qos::event());  // escapes, camera off
     clock_sync_ = std::make_unique<ClockSync>(*session_, clock_, p, id, rejects_);  // pose ages across hosts
+    return true;
   } catch (const std::exception& e) {
-    log_error("cannot open the Zenoh session: " + std::string(e.what()));
-    link_.shutdown();
+    clock_sync_.reset();
+    pose_sub_ = {};
+    map_sub_ = {};
+    event_sub_ = {};
+    obs_pub_ = {};
+    telemetry_pub_ = {};
+    heartbeat_pub_ = {};
+    event_pub_ = {};
+    session_.reset();
+    if (fatal) log_error("cannot open the Zenoh session: " + std::string(e.what()));
+    else log_warn("cannot open the Zenoh session (trying again): " + std::string(e.what()));
     return false;
   }
-  fetch_late_joiner_state();
-  publish_camera_off();   // a reason found while connecting the link
-  std::ostringstream bus_desc;
-  if (!cfg_.zenoh_config.empty()) bus_desc << "config " << cfg_.zenoh_config;
-  for (const auto& e : cfg_.connect) bus_desc << " connect " << e;
-  std::ostringstream ready;
-  ready << "agent_host " << cfg_.robot_id << " ready: device " << cfg_.device << ", bus" << bus_desc.str()
-        << ", prefix '" << cfg_.bus_prefix << "', " << cfg_.rate_hz << " Hz, time scale " << cfg_.time_scale
-        << (cfg_.camera ? ", camera on" : ", camera off");
-  log_info(ready.str());
-  return true;
+}
+
+bool Agent::device_exists() const { return ::access(cfg_.device.c_str(), F_OK) == 0; }
+
+bool Agent::wait_for_device(const std::atomic<bool>& stop, double give_up_at) {
+  const double t0 = clock_.now();
+  // "waiting for its device" is also the tool's sign that this host is up (components.py).
+  std::ostringstream say;
+  say << "agent_host " << cfg_.robot_id << " waiting for its device " << cfg_.device
+      << ": it does not exist (a hung-up pty, an rfcomm bind not made yet); looking again with back-off for up to "
+      << cfg_.device_wait_s << " s of mission time (link.device_wait_s)";
+  log_warn(say.str());
+  auto backoff = std::chrono::milliseconds(cfg_.backoff_min_ms);
+  auto look_at = Clock::now();
+  double report_at = t0;
+  control::ControllerOutputs absent;  // what telemetry says meanwhile: stopped, link down
+  absent.mode = control::Mode::kSafetyStop;
+  absent.stop_reason = control::kStopLinkDown;
+  while (!stop.load()) {
+    const double now = clock_.now();
+    if (now >= report_at) {  // 1 Hz of mission time: alive, its robot absent
+      if (!session_) open_bus(false);
+      if (session_) {
+        publish_heartbeat(now, bus::STATE_STARTING);
+        publish_telemetry(now, absent, lk::LinkState::Down, std::nullopt);
+      }
+      report_at = now + 1.0;
+    }
+    if (Clock::now() >= look_at) {
+      if (device_exists()) {
+        log_info("device " + cfg_.device + " is there after " + std::to_string(static_cast<int>(now - t0)) +
+                 " s of mission time: connecting");
+        return true;
+      }
+      look_at = Clock::now() + backoff;
+      backoff = std::min(backoff * 2, std::chrono::milliseconds(cfg_.backoff_max_ms));
+    }
+    if (now >= give_up_at) {
+      std::ostringstream e;
+      e << "giving up: device " << cfg_.device << " did not appear within " << cfg_.device_wait_s
+        << " s of mission time (link.device_wait_s)";
+      log_error(e.str());
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
 }
 
 bool Agent::calibrate_at_start(Clock::duration patience, const std::atomic<bool>& stop) {
   const IrCalibration cal = calibrate_ir(cfg_, patience, stop);
   if (cfg_.ir_calibrate && !cal.reached) {
-    log_error("cannot use the robot on " + cfg_.device + " (IR calibration): " + cal.error);
+    if (device_exists() || stop.load() || cfg_.device_wait_s <= 0) log_error("cannot use the robot on " + cfg_.device + " (IR calibration): " + cal.error);
+    else log_warn("IR calibration: " + cfg_.device + " went away: " + cal.error);
     return false;
   }
   const std::string record = calibration_json(cfg_, cal);  // with the configured offsets
@@ -214,21 +290,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
                            " s of mission time: holding the robot until it is back");
     else log_info("maps from the state server again: resuming");
   }
-  lk::StepResult r = link_.poll_step(command_);
   control::ControllerInputs in;
-  if (r.sample) {
-    for (std::size_t i = 0; i < control::kNumIr; ++i)  // the host's calibration (ir.offsets)
-      in.ir[i] = static_cast<int16_t>(std::max(0, r.sample->prox[i] - cfg_.ir_offsets[i]));
-    if (!have_steps0_) {
-      steps_left0_ = r.sample->steps_left;
-      steps_right0_ = r.sample->steps_right;
-      have_steps0_ = true;
-    }
-    last_sample_ = r.sample;
-    prox_age_.add(std::chrono::duration<double, std::milli>(Clock::now() - r.sample->time).count() * cfg_.time_scale);
-  }
-  in.link = r.sample ? control::LinkState::kUp
-                     : r.state == lk::LinkState::Reconnecting ? control::LinkState::kReconnecting : control::LinkState::kDown;
   std::optional<bus::Pose> own;
   if (snap.own) {
     own = snap.own->pose;
@@ -242,6 +304,20 @@ void Agent::step(double now, Clock::time_point next_wall) {
     in.pose_age_s = 1e9;
     pose_age_ = -1;
   }
+  lk::StepResult r = link_.poll_step(command_);
+  if (r.sample) {
+    for (std::size_t i = 0; i < control::kNumIr; ++i)  // the host's calibration (ir.offsets)
+      in.ir[i] = static_cast<int16_t>(std::max(0, r.sample->prox[i] - cfg_.ir_offsets[i]));
+    if (!have_steps0_) {
+      steps_left0_ = r.sample->steps_left;
+      steps_right0_ = r.sample->steps_right;
+      have_steps0_ = true;
+    }
+    last_sample_ = r.sample;
+    prox_age_.add(std::chrono::duration<double, std::milli>(Clock::now() - r.sample->time).count() * cfg_.time_scale);
+  }
+  in.link = r.sample ? control::LinkState::kUp
+                     : r.state == lk::LinkState::Reconnecting ? control::LinkState::kReconnecting : control::LinkState::kDown;
   for (const auto& tp : snap.peers)
     in.peers.push_back(control::Peer{tp.pose.robot_id, {tp.pose.x, tp.pose.z, tp.pose.heading}, cfg_.peer_charge});
   control::MapView view;
@@ -412,7 +488,7 @@ void Agent::publish_heartbeat(double now, uint8_t state) {
   h.stamp = clock_sync_->to_server(now);
   h.role = bus::ROLE_AGENT;
   h.state = state;
-  h.uptime_ms = static_cast<uint32_t>(std::max(0.0, (now - start_mission_) * 1000.0));
+  h.uptime_ms = static_cast<uint32_t>(std::max(0.0, (now - process_start_) * 1000.0));
   if (heartbeat_pub_.put(zb::Bytes(bus::encode(h))) != 0) ++bus_errors_;
 }
 

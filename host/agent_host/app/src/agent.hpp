@@ -29,7 +29,9 @@ class Agent {
   ~Agent();
 
   // Opens the robot link and the bus; false (with the reason logged) if either cannot be had.
-  // `stop` cancels a start-up that is still waiting for the robot.
+  // A device path that does not exist is waited for (link.device_wait_s of mission time) with
+  // the bus open: heartbeat `starting`, telemetry with the link down. `stop` cancels a start-up
+  // that is still waiting for the robot.
   bool start(const std::atomic<bool>& stop);
   // Runs control steps until `stop` becomes true, then stops the robot. Returns the exit code.
   int run(const std::atomic<bool>& stop);
@@ -43,6 +45,12 @@ class Agent {
 
   // Start-up IR calibration (ir.calibrate) and its record; false when the robot never answered.
   bool calibrate_at_start(lk::Clock::duration patience, const std::atomic<bool>& stop);
+  bool device_exists() const;
+  // Until the device path exists (true), `stop`, or mission time `give_up_at` (false, logged).
+  bool wait_for_device(const std::atomic<bool>& stop, double give_up_at);
+  // The Zenoh session, its subscriptions and publishers; false (logged as an error, or as a
+  // warning when `fatal` is false) if it cannot be opened.
+  bool open_bus(bool fatal);
   int16_t wheel(int speed, int side) const;  // a commanded speed times its wheel.factors entry
   void step(double now, lk::Clock::time_point next_wall);
   void warn_camera_off();  // once per reason: "camera off: <why>" (tools/mas prints it)
@@ -78,6 +86,7 @@ class Agent {
   float last_explored_ = 0;  // explored_fraction of the last map received
   uint32_t last_run_starts_ = 0;
   double start_mission_ = 0, next_heartbeat_ = 0, next_image_ = 0;
+  double process_start_ = 0;  // mission time start() began (heartbeat uptime)
   lk::Clock::time_point next_status_{};
   uint64_t bus_errors_ = 0;
   std::string warned_camera_;

@@ -258,6 +258,7 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
       real("control.peer_timeout_s", "peers whose last pose is older than this (mission s) are ignored", c.peer_timeout_s, 0.01, 600),
       real("control.status_period_s", "wall seconds between status log lines", c.status_period_s, 0.1, 3600),
       real("link.connect_timeout_s", "at start-up, keep trying to reach the robot this long (RFCOMM set-up, booting robot), wall s", c.connect_timeout_s, 0, 600),
+      real("link.device_wait_s", "a device path that does not exist yet (a hung-up pty, rfcomm not bound yet): wait for it this long, bus up and the robot reported absent, then exit; 0: exit at once, mission s", c.device_wait_s, 0, 86400),
       integer("link.reply_timeout_ms", "wall ms to wait for a binary reply before resynchronising", c.reply_timeout_ms, 10, 10000),
       integer("link.watchdog_ms", "our firmware's command watchdog, ms (0 off; stock firmware has none)", c.watchdog_ms, 0, 65535),
       integer("link.stream_rate_hz", "our firmware streams sensor packets at this rate, per mission second (20..100); 0 polls as with stock firmware", c.stream_rate_hz, 0, 100),

@@ -35,6 +35,7 @@ struct AgentConfig {
   // [link]
   int reply_timeout_ms = 150;
   double connect_timeout_s = 10.0;  // keep trying the first connection this long (wall s)
+  double device_wait_s = 60.0;      // a device path that does not exist: wait this long (mission s)
   int watchdog_ms = 500;            // our firmware's command watchdog; 0 off
   int stream_rate_hz = 20;          // our firmware's sensor packets per mission second; 0 polls
   int backoff_min_ms = 250;

@@ -1,22 +1,14 @@
 // End to end: the agent_host executable against the firmware core behind a pty and a real
 // Zenoh session on a free loopback port. It must get the map as a late joiner, drive on poses,
 // report observations and telemetry, survive malformed payloads, and stop the robot on SIGTERM.
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <signal.h>
-#include <sys/socket.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <atomic>
-#include <chrono>
-#include <fstream>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "agent_host/bus/bus.hpp"
+#include "e2e_helpers.hpp"
 #include "mas_protocol/bus.hpp"
 #include "pty_robot.hpp"
 
@@ -24,69 +16,7 @@ namespace bus = mas::bus;
 namespace zb = agent::bus;
 using agent::link::testing::PtyRobot;
 using namespace std::chrono_literals;
-
-namespace {
-
-std::string free_endpoint() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return "tcp/127.0.0.1:" + std::to_string(ntohs(a.sin_port));
-}
-
-double unix_now() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
-
-template <class F>
-bool wait_for(F&& cond, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (cond()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return cond();
-}
-
-// Runs agent_host with `args`, stderr to `log`; returns the child's pid.
-pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::freopen(log.c_str(), "w", stderr);
-    std::vector<char*> argv;
-    std::string bin = AGENT_HOST_BIN;
-    argv.push_back(bin.data());
-    for (auto& a : const_cast<std::vector<std::string>&>(args)) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(bin.c_str(), argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-int wait_exit(pid_t pid, std::chrono::milliseconds timeout) {
-  int status = 0;
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (::waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::this_thread::sleep_for(20ms);
-  }
-  ::kill(pid, SIGKILL);
-  ::waitpid(pid, &status, 0);
-  return -1;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-}  // namespace
+using namespace agent_host::e2e;
 
 TEST(AgentHostE2E, LateJoinerDrivesReportsAndStopsOnSigterm) {
   PtyRobot robot;
@@ -208,7 +138,9 @@ TEST(AgentHostE2E, ACameraThatCannotRunIsSaidOnTheBus) {
 
 TEST(AgentHostE2E, ClearFailuresForAMissingDeviceAndABadConfig) {
   const std::string log = ::testing::TempDir() + "agent_host_e2e_fail.log";
-  EXPECT_EQ(wait_exit(spawn({"--device", "/dev/no-such-rfcomm", "--connect", free_endpoint()}, log), 5s), 1);
+  // (link.device_wait_s 0: no waiting for the path to appear, e2e_device_wait.cpp)
+  EXPECT_EQ(wait_exit(spawn({"--device", "/dev/no-such-rfcomm", "--connect", free_endpoint(), "--link.device_wait_s", "0"},
+                            log), 5s), 1);
   EXPECT_NE(slurp(log).find("cannot open /dev/no-such-rfcomm"), std::string::npos) << slurp(log);
   EXPECT_EQ(wait_exit(spawn({"--device", "/dev/null", "--planner.mu4", "1"}, log), 5s), 2);
   EXPECT_NE(slurp(log).find("mu4"), std::string::npos) << slurp(log);
