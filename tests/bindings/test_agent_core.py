@@ -56,6 +56,30 @@ def test_planner_input_errors_are_clear():
         ac.PotentialPlanner(ac.PlannerParams(agent_charge=-1.0))
 
 
+
+def test_geodesic_min_fill_from_python():
+    # A 2 cm sliver beside the robot and a large unexplored strip far away: with min_fill the
+    # strip pulls, not the sliver (geodesic.hpp); the settings are reachable from Python.
+    occ = np.zeros((120, 240), np.uint8)
+    occ[0:2, 100:140] = 127
+    occ[100:120, :] = 127
+    pulls = []
+    for min_fill in (0.0, 0.3):
+        pp = ac.PlannerParams()
+        g = pp.geodesic
+        g.enabled, g.min_fill, g.fill_radius = True, min_fill, 1
+        pp.geodesic = g
+        pl = ac.PotentialPlanner(pp)
+        pl.set_map(occ)
+        pulls.append(pl.plan(ac.Pose2(10.0, 120.0, 0.0), []).cell_force.x)
+    assert pulls[0] < 0.0 < pulls[1]
+    pp = ac.PlannerParams()
+    g = pp.geodesic
+    g.min_fill = 2.0
+    pp.geodesic = g
+    with pytest.raises(ValueError, match="min_fill"):
+        ac.PotentialPlanner(pp)
+
 def test_param_defaults_are_the_thesis():
     b = ac.BraitenbergParams()
     assert b.weights[0] == [-1, -1, -0.05, 0.5, -0.5, 0.5, 1, 1]
@@ -76,6 +100,9 @@ def test_braitenberg_and_heading_control():
     assert tuple(ac.heading_control(0.5, 0.0)) == (150, 200)
     assert tuple(ac.heading_control(-0.5, 0.0)) == (200, 150)
     assert tuple(ac.heading_control(0.005, 0.0)) == (200, 200)
+    spin = ac.HeadingControlParams(spin_above=math.pi / 2)           # beyond the thesis: on the spot
+    assert tuple(ac.heading_control(2.0, 0.0, spin)) == (-200, 200)
+    assert tuple(ac.heading_control(0.5, 0.0, spin)) == (150, 200)
     hits = ac.proximity_hits(ac.Pose2(60.0, 120.0, 0.0), 0b1)
     assert len(hits) == 1 and (hits[0].row, hits[0].col) == (math.floor(60 + 6.5 * math.cos(math.radians(-17))),
                                                             math.floor(120 + 6.5 * math.sin(math.radians(-17))))

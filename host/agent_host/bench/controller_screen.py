@@ -27,7 +27,24 @@ VARIANTS = {
     "no_gating": {"controller": "default", "planner.charge.visit_gating": False},
     "geodesic": {"controller": "default", "planner.geodesic.enabled": True},
     "geodesic_split": {"controller": "default", "planner.geodesic.enabled": True, "planner.geodesic.peer_share": 0.3},
+    # Proportional heading control that slows down when off heading (turns on the spot when the
+    # error exceeds 90 degrees) instead of the 200/150 bang-bang loop of about 18 cm radius.
+    "proportional": {"controller": "default", "heading.mode": "proportional", "heading.slow_when_off": True},
+    "proportional_geodesic": {"controller": "default", "heading.mode": "proportional",
+                              "heading.slow_when_off": True, "planner.geodesic.enabled": True},
+    # Tighter bang-bang turns: inner wheel 100 (about 8 cm radius), or on the spot above 90 degrees.
+    "turn_inner_100": {"controller": "default", "heading.turn_inner": 100},
+    "spin_90": {"controller": "default", "heading.spin_above": 1.5707963},
+    # A more local pull (1/r^3; peers too), and the geodesic term with scraps ignored
+    # (min_fill) and with a more global pull (1/d).
+    "k3": {"controller": "default", "planner.distance_exponent": 3.0},
+    "geodesic_fill": {"controller": "default", "planner.geodesic.enabled": True, "planner.geodesic.min_fill": 0.3},
+    "geodesic_k1": {"controller": "default", "planner.geodesic.enabled": True, "planner.distance_exponent": 1.0},
+    "geodesic_k1_fill": {"controller": "default", "planner.geodesic.enabled": True, "planner.distance_exponent": 1.0,
+                         "planner.geodesic.min_fill": 0.3},
 }
+# Settings whose values name a member of an agent_core enum.
+_ENUMS = {"escape.kind": "EscapeKind", "heading.mode": "HeadingMode"}
 
 
 def _one(job):
@@ -38,8 +55,9 @@ def _one(job):
     cls, k, n, var = job
     world = load_world(str(default_world_path())) if cls == "thesis" else layouts.generate(cls, k).world
     ctrl = dict(VARIANTS[var])
-    if "escape.kind" in ctrl:
-        ctrl["escape.kind"] = getattr(ac.EscapeKind, ctrl["escape.kind"])
+    for key, enum in _ENUMS.items():
+        if key in ctrl:
+            ctrl[key] = getattr(getattr(ac, enum), ctrl[key])
     tstar = 649.0 / n
     t0 = time.monotonic()
     r = run_mission(MissionSpec(world=world, robots=n, seed=k, time_limit_s=3 * tstar, camera=False, controller=ctrl))
@@ -83,11 +101,20 @@ def main(argv=None) -> int:
     ap.add_argument("--robots", default="1,3")
     ap.add_argument("--runs", type=int, default=3, help="layouts (and seeds) per class")
     ap.add_argument("--variants", default=",".join(VARIANTS), help=f"of {', '.join(VARIANTS)}")
+    ap.add_argument("--define", action="append", default=[], metavar="NAME=JSON",
+                    help='an ad-hoc variant, e.g. k3=\'{"planner.distance_exponent": 3}\' (on the default)')
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None, help="also write one JSON line per run here")
     a = ap.parse_args(argv)
     if a.summarise:
         return summarise(a.summarise)
+    for d in a.define:
+        name, _, spec = d.partition("=")
+        try:
+            VARIANTS[name] = {"controller": "default", **json.loads(spec)}
+        except json.JSONDecodeError as e:
+            print(f"controller_screen: --define {name}: {e}", file=sys.stderr)
+            return 2
     variants = a.variants.split(",")
     if any(v not in VARIANTS for v in variants) or a.runs < 1:
         print(f"controller_screen: variants from {', '.join(VARIANTS)}, --runs >= 1", file=sys.stderr)

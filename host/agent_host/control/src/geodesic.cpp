@@ -16,6 +16,8 @@ std::string validate(const GeodesicParams& p) {
   if (p.inflate < 0 || p.inflate > 8) return "geodesic.inflate must be in 0..8";
   if (!(p.lookahead_cm >= 0) || !std::isfinite(p.lookahead_cm)) return "geodesic.lookahead_cm must be >= 0";
   if (!(p.peer_share >= 0 && p.peer_share <= 1)) return "geodesic.peer_share must be in [0, 1]";
+  if (!(p.min_fill >= 0 && p.min_fill <= 1)) return "geodesic.min_fill must be in [0, 1]";
+  if (p.fill_radius < 0 || p.fill_radius > 8) return "geodesic.fill_radius must be in 0..8";
   return {};
 }
 
@@ -39,6 +41,26 @@ void GeodesicField::set_map(const MapView& map, const std::vector<float>& charge
       q_[b] += charge[row + static_cast<std::size_t>(j)];
       if (map.occupancy[row + static_cast<std::size_t>(j)] >= wall_level) raw[b] = 1;
     }
+  }
+  kept_.assign(n, 1);
+  if (p.min_fill > 0) {
+    float top = 0.0f;
+    for (float c : charge) top = std::max(top, c);
+    // Box sums of the block charges over (2 r + 1)^2 blocks, through a summed-area table.
+    const int r = p.fill_radius;
+    std::vector<double> sat(static_cast<std::size_t>(rows_ + 1) * static_cast<std::size_t>(cols_ + 1), 0.0);
+    auto at = [&](int i, int j) -> double& { return sat[static_cast<std::size_t>(i) * (cols_ + 1) + j]; };
+    for (int i = 0; i < rows_; ++i)
+      for (int j = 0; j < cols_; ++j)
+        at(i + 1, j + 1) = q_[static_cast<std::size_t>(i) * cols_ + j] + at(i, j + 1) + at(i + 1, j) - at(i, j);
+    for (int i = 0; i < rows_; ++i)
+      for (int j = 0; j < cols_; ++j) {
+        const int i0 = std::max(0, i - r), i1 = std::min(rows_, i + r + 1);
+        const int j0 = std::max(0, j - r), j1 = std::min(cols_, j + r + 1);
+        const double sum = at(i1, j1) - at(i0, j1) - at(i1, j0) + at(i0, j0);
+        const double full = static_cast<double>(top) * f * f * (i1 - i0) * (j1 - j0);
+        kept_[static_cast<std::size_t>(i) * cols_ + j] = full > 0 && sum >= p.min_fill * full;
+      }
   }
   wall_ = raw;
   if (p.inflate > 0) {
@@ -121,7 +143,9 @@ Vec2 GeodesicField::pull(const Pose2& self, double k, const std::vector<Peer>& p
           nearest_peer[b] = peer_dist[b];
     }
   }
-  double fx = 0, fz = 0;
+  double fx = 0, fz = 0;      // blocks that pass min_fill
+  double ax_all = 0, az_all = 0;  // every block (used when none passes)
+  bool any_kept = false;
   const double floor_cm = block_;
   for (std::size_t b = 0; b < q_.size(); ++b) {
     if (q_[b] <= 0.0f || dist[b] < 0.0f) continue;
@@ -145,9 +169,15 @@ Vec2 GeodesicField::pull(const Pose2& self, double k, const std::vector<Peer>& p
     d = std::max(d, floor_cm);
     double w = q_[b] / std::pow(d, k) / len;
     if (split && nearest_peer[b] >= 0.0f && nearest_peer[b] < dist[b]) w *= p_.peer_share;
-    fx += w * ax;
-    fz += w * az;
+    if (kept_[b]) {
+      fx += w * ax;
+      fz += w * az;
+      any_kept = true;
+    }
+    ax_all += w * ax;
+    az_all += w * az;
   }
+  if (!any_kept) return {ax_all, az_all};
   return {fx, fz};
 }
 

@@ -13,6 +13,8 @@ std::string validate(const HeadingControlParams& p) {
   if (!std::isfinite(p.tolerance) || p.tolerance < 0 || p.tolerance >= kPi)
     return "tolerance must be in [0, pi) rad";
   if (!std::isfinite(p.kp) || p.kp < 0) return "kp must be >= 0";
+  if (!(p.spin_above > 0 && p.spin_above <= kPi)) return "spin_above must be in (0, pi] rad";
+  if (p.spin_speed < 0 || p.spin_speed > kMaxWheelSpeed) return "spin_speed must be in [0, 1000] steps/s";
   if (p.max_turn < 0 || p.max_turn > 2 * kMaxWheelSpeed) return "max_turn must be in [0, 2000]";
   if (p.max_speed <= 0 || p.max_speed > kMaxWheelSpeed) return "max_speed must be in (0, 1000]";
   return {};
@@ -25,6 +27,9 @@ WheelSpeeds heading_control(double theta, double phi, const HeadingControlParams
   if (!std::isfinite(theta) || !std::isfinite(phi)) return clamp_speeds(0, 0);
   if (p.mode == HeadingMode::kBangBang) {
     if (std::fabs(e) <= p.tolerance) return clamp_speeds(p.cruise, p.cruise, p.max_speed);
+    if (std::fabs(e) > p.spin_above)
+      return e > 0 ? clamp_speeds(-p.spin_speed, p.spin_speed, p.max_speed)
+                   : clamp_speeds(p.spin_speed, -p.spin_speed, p.max_speed);
     if (e > 0) return clamp_speeds(p.turn_inner, p.turn_outer, p.max_speed);  // turn left
     return clamp_speeds(p.turn_outer, p.turn_inner, p.max_speed);             // turn right
   }

@@ -158,3 +158,50 @@ TEST(Geodesic, PeerShareLeavesTheCellsAPeerIsNearerToForThatPeer) {
   p.geodesic.peer_share = 1.5;
   EXPECT_NE(validate(p), "");
 }
+
+TEST(Geodesic, MinFillIgnoresScrapsWhileALargeUnexploredAreaIsLeft) {
+  Map m;
+  m.fill(0, 2, 100, 140, kOccupancyUnknown);    // a 2 cm sliver along the wall beside the robot
+  m.fill(100, 120, 0, 240, kOccupancyUnknown);  // a large unexplored strip 90 cm away
+  PlannerParams p = geodesic_params();
+  PotentialPlanner all(p);
+  ASSERT_EQ(all.set_map(m.view()), "");
+  p.geodesic.min_fill = 0.3;
+  PotentialPlanner filled(p);
+  ASSERT_EQ(filled.set_map(m.view()), "");
+  const Pose2 at{10, 120, 0};
+  // Every block pulling: the near sliver wins (toward -x); with min_fill only the strip pulls.
+  EXPECT_LT(all.plan(at, {}).cell_force.x, 0.0);
+  const Vec2 f = filled.plan(at, {}).cell_force;
+  EXPECT_GT(f.x, 0.0);
+  EXPECT_GT(f.x, 5 * std::fabs(f.z));
+}
+
+TEST(Geodesic, MinFillStillSweepsTheScrapsWhenNothingElseIsLeft) {
+  Map m;
+  m.fill(0, 2, 100, 140, kOccupancyUnknown);  // only the sliver is left
+  PlannerParams p = geodesic_params();
+  PotentialPlanner all(p);
+  ASSERT_EQ(all.set_map(m.view()), "");
+  p.geodesic.min_fill = 0.3;
+  PotentialPlanner filled(p);
+  ASSERT_EQ(filled.set_map(m.view()), "");
+  const Pose2 at{30, 120, 0};
+  const PlannerResult a = all.plan(at, {}), f = filled.plan(at, {});
+  ASSERT_TRUE(f.has_force);
+  EXPECT_DOUBLE_EQ(f.cell_force.x, a.cell_force.x);
+  EXPECT_LT(f.cell_force.x, 0.0);
+}
+
+TEST(Geodesic, MinFillAndFillRadiusAreValidated) {
+  PlannerParams p = geodesic_params();
+  p.geodesic.min_fill = -0.1;
+  EXPECT_NE(validate(p), "");
+  p.geodesic.min_fill = 1.1;
+  EXPECT_NE(validate(p), "");
+  p.geodesic.min_fill = 0.3;
+  p.geodesic.fill_radius = 9;
+  EXPECT_NE(validate(p), "");
+  p.geodesic.fill_radius = 0;
+  EXPECT_EQ(validate(p), "");
+}

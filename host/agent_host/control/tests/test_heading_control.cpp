@@ -57,3 +57,35 @@ TEST(HeadingControl, ProportionalSaturatesAndStaysInLimits) {
   EXPECT_LE(std::abs(capped.right), 1000);
   EXPECT_EQ(heading_control(NAN, 0.0, p), (WheelSpeeds{0, 0}));
 }
+
+TEST(HeadingControl, BangBangSpinsOnTheSpotAboveSpinAbove) {
+  HeadingControlParams p;
+  p.spin_above = kPi / 2;
+  EXPECT_EQ(heading_control(0.5, 0.0, p), (WheelSpeeds{150, 200}));     // below: the thesis's turn
+  EXPECT_EQ(heading_control(2.0, 0.0, p), (WheelSpeeds{-200, 200}));    // above, left
+  EXPECT_EQ(heading_control(-2.0, 0.0, p), (WheelSpeeds{200, -200}));   // above, right
+  EXPECT_EQ(heading_control(-3.0, 3.0, p), (WheelSpeeds{150, 200}));    // the short way across the seam
+  // Turning back (180 degrees): on the spot down to 0.5 rad of error, then the thesis's turn, it
+  // takes under 10 s and ends close to where it began; the thesis's turn alone takes about 26 s
+  // on a loop of about 18 cm radius.
+  auto turn_back = [](const HeadingControlParams& q, double& travel) {
+    Pose2 pose{60, 120, 0.0};
+    int k = 0;
+    for (; k < 600 && std::fabs(heading_error(3.0, pose.heading)) > 0.05; ++k)
+      pose = drive(pose, heading_control(3.0, pose.heading, q), 0.1);
+    travel = std::hypot(pose.x - 60, pose.z - 120);
+    return k * 0.1;
+  };
+  double spin_travel = 0, loop_travel = 0;
+  p.spin_above = 0.5;
+  const double spin_s = turn_back(p, spin_travel), loop_s = turn_back(HeadingControlParams{}, loop_travel);
+  EXPECT_LT(spin_s, 10.0);
+  EXPECT_LT(spin_travel, 12.0);
+  EXPECT_GT(loop_s, 20.0);
+  EXPECT_GT(loop_travel, 30.0);
+  p.spin_above = 0.0;
+  EXPECT_NE(validate(p), "");
+  p.spin_above = kPi;
+  p.spin_speed = 1001;
+  EXPECT_NE(validate(p), "");
+}

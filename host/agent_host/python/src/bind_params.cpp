@@ -84,7 +84,9 @@ void bind_params(py::module_& m) {
       .def_readwrite("obstacle_p", &GeodesicParams::obstacle_p)
       .def_readwrite("inflate", &GeodesicParams::inflate)
       .def_readwrite("lookahead_cm", &GeodesicParams::lookahead_cm)
-      .def_readwrite("peer_share", &GeodesicParams::peer_share);
+      .def_readwrite("peer_share", &GeodesicParams::peer_share)
+      .def_readwrite("min_fill", &GeodesicParams::min_fill)
+      .def_readwrite("fill_radius", &GeodesicParams::fill_radius);
 
   py::class_<PlannerParams> pp(m, "PlannerParams", "Potential-field planner coefficients (eq. 4-9).");
   kwargs_init(pp);
@@ -129,6 +131,8 @@ void bind_params(py::module_& m) {
       .def_readwrite("cruise", &HeadingControlParams::cruise)
       .def_readwrite("turn_outer", &HeadingControlParams::turn_outer)
       .def_readwrite("turn_inner", &HeadingControlParams::turn_inner)
+      .def_readwrite("spin_above", &HeadingControlParams::spin_above)
+      .def_readwrite("spin_speed", &HeadingControlParams::spin_speed)
       .def_readwrite("tolerance", &HeadingControlParams::tolerance)
       .def_readwrite("kp", &HeadingControlParams::kp)
       .def_readwrite("max_turn", &HeadingControlParams::max_turn)

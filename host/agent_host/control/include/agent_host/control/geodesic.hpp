@@ -37,6 +37,13 @@ struct GeodesicParams {
   // 1 = every robot is pulled by every cell (the thesis's sum); below 1 the robots split the
   // unexplored area among them, each sweeping what it is nearest to (a Voronoi split).
   double peer_share = 1.0;     // 0..1
+  // Scraps: a block whose neighbourhood (the blocks within fill_radius of it) holds less than
+  // min_fill of the charge that neighbourhood had unexplored does not pull, while any block
+  // that passes does. Slivers along walls and corners the footprint missed then no longer hold
+  // a robot that has half swept a corridor; it heads for the large unexplored areas, and only
+  // once none is left sweeps the scraps. 0 = every block pulls.
+  double min_fill = 0.0;       // 0..1, a share of the largest cell charge in the map
+  int fill_radius = 1;         // blocks, 0..8 (1: 3 x 3 blocks, 12 cm at 4 cm blocks)
 };
 
 std::string validate(const GeodesicParams& p);
@@ -67,6 +74,7 @@ class GeodesicField {
   double origin_x_ = 0, origin_z_ = 0;
   std::vector<float> q_;             // summed charge per block
   std::vector<std::uint8_t> wall_;   // 1 wall, 2 grown around a wall
+  std::vector<std::uint8_t> kept_;   // 1: the block's neighbourhood passes min_fill
 };
 
 }  // namespace agent_host::control
