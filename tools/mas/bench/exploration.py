@@ -140,6 +140,56 @@ def _studies(a, out: str) -> list[tuple[object, str]]:
     return plan
 
 
+def preset_fingerprint(name: str) -> dict:
+    """Every setting of a named configuration, as plain values (pybind structs walked by their
+    attributes), so a study can tell that "default" today is not the "default" of its runs."""
+    import agent_core as ac
+
+    def plain(v):
+        if isinstance(v, (bool, int, float, str)) or v is None:
+            return v
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        if type(v).__module__ == "agent_core" and hasattr(v, "name") and hasattr(v, "value"):
+            return str(v)                                        # an enum
+        attrs = [k for k in dir(v) if not k.startswith("_") and not callable(getattr(v, k))]
+        return {k: plain(getattr(v, k)) for k in attrs} if attrs else str(v)
+
+    return plain(ac.controller_preset(name))
+
+
+def forget_changed_presets(out: str, controllers) -> list[str]:
+    """The run files keyed by a preset's name do not change when the preset does: drop the runs
+    of every controller whose settings differ from those recorded in <out>/presets.json (they
+    are run again) and record today's. Returns the controllers whose runs were dropped."""
+    path = os.path.join(out, "presets.json")
+    try:
+        with open(path, encoding="utf-8") as f:
+            old = json.load(f)
+    except (OSError, ValueError):
+        old = None                           # a folder from before the record: trust no preset
+    now = {c: preset_fingerprint(c) for c in controllers}
+    changed = [c for c in controllers if old is None or old.get(c) != now[c]]
+    if changed and os.path.isdir(out):
+        for d in sorted(os.listdir(out)):
+            runs = os.path.join(out, d, "runs")
+            if not os.path.isdir(runs):
+                continue
+            for name in os.listdir(runs):
+                fp = os.path.join(runs, name)
+                try:
+                    with open(fp, encoding="utf-8") as f:
+                        ctl = (json.load(f).get("controller") or "default")
+                except (OSError, ValueError):
+                    continue
+                if ctl in changed:
+                    os.remove(fp)
+    os.makedirs(out, exist_ok=True)
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump({**(old or {}), **now}, f, indent=1, sort_keys=True)
+    return changed
+
+
 def _save(d: str, row: dict) -> None:
     os.makedirs(os.path.join(d, "runs"), exist_ok=True)
     path = os.path.join(d, "runs", f"{row['key']}.json")
@@ -330,6 +380,10 @@ def _throughput_lines(figures) -> list[str]:
 
 def benchmark(a) -> int:
     t_start = time.monotonic()
+    changed = forget_changed_presets(a.out, a.controllers)
+    if changed:
+        print(f"presets changed since the runs in {a.out} (or not recorded): {', '.join(changed)}; "
+              "their runs are redone", flush=True)
     plan = _studies(a, a.out)
     with _cluster(a.workers) as cluster:
         rows, figures = run_all(plan, a, cluster.scheduler_address)

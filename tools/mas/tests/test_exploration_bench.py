@@ -41,3 +41,29 @@ def test_time_saving_ratio_and_interval():
     assert bench.time_saving([300, 300], [200]) == (pytest.approx(1 / 3), None, None)
     with pytest.raises(ValueError):
         bench.time_saving([], [1.0])
+
+
+def test_runs_of_a_changed_preset_are_redone(tmp_path, monkeypatch):
+    # Run files are keyed by the preset's name: when "default" changes, its old runs must not
+    # be resumed as if they were today's; the thesis's stay.
+    runs = tmp_path / "n1-layouts" / "runs"
+    runs.mkdir(parents=True)
+    (runs / "a.json").write_text('{"controller": "default"}')
+    (runs / "b.json").write_text('{"controller": "thesis"}')
+    prints = {"default": {"k": 1}, "thesis": {"k": 0}}
+    monkeypatch.setattr(bench, "preset_fingerprint", lambda c: prints[c])
+    assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"]) == ["thesis", "default"]
+    assert not any(runs.iterdir())                      # no record yet: nothing is trusted
+    (runs / "a.json").write_text('{"controller": "default"}')
+    (runs / "b.json").write_text('{"controller": "thesis"}')
+    assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"]) == []
+    assert sorted(p.name for p in runs.iterdir()) == ["a.json", "b.json"]
+    prints["default"] = {"k": 2}
+    assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"]) == ["default"]
+    assert sorted(p.name for p in runs.iterdir()) == ["b.json"]
+
+
+def test_preset_fingerprint_tells_the_presets_apart():
+    d, t = bench.preset_fingerprint("default"), bench.preset_fingerprint("thesis")
+    assert d != t and d["stuck"]["enabled"] is True and t["stuck"]["enabled"] is False
+    assert d["planner"]["charge"]["q_max"] == t["planner"]["charge"]["q_max"]
