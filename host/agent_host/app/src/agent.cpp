@@ -304,6 +304,9 @@ void Agent::step(double now, Clock::time_point next_wall) {
     in.pose_age_s = 1e9;
     pose_age_ = -1;
   }
+  // The last step's speeds go out with this poll: only if the pose is still fresh now (they
+  // were decided on its age then; a late step must not carry them on a stale pose).
+  if (!in.pose_valid || !(in.pose_age_s <= cfg_.controller.max_pose_age_s)) command_ = {};
   lk::StepResult r = link_.poll_step(command_);
   if (r.sample) {
     for (std::size_t i = 0; i < control::kNumIr; ++i)  // the host's calibration (ir.offsets)
@@ -354,7 +357,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
   if (holding_) command_ = {};  // the state server is away: nothing we see would be mapped
 
   const bool image_due = cfg_.camera && (cfg_.camera_rate_hz <= 0 || now >= next_image_);
-  link_.fill_step(command_, next_wall, image_due, r);
+  fill_rest(next_wall, image_due, r);
   if (link_.counters().heals != logged_heals_) {  // the link found a garbage stream and set it up again
     logged_heals_ = link_.counters().heals;
     log_warn("link: " + link_.client().heal_reason() + "; camera, watchdog and stream set up again (" +
@@ -401,6 +404,39 @@ void Agent::step(double now, Clock::time_point next_wall) {
   last_link_ = r.state;
   last_snap_ = snap;
   publish_telemetry(now, out, r.state, own);
+}
+
+Clock::time_point Agent::drive_deadline() {
+  if (command_.left == 0 && command_.right == 0) return Clock::time_point::max();
+  const auto own = inbox_.own_pose();
+  if (!own || !own->pose.tracking_valid) return Clock::time_point::min();
+  const auto wall = Clock::now();
+  const double age = std::max(0.0, clock_.now() + clock_sync_->offset() - own->pose.stamp);  // as pose_age(), uncounted
+  const double left = cfg_.controller.max_pose_age_s - age;
+  if (!(left > 0)) return Clock::time_point::min();
+  return wall + clock_.to_wall(left);
+}
+
+void Agent::fill_rest(Clock::time_point next_wall, bool image_due, lk::StepResult& r) {
+  for (;;) {
+    if (drive_deadline() <= Clock::now()) break;
+    const auto until = std::min(next_wall, drive_deadline());
+    link_.fill_step(command_, until, image_due && !r.image, r);  // (at most one image a step)
+    if (until >= next_wall || link_.state() != lk::LinkState::Up) return;
+    // fill_step may return early (no camera, nothing fits): wait for the deadline, awake to a
+    // newer pose (which moves it) and to a stop.
+    while (Clock::now() < until && !(stop_ && stop_->load()) && drive_deadline() <= until)
+      std::this_thread::sleep_for(std::min<Clock::duration>(until - Clock::now(), std::chrono::milliseconds(5)));
+    if (stop_ && stop_->load()) return;
+  }
+  // The newest pose turned stale before the step's end: zero speeds now, not with the next step.
+  command_ = {};
+  ++pose_stops_;
+  if (link_.state() != lk::LinkState::Up) return;
+  lk::StepResult z = link_.poll_step(command_);
+  if (z.sample) last_sample_ = z.sample;
+  if (z.image && !r.image) r.image = std::move(z.image);
+  if (Clock::now() < next_wall) link_.fill_step(command_, next_wall, image_due && !r.image, r);
 }
 
 void Agent::warn_camera_off() {
@@ -503,7 +539,7 @@ void Agent::log_status(double now) {
   s << " link " << lk::to_string(last_link_) << " polls " << c.polls << " errors " << c.errors() << " (timeouts "
     << c.timeouts << " garbage " << c.garbage << " hangups " << c.hangups << " reconnects " << c.reconnects
     << " garbage streams " << c.garbage_streams << " heals " << c.heals << " stale stops " << c.stale_stops
-    << ") images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
+    << ") pose stale stops " << pose_stops_ << " images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
     << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
     << " escapes " << controller_.escapes() << " rejects " << rejects_.total();
   s << " frames received " << c.images;  // by the link; "images" counts those the steps used
@@ -516,6 +552,7 @@ void Agent::log_status(double now) {
 }
 
 int Agent::run(const std::atomic<bool>& stop) {
+  stop_ = &stop;
   start_mission_ = clock_.now();
   next_heartbeat_ = start_mission_;
   next_image_ = start_mission_;

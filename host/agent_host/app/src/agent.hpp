@@ -53,6 +53,11 @@ class Agent {
   bool open_bus(bool fatal);
   int16_t wheel(int speed, int side) const;  // a commanded speed times its wheel.factors entry
   void step(double now, lk::Clock::time_point next_wall);
+  // The rest of the step until next_wall, cut short to send zero speeds at the moment the
+  // newest own pose turns older than safety.max_pose_age_s (not only at the next step).
+  void fill_rest(lk::Clock::time_point next_wall, bool image_due, lk::StepResult& r);
+  // Wall time the newest own pose turns stale (min() if it is); max() while commanded to stand.
+  lk::Clock::time_point drive_deadline();
   void warn_camera_off();  // once per reason: "camera off: <why>" (tools/mas prints it)
   void publish_camera_off();  // the same as a bus event, once the session is up
   void publish_telemetry(double now, const control::ControllerOutputs& out, lk::LinkState ls,
@@ -96,6 +101,8 @@ class Agent {
   double last_map_at_ = -1;    // mission time a map last arrived (state server alive)
   bool holding_ = false;       // no map for kServerSilenceS: robot held
   double pose_age_ = -1;
+  uint64_t pose_stops_ = 0;    // zero speeds sent mid-step as the own pose turned stale
+  const std::atomic<bool>* stop_ = nullptr;  // run()'s flag, for waits inside a step
   ProxAge prox_age_;  // of the sample each step uses (status line)
   InboxSnapshot last_snap_;
   std::unique_ptr<ClockSync> clock_sync_;  // after session_: stops before the session closes

@@ -80,6 +80,13 @@ void BusInbox::on_event(const uint8_t* data, std::size_t n) {
   }
 }
 
+std::optional<TimedPose> BusInbox::own_pose() {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto it = poses_.find(id_);
+  if (it == poses_.end()) return std::nullopt;
+  return it->second;
+}
+
 InboxSnapshot BusInbox::snapshot(double now, double peer_timeout) {
   InboxSnapshot s;
   std::lock_guard<std::mutex> lock(mu_);

@@ -54,6 +54,8 @@ class BusInbox {
 
   // Peers whose pose is older than `peer_timeout` (mission s) are left out.
   InboxSnapshot snapshot(double now, double peer_timeout);
+  // This robot's newest pose, between snapshots (takes nothing from the next one).
+  std::optional<TimedPose> own_pose();
 
  private:
   const uint16_t id_;
