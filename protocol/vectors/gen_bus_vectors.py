@@ -25,12 +25,14 @@ HEADER = """\
 #
 # Message types (decode with that expected kind; another kind is bad_kind):
 #   bus.pose bus.map bus.map_request bus.obs bus.telemetry bus.heartbeat bus.event bus.tracking
+#   bus.obs_ack
 # Fields are the decoded message's fields by their bus.md names (floats compare as the
 # f32/f64 of the layout; tracking_valid 0/1; epoch is the header's sender epoch), plus
 # derived ones:
 #   bus.map: planes (1 or 3), occupancy / visits (all cells, row-major; small maps only),
 #            occupancy_sum / visits_sum (sum of all cell bytes), data_len (bytes after 52)
 #   bus.obs: count, and e<i>_sensor e<i>_index e<i>_x e<i>_z for entry i
+#   bus.obs_ack: acked (the 32 bitmap bytes)
 # Map vectors with encoding=1 hold zlib level 1 output (zlib 1.2.13): re-encoding is
 # byte-identical with that deflate; any valid zlib stream must decode.
 # reject=<reason> vectors must be rejected with that reason and are not re-encoded.
@@ -393,10 +395,55 @@ def trackings():
         reject="bad_kind")
 
 
+# ---------------------------------------------------------------- observation acknowledgement
+def ack(robot, seq, stamp, obs_epoch, next_seq, acked: bytes, version=2, epoch=EPOCH):
+    return hdr("A", robot, version, epoch) + struct.pack("<IdII", seq, stamp, obs_epoch,
+                                                         next_seq) + acked
+
+
+def bitmap(*bits: int) -> bytes:
+    """The 32 `acked` bytes with the given bit numbers set (bit i = seq next_seq + 1 + i)."""
+    b = bytearray(32)
+    for i in bits:
+        b[i // 8] |= 1 << (i % 8)
+    return bytes(b)
+
+
+def obs_acks():
+    section("observation acknowledgement (A, 60 bytes)")
+    vec("obs_ack_contiguous", "obs_ack", ack(3, 0, 1700000005.5, 0xA1B2C3D4, 72, bytes(32)),
+        robot_id=3, seq=0, stamp=1700000005.5, obs_epoch=0xA1B2C3D4, next_seq=72,
+        acked=[0] * 32)
+    b = bitmap(0, 3, 8, 255)
+    vec("obs_ack_holes_and_window", "obs_ack",
+        ack(4, 9, 30.25, 0x12345678, 68, b, epoch=0xCAFE0002), robot_id=4, epoch=0xCAFE0002,
+        seq=9, stamp=30.25, obs_epoch=0x12345678, next_seq=68, acked=list(b))
+    vec("obs_ack_nothing_yet", "obs_ack", ack(0, 4294967295, 0.0, 1, 0, bytes(32)),
+        robot_id=0, seq=4294967295, obs_epoch=1, next_seq=0)
+    vec("obs_ack_wrapped_next", "obs_ack", ack(65534, 1, 1.0, 4294967295, 4294967295,
+                                               bytes([255]) * 32),
+        robot_id=65534, obs_epoch=4294967295, next_seq=4294967295, acked=[255] * 32)
+    good = ack(2, 1, 1.0, 5, 10, bitmap(1))
+    vec("obs_ack_short", "obs_ack", good[:59], reject="bad_size")
+    vec("obs_ack_long", "obs_ack", good + b"\x00", reject="bad_size")
+    vec("obs_ack_header_only", "obs_ack", good[:8], reject="bad_size")
+    vec("obs_ack_robot_none", "obs_ack", ack(NONE, 1, 1.0, 5, 10, bytes(32)),
+        reject="bad_value")
+    vec("obs_ack_nan_stamp", "obs_ack", ack(2, 1, math.nan, 5, 10, bytes(32)),
+        reject="bad_value")
+    vec("obs_ack_bad_version", "obs_ack", ack(2, 1, 1.0, 5, 10, bytes(32), version=3),
+        reject="bad_version")
+    vec("obs_ack_old_version_1", "obs_ack", ack(2, 1, 1.0, 5, 10, bytes(32), version=1),
+        reject="bad_version")
+    vec("obs_ack_decoded_as_obs", "obs", good, reject="bad_kind")
+    vec("obs_decoded_as_obs_ack", "obs_ack", obs(2, 1, 1.0, [(1, 0, 1.0, 1.0)] * 3),
+        reject="bad_kind")
+
+
 def generate() -> str:
     lines.clear()
     for part in (poses, maps, map_requests, observations, telemetries, heartbeats, events,
-                 trackings):
+                 trackings, obs_acks):
         part()
     return HEADER + "\n".join(lines) + "\n"
 

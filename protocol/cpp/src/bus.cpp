@@ -216,6 +216,11 @@ void validate(const TrackingStatus& m) {
   CHECK(m.state <= TRACK_RATE, "state " + std::to_string(m.state));
 }
 
+void validate(const ObsAck& m) {
+  need_robot(m.robot_id);
+  finite("stamp", {m.stamp});
+}
+
 // ---- decoders of the body after the 8-byte header (the caller sets the epoch)
 Pose decode_pose(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
   size_is(n, 44, "pose");
@@ -400,6 +405,19 @@ TrackingStatus decode_tracking(const std::uint8_t* p, std::size_t n, std::uint16
   return m;
 }
 
+ObsAck decode_obs_ack(const std::uint8_t* p, std::size_t n, std::uint16_t id) {
+  size_is(n, 60, "observation ack");
+  Reader r(p, 8);
+  ObsAck m;
+  m.robot_id = id;
+  m.seq = r.u32();
+  m.stamp = r.f64();
+  m.obs_epoch = r.u32();
+  m.next_seq = r.u32();
+  for (auto& b : m.acked) b = r.u8();
+  return m;
+}
+
 template <class T>
 Message finish(T m, std::uint32_t epoch) {
   m.epoch = epoch;
@@ -409,7 +427,7 @@ Message finish(T m, std::uint32_t epoch) {
 
 bool known_kind(char k) {
   return k == 'P' || k == 'M' || k == 'Q' || k == 'O' || k == 'T' || k == 'H' || k == 'E' ||
-         k == 'S';
+         k == 'S' || k == 'A';
 }
 
 template <class T>
@@ -456,6 +474,7 @@ char kind_of_name(const std::string& full) {
   if (name == "heartbeat") return 'H';
   if (name == "event") return 'E';
   if (name == "tracking") return 'S';
+  if (name == "obs_ack") return 'A';
   return 0;
 }
 
@@ -484,6 +503,7 @@ DecodeResult decode(const std::uint8_t* p, std::size_t n, char expect) {
       case 'T': out.message = finish(decode_telemetry(p, n, id), epoch); break;
       case 'H': out.message = finish(decode_heartbeat(p, n, id), epoch); break;
       case 'E': out.message = finish(decode_event(p, n, id), epoch); break;
+      case 'A': out.message = finish(decode_obs_ack(p, n, id), epoch); break;
       default: out.message = finish(decode_tracking(p, n, id), epoch); break;
     }
   } catch (const Invalid& e) {
@@ -628,6 +648,25 @@ std::vector<std::uint8_t> encode(const TrackingStatus& m) {
   return w.take();
 }
 
+std::vector<std::uint8_t> encode(const ObsAck& m) {
+  checked(m);
+  Writer w('A', m.robot_id, m.epoch);
+  w.u32(m.seq);
+  w.f64(m.stamp);
+  w.u32(m.obs_epoch);
+  w.u32(m.next_seq);
+  w.bytes(m.acked.data(), m.acked.size());
+  return w.take();
+}
+
+bool ObsAck::covers(std::uint32_t e, std::uint32_t s) const {
+  if (e != obs_epoch) return false;
+  std::uint32_t behind = next_seq - s;  // modulo 2^32
+  if (behind >= 1 && behind < (1u << 31)) return true;
+  std::uint32_t i = s - next_seq - 1;
+  return i < kAckWindow && ((acked[i / 8] >> (i % 8)) & 1) != 0;
+}
+
 std::vector<std::uint8_t> encode(const Message& m) {
   return std::visit([](const auto& v) { return encode(v); }, m);
 }
@@ -681,6 +720,10 @@ std::string key_event_agent(const std::string& prefix, std::uint16_t id) {
 }
 std::string key_tracking(const std::string& prefix, std::uint16_t id) {
   return join(prefix, "tracking/" + std::to_string(id));
+}
+
+std::string key_obs_ack(const std::string& prefix, std::uint16_t id) {
+  return join(prefix, "ack/obs/" + std::to_string(id));
 }
 
 }  // namespace mas::bus

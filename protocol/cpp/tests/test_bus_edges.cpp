@@ -115,6 +115,7 @@ TEST(BusEdges, KeyHelpers) {
   EXPECT_EQ(bus::key_event_agent("mas", 3), "mas/event/agent/3");
   EXPECT_EQ(bus::key_event_agent("lab/run7/", "*"), "lab/run7/event/agent/*");
   EXPECT_EQ(bus::key_tracking("mas", 5), "mas/tracking/5");
+  EXPECT_EQ(bus::key_obs_ack("mas", 3), "mas/ack/obs/3");
   EXPECT_THROW(bus::key_heartbeat("mas", "robot", 1), std::invalid_argument);
   EXPECT_THROW(bus::key_map(""), std::invalid_argument);
 }
@@ -128,7 +129,7 @@ TEST(BusEdges, RandomGarbageIsRejectedWithAReasonNeverACrash) {
       bus::encode(bus::Observation{1, 2, 3, {bus::ObsEntry{1, 2, 3, 4}}}),
       bus::encode(bus::Event{1, 2, 3, 4, 0.5f, 3, "why"}), bus::encode(bus::MapRequest{}),
       bus::encode(bus::Telemetry{1}), bus::encode(bus::Heartbeat{}),
-      bus::encode(bus::TrackingStatus{1})};
+      bus::encode(bus::TrackingStatus{1}), bus::encode(bus::ObsAck{1})};
   std::mt19937 rng(2);
   int ok = 0, rejected = 0;
   for (int n = 0; n < 3000; ++n) {
@@ -168,4 +169,23 @@ TEST(BusEdges, OldVersion1PayloadIsRejectedWithAClearReason) {
   EXPECT_EQ(r.reason, bus::Reason::bad_version);
   EXPECT_NE(r.detail.find("version 1"), std::string::npos) << r.detail;
   EXPECT_NE(r.detail.find("epoch"), std::string::npos) << r.detail;
+}
+
+TEST(BusEdges, AnAckCoversTheSeqsBeforeNextAndTheBitsOfItsWindowOfItsEpochOnly) {
+  bus::ObsAck a{3};
+  a.obs_epoch = 7;
+  a.next_seq = 68;
+  a.acked[0] = 0x09;   // 69 and 72
+  a.acked[31] = 0x80;  // 68 + 1 + 255
+  EXPECT_TRUE(a.covers(7, 67));
+  EXPECT_TRUE(a.covers(7, 0));
+  EXPECT_FALSE(a.covers(7, 68));   // the oldest hole
+  EXPECT_TRUE(a.covers(7, 69));
+  EXPECT_FALSE(a.covers(7, 70));
+  EXPECT_TRUE(a.covers(7, 72));
+  EXPECT_TRUE(a.covers(7, 68 + 256));
+  EXPECT_FALSE(a.covers(7, 68 + 257));
+  EXPECT_FALSE(a.covers(8, 67));   // another epoch
+  a.next_seq = 2;                  // wraps: 0xFFFFFFFF is behind 2
+  EXPECT_TRUE(a.covers(7, 0xFFFFFFFFu));
 }

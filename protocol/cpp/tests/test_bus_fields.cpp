@@ -86,6 +86,12 @@ void add(Fields& out, const TrackingStatus& m) {
          {"rejected", i(m.rejected)}};
 }
 
+void add(Fields& out, const ObsAck& m) {
+  out = {{"robot_id", i(m.robot_id)}, {"seq", i(m.seq)}, {"stamp", d(m.stamp)},
+         {"obs_epoch", i(m.obs_epoch)}, {"next_seq", i(m.next_seq)},
+         {"acked", l(std::vector<std::uint8_t>(m.acked.begin(), m.acked.end()))}};
+}
+
 std::string show(const mas::vectors::Value& v) {
   std::ostringstream o;
   std::visit([&](const auto& x) {

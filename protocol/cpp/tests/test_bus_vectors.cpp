@@ -48,7 +48,8 @@ TEST(BusVectors, FileCoversEveryPayloadKindWithGoodAndMalformedVectors) {
   std::set<std::string> good, bad;
   for (const Vector& v : all()) (v.reject() ? bad : good).insert(v.message);
   std::set<std::string> kinds = {"bus.pose", "bus.map", "bus.map_request", "bus.obs",
-                                 "bus.telemetry", "bus.heartbeat", "bus.event", "bus.tracking"};
+                                 "bus.telemetry", "bus.heartbeat", "bus.event", "bus.tracking",
+                                 "bus.obs_ack"};
   EXPECT_EQ(good, kinds);
   EXPECT_EQ(bad, kinds);
 }

@@ -515,12 +515,71 @@ class TrackingStatus:
         return cls(robot_id, *struct.unpack(cls._FMT, b), epoch=epoch)
 
 
-_CLASSES = (Pose, MapMsg, MapRequest, Observation, Telemetry, Heartbeat, Event, TrackingStatus)
+ACK_WINDOW = 256    # seqs after next_seq an acknowledgement's bitmap covers (32 bytes)
+
+
+@dataclass
+class ObsAck:
+    """The state server's acknowledgement of one robot's observations (kind A, 60 bytes):
+    every seq of the agent epoch `obs_epoch` before `next_seq` has been applied and journaled,
+    and so has seq next_seq + 1 + i for each bit i set in `acked` (32 bytes, LSB first)."""
+    robot_id: int
+    seq: int
+    stamp: float
+    obs_epoch: int
+    next_seq: int
+    acked: bytes = bytes(ACK_WINDOW // 8)
+    epoch: int = field(default_factory=process_epoch)
+    KIND = "A"
+    _FMT = "<8xIdII32s"
+
+    def _validate(self):
+        _robot(self.robot_id, False)
+        _finite("stamp", self.stamp)
+        _check(isinstance(self.acked, (bytes, bytearray)) and len(self.acked) == ACK_WINDOW // 8,
+               f"acked must be {ACK_WINDOW // 8} bytes", "bad_size")
+
+    def _body(self):
+        return _header("A", self.robot_id, self.epoch) + _pack(
+            "<IdII32s", self.seq, self.stamp, self.obs_epoch, self.next_seq, bytes(self.acked))
+
+    def encode(self) -> bytes:
+        return _encoded(self)
+
+    def covers(self, obs_epoch: int, seq: int) -> bool:
+        """Whether this acknowledges observation (obs_epoch, seq)."""
+        if obs_epoch != self.obs_epoch:
+            return False
+        behind = (self.next_seq - seq) % (1 << 32)
+        if 1 <= behind < (1 << 31):
+            return True
+        i = (seq - self.next_seq - 1) % (1 << 32)
+        return i < ACK_WINDOW and bool(self.acked[i // 8] >> (i % 8) & 1)
+
+    @classmethod
+    def _decode(cls, b: bytes, robot_id: int, epoch: int):
+        _check(len(b) == 60, f"observation ack is {len(b)} bytes, want 60", "bad_size")
+        return cls(robot_id, *struct.unpack(cls._FMT, b), epoch=epoch)
+
+
+def ack_bitmap(next_seq: int, acked_seqs) -> bytes:
+    """The `acked` bytes of an ObsAck: the bits of the seqs in acked_seqs that lie within
+    ACK_WINDOW after next_seq (others are left out)."""
+    b = bytearray(ACK_WINDOW // 8)
+    for s in acked_seqs:
+        i = (s - next_seq - 1) % (1 << 32)
+        if i < ACK_WINDOW:
+            b[i // 8] |= 1 << (i % 8)
+    return bytes(b)
+
+
+_CLASSES = (Pose, MapMsg, MapRequest, Observation, Telemetry, Heartbeat, Event, TrackingStatus,
+            ObsAck)
 BY_KIND = {c.KIND: c for c in _CLASSES}
 # Names used by `expect` and by the vector files (`bus.<name>`).
 NAMES = {"pose": Pose, "map": MapMsg, "map_request": MapRequest, "obs": Observation,
          "telemetry": Telemetry, "heartbeat": Heartbeat, "event": Event,
-         "tracking": TrackingStatus}
+         "tracking": TrackingStatus, "obs_ack": ObsAck}
 
 
 def _expected_class(expect):
@@ -634,3 +693,8 @@ def agent_event_error(prefix: str, key: str, ev: Event) -> str | None:
 
 def key_tracking(prefix: str, robot_id) -> str:
     return _key(prefix, "tracking", robot_id)
+
+
+def key_obs_ack(prefix: str, robot_id) -> str:
+    """The state server's acknowledgement of robot_id's observations: `<p>/ack/obs/<id>`."""
+    return _key(prefix, "ack", "obs", robot_id)

@@ -29,6 +29,8 @@ def bus_fields(msg) -> dict:
         f["data_len"] = len(msg.encode()) - 52
         return f
     f = {k: v for k, v in vars(msg).items() if k != "entries"}
+    if isinstance(msg, bus.ObsAck):
+        f["acked"] = list(msg.acked)
     if isinstance(msg, bus.Observation):
         f["count"] = len(msg.entries)
         for i, e in enumerate(msg.entries):

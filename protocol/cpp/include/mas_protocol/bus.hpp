@@ -4,6 +4,7 @@
 // message built without one gets process_epoch(), chosen once per process.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -157,8 +158,25 @@ struct TrackingStatus {
   std::uint32_t epoch = process_epoch();  // sender incarnation (header); last, so {} init keeps working
 };
 
+// The state server's acknowledgement of one robot's observations (kind A, 60 bytes): every seq
+// of the agent epoch obs_epoch before next_seq has been applied and journaled, and so has seq
+// next_seq + 1 + i for each bit i set in acked (byte i / 8, bit i % 8).
+constexpr std::size_t kAckWindow = 256;
+struct ObsAck {
+  static constexpr char kKind = 'A';
+  std::uint16_t robot_id = 0;  // the robot acknowledged
+  std::uint32_t seq = 0;
+  double stamp = 0;
+  std::uint32_t obs_epoch = 0;
+  std::uint32_t next_seq = 0;
+  std::array<std::uint8_t, kAckWindow / 8> acked{};
+  std::uint32_t epoch = process_epoch();  // the state server's incarnation (header)
+  // Whether this acknowledges observation (obs_epoch, seq).
+  bool covers(std::uint32_t obs_epoch_, std::uint32_t seq_) const;
+};
+
 using Message = std::variant<Pose, MapMsg, MapRequest, Observation, Telemetry, Heartbeat, Event,
-                             TrackingStatus>;
+                             TrackingStatus, ObsAck>;
 
 // Outcome of a decode: `message` is meaningful only when ok().
 struct DecodeResult {
@@ -177,7 +195,7 @@ struct Decoded {
 };
 
 // Kind letter of a payload name as the vector files spell it ("pose", "bus.pose", "map",
-// "map_request", "obs", "telemetry", "heartbeat", "event", "tracking"); 0 if unknown.
+// "map_request", "obs", "telemetry", "heartbeat", "event", "tracking", "obs_ack"); 0 if unknown.
 char kind_of_name(const std::string& name);
 
 // Decode one payload. expect_kind != 0 makes any other kind bad_kind. Never throws.
@@ -210,6 +228,7 @@ std::vector<std::uint8_t> encode(const Telemetry& m);
 std::vector<std::uint8_t> encode(const Heartbeat& m);
 std::vector<std::uint8_t> encode(const Event& m);
 std::vector<std::uint8_t> encode(const TrackingStatus& m);
+std::vector<std::uint8_t> encode(const ObsAck& m);
 std::vector<std::uint8_t> encode(const Message& m);
 
 // Occupancy probability 0..1 -> map byte round(p * 254) (half away from zero, clipped);
@@ -232,5 +251,7 @@ std::string key_event_last(const std::string& prefix);
 std::string key_event_agent(const std::string& prefix, std::uint16_t robot_id);
 std::string key_event_agent(const std::string& prefix, const std::string& robot_id);
 std::string key_tracking(const std::string& prefix, std::uint16_t robot_id);
+// The state server's acknowledgement of a robot's observations: <p>/ack/obs/<robot_id>.
+std::string key_obs_ack(const std::string& prefix, std::uint16_t robot_id);
 
 }  // namespace mas::bus
