@@ -158,10 +158,30 @@ def preset_fingerprint(name: str) -> dict:
     return plain(ac.controller_preset(name))
 
 
-def forget_changed_presets(out: str, controllers) -> list[str]:
-    """The run files keyed by a preset's name do not change when the preset does: drop the runs
-    of every controller whose settings differ from those recorded in <out>/presets.json (they
-    are run again) and record today's. Returns the controllers whose runs were dropped."""
+# What a run's outcome depends on besides its key: the simulator, the map engine and the controller.
+CODE_DIRS = ("sim/batch", "sim/hil_stub", "host/state_server", "host/agent_host/control", "host/agent_host/python")
+
+
+def code_fingerprint() -> str | None:
+    """The git trees of CODE_DIRS at HEAD plus any uncommitted change in them, hashed; None
+    outside a git checkout (then only the presets are compared)."""
+    import hashlib
+    import subprocess
+    try:
+        trees = subprocess.run(["git", "rev-parse", *(f"HEAD:{d}" for d in CODE_DIRS)], cwd=REPO, check=True,
+                               capture_output=True, text=True).stdout
+        diff = subprocess.run(["git", "diff", "HEAD", "--", *CODE_DIRS], cwd=REPO, check=True,
+                              capture_output=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return hashlib.sha256(trees.encode() + diff).hexdigest()[:16]
+
+
+def forget_changed_presets(out: str, controllers, code: str | None = None) -> list[str]:
+    """The run files are keyed by a preset's name, not by what it is nor by the code that ran
+    it: drop the runs of every controller whose settings differ from those recorded in
+    <out>/presets.json, and every run when the code fingerprint differs (they are run again);
+    record today's. Returns the controllers whose runs were dropped."""
     path = os.path.join(out, "presets.json")
     try:
         with open(path, encoding="utf-8") as f:
@@ -169,6 +189,9 @@ def forget_changed_presets(out: str, controllers) -> list[str]:
     except (OSError, ValueError):
         old = None                           # a folder from before the record: trust no preset
     now = {c: preset_fingerprint(c) for c in controllers}
+    code_changed = old is not None and old.get("_code") != code
+    if code_changed:
+        old = {}
     changed = [c for c in controllers if old is None or old.get(c) != now[c]]
     if changed and os.path.isdir(out):
         for d in sorted(os.listdir(out)):
@@ -186,7 +209,7 @@ def forget_changed_presets(out: str, controllers) -> list[str]:
                     os.remove(fp)
     os.makedirs(out, exist_ok=True)
     with open(path, "w", encoding="utf-8") as f:
-        json.dump({**(old or {}), **now}, f, indent=1, sort_keys=True)
+        json.dump({**(old or {}), **now, "_code": code}, f, indent=1, sort_keys=True)
     return changed
 
 
@@ -380,9 +403,9 @@ def _throughput_lines(figures) -> list[str]:
 
 def benchmark(a) -> int:
     t_start = time.monotonic()
-    changed = forget_changed_presets(a.out, a.controllers)
+    changed = forget_changed_presets(a.out, a.controllers, code_fingerprint())
     if changed:
-        print(f"presets changed since the runs in {a.out} (or not recorded): {', '.join(changed)}; "
+        print(f"presets or code changed since the runs in {a.out} (or not recorded): {', '.join(changed)}; "
               "their runs are redone", flush=True)
     plan = _studies(a, a.out)
     with _cluster(a.workers) as cluster:

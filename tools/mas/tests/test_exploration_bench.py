@@ -61,6 +61,9 @@ def test_runs_of_a_changed_preset_are_redone(tmp_path, monkeypatch):
     prints["default"] = {"k": 2}
     assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"]) == ["default"]
     assert sorted(p.name for p in runs.iterdir()) == ["b.json"]
+    # Another simulator or controller build: every run is redone.
+    assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"], code="other") == ["thesis", "default"]
+    assert not any(runs.iterdir())
 
 
 def test_preset_fingerprint_tells_the_presets_apart():
