@@ -32,7 +32,7 @@ gtest_discover_tests(agent_app_tests)
 if(TARGET agent_host AND TARGET epuck_fw_host)
   find_package(Threads REQUIRED)
   add_executable(agent_host_e2e_tests tests/e2e_agent_host.cpp tests/e2e_device_wait.cpp tests/e2e_stale_pose.cpp
-    ../link/tests/pty_robot.cpp)
+    tests/e2e_forged_map.cpp ../link/tests/pty_robot.cpp)
   target_include_directories(agent_host_e2e_tests PRIVATE ../link/tests)
   target_link_libraries(agent_host_e2e_tests PRIVATE agent_bus mas_protocol epuck_fw_host ${UTIL_LIB}
     Threads::Threads GTest::gtest_main)

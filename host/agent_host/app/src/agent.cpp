@@ -145,7 +145,7 @@ bool Agent::open_bus(bool fatal) {
       inbox_.on_pose(s.key, s.payload.data, s.payload.size, clock_.now());
     });
     map_sub_ = session_->declare_subscriber(bus::key_map(p), [this](const zb::Sample& s) {
-      inbox_.on_map(s.payload.data, s.payload.size);
+      inbox_.on_map(s.payload.data, s.payload.size, clock_.now());
     });
     event_sub_ = session_->declare_subscriber(bus::key_event(p), [this](const zb::Sample& s) {
       inbox_.on_event(s.payload.data, s.payload.size);
@@ -253,7 +253,7 @@ void Agent::fetch_late_joiner_state() {
   try {
     const int n = session_->get(bus::key_map_current(p), [this](std::string_view, zb::Bytes b, bool is_error) {
       if (is_error) return log_warn("map/current replied with an error");
-      inbox_.on_map(b.data, b.size);
+      inbox_.on_map(b.data, b.size, clock_.now());
     }, std::chrono::milliseconds(1500), zb::Bytes(payload));
     if (n == 0) log_info("no map yet (no reply on " + bus::key_map_current(p) + "): waiting for " + bus::key_map(p));
     session_->get(bus::key_event_last(p), [this](std::string_view, zb::Bytes b, bool is_error) {

@@ -22,21 +22,30 @@ void BusInbox::on_pose(std::string_view key, const uint8_t* data, std::size_t n,
   ++poses_accepted_;
 }
 
-void BusInbox::on_map(const uint8_t* data, std::size_t n) {
+void BusInbox::on_map(const uint8_t* data, std::size_t n, double now) {
   auto d = bus::decode_as<bus::MapMsg>(data, n);
   if (!d.ok()) return rejects_.reject(bus::reason_name(d.reason), "map: " + d.detail);
   if (d.value.rows == 0 || d.value.cols == 0) return rejects_.reject("bad_value", "map of zero size");
   std::lock_guard<std::mutex> lock(mu_);
   const uint32_t before = map_seq_.last();
-  const auto v = map_seq_.check(d.value.epoch, d.value.seq);
+  const std::optional<uint32_t> epoch_before = map_seq_.epoch();
+  const auto v = map_seq_.check(d.value.epoch, d.value.seq, now);
   if (!v.accept) {
     // The periodic map and the reply to map/current can cross: an older or the same revision
-    // is dropped quietly. A far jump ahead is not the server's (it counts by 1).
-    if (std::string_view(v.reason) == "seq_jump")
+    // is dropped quietly. A far jump ahead is not the server's (it counts by 1); nor is another
+    // epoch while the server's maps keep coming (a restarted server's old epoch falls silent).
+    const std::string_view why(v.reason);
+    if (why == "seq_jump")
       rejects_.reject("seq_jump", "map seq " + std::to_string(d.value.seq) + " after " + std::to_string(before));
+    else if (why == "epoch_conflict" || why == "stale_epoch")
+      rejects_.reject(v.reason, "map of epoch " + std::to_string(d.value.epoch) + " while epoch " +
+                                    std::to_string(epoch_before.value_or(0)) + " is live");
     return;
   }
-  if (v.restart) log_info("the state server restarted: its maps resume at revision " + std::to_string(d.value.seq));
+  if (v.reclaim)
+    log_warn("maps of epoch " + std::to_string(d.value.epoch) + " again: the takeover by epoch " +
+             std::to_string(epoch_before.value_or(0)) + " is undone (too few maps of it to be a restarted server)");
+  else if (v.restart) log_info("the state server restarted: its maps resume at revision " + std::to_string(d.value.seq));
   if (v.resync) log_warn("map revisions re-anchored at " + std::to_string(d.value.seq));
   map_ = std::make_shared<const bus::MapMsg>(std::move(d.value));
   map_new_ = true;

@@ -49,7 +49,7 @@ class BusInbox {
 
   // `key` is the sample's key expression, `now` the mission time of receipt.
   void on_pose(std::string_view key, const uint8_t* data, std::size_t n, double now);
-  void on_map(const uint8_t* data, std::size_t n);
+  void on_map(const uint8_t* data, std::size_t n, double now);
   void on_event(const uint8_t* data, std::size_t n);
 
   // Peers whose pose is older than `peer_timeout` (mission s) are left out.
@@ -65,9 +65,12 @@ class BusInbox {
   std::map<uint16_t, TimedPose> poses_;
   std::shared_ptr<const mas::bus::MapMsg> map_;
   bool map_new_ = false;
-  // Map revisions by the server's epoch (protocol/bus.md): a restarted server is new, an older
-  // or repeated revision is dropped, a forged far jump neither taken nor able to freeze us.
-  mas::bus::SeqTracker map_seq_;
+  // Map revisions by the server's epoch (protocol/bus.md): a restarted server is new once its
+  // old epoch has been silent for kTakeoverS of mission time (ten of its maps), so a forged
+  // fresh epoch is refused while the real server publishes; an older or repeated revision is
+  // dropped, a forged far jump neither taken nor able to freeze us.
+  mas::bus::SeqTracker map_seq_{mas::bus::SeqTracker::kMaxJump, mas::bus::SeqTracker::kResyncAfter,
+                                mas::bus::SeqTracker::kTakeoverS};
   // The last run event as (epoch, seq, event, robot): event/last repeats the live one exactly;
   // the tool sends all its events with seq 0, so kind and robot tell those apart.
   std::optional<std::tuple<uint32_t, uint32_t, uint8_t, uint16_t>> last_event_;

@@ -53,6 +53,26 @@ class FakeServer {
     std::lock_guard<std::mutex> l(pose_mu_);
     posing_ = on;
   }
+  // Maps off (the state server gone) or on again, under `epoch` (a restarted server's is new).
+  void set_mapping(bool on, uint32_t epoch = 0) {
+    std::lock_guard<std::mutex> l(pose_mu_);
+    mapping_ = on;
+    if (epoch != 0) map_epoch_ = epoch;
+  }
+  uint32_t map_epoch() {
+    std::lock_guard<std::mutex> l(pose_mu_);
+    return map_epoch_;
+  }
+  // A map as someone else on the bus would publish it.
+  void put_map(uint32_t seq, uint32_t epoch) {
+    mas::bus::MapMsg m;
+    m.seq = seq;
+    m.epoch = epoch;
+    m.rows = 120;
+    m.cols = 240;
+    m.occupancy.assign(120 * 240, 127);
+    session_.put(mas::bus::key_map(prefix_), agent::bus::Bytes(mas::bus::encode(m)));
+  }
   // Mission stamp of the last pose published.
   double last_pose_stamp() {
     std::lock_guard<std::mutex> l(pose_mu_);
@@ -80,8 +100,9 @@ class FakeServer {
     map.occupancy.assign(120 * 240, 127);
     auto pub = session_.declare_publisher(bus::key_pose(prefix_, robot_), agent::bus::qos::pose());
     for (uint32_t seq = 0; !done_; ++seq) {
-      if (seq % 5 == 0) {
+      if (std::lock_guard<std::mutex> l(pose_mu_); seq % 5 == 0 && mapping_) {
         map.seq = 1 + seq / 5;
+        map.epoch = map_epoch_;
         session_.put(bus::key_map(prefix_), agent::bus::Bytes(bus::encode(map)));
       }
       if (std::lock_guard<std::mutex> l(pose_mu_); posing_) {  // the switch, the stamp and the publication together
@@ -105,7 +126,9 @@ class FakeServer {
   std::vector<uint8_t> heartbeats_;
   std::mutex pose_mu_;
   double last_stamp_ = 0;  // guarded by pose_mu_
-  bool posing_ = true;     // guarded by pose_mu_
+  bool posing_ = true;     // guarded by pose_mu_, as the two below
+  bool mapping_ = true;
+  uint32_t map_epoch_ = mas::bus::process_epoch();
   std::atomic<bool> done_{false};
   std::thread thread_;
 };

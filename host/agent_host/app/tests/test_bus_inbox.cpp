@@ -52,14 +52,14 @@ TEST(BusInbox, MalformedPayloadsAreCountedByReasonAndDropped) {
     std::vector<uint8_t> junk(rng() % 80);
     for (auto& b : junk) b = static_cast<uint8_t>(rng());
     inbox.on_pose("mas/pose/2", junk.data(), junk.size(), 0);
-    inbox.on_map(junk.data(), junk.size());
+    inbox.on_map(junk.data(), junk.size(), 0);
     inbox.on_event(junk.data(), junk.size());
   }
   auto good = pose_bytes(2, 10);
   auto short_pose = std::vector<uint8_t>(good.begin(), good.end() - 1);
   inbox.on_pose("mas/pose/2", short_pose.data(), short_pose.size(), 0);
   auto as_map = pose_bytes(2, 10);
-  inbox.on_map(as_map.data(), as_map.size());
+  inbox.on_map(as_map.data(), as_map.size(), 0);
   const auto counts = rejects.snapshot();
   EXPECT_GE(counts.at("bad_size"), 1u);
   EXPECT_GE(counts.at("bad_kind"), 1u);
@@ -90,14 +90,14 @@ TEST(BusInbox, MapsAreDeliveredOnceAndNeverGoBack) {
   RejectCounter rejects;
   BusInbox inbox(1, "mas", rejects);
   auto m5 = map_bytes(5), m4 = map_bytes(4), m6 = map_bytes(6);
-  inbox.on_map(m5.data(), m5.size());
+  inbox.on_map(m5.data(), m5.size(), 0);
   auto s = inbox.snapshot(0, 1);
   ASSERT_TRUE(s.new_map);
   EXPECT_EQ(s.new_map->seq, 5u);
   EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
-  inbox.on_map(m4.data(), m4.size());  // the map/current reply arriving after a newer map
+  inbox.on_map(m4.data(), m4.size(), 0);  // the map/current reply arriving after a newer map
   EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
-  inbox.on_map(m6.data(), m6.size());
+  inbox.on_map(m6.data(), m6.size(), 0);
   EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 6u);
   EXPECT_EQ(rejects.total(), 0u);
 }
@@ -135,22 +135,49 @@ TEST(BusInbox, AnAgentsEscapeEventNeitherCountsNorHidesTheNextRunEvent) {
   EXPECT_EQ(rejects.total(), 0u);
 }
 
-TEST(BusInbox, MapsOfARestartedServerAreTakenAtOnce) {
+TEST(BusInbox, MapsOfARestartedServerAreTakenOnceItsOldEpochIsSilent) {
   // What broke: the server's map seq went backwards after a restart (674 after 700) and the
   // agent ignored its maps until the seq caught up.
   RejectCounter rejects;
   BusInbox inbox(1, "mas", rejects);
   auto before = map_bytes(700, 0xAAAA), after = map_bytes(674, 0xBBBB), next = map_bytes(675, 0xBBBB);
-  inbox.on_map(before.data(), before.size());
+  inbox.on_map(before.data(), before.size(), 0);
   EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 700u);
-  inbox.on_map(after.data(), after.size());
+  inbox.on_map(after.data(), after.size(), 0.5);  // within the takeover window: not yet
+  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
+  EXPECT_EQ(rejects.snapshot().at("epoch_conflict"), 1u);
+  inbox.on_map(after.data(), after.size(), bus::SeqTracker::kTakeoverS);
   auto s = inbox.snapshot(0, 1);
   ASSERT_TRUE(s.new_map);
   EXPECT_EQ(s.new_map->seq, 674u);
   EXPECT_EQ(s.server_restarts, 1u);
-  inbox.on_map(next.data(), next.size());
+  inbox.on_map(next.data(), next.size(), bus::SeqTracker::kTakeoverS + 0.1);
   EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 675u);
-  EXPECT_EQ(rejects.total(), 0u);
+  EXPECT_EQ(rejects.total(), 1u);
+}
+
+TEST(BusInbox, AForgedFreshEpochMapIsRefusedWhileTheServerPublishes) {
+  // What broke: a forged map with a fresh epoch was taken for a restarted state server.
+  RejectCounter rejects;
+  BusInbox inbox(1, "mas", rejects);
+  for (uint32_t seq = 1; seq <= 20; ++seq) {
+    auto m = map_bytes(seq);
+    inbox.on_map(m.data(), m.size(), seq * 0.1);
+  }
+  inbox.snapshot(0, 1);
+  auto forged = map_bytes(5000, 0xF0F0), real = map_bytes(21), forged2 = map_bytes(7000, 0xF0F0);
+  inbox.on_map(forged.data(), forged.size(), 2.05);
+  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
+  EXPECT_EQ(rejects.snapshot().at("epoch_conflict"), 1u);
+  inbox.on_map(real.data(), real.size(), 2.1);
+  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 21u);
+  // One that slips in while the server is silent for a moment is undone by its next map.
+  inbox.on_map(forged2.data(), forged2.size(), 3.6);
+  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 7000u);
+  auto real2 = map_bytes(22);
+  inbox.on_map(real2.data(), real2.size(), 3.7);
+  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 22u);
+  EXPECT_EQ(inbox.snapshot(0, 1).server_restarts, 1u);
 }
 
 TEST(BusInbox, ForgedMapSequenceJumpDoesNotFreezeMaps) {
@@ -158,22 +185,22 @@ TEST(BusInbox, ForgedMapSequenceJumpDoesNotFreezeMaps) {
   RejectCounter rejects;
   BusInbox inbox(1, "mas", rejects);
   auto m5 = map_bytes(5), huge = map_bytes(5 + 2000000000u), m6 = map_bytes(6);
-  inbox.on_map(m5.data(), m5.size());
+  inbox.on_map(m5.data(), m5.size(), 0);
   inbox.snapshot(0, 1);
-  inbox.on_map(huge.data(), huge.size());
+  inbox.on_map(huge.data(), huge.size(), 0);
   EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
   EXPECT_EQ(rejects.snapshot().at("seq_jump"), 1u);
-  inbox.on_map(m6.data(), m6.size());
+  inbox.on_map(m6.data(), m6.size(), 0);
   EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 6u);
   // A forged seq a little ahead is taken (it cannot be told from lost maps), but the real
   // server's next maps take over after SeqTracker::kResyncAfter of them.
   auto near = map_bytes(6 + 999);
-  inbox.on_map(near.data(), near.size());
+  inbox.on_map(near.data(), near.size(), 0);
   inbox.snapshot(0, 1);
   bool real_again = false;
   for (uint32_t seq = 7; seq < 7 + bus::SeqTracker::kResyncAfter; ++seq) {
     auto m = map_bytes(seq);
-    inbox.on_map(m.data(), m.size());
+    inbox.on_map(m.data(), m.size(), 0);
     auto s = inbox.snapshot(0, 1);
     if (s.new_map && s.new_map->seq == seq) real_again = true;
   }
