@@ -1,5 +1,6 @@
 // BusInbox: malformed bus payloads are counted per reason and dropped (never thrown); poses
-// are keyed by the key's robot id; maps never go back to an older revision; run events.
+// are keyed by the key's robot id; maps never go back to an older revision, and another epoch
+// takes over only from a silent one; run events.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -11,58 +12,77 @@ namespace bus = mas::bus;
 
 namespace {
 
-std::vector<uint8_t> pose_bytes(uint16_t id, float x) {
-  bus::Pose p;
-  p.robot_id = id;
-  p.seq = 1;
-  p.stamp = 100.0;
-  p.x = x;
-  p.z = 50;
-  p.tracking_valid = true;
-  return bus::encode(p);
-}
+constexpr uint32_t kServer = 0x5e;  // the state server's epoch
 
-std::vector<uint8_t> map_bytes(uint32_t seq, uint32_t epoch = 0x5e) {
-  bus::MapMsg m;
-  m.seq = seq;
-  m.epoch = epoch;
-  m.rows = 4;
-  m.cols = 6;
-  m.occupancy.assign(24, 127);
-  return bus::encode(m);
-}
+// One agent (robot 3) and the payloads the bus brings it; `now` is mission s.
+class BusInboxTest : public ::testing::Test {
+ protected:
+  static constexpr uint16_t kRobot = 3;
 
-std::vector<uint8_t> event_bytes(uint32_t seq, uint8_t kind, uint16_t robot = bus::kNoRobot,
-                                 uint32_t epoch = 0x5e) {
-  bus::Event e;
-  e.seq = seq;
-  e.epoch = epoch;
-  e.event = kind;
-  e.robot_id = robot;
-  return bus::encode(e);
-}
+  void pose(const std::string& key, uint16_t id, float x, double now = 1.0) {
+    bus::Pose p;
+    p.robot_id = id;
+    p.seq = 1;
+    p.stamp = 100.0;
+    p.x = x;
+    p.z = 50;
+    p.tracking_valid = true;
+    const auto b = bus::encode(p);
+    inbox.on_pose(key, b.data(), b.size(), now);
+  }
+  void map(uint32_t seq, double now = 0, uint32_t epoch = kServer) {
+    bus::MapMsg m;
+    m.seq = seq;
+    m.epoch = epoch;
+    m.rows = 4;
+    m.cols = 6;
+    m.occupancy.assign(24, 127);
+    const auto b = bus::encode(m);
+    inbox.on_map(b.data(), b.size(), now);
+  }
+  void event(uint32_t seq, uint8_t kind, uint16_t robot = bus::kNoRobot, uint32_t epoch = kServer) {
+    bus::Event e;
+    e.seq = seq;
+    e.epoch = epoch;
+    e.event = kind;
+    e.robot_id = robot;
+    const auto b = bus::encode(e);
+    inbox.on_event(b.data(), b.size());
+  }
+  // The seq of the map this step gets (0: none new); takes it, as a control step does.
+  uint32_t new_map() {
+    const auto s = inbox.snapshot(0, 1);
+    return s.new_map ? s.new_map->seq : 0;
+  }
+  RunState run() { return inbox.snapshot(0, 1).run; }
+  uint64_t rejected(const std::string& why) {
+    const auto c = rejects.snapshot();
+    return c.count(why) ? c.at(why) : 0;
+  }
+
+  RejectCounter rejects;
+  BusInbox inbox{kRobot, "mas", rejects};
+};
 
 }  // namespace
 
-TEST(BusInbox, MalformedPayloadsAreCountedByReasonAndDropped) {
-  RejectCounter rejects;
-  BusInbox inbox(2, "mas", rejects);
+TEST_F(BusInboxTest, MalformedPayloadsAreCountedByReasonAndDropped) {
   std::mt19937 rng(3);
   for (int i = 0; i < 500; ++i) {  // random garbage of every length
     std::vector<uint8_t> junk(rng() % 80);
     for (auto& b : junk) b = static_cast<uint8_t>(rng());
-    inbox.on_pose("mas/pose/2", junk.data(), junk.size(), 0);
+    inbox.on_pose("mas/pose/3", junk.data(), junk.size(), 0);
     inbox.on_map(junk.data(), junk.size(), 0);
     inbox.on_event(junk.data(), junk.size());
   }
-  auto good = pose_bytes(2, 10);
+  bus::Pose p;
+  p.robot_id = kRobot;
+  auto good = bus::encode(p);
   auto short_pose = std::vector<uint8_t>(good.begin(), good.end() - 1);
-  inbox.on_pose("mas/pose/2", short_pose.data(), short_pose.size(), 0);
-  auto as_map = pose_bytes(2, 10);
-  inbox.on_map(as_map.data(), as_map.size(), 0);
-  const auto counts = rejects.snapshot();
-  EXPECT_GE(counts.at("bad_size"), 1u);
-  EXPECT_GE(counts.at("bad_kind"), 1u);
+  inbox.on_pose("mas/pose/3", short_pose.data(), short_pose.size(), 0);
+  inbox.on_map(good.data(), good.size(), 0);  // a pose where a map belongs
+  EXPECT_GE(rejected("bad_size"), 1u);
+  EXPECT_GE(rejected("bad_kind"), 1u);
   EXPECT_EQ(rejects.total(), 1502u);
   const auto s = inbox.snapshot(0, 10);
   EXPECT_FALSE(s.own);
@@ -70,162 +90,131 @@ TEST(BusInbox, MalformedPayloadsAreCountedByReasonAndDropped) {
   EXPECT_EQ(s.poses + s.maps + s.events, 0u);
 }
 
-TEST(BusInbox, PosesAreTakenFromTheirOwnKeyOnly) {
-  RejectCounter rejects;
-  BusInbox inbox(2, "mas", rejects);
-  auto own = pose_bytes(2, 10), peer = pose_bytes(5, 20), liar = pose_bytes(7, 30);
-  inbox.on_pose("mas/pose/2", own.data(), own.size(), 1.0);
-  inbox.on_pose("mas/pose/5", peer.data(), peer.size(), 1.0);
-  inbox.on_pose("mas/pose/2", liar.data(), liar.size(), 1.0);  // robot 7's payload on 2's key
-  EXPECT_EQ(rejects.snapshot().at("unknown_robot"), 1u);
+TEST_F(BusInboxTest, PosesAreTakenFromTheirOwnKeyOnly) {
+  pose("mas/pose/3", 3, 10);
+  pose("mas/pose/5", 5, 20);
+  pose("mas/pose/3", 7, 30);  // robot 7's payload on 3's key
+  EXPECT_EQ(rejected("unknown_robot"), 1u);
   auto s = inbox.snapshot(1.5, 2.0);
   ASSERT_TRUE(s.own);
   EXPECT_FLOAT_EQ(s.own->pose.x, 10);
   ASSERT_EQ(s.peers.size(), 1u);
   EXPECT_EQ(s.peers[0].pose.robot_id, 5);
   EXPECT_TRUE(inbox.snapshot(4.0, 2.0).peers.empty());  // stale peer left out
+  ASSERT_TRUE(inbox.own_pose());                         // the own pose between snapshots
+  EXPECT_FLOAT_EQ(inbox.own_pose()->pose.x, 10);
 }
 
-TEST(BusInbox, MapsAreDeliveredOnceAndNeverGoBack) {
-  RejectCounter rejects;
-  BusInbox inbox(1, "mas", rejects);
-  auto m5 = map_bytes(5), m4 = map_bytes(4), m6 = map_bytes(6);
-  inbox.on_map(m5.data(), m5.size(), 0);
-  auto s = inbox.snapshot(0, 1);
-  ASSERT_TRUE(s.new_map);
-  EXPECT_EQ(s.new_map->seq, 5u);
-  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
-  inbox.on_map(m4.data(), m4.size(), 0);  // the map/current reply arriving after a newer map
-  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
-  inbox.on_map(m6.data(), m6.size(), 0);
-  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 6u);
+TEST_F(BusInboxTest, MapsAreDeliveredOnceAndNeverGoBack) {
+  map(5);
+  EXPECT_EQ(new_map(), 5u);
+  EXPECT_EQ(new_map(), 0u);
+  map(4);  // the map/current reply arriving after a newer map
+  EXPECT_EQ(new_map(), 0u);
+  map(6);
+  EXPECT_EQ(new_map(), 6u);
   EXPECT_EQ(rejects.total(), 0u);
 }
 
-TEST(BusInbox, RunEventsStopAndRestart) {
-  RejectCounter rejects;
-  BusInbox inbox(3, "mas", rejects);
-  auto start = event_bytes(1, bus::EVENT_START), done = event_bytes(2, bus::EVENT_COMPLETE);
-  auto other = event_bytes(3, bus::EVENT_ROBOT_DROPPED, 4), me = event_bytes(4, bus::EVENT_ROBOT_DROPPED, 3);
-  inbox.on_event(start.data(), start.size());
-  EXPECT_FALSE(inbox.snapshot(0, 1).run.stop());
-  inbox.on_event(done.data(), done.size());
-  inbox.on_event(done.data(), done.size());  // event/last and the live event: counted once
-  EXPECT_TRUE(inbox.snapshot(0, 1).run.complete);
+TEST_F(BusInboxTest, RunEventsStopAndRestart) {
+  event(1, bus::EVENT_START);
+  EXPECT_FALSE(run().stop());
+  event(2, bus::EVENT_COMPLETE);
+  event(2, bus::EVENT_COMPLETE);  // event/last and the live event: counted once
+  EXPECT_TRUE(run().complete);
   EXPECT_EQ(inbox.snapshot(0, 1).events, 2u);
-  auto restart = event_bytes(5, bus::EVENT_START);
-  inbox.on_event(restart.data(), restart.size());
-  EXPECT_FALSE(inbox.snapshot(0, 1).run.stop());
-  inbox.on_event(other.data(), other.size());
-  EXPECT_FALSE(inbox.snapshot(0, 1).run.stop());
-  inbox.on_event(me.data(), me.size());
-  EXPECT_TRUE(inbox.snapshot(0, 1).run.dropped);
+  event(5, bus::EVENT_START);
+  EXPECT_FALSE(run().stop());
+  event(3, bus::EVENT_ROBOT_DROPPED, 4);
+  EXPECT_FALSE(run().stop());
+  event(4, bus::EVENT_ROBOT_DROPPED, kRobot);
+  EXPECT_TRUE(run().dropped);
 }
 
-TEST(BusInbox, AnAgentsEscapeEventNeitherCountsNorHidesTheNextRunEvent) {
-  RejectCounter rejects;
-  BusInbox inbox(3, "mas", rejects);
-  auto start = event_bytes(1, bus::EVENT_START), escape = event_bytes(2, bus::EVENT_ESCAPE, 4),
-       done = event_bytes(2, bus::EVENT_COMPLETE);  // the server's seq 2 after another agent's seq 2
-  inbox.on_event(start.data(), start.size());
-  inbox.on_event(escape.data(), escape.size());
+TEST_F(BusInboxTest, AnAgentsEscapeEventNeitherCountsNorHidesTheNextRunEvent) {
+  event(1, bus::EVENT_START);
+  event(2, bus::EVENT_ESCAPE, 4);
   EXPECT_EQ(inbox.snapshot(0, 1).events, 1u);
-  inbox.on_event(done.data(), done.size());
-  EXPECT_TRUE(inbox.snapshot(0, 1).run.complete);
+  event(2, bus::EVENT_COMPLETE);  // the server's seq 2 after another agent's seq 2
+  EXPECT_TRUE(run().complete);
   EXPECT_EQ(rejects.total(), 0u);
 }
 
-TEST(BusInbox, MapsOfARestartedServerAreTakenOnceItsOldEpochIsSilent) {
-  // What broke: the server's map seq went backwards after a restart (674 after 700) and the
-  // agent ignored its maps until the seq caught up.
-  RejectCounter rejects;
-  BusInbox inbox(1, "mas", rejects);
-  auto before = map_bytes(700, 0xAAAA), after = map_bytes(674, 0xBBBB), next = map_bytes(675, 0xBBBB);
-  inbox.on_map(before.data(), before.size(), 0);
-  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 700u);
-  inbox.on_map(after.data(), after.size(), 0.5);  // within the takeover window: not yet
-  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
-  EXPECT_EQ(rejects.snapshot().at("epoch_conflict"), 1u);
-  inbox.on_map(after.data(), after.size(), bus::SeqTracker::kTakeoverS);
-  auto s = inbox.snapshot(0, 1);
-  ASSERT_TRUE(s.new_map);
-  EXPECT_EQ(s.new_map->seq, 674u);
-  EXPECT_EQ(s.server_restarts, 1u);
-  inbox.on_map(next.data(), next.size(), bus::SeqTracker::kTakeoverS + 0.1);
-  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 675u);
-  EXPECT_EQ(rejects.total(), 1u);
-}
-
-TEST(BusInbox, AForgedFreshEpochMapIsRefusedWhileTheServerPublishes) {
-  // What broke: a forged map with a fresh epoch was taken for a restarted state server.
-  RejectCounter rejects;
-  BusInbox inbox(1, "mas", rejects);
-  for (uint32_t seq = 1; seq <= 20; ++seq) {
-    auto m = map_bytes(seq);
-    inbox.on_map(m.data(), m.size(), seq * 0.1);
+TEST_F(BusInboxTest, MapsOfARestartedServerAreTakenOnceItsOldEpochIsSilent) {
+  // What broke first: the server's map seq went backwards after a restart (674 after 700) and
+  // the agent ignored its maps until the seq caught up. A restart takes at least the takeover
+  // window of silence; the new server's maps are taken within that window of the old one's last.
+  constexpr double kLast = 3.0, kWindow = bus::SeqTracker::kTakeoverS;
+  for (uint32_t seq = 671; seq <= 700; ++seq) map(seq, kLast - (700 - seq) * 0.1, 0xAAAA);
+  EXPECT_EQ(new_map(), 700u);
+  double taken_at = -1;
+  for (uint32_t k = 0; k < 30 && taken_at < 0; ++k) {  // the new server from 0.2 s after the last
+    const double t = kLast + 0.2 + k * 0.1;
+    map(674 + k, t, 0xBBBB);
+    if (new_map() == 674 + k) taken_at = t;
   }
-  inbox.snapshot(0, 1);
-  auto forged = map_bytes(5000, 0xF0F0), real = map_bytes(21), forged2 = map_bytes(7000, 0xF0F0);
-  inbox.on_map(forged.data(), forged.size(), 2.05);
-  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
-  EXPECT_EQ(rejects.snapshot().at("epoch_conflict"), 1u);
-  inbox.on_map(real.data(), real.size(), 2.1);
-  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 21u);
-  // One that slips in while the server is silent for a moment is undone by its next map.
-  inbox.on_map(forged2.data(), forged2.size(), 3.6);
-  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 7000u);
-  auto real2 = map_bytes(22);
-  inbox.on_map(real2.data(), real2.size(), 3.7);
-  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 22u);
+  ASSERT_GT(taken_at, 0) << "the restarted server's maps were never taken";
+  EXPECT_LE(taken_at, kLast + kWindow + 0.1 + 1e-9);
   EXPECT_EQ(inbox.snapshot(0, 1).server_restarts, 1u);
+  map(1000, taken_at + 0.1, 0xBBBB);
+  EXPECT_EQ(new_map(), 1000u) << "its next maps follow";
 }
 
-TEST(BusInbox, ForgedMapSequenceJumpDoesNotFreezeMaps) {
+TEST_F(BusInboxTest, AForgedFreshEpochMapIsRefusedWhileTheServerPublishes) {
+  // What broke: a forged map with a fresh epoch was taken for a restarted state server.
+  uint32_t seq = 1;
+  double t = 0;
+  for (; t < 2.0; t += 0.1) map(seq++, t);
+  new_map();
+  map(5000, t, 0xF0F0);  // forged: fresh epoch, any seq
+  EXPECT_EQ(new_map(), 0u);
+  EXPECT_EQ(rejected("epoch_conflict"), 1u);
+  EXPECT_EQ(inbox.snapshot(0, 1).server_restarts, 0u);
+  map(seq, t + 0.1);
+  EXPECT_EQ(new_map(), seq) << "the real server's maps go on";
+  // One that slips in while the server is silent for a moment is undone by its next map.
+  map(7000, t + 0.1 + 1.5, 0xF0F0);
+  EXPECT_EQ(new_map(), 7000u);
+  map(seq + 1, t + 0.1 + 1.6);
+  EXPECT_EQ(new_map(), seq + 1) << "the real server reclaims";
+  map(7001, t + 0.1 + 1.7, 0xF0F0);
+  EXPECT_EQ(new_map(), 0u);
+  EXPECT_EQ(rejected("stale_epoch"), 1u);
+}
+
+TEST_F(BusInboxTest, ForgedMapSequenceJumpDoesNotFreezeMaps) {
   // What broke: one valid map carrying a huge seq froze every agent's map counter.
-  RejectCounter rejects;
-  BusInbox inbox(1, "mas", rejects);
-  auto m5 = map_bytes(5), huge = map_bytes(5 + 2000000000u), m6 = map_bytes(6);
-  inbox.on_map(m5.data(), m5.size(), 0);
-  inbox.snapshot(0, 1);
-  inbox.on_map(huge.data(), huge.size(), 0);
-  EXPECT_FALSE(inbox.snapshot(0, 1).new_map);
-  EXPECT_EQ(rejects.snapshot().at("seq_jump"), 1u);
-  inbox.on_map(m6.data(), m6.size(), 0);
-  EXPECT_EQ(inbox.snapshot(0, 1).new_map->seq, 6u);
+  map(5);
+  new_map();
+  map(5 + 2000000000u);
+  EXPECT_EQ(new_map(), 0u);
+  EXPECT_EQ(rejected("seq_jump"), 1u);
+  map(6);
+  EXPECT_EQ(new_map(), 6u);
   // A forged seq a little ahead is taken (it cannot be told from lost maps), but the real
   // server's next maps take over after SeqTracker::kResyncAfter of them.
-  auto near = map_bytes(6 + 999);
-  inbox.on_map(near.data(), near.size(), 0);
-  inbox.snapshot(0, 1);
+  map(6 + 999);
+  new_map();
   bool real_again = false;
   for (uint32_t seq = 7; seq < 7 + bus::SeqTracker::kResyncAfter; ++seq) {
-    auto m = map_bytes(seq);
-    inbox.on_map(m.data(), m.size(), 0);
-    auto s = inbox.snapshot(0, 1);
-    if (s.new_map && s.new_map->seq == seq) real_again = true;
+    map(seq);
+    if (new_map() == seq) real_again = true;
   }
   EXPECT_TRUE(real_again);
 }
 
-TEST(BusInbox, RunEventsOfTwoSendersWithTheSameSeqBothCount) {
-  RejectCounter rejects;
-  BusInbox inbox(3, "mas", rejects);
-  auto start = event_bytes(1, bus::EVENT_START, bus::kNoRobot, 0xAAAA);
-  auto abort_tool = event_bytes(1, bus::EVENT_ABORT, bus::kNoRobot, 0xCCCC);  // the tool's seq 1
-  inbox.on_event(start.data(), start.size());
-  inbox.on_event(abort_tool.data(), abort_tool.size());
-  EXPECT_TRUE(inbox.snapshot(0, 1).run.aborted);
+TEST_F(BusInboxTest, RunEventsOfTwoSendersWithTheSameSeqBothCount) {
+  event(1, bus::EVENT_START, bus::kNoRobot, 0xAAAA);
+  event(1, bus::EVENT_ABORT, bus::kNoRobot, 0xCCCC);  // the tool's seq 1
+  EXPECT_TRUE(run().aborted);
   EXPECT_EQ(inbox.snapshot(0, 1).events, 2u);
 }
 
-TEST(BusInbox, TheToolsAbortAfterItsRobotDroppedEventIsNotTakenForARepeat) {
+TEST_F(BusInboxTest, TheToolsAbortAfterItsRobotDroppedEventIsNotTakenForARepeat) {
   // The tool publishes every event with seq 0 under its one epoch.
-  RejectCounter rejects;
-  BusInbox inbox(3, "mas", rejects);
-  auto start = event_bytes(1, bus::EVENT_START, bus::kNoRobot, 0xAAAA);
-  auto dropped = event_bytes(0, bus::EVENT_ROBOT_DROPPED, 2, 0xCCCC);
-  auto abort_tool = event_bytes(0, bus::EVENT_ABORT, bus::kNoRobot, 0xCCCC);
-  for (const auto* e : {&start, &dropped, &abort_tool}) inbox.on_event(e->data(), e->size());
-  EXPECT_TRUE(inbox.snapshot(0, 1).run.aborted);
+  event(1, bus::EVENT_START, bus::kNoRobot, 0xAAAA);
+  event(0, bus::EVENT_ROBOT_DROPPED, 2, 0xCCCC);
+  event(0, bus::EVENT_ABORT, bus::kNoRobot, 0xCCCC);
+  EXPECT_TRUE(run().aborted);
   EXPECT_EQ(inbox.snapshot(0, 1).events, 3u);
 }
