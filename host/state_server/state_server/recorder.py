@@ -204,6 +204,7 @@ class JournalFeed:
         self.wait = 0.0                   # s a record may wait for room (set only while closing)
         self._sent = 0
         self._seen = 0                    # writer side: number of the last record handled
+        self.written = 0                  # writer side: every record up to this one is on disk
         self._suspended = False
 
     def append(self, method: str, *args: Any, size: int = 0) -> None:
@@ -241,10 +242,17 @@ class JournalFeed:
             self.skipped += 1
             return
         getattr(self.journal, method)(*args)
+        self.written = n
+
+    @property
+    def last_sent(self) -> int:
+        """Number of the last record appended (compare with `written`)."""
+        return self._sent
 
     def _checkpoint(self, n: int, arrays: dict, meta: dict) -> None:
         self._seen = n
         self.journal.checkpoint_arrays(arrays, meta)
+        self.written = n
         if self._suspended:
             log.info("journal resumed from a checkpoint")
         self._suspended = False

@@ -17,6 +17,7 @@ import math
 import threading
 import time
 import zlib
+from collections import OrderedDict, deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,6 +40,9 @@ from .records import RunRecords, build_metrics, snapshot_state, write_fallback
 
 log = logging.getLogger("state_server")
 LIVE_REPORT_MIN_WALL_S = 10.0   # wall s between live metrics screens (the final one is always drawn)
+OBS_DIGESTS_KEPT = 1024    # per robot: (epoch, seq) -> crc32 of the newest accepted, to know a resend
+ACK_MIN_INTERVAL_S = 0.2    # mission s between two acknowledgements of a robot (at most 5 Hz) ...
+ACK_MAX_INTERVAL_S = 1.0    # ... and at least one per second
 MAP_SEQ_RESERVE = 4096   # map seqs reserved in the journal ahead of use: a restart resumes above them
 MAX_SENDERS = 256        # heartbeat senders remembered (oldest evicted, counted)
 MAX_ANY_ROBOTS = 256     # distinct robot ids accepted when no --robots list is given
@@ -101,10 +105,20 @@ class StateServer:
             self._obs_tracker(int(rid)).restore(st)
         self._obs_base = dict(self.meta.get("obs_seq_counts", {}))
         self._rejects_base = self._earlier_rejects(rec)
+        self._obs_digests: dict[int, OrderedDict] = {}
         for rid, epoch, seq, digest in rec.obs_log:
             self._obs_tracker(rid).replay(epoch, seq, digest)
+            self._keep_digest(rid, epoch, seq, digest)
         for t in self._obs_seq.values():
             t.mark_resumed()
+        # Observations accepted whose journal record is not yet written: not acknowledged
+        # until it is (robot -> deque of (journal record number, epoch, seq)).
+        self._obs_unjournaled: dict[int, deque] = {}
+        self._ack_pubs: dict[int, object] = {}
+        self._ack_last: dict[int, tuple] = {}     # robot -> (ack body, mission time published)
+        self._ack_seq: dict[int, int] = {}
+        # Re-sent observations the server had already applied (dropped, not rejections).
+        self.obs_resends_applied = int(self.meta.get("obs_resends_applied", 0))
         self.plausible = Plausibility(cfg.server)
         self.senders_evicted = 0
         self.agent_events_on_run_key = 0    # escapes / camera off from an agent host before event/agent
@@ -263,7 +277,15 @@ class StateServer:
             t = self._obs_tracker(msg.robot_id)
             before = (t.epoch, t.last)
             now = self.clock.now()
-            v = t.check(msg.epoch, msg.seq, zlib.crc32(payload), now)
+            digest = zlib.crc32(payload)
+            known = self._obs_digests.get(msg.robot_id, {}).get((msg.epoch, msg.seq))
+            if known == digest or (known is None and t.applied(msg.epoch, msg.seq, digest)):
+                # An agent host publishes again what no acknowledgement covered yet (the ack
+                # was in flight, or the server was down): applied once already, dropped and
+                # counted apart, neither a rejection nor a step of the sequence state.
+                self.obs_resends_applied += 1
+                return
+            v = t.check(msg.epoch, msg.seq, digest, now)
             if not v.accept:
                 # A duplicate, a far jump within the sender's epoch, or another epoch while the
                 # robot's is live (forged or fuzzed: one such sample must neither be applied
@@ -297,7 +319,10 @@ class StateServer:
                 payload = msg.encode()
             for reason in self.engine.queue_observation(msg.robot_id, msg.entries):
                 self.rejects.reject(reason, f"{key}: entry outside the arena or bad sensor")
+            self._keep_digest(msg.robot_id, msg.epoch, msg.seq, digest)
             self.jfeed.append("log_observation", payload, size=len(payload))
+            self._obs_unjournaled.setdefault(msg.robot_id, deque()).append(
+                (self.jfeed.last_sent, msg.epoch, msg.seq))
         self._record(key, payload)
 
     def _earlier_rejects(self, rec) -> dict[str, int]:
@@ -330,9 +355,74 @@ class StateServer:
         if t is None:
             # The late-message window: observations are reliable data, and a forged seq a
             # little ahead of a running agent must not cost it the messages it overtook.
+            # from_zero: an agent host's seqs start at 0 under each epoch, so those it sent
+            # before this server saw its epoch (the server was down) are holes, taken late.
             t = self._obs_seq[robot_id] = SeqTracker(
-                window=seq_mod.MAX_JUMP, takeover_s=self.cfg.server.epoch_takeover_s)
+                window=seq_mod.MAX_JUMP, takeover_s=self.cfg.server.epoch_takeover_s,
+                from_zero=True)
         return t
+
+    # --- acknowledgements (protocol/bus.md "Observation acknowledgement") -------------------
+    def _keep_digest(self, robot_id: int, epoch: int, seq: int, digest) -> None:
+        d = self._obs_digests.setdefault(robot_id, OrderedDict())
+        d[(epoch, seq)] = digest
+        d.move_to_end((epoch, seq))
+        if len(d) > OBS_DIGESTS_KEPT:
+            d.popitem(last=False)
+
+    def obs_ack(self, robot_id: int) -> tuple[int, int, bytes] | None:
+        """(agent epoch, next_seq, acked bitmap) of what of robot_id's observations is applied
+        and journaled, None before its first. Caller holds _lock."""
+        t = self._obs_seq.get(robot_id)
+        if t is None or t.epoch is None:
+            return None
+        mod, last = seq_mod.SEQ_MOD, t.last
+        behind = lambda s: (last - s) % mod      # noqa: E731
+        missing = t.open_holes()
+        q = self._obs_unjournaled.get(robot_id)
+        written = self.jfeed.written
+        while q and q[0][0] <= written:
+            q.popleft()
+        if q:
+            missing.update(s for _, e, s in q if e == t.epoch and behind(s) <= t.window)
+        if not missing:
+            return t.epoch, (last + 1) % mod, bytes(bus.ACK_WINDOW // 8)
+        oldest = max(missing, key=behind)
+        nxt = oldest
+        acked = []
+        for k in range(1, min(bus.ACK_WINDOW, behind(oldest)) + 1):
+            s = (oldest + k) % mod
+            if s not in missing:
+                acked.append(s)
+        return t.epoch, nxt, bus.ack_bitmap(nxt, acked)
+
+    def publish_acks(self, now: float) -> int:
+        """Acknowledge each robot's observations: on change (at most every 0.2 mission s) and
+        at least once per mission second. Returns how many were published."""
+        out = []
+        with self._lock:
+            for rid in sorted(self._obs_seq):
+                a = self.obs_ack(rid)
+                if a is None:
+                    continue
+                prev = self._ack_last.get(rid)
+                if prev is not None:
+                    since = now - prev[1]
+                    if since < ACK_MIN_INTERVAL_S or (prev[0] == a and since < ACK_MAX_INTERVAL_S):
+                        continue
+                seq = self._ack_seq.get(rid, -1) + 1 & 0xFFFFFFFF
+                self._ack_seq[rid] = seq
+                self._ack_last[rid] = (a, now)
+                out.append((rid, bus.ObsAck(rid, seq, now, a[0], a[1], a[2], self.epoch).encode()))
+        for rid, payload in out:
+            pub = self._ack_pubs.get(rid)
+            if pub is None:
+                pub = self._ack_pubs[rid] = self.session.declare_publisher(
+                    bus.key_obs_ack(self.opts.prefix, rid),
+                    congestion_control=zenoh.CongestionControl.DROP,
+                    reliability=zenoh.Reliability.RELIABLE)
+            pub.put(payload)
+        return len(out)
 
     def _obs_count(self, name: str) -> int:
         """A sequence counter over all robots, including those of earlier incarnations."""
@@ -541,6 +631,7 @@ class StateServer:
         return dict(self.meta, map_seq=self._map_seq,
                     obs_seq={str(r): t.state() for r, t in self._obs_seq.items() if t.state()},
                     obs_seq_counts={k: self._obs_count(k) for k in OBS_SEQ_COUNTS},
+                    obs_resends_applied=self.obs_resends_applied,
                     rejects=self.reject_counts())
 
     _last_live_report = -math.inf
@@ -574,7 +665,7 @@ class StateServer:
         reason. Times are mission seconds."""
         sc = self.cfg.server
         now = self.clock.now()
-        next_step, next_map, next_hb, next_grid = now, now, now, now
+        next_step, next_map, next_hb, next_grid, next_ack = now, now, now, now, now
         while not self._stop.is_set():
             if self._stop_requested:
                 self.stop(self._stop_requested)
@@ -607,7 +698,11 @@ class StateServer:
             if now >= next_hb:
                 self._heartbeat(now)
                 next_hb = max(next_hb + 1.0 / sc.heartbeat_hz, now - 0.5)
-            wake = min(next_map, next_hb, next_step if self.start_stamp is not None else next_hb)
+            if now >= next_ack:
+                self.publish_acks(now)
+                next_ack = max(next_ack + ACK_MIN_INTERVAL_S, now - 0.5)
+            wake = min(next_map, next_hb, next_ack,
+                       next_step if self.start_stamp is not None else next_hb)
             self._stop.wait(max(0.0, min(self.clock.to_wall_interval(wake - self.clock.now()), 0.1)))
         return self.exit_reason
 
@@ -688,6 +783,7 @@ class StateServer:
                                  extra={"observation_seq_gaps": self.obs_gaps,
                                         "observation_seq_jumps": self.obs_seq_jumps,
                                         "observation_seq_duplicates": self._obs_count("duplicates"),
+                                        "observation_resends_applied": self.obs_resends_applied,
                                         "observation_sender_restarts": self.obs_restarts,
                                         "observation_seq_resyncs": self._obs_count("resyncs"),
                                         "observation_seq_collisions": self._obs_count("collisions"),

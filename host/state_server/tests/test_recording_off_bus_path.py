@@ -119,9 +119,9 @@ def test_one_forged_sequence_number_does_not_inflate_observation_gaps(live_serve
     srv = live_server(cfg=_cfg(), robots={1}).server
     c = Client(endpoint)
     try:
-        c.obs(1, (10.5, 10.5), seq=5)
-        c.obs(1, (11.5, 10.5), seq=8)                   # two lost: a real gap
-        c.obs(1, (12.5, 10.5), seq=8 + 2_000_000_000)   # fuzzed
+        c.obs(1, (10.5, 10.5), seq=0)                   # an agent's seqs start at 0
+        c.obs(1, (11.5, 10.5), seq=3)                   # two lost: a real gap
+        c.obs(1, (12.5, 10.5), seq=3 + 2_000_000_000)   # fuzzed
         assert wait_for(lambda: srv.obs_seq_jumps == 1, timeout=5)
         assert srv.obs_gaps == 2
     finally:

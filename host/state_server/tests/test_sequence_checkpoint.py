@@ -141,11 +141,15 @@ def test_reject_counts_survive_a_server_restart(tmp_path, checkpointed):
     assert before.get("duplicate", 0) >= 1
     _crash(srv)
     srv = _server(tmp_path / "run", clock)
-    _obs(srv, clock, 1)
-    assert srv.reject_counts()["duplicate"] == before["duplicate"] + 1
+    # (A repeat of seq 1 now could be the agent host publishing it again, unacknowledged:
+    # dropped as a resend, not a reject. A far jump is one.)
+    _obs(srv, clock, 2)
+    _obs(srv, clock, 2 + 5000)
+    want = {**before, "seq_jump": before.get("seq_jump", 0) + 1}
+    assert srv.reject_counts() == want
     srv.close()
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
-    assert m["rejects"]["duplicate"] == before["duplicate"] + 1
+    assert m["rejects"] == want
 
 
 def test_a_fresh_run_does_not_take_a_stray_metrics_json_for_its_own(tmp_path):

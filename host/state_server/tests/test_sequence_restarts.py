@@ -218,3 +218,64 @@ def test_observation_seq_state_survives_a_server_restart(restartable):
     restartable.stop()
     m = json.loads((restartable.run / "metrics.json").read_text())
     assert m["observation_seq_gaps"] == 4995
+
+
+def _acks(c: Client, rid: int, got: list):
+    return c.s.declare_subscriber(bus.key_obs_ack("mas", rid),
+                                  lambda s: got.append(bus.decode(s.payload.to_bytes(), "obs_ack")))
+
+
+def _acked(got: list, epoch: int, seqs) -> bool:
+    return bool(got) and all(got[-1].covers(epoch, s) for s in seqs)
+
+
+def test_observations_published_while_the_server_is_down_are_not_lost(restartable):
+    """What broke: robot 3's seqs 68-71, published while the server was down, reached no one
+    (the put succeeded) and were lost. The server now acknowledges what it applied and
+    journaled; what the acknowledgement does not cover the agent host publishes again, the
+    same bytes."""
+    srv = restartable.start()
+    c = restartable.client
+    got: list = []
+    sub = _acks(c, 3, got)
+    e = 0xA9E7
+    sent = {s: bus.Observation(3, s, 1000.0 + s, [bus.ObsEntry(bus.SENSOR_PROX, 0, 10.5 + s % 50,
+                                                               20.5 + s // 50)], e).encode()
+            for s in range(80)}
+    key = bus.key_obs("mas", 3)
+    for s in range(68):
+        c.put(key, sent[s])
+    assert wait_for(lambda: _acked(got, e, range(68)), timeout=10), got[-1:]
+    assert got[-1].next_seq == 68 and got[-1].epoch == srv.epoch
+    restartable.crash()
+    for s in range(68, 72):                    # nobody there: the puts succeed, nothing arrives
+        c.put(key, sent[s])
+    srv = restartable.start()
+    # The resumed server acknowledges from its journal; once that reaches us, we are linked.
+    assert wait_for(lambda: got[-1].epoch == srv.epoch, timeout=10)
+    for s in range(72, 80):
+        c.put(key, sent[s])
+    assert wait_for(lambda: _acked(got, e, range(72, 80)), timeout=10), got[-1:]
+    assert got[-1].next_seq == 68 and not any(got[-1].covers(e, s) for s in range(68, 72))
+    for s in range(60, 72):                    # unacknowledged: published again, with 60-67
+        c.put(key, sent[s])
+    assert wait_for(lambda: _acked(got, e, range(80)) and got[-1].next_seq == 80, timeout=10)
+    assert _applied(srv, 3) == 80              # each once: the journal's 68 and 12 since
+    assert srv.obs_resends_applied == 8 and srv.rejects.snapshot() == {}
+    assert srv.obs_gaps == 0
+    sub.undeclare()
+
+
+def test_observations_of_a_new_agent_epoch_sent_while_the_server_was_down_are_taken_late(served):
+    srv, c = served()
+    got: list = []
+    sub = _acks(c, 2, got)
+    for s in range(4, 10):                     # the server first sees the new epoch at seq 4
+        c.obs(2, (10.5 + s, 20.5), seq=s, epoch=0xB0B)
+    assert wait_for(lambda: _acked(got, 0xB0B, range(4, 10)), timeout=10)
+    assert got[-1].next_seq == 0 and srv.obs_gaps == 4
+    for s in range(4):
+        c.obs(2, (10.5 + s, 20.5), seq=s, epoch=0xB0B)
+    assert wait_for(lambda: got[-1].next_seq == 10, timeout=10), got[-1]
+    assert _applied(srv, 2) == 10 and srv.obs_gaps == 0 and srv.rejects.snapshot() == {}
+    sub.undeclare()

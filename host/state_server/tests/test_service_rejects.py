@@ -1,5 +1,6 @@
 """Robust input over a real Zenoh session: malformed, wrong-version, out-of-arena, unknown-robot,
-mismatched-key and duplicate payloads are rejected and counted per reason; the server goes on."""
+mismatched-key payloads are rejected and counted per reason, a re-sent observation is dropped
+and counted apart; the server goes on."""
 import json
 
 import numpy as np
@@ -24,11 +25,14 @@ def test_bad_payloads_are_counted_per_reason(live_server, endpoint):
         first = bus.Observation(2, 0, 0.0, [bus.ObsEntry(bus.SENSOR_PROX, 0, x, z) for x, z in
                                             ((10.5, 10.5), (-3.0, 10.0), (10.0, 240.0))]).encode()
         c.put("mas/obs/2", first)                                             # 2 entries out
-        c.put("mas/obs/2", first)                                             # duplicate
+        c.put("mas/obs/2", first)                                             # resent (below)
         c.put("mas/telemetry/1", b"T\x02\x01\x00")                            # bad_size
         want = {"bad_kind": 1, "bad_version": 1, "bad_size": 2, "bad_value": 2,
-                "unknown_robot": 1, "out_of_arena": 3, "duplicate": 1}
+                "unknown_robot": 1, "out_of_arena": 3}
         assert wait_for(lambda: srv.rejects.snapshot() == want), srv.rejects.snapshot()
+        # The same bytes again are an agent host publishing what no acknowledgement covered
+        # yet: dropped (never applied twice) and counted apart, not as a reject.
+        assert wait_for(lambda: srv.obs_resends_applied == 1), srv.obs_resends_applied
         # Still serving, and the good entry of the mixed observation was applied.
         c.pose(1, 60.0, 60.0)
         assert wait_for(lambda: srv.engine.grid.p[10, 10] > 0.5)

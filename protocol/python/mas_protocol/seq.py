@@ -64,7 +64,7 @@ class SeqTracker:
     messages the receiver missed while it was down are gaps)."""
 
     def __init__(self, max_jump: int = MAX_JUMP, resync_after: int = RESYNC_AFTER,
-                 window: int = 0, takeover_s: float = TAKEOVER_S):
+                 window: int = 0, takeover_s: float = TAKEOVER_S, from_zero: bool = False):
         if not 1 <= max_jump < SEQ_MOD // 2 or resync_after < 1 or not 0 <= window < SEQ_MOD // 2 \
                 or not takeover_s >= 0:
             raise ValueError("SeqTracker: 1 <= max_jump < 2^31, resync_after >= 1, "
@@ -73,6 +73,9 @@ class SeqTracker:
         self.resync_after = resync_after
         self.window = window
         self.takeover_s = takeover_s
+        # (window) the sender's seqs start at 0 under each epoch: those before the first one
+        # seen of an epoch are holes (gaps) too, that late ones fill (protocol/bus.md "ack/obs")
+        self.from_zero = from_zero
         self.epoch: int | None = None
         self.last = 0
         self._holes: set[int] = set()          # (window) seqs skipped by a step over a gap
@@ -125,6 +128,7 @@ class SeqTracker:
             if back and self._established < self.resync_after:
                 # The takeover was not confirmed by the new epoch: the old one resumes where it was.
                 cur = self._save()
+                self.gaps -= len(self._holes)    # the replaced epoch's holes were never sent
                 self._load(self._prev)
                 self._prev = cur
                 self.gaps += len(self._unconfirmed_holes())
@@ -152,7 +156,10 @@ class SeqTracker:
         self._live_at, self._established = now, 1
         self.accepted += 1
         self.restarts += restart
-        return Verdict(True, restart=restart)
+        missed = seq if self.window and self.from_zero and seq <= self.window else 0
+        self._holes.update(range(missed))
+        self.gaps += missed
+        return Verdict(True, gap=missed, restart=restart)
 
     def _save(self) -> dict:
         return {"epoch": self.epoch, **{k: getattr(self, k) for k in _EPOCH_FIELDS}}
@@ -246,6 +253,24 @@ class SeqTracker:
         self.last, self._jump, self._cand, self._chain = seq, None, None, 0
         self.reverts += 1
         return True
+
+    # --- acknowledgements (the state server's ack/obs) -------------------------------------
+    def applied(self, epoch: int, seq: int, digest=None) -> bool:
+        """(window) Whether (epoch, seq) was accepted already: the current epoch, at most
+        `window` behind the newest, no open hole, and not remembered with other bytes. A
+        receiver drops such a repeat (its sender published again what no acknowledgement had
+        covered yet) without check(), so a run of them neither counts as duplicates nor
+        re-anchors the sender (which would reopen the seqs after them)."""
+        if not self.window or self.epoch is None or epoch != self.epoch:
+            return False
+        if self._step(seq, self.last) > self.window or seq in self._holes:
+            return False
+        seen = self._jumped.get(seq, self._recent.get(seq))
+        return digest is None or seen is None or seen == digest
+
+    def open_holes(self) -> set[int]:
+        """(window) The seqs behind the newest, at most `window` back, still missing."""
+        return {s for s in self._holes if self._step(s, self.last) <= self.window}
 
     # --- checkpoints -----------------------------------------------------------------------
     def replay(self, epoch: int, seq: int, digest=None) -> None:

@@ -263,3 +263,18 @@ def test_a_restart_before_a_forged_jump_was_undone_counts_its_holes_as_no_gaps()
     assert t.gaps == 997
     assert t.check(6, 0, digest=0, now=5.0).restart           # its new incarnation
     assert t.gaps == 0
+
+
+def test_observations_an_agent_sent_before_the_server_saw_its_new_epoch_are_still_taken_late():
+    # The agent host restarted while the state server was down: the server's first observation
+    # of the new epoch is seq 4, and seqs 0-3 arrive later (re-sent): with from_zero they are
+    # holes, taken late, instead of duplicates behind the first.
+    t = SeqTracker(window=1000, from_zero=True)
+    assert t.check(7, 4).gap == 4 and t.gaps == 4
+    assert all(t.check(7, s).late for s in (2, 0, 3, 1)) and t.gaps == 0
+    assert t.check(7, 2).reason == "duplicate"
+    t.check(9, 1500)                       # beyond the window: nothing kept below it
+    assert t.gaps == 0 and t.check(9, 3).reason == "duplicate"
+    plain = SeqTracker(window=1000)
+    plain.check(7, 4)
+    assert plain.check(7, 0).reason == "duplicate" and plain.gaps == 0
