@@ -3,6 +3,7 @@
 #include "agent_host/link/epuck_client.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 
 namespace agent::link {
@@ -25,7 +26,16 @@ int16_t clamp_speed(int16_t v) {
 
 }  // namespace
 
-EpuckClient::EpuckClient(ClientOptions opt) : opt_(std::move(opt)) {}
+EpuckClient::EpuckClient(ClientOptions opt) : opt_(std::move(opt)) {
+  namespace st = ser::stream;
+  if (opt_.stream_budget_bps > 0) {  // given: kept as it is (the wire at 11520 and above)
+    budget_auto_ = false;
+    const double units = opt_.stream_budget_bps / st::kBudgetUnit;
+    budget_ = opt_.stream_budget_bps >= 11520.0
+                  ? 0
+                  : static_cast<uint8_t>(std::clamp<double>(std::floor(units), st::kBudgetMin, st::kBudgetMax));
+  }
+}
 
 void EpuckClient::Estimate::add(Clock::duration sample) {
   if (mean == Clock::duration::zero()) {
@@ -370,6 +380,7 @@ std::optional<Sample> EpuckClient::poll(WheelSpeeds cmd) {
   s.steps_left = left_.update((*rep->steps)[0]);
   s.steps_right = right_.update((*rep->steps)[1]);
   s.time = t;
+  s.sampled = t0;  // the firmware samples when the request arrives: at most the round trip
   ++counters_.polls;
   last_ = s;
   return s;
@@ -451,7 +462,9 @@ bool EpuckClient::start_stream() {
   // is in effect, and -'s' while streaming changes it, so send it again (three tries).
   for (int attempt = 0; attempt < 3; ++attempt) {
     rx_.clear();
-    const Io w = port_.write_all(st::start_command(rate, flags), Clock::now() + opt_.reply_timeout);
+    // Always the paced form (our firmware 1.1 without a budget skips the budget byte and
+    // answers a version 1 info packet: then it is not paced).
+    const Io w = port_.write_all(st::start_command(rate, flags, budget_), Clock::now() + opt_.reply_timeout);
     if (w != Io::Ok) {
       error_ = std::string("cannot start streaming: ") + to_string(w);
       on_hangup(w);
@@ -491,6 +504,16 @@ bool EpuckClient::start_stream() {
     }
     streaming_ = true;
     last_packet_ = Clock::now();
+    sensor_n_ = 0;
+    clock_base_.reset();
+    clock_prev_.reset();
+    excess_ = {};
+    late_run_ = 0;
+    window_start_ = last_packet_;
+    window_bytes_ = 0;
+    drain_until_.reset();
+    budget_drain_ = budget_;
+    hold_until_ = last_packet_;
     frames_.set_frame_bytes(info_.frame_bytes);
     stream_set_ = info_;
     gaps_at_frame_ = counters_.bad_packets = rx_.seq_gaps() + rx_.bad_crc();
@@ -515,8 +538,10 @@ bool EpuckClient::start_stream() {
 
 bool EpuckClient::stream_matches(const ser::stream::Info& i) const {
   const auto& s = stream_set_;
+  // A budget change in progress sends two budgets (the drain, then the final one).
+  const bool budget_ok = !i.budget || !s.budget || *i.budget == *s.budget || *i.budget == budget_drain_;
   return i.rate == s.rate && i.flags == s.flags && i.mode == s.mode && i.width == s.width && i.height == s.height &&
-         i.frame_bytes == s.frame_bytes;
+         i.frame_bytes == s.frame_bytes && budget_ok;
 }
 
 void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample>* sample,
@@ -534,7 +559,15 @@ void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample
       out.steps_left = left_.update((*s.steps)[0]);
       out.steps_right = right_.update((*s.steps)[1]);
       out.time = Clock::now();
+      if (gap) {  // lost packets: the count of sensor packets, and so the robot clock, is lost
+        sensor_n_ = 0;
+        clock_base_.reset();
+        clock_prev_.reset();
+    clock_prev_.reset();
+      }
+      out.sampled = robot_clock(out.time);
       fresh_sample(out.time);
+      check_pace(out.time);
       if (last_) stream_gap_ = std::max(stream_gap_, out.time - last_->time);
       last_packet_ = out.time;
       ++counters_.polls;
@@ -610,8 +643,10 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
       return false;
     }
     rx_.feed(buf, got);
+    window_bytes_ += got;
     while (auto p = rx_.next()) take_packet(*p, sample, image);
     counters_.garbage_bytes = rx_.skipped();
+    if (!port_.is_open()) return false;
     if (!streaming_) {
       error_ = "the robot stopped streaming (rebooted?)";
       return false;
@@ -620,6 +655,106 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
     if (!port_.is_open()) return false;
     if (r == Io::Timeout || Clock::now() >= until) return true;
   }
+}
+
+// Sensor packets leave the robot exactly one period apart (serial.md 9, Schedule): the n-th
+// since the stream started was sampled n periods after the first. The smallest arrival - n x
+// period seen is the fastest transit. It may rise by 5 % of a period per packet: a robot clock
+// slower than the host's (a HIL that cannot keep up with its time scale on a loaded machine,
+// a robot's crystal) then still reads as no delay; a radio that backs up delays packets far
+// faster (at the wire's pace behind an 8000 B/s radio, 44 % of the time). It is the smallest
+// of the last 2 to 4 s only: a robot that stalled (lost time) reads as late for 4 s at most.
+Clock::time_point EpuckClient::robot_clock(Clock::time_point arrival) {
+  const double period_s = 1.0 / std::max<unsigned>(info_.rate, 1) / opt_.time_scale;
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s));
+  if (sensor_n_ == 0) {  // the arrival rate is measured from here: the bytes before came at once
+    window_start_ = arrival;
+    window_bytes_ = 0;
+  }
+  const auto nominal = arrival - period * static_cast<int64_t>(sensor_n_);
+  clock_base_ = clock_base_ ? std::min(nominal, *clock_base_ + period / 20) : nominal;
+  if (clock_prev_) *clock_prev_ += period / 20;
+  const auto base = clock_prev_ ? std::min(*clock_prev_, *clock_base_) : *clock_base_;
+  const auto sampled = base + period * static_cast<int64_t>(sensor_n_);
+  const uint64_t bucket = 2u * std::max<unsigned>(info_.rate, 1);
+  if (sensor_n_ % bucket == bucket - 1) {
+    clock_prev_ = clock_base_;
+    clock_base_.reset();
+  }
+  ++sensor_n_;
+  excess_ = arrival - sampled;
+  return sampled;
+}
+
+bool EpuckClient::send_budget(uint8_t b) {
+  namespace st = ser::stream;
+  const Io w = port_.write_all(st::start_command(info_.rate, stream_set_.flags, b), Clock::now() + opt_.reply_timeout);
+  if (w != Io::Ok) {
+    error_ = std::string("cannot send the stream budget: ") + to_string(w);
+    on_hangup(w);
+    return false;
+  }
+  budget_ = b;
+  stream_set_.budget = b;
+  return true;
+}
+
+// Automatic budget: a radio slower than the robot's pace fills its buffer, so every sensor
+// packet arrives later than the one before. Sensor packets later than max(60 ms, two periods)
+// (robot time) while clearly fewer bytes arrive than the robot sends (under 80 % over at least
+// 2 s: a host or HIL that stalls a few hundred ms does not lower it): the radio is the
+// bottleneck (an 8000 B/s radio behind the 11520 B/s UART gives 69 %). A radio within 20 % of
+// the robot's pace is not found this way: give stream_budget_bps then. Drain its buffer at half the arrival rate (for
+// twice the delay), then pace at 95 % of the arrival rate and take the robot clock afresh. Only ever lowered (a reconnect
+// keeps it): a link that got better is not probed.
+void EpuckClient::check_pace(Clock::time_point now) {
+  namespace st = ser::stream;
+  if (!budget_auto_ || !info_.budget || info_.frame_bytes == 0 || !streaming_) return;
+  const double scale = opt_.time_scale;
+  if (drain_until_) {
+    if (now < *drain_until_) return;
+    drain_until_.reset();
+    if (!send_budget(budget_final_)) return;
+    // The radio's buffer is empty now. While it was full the UART waited and sensor packets
+    // missed their slots (the firmware does not send them in a burst): take the robot clock
+    // afresh.
+    sensor_n_ = 0;
+    clock_base_.reset();
+    clock_prev_.reset();
+    late_run_ = 0;
+    hold_until_ = now + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(2.0 / scale));
+    return;
+  }
+  const double excess_s = std::chrono::duration<double>(excess_).count() * scale;
+  const double bound_s = std::max(0.060, 2.0 / std::max<unsigned>(info_.rate, 1));
+  const double span_s = std::chrono::duration<double>(now - window_start_).count() * scale;
+  late_run_ = excess_s > bound_s ? late_run_ + 1 : 0;
+  if (late_run_ == 0 && span_s > 5.0) {  // keep the rate recent
+    window_start_ = now;
+    window_bytes_ = 0;
+    return;
+  }
+  if (late_run_ < 3 || now < hold_until_ || span_s < 2.0) return;
+  const double arriving = static_cast<double>(window_bytes_) / span_s;
+  const double pace = budget_ ? budget_ * st::kBudgetUnit : 11520.0;
+  if (arriving >= 0.8 * pace) return;  // the link carries what the robot sends: late for another reason
+  const auto units = [](double bps) {
+    return static_cast<uint8_t>(std::clamp<double>(std::floor(bps / st::kBudgetUnit), st::kBudgetMin, st::kBudgetMax));
+  };
+  late_run_ = 0;
+  window_start_ = now;
+  window_bytes_ = 0;
+  budget_final_ = units(0.95 * arriving);
+  if (budget_ != 0 && budget_final_ >= budget_) return;
+  budget_drain_ = units(0.5 * arriving);
+  ++budget_changes_;
+  budget_reason_ = "sensor packets " + std::to_string(static_cast<int>(excess_s * 1000 + 0.5)) +
+                   " ms late (robot clock) with " + std::to_string(static_cast<int>(arriving + 0.5)) +
+                   " B/s arriving of the robot's " + std::to_string(static_cast<int>(pace + 0.5)) +
+                   " B/s: the radio backs up; pacing the robot at " + std::to_string(budget_final_ * 100) + " B/s";
+  if (!send_budget(budget_drain_)) return;
+  drain_until_ = now + std::chrono::duration_cast<Clock::duration>(
+                           std::chrono::duration<double>((2.0 * excess_s + 0.1) / scale));
 }
 
 bool EpuckClient::stop() {

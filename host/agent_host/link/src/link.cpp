@@ -131,11 +131,45 @@ bool Link::poll_into(WheelSpeeds cmd, StepResult& out) {
 std::string Link::camera_off_reason() const {
   if (!opt_.client.camera) return "";
   if (!client_.camera_off_reason().empty()) return client_.camera_off_reason();
-  if (images_blocked_)
-    return "image strips cannot fit between polls within the proximity bound (poll round trip " +
-           std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(client_.predicted_poll()).count()) +
-           " ms wall): stock firmware, no streaming";
-  return "";
+  if (!images_blocked_) return "";
+  // Why this link polls: it is what decides whether streaming would have helped.
+  const auto& fw = client_.firmware();
+  std::string why;
+  if (fw.has_streaming() && opt_.client.stream_rate_hz == 0)
+    why = "polling forced (link.stream_rate_hz = 0) on our firmware, which can stream";
+  else if (fw.kind == mas::serial::FirmwareKind::Ours)
+    why = "our firmware " + fw.version + " cannot stream";
+  else
+    why = std::string(mas::serial::to_string(fw.kind)) + " firmware, no streaming";
+  return "image strips cannot fit between polls within the proximity bound (poll round trip " +
+         std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(client_.predicted_poll()).count()) +
+         " ms wall): " + why + "; the round trip is checked again every " +
+         std::to_string(std::chrono::duration_cast<std::chrono::seconds>(opt_.recheck_blocked).count()) + " s";
+}
+
+void Link::block_images(Clock::duration strip) {
+  images_blocked_ = true;
+  ++blocked_count_;
+  blocked_poll_ = client_.predicted_poll();
+  blocked_strip_ = strip;
+  recheck_at_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(opt_.recheck_blocked / opt_.client.time_scale);
+}
+
+// The camera went off because a strip and two polls did not fit the proximity gap. Polls go
+// on, so their round trip is known now; a strip costs what it cost then, less the round trips
+// it had then (two when strips are windowed: J, then -'I'), plus today's. When that fits 80 %
+// of the gap, strips are tried again (measured afresh: if they still do not fit, the camera
+// goes off again).
+void Link::recheck_blocked() {
+  if (!images_blocked_ || Clock::now() < recheck_at_) return;
+  recheck_at_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(opt_.recheck_blocked / opt_.client.time_scale);
+  const auto poll = client_.predicted_poll();
+  const int trips = client_.strips_per_image() > 1 ? 2 : 1;
+  const auto strip = std::max(blocked_strip_ - trips * blocked_poll_, Clock::duration::zero()) + trips * poll;
+  if ((strip + 2 * poll + opt_.margin) * 5 > opt_.max_prox_gap * 4) return;
+  images_blocked_ = false;
+  ++resumed_;
+  client_.remeasure_strips();
 }
 
 // Streaming: send the speeds and take what arrived; the newest sensor sample is this step's.
@@ -192,9 +226,10 @@ void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_im
   // (Before two strips are measured the estimate from the byte count stands in: it is a lower
   // bound, so a strip it cannot fit will not fit measured either.)
   const auto strip_mean = client_.measured_strips() >= 2 ? client_.measured_strip() : client_.predicted_strip();
+  recheck_blocked();
   if (!client_.image_in_progress() && !images_blocked_ && strip_mean + 2 * client_.predicted_poll() + opt_.margin > gap) {
     if (client_.shrink_strips()) ++shrinks_;
-    else images_blocked_ = true;  // even the thinnest strip does not fit: proximity comes first
+    else block_images(strip_mean);  // even the thinnest strip does not fit: proximity comes first
   }
   bool image_done = false;  // at most one image per step; the gap-keeping polls still run
   const unsigned strips_before = out.strips;

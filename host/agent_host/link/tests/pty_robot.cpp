@@ -86,6 +86,17 @@ void PtyRobot::rewrite_to_robot(const std::string& from, const std::string& to, 
   rewrite_times_ = times;
 }
 
+void PtyRobot::set_radio(double bytes_per_s, double buffer_bytes) {
+  std::lock_guard<std::mutex> lock(mu_);
+  radio_bps_ = bytes_per_s;
+  radio_buffer_ = buffer_bytes;
+}
+
+void PtyRobot::set_latency(std::chrono::milliseconds latency) {
+  std::lock_guard<std::mutex> lock(mu_);
+  latency_ = latency;
+}
+
 void PtyRobot::apply_faults(std::vector<uint8_t>& bytes, std::size_t from, bool to_robot) {
   if ((to_robot ? !faults_to_robot_ : !faults_to_host_) || (corrupt_rate_ <= 0 && drop_rate_ <= 0)) return;
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -163,7 +174,12 @@ void PtyRobot::run() {
       tick_debt -= ticks;
     }
     if (epuck_host_reset_requested(host_)) epuck_host_power_on(host_);
-    const auto room = std::min<std::size_t>(static_cast<std::size_t>(out_budget), sizeof buf);
+    auto room = std::min<std::size_t>(static_cast<std::size_t>(out_budget), sizeof buf);
+    const double radio_rate = radio_bps_ * scale_;  // bytes per wall second
+    if (radio_rate > 0) {  // the UART waits while the radio's buffer is full
+      const double backlog = std::max(0.0, std::chrono::duration<double>(radio_free_ - now).count() * radio_rate);
+      room = std::min<std::size_t>(room, static_cast<std::size_t>(std::max(0.0, radio_buffer_ - backlog)));
+    }
     std::size_t n_out = 0;
     if (!inject_.empty()) {
       n_out = std::min(room, inject_.size());
@@ -179,7 +195,15 @@ void PtyRobot::run() {
       std::copy(hit.begin(), hit.end(), buf);
       n_out = hit.size();
     }
-    for (std::size_t i = 0; i < n_out; ++i) delayed_.emplace_back(now + latency_, buf[i]);
+    for (std::size_t i = 0; i < n_out; ++i) {
+      auto at = now;
+      if (radio_rate > 0) {
+        radio_free_ = std::max(radio_free_, now) +
+                      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / radio_rate));
+        at = radio_free_;
+      }
+      delayed_.emplace_back(at + latency_, buf[i]);
+    }
     std::size_t due = 0;
     while (due < delayed_.size() && due < sizeof buf && delayed_[due].first <= now) buf[due] = delayed_[due].second, ++due;
     if (due > 0) {

@@ -56,6 +56,12 @@ class PtyRobot {
   // a corrupted byte at a chosen place, e.g. a digit of a J line.
   void rewrite_to_robot(const std::string& from, const std::string& to, unsigned times);
   unsigned rewrites_left() { return with([&](epuck_host*) { return rewrite_times_; }); }
+  // A radio between the robot's UART and the host, robot -> host (the HIL's bluetooth profile,
+  // sim/hil_stub/hil_stub/robot/profiles.py): it carries `bytes_per_s` of robot time, and the
+  // UART waits while `buffer_bytes` are queued in it. 0: none (the bare wire).
+  void set_radio(double bytes_per_s, double buffer_bytes = 1024);
+  // Changes the robot -> host latency given at construction (bytes already sent keep theirs).
+  void set_latency(std::chrono::milliseconds latency);
   // Bytes hit so far (corrupted, dropped), both directions.
   uint64_t corrupted() { return with([&](epuck_host*) { return corrupted_; }); }
   uint64_t dropped() { return with([&](epuck_host*) { return dropped_; }); }
@@ -73,13 +79,15 @@ class PtyRobot {
   void apply_faults(std::vector<uint8_t>& bytes, std::size_t from, bool to_robot);  // under mu_
 
   const double scale_;
-  const std::chrono::milliseconds latency_;
+  std::chrono::milliseconds latency_;  // guarded by mu_
   std::vector<std::pair<std::chrono::steady_clock::time_point, uint8_t>> delayed_;  // robot thread only
   epuck_host* host_ = nullptr;
   std::mutex mu_;
   int master_ = -1;  // guarded by mu_
   std::string dir_, link_;
   std::vector<uint8_t> inject_, received_;
+  double radio_bps_ = 0, radio_buffer_ = 1024;      // guarded by mu_
+  std::chrono::steady_clock::time_point radio_free_{};  // robot thread: the radio's last byte leaves then
   double corrupt_rate_ = 0, drop_rate_ = 0;  // guarded by mu_, as the fault counts
   bool faults_to_robot_ = true, faults_to_host_ = false;
   uint64_t corrupted_ = 0, dropped_ = 0;

@@ -25,6 +25,11 @@ struct Sample {
   int64_t steps_left = 0;             // steps since the link first connected, signed
   int64_t steps_right = 0;
   Clock::time_point time;             // when the reply arrived
+  // Streaming: when the robot sampled it, on the host's clock, as far as the host can tell
+  // (sensor packets leave the robot exactly one period apart: the fastest packet since the
+  // stream started sets the offset, so this misses that packet's own transit, a few ms).
+  // Equals `time` when polling.
+  Clock::time_point sampled;
 };
 
 // Link error counters (monotone; reported in telemetry as their sum).
@@ -67,6 +72,13 @@ struct ClientOptions {
   // Streaming with our firmware (protocol/serial.md 9): sensor packets per robot second
   // (20..100); 0 polls as with stock firmware.
   unsigned stream_rate_hz = 20;
+  // Streaming: the robot's output in bytes per robot second (serial.md 9, -'s' budget), for a
+  // radio that drains slower than the UART (Bluetooth SPP ~8000 B/s): at or below the radio's
+  // rate nothing queues in it and sensor packets are not delayed behind image chunks. 0: the
+  // client measures it: it starts at the wire rate and, when sensor packets come later and
+  // later while fewer bytes arrive than the robot sends, paces the robot at 95 % of what
+  // arrived. 11520 or more: the wire, never changed.
+  double stream_budget_bps = 0;
   // Wall-clock bound on the age of the newest proximity sample while the motors run: a wait
   // that outlasts it sends zero speeds (the next poll or speed command starts them again).
   // Zero: no bound. Link sets it from its max_prox_gap.
@@ -111,6 +123,8 @@ class EpuckClient {
   Clock::duration measured_strip() const { return measured_.mean; }
   unsigned measured_strips() const { return measured_n_; }
   unsigned strips_per_image() const { return strips_; }
+  // Forgets the strip measurements (the estimate starts again from the byte count).
+  void remeasure_strips() { reset_strip_estimate(); }
   bool image_in_progress() const { return next_strip_ != 0; }
   // Zero speeds (binary D then ASCII S). Best effort: false if the robot did not confirm.
   bool stop();
@@ -130,6 +144,16 @@ class EpuckClient {
   Clock::duration stream_silence() const { return Clock::now() - last_packet_; }
   // Why the camera does not run although it was asked for (empty when it runs).
   const std::string& camera_off_reason() const { return camera_off_; }
+  // The stream's byte budget in effect, bytes per robot second (0: the wire; also for a
+  // firmware that takes no budget), how often the client lowered it, and why the last time.
+  double stream_budget() const { return budget_ * mas::serial::stream::kBudgetUnit; }
+  bool stream_paced() const { return info_.budget.has_value(); }
+  unsigned budget_changes() const { return budget_changes_; }
+  const std::string& budget_reason() const { return budget_reason_; }
+  // How much later than the fastest sensor packet since the stream started the newest one
+  // arrived, on the robot's clock (from the packets' period), wall time: the robot-side age of
+  // the newest proximity on arrival, less the fastest packet's own transit.
+  Clock::duration stream_excess() const { return excess_; }
 
   // Sends the resynchronisation sequence: drain, 0x00 x5 (ends any binary batch, covers a
   // pending argument), '\r' (ends any ASCII line), stop stream, zero speeds, drain again.
@@ -173,6 +197,8 @@ class EpuckClient {
   bool start_stream();
   void take_packet(const mas::serial::stream::Packet& p, std::optional<Sample>* sample,
                    std::optional<mas::serial::Image>* image);
+  Clock::time_point robot_clock(Clock::time_point arrival);  // a sensor packet's sampling time
+  void check_pace(Clock::time_point now);  // auto budget: lower it when the radio backs up
 
   ClientOptions opt_;
   SerialPort port_;
@@ -203,6 +229,23 @@ class EpuckClient {
   Clock::time_point last_packet_{};
   Clock::duration stream_gap_{};
   std::string camera_off_;
+  // Byte budget (serial.md 9): in effect (100 B/s units, 0 the wire) and the automatic pacing.
+  uint8_t budget_ = 0;
+  bool budget_auto_ = true;
+  unsigned budget_changes_ = 0;
+  std::string budget_reason_;
+  // Robot clock from the sensor packets: n-th packet since the stream (re)started, and the
+  // smallest arrival - n x period seen (the fastest packet's transit).
+  uint64_t sensor_n_ = 0;
+  std::optional<Clock::time_point> clock_base_, clock_prev_;  // this and the last 2 s of packets
+  Clock::duration excess_{};
+  unsigned late_run_ = 0;              // sensor packets in a row later than the bound
+  Clock::time_point window_start_{};   // bytes received since then, for the arrival rate
+  uint64_t window_bytes_ = 0;
+  uint8_t budget_final_ = 0, budget_drain_ = 0;  // a lowering in progress: drain first
+  std::optional<Clock::time_point> drain_until_;
+  Clock::time_point hold_until_{};     // no new lowering before (the radio is still draining)
+  bool send_budget(uint8_t b);
   // Self-healing: what was set may have been changed by a corrupted byte.
   bool rearm_watchdog_ = false, recheck_window_ = false;  // send them again (after a resync)
   Clock::time_point reassert_at_{};

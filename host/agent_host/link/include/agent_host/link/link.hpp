@@ -28,6 +28,11 @@ struct LinkOptions {
   Clock::duration max_prox_gap = std::chrono::milliseconds(90);
   Clock::duration margin = std::chrono::milliseconds(5);  // slack kept before the next step
   Clock::duration stale_after = std::chrono::milliseconds(100);  // a poll gap beyond this is late
+  // Polling with the camera off because strips did not fit: the round trip is checked again
+  // this often (robot time; client.time_scale converts it), and the camera comes back on when
+  // a strip and two polls fit in 80 % of max_prox_gap (hysteresis: a round trip just at the
+  // bound does not turn it on and off).
+  Clock::duration recheck_blocked = std::chrono::seconds(3);
 };
 
 struct StepResult {
@@ -75,6 +80,9 @@ class Link {
   // True once even one-row strips were measured too slow for max_prox_gap: images then come
   // only when the relaxed estimate lets a strip through (the link's round trip is too long).
   bool images_blocked() const { return images_blocked_; }
+  // Times the camera was switched off that way, and back on after the round trip improved.
+  unsigned images_blocked_count() const { return blocked_count_; }
+  unsigned images_resumed() const { return resumed_; }
   // True while the robot streams (our firmware): no poll round trips, images in the gaps.
   bool streaming() const { return client_.streaming(); }
   // Why the camera is not running although it was asked for; empty while it runs.
@@ -102,6 +110,11 @@ class Link {
   uint64_t late_polls_ = 0;
   unsigned shrinks_ = 0;
   bool images_blocked_ = false;
+  unsigned blocked_count_ = 0, resumed_ = 0;
+  Clock::duration blocked_poll_{}, blocked_strip_{};  // estimates when the camera went off
+  Clock::time_point recheck_at_{};
+  void block_images(Clock::duration strip);
+  void recheck_blocked();
   bool stopped_ = false;
 };
 

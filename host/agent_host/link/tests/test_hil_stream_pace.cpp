@@ -1,0 +1,86 @@
+// The stream's byte budget against the real firmware core behind a pty with a radio that drains
+// slower than the UART (protocol/serial.md 9): the client finds the radio backing up from the
+// sensor packets' robot clock and paces the robot below it, so proximity is not delayed behind
+// image chunks in the radio's buffer; on the bare wire it keeps the wire's pace.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <vector>
+
+#include "agent_host/link/link.hpp"
+#include "hil_steps.hpp"
+#include "pty_robot.hpp"
+
+using namespace agent::link;
+using agent::link::testing::PtyRobot;
+using agent::link::testing::opts;
+using agent::link::testing::run_steps;
+
+namespace {
+
+double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+}  // namespace
+
+TEST(HilStreamPace, BehindASlowRadioTheRobotIsPacedAndProximityStaysFresh) {
+  PtyRobot robot(1.0, 15ms);
+  robot.set_radio(8000, 1024);  // the HIL's bluetooth profile
+  Link link(opts(robot.device(), true, true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  ASSERT_TRUE(link.streaming());
+  EXPECT_TRUE(link.client().stream_paced());
+  const auto t0 = Clock::now();  // found after 2 s of robot time, drained within 0.5 s
+  std::vector<double> late_ms;
+  unsigned images = 0;
+  const unsigned late = run_steps(link, 100ms, 9s, [&](const StepResult& r) {
+    if (Clock::now() - t0 < 4s) return;  // paced by then
+    late_ms.push_back(ms(link.client().stream_excess()));
+    images += r.image ? 1 : 0;
+  });
+  EXPECT_EQ(link.client().budget_changes(), 1u) << link.client().budget_reason();
+  // 95 % of the 8000 B/s that arrived, give or take a radio packet in the measured second
+  EXPECT_GE(link.client().stream_budget(), 7000.0) << link.client().budget_reason();
+  EXPECT_LT(link.client().stream_budget(), 8000.0) << link.client().budget_reason();
+  ASSERT_TRUE(link.client().stream_info().budget.has_value());
+  EXPECT_EQ(*link.client().stream_info().budget * 100.0, link.client().stream_budget());
+  // Unpaced, sensor packets wait behind the radio's 1024 bytes and the port's 512: ~190 ms.
+  // (A robot thread that stalls loses robot time, which reads as late for up to 4 s.)
+  ASSERT_FALSE(late_ms.empty());
+  std::sort(late_ms.begin(), late_ms.end());
+  if (robot.stalls() == 0 && late == 0) EXPECT_LT(late_ms.back(), 50.0);
+  EXPECT_LT(late_ms[late_ms.size() / 2], 30.0) << "stalls " << robot.stalls() << " late steps " << late;
+  // (7600 - 440) / 3259 = 2.2 frames/s in the last 5 s; generous for a loaded machine
+  EXPECT_GE(images + 2 * late + 2 * robot.stalls(), 8u) << "late " << late << " stalls " << robot.stalls();
+  EXPECT_EQ(link.counters().heals, 0u) << link.client().heal_reason();
+}
+
+TEST(HilStreamPace, OnTheBareWireTheRobotKeepsTheWiresPace) {
+  PtyRobot robot;
+  Link link(opts(robot.device(), true, true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  const unsigned late = run_steps(link, 100ms, 4s, [](const StepResult&) {});
+  EXPECT_TRUE(link.client().stream_paced());
+  // A robot thread that is not scheduled for long (a loaded machine) delivers less than the
+  // wire for real: forgiven then.
+  if (late + robot.stalls() == 0) {
+    EXPECT_EQ(link.client().budget_changes(), 0u) << link.client().budget_reason();
+    EXPECT_EQ(link.client().stream_budget(), 0.0);  // the wire
+  }
+  EXPECT_GE(link.client().stream_budget() == 0.0 ? 11520.0 : link.client().stream_budget(), 9000.0)
+      << link.client().budget_reason();
+}
+
+TEST(HilStreamPace, AGivenBudgetIsSentAndKept) {
+  PtyRobot robot(1.0, 15ms);
+  robot.set_radio(8000, 1024);
+  LinkOptions o = opts(robot.device(), true, true);
+  o.client.stream_budget_bps = 6000;
+  Link link(o);
+  ASSERT_TRUE(link.start()) << link.last_error();
+  run_steps(link, 100ms, 3s, [](const StepResult&) {});
+  ASSERT_TRUE(link.client().stream_info().budget.has_value());
+  EXPECT_EQ(*link.client().stream_info().budget, 60);
+  EXPECT_EQ(link.client().budget_changes(), 0u);
+  EXPECT_EQ(link.client().stream_budget(), 6000.0);
+}
+
