@@ -1,6 +1,7 @@
 """An agent host killed mid-mission and restarted by the tool's supervisor: its new
 process starts its sequence numbers at 0 again, and the state server applies its observations
-(it used to drop every one as a duplicate, "seq 0 after 114", with observation_seq_gaps 0)."""
+(it used to drop every one as a duplicate, "seq 0 after 114", with observation_seq_gaps 0); one
+restarted while its robot's pty is hung up waits for the device instead of exiting."""
 import json
 import os
 import signal
@@ -107,3 +108,34 @@ def test_restarted_agent_host_observations_are_applied(tmp_path, mas_env):
     # entry (out of the arena or out of reach); the agent sent at least what the test saw.
     entry_rejects = sum(rejects.get(k, 0) for k in ("out_of_arena", "implausible_range"))
     assert applied >= log.entries() - entry_rejects, (applied, log.entries(), rejects)
+
+
+def test_agent_host_restarted_while_its_pty_is_hung_up_waits_and_its_absence_is_recorded(tmp_path, mas_env):
+    """What broke (issue 14's soak): an agent host restarted while its robot's pty was hung up
+    exited at once ("cannot open"), used up its 3 restarts and the robot was gone for the rest of
+    the mission. It now waits for the device, the tool takes it as up, the robot's absence is
+    still in summary.json's dropped, and the agent host connects to its robot once the pty is
+    back (the robot stays dropped from this run: the tool's robot-dropped event stops it)."""
+    run = tmp_path / "run"
+    mission = Mission(run, mas_env, "--completion", "0.95")
+    pids = mission.wait_running()
+    agent_log = run / "logs" / "agent_host_1.log"
+    try:
+        # 20 mission s without the pty: longer than the tool's 15 s link-loss bound (dropped).
+        assert send_command(run / "hil" / "control.sock", "hangup 1 20")["ok"]
+        os.kill(pids["agent_host_1"], signal.SIGKILL)
+        _wait(lambda: "agent_host_1 up again" in mission.output() and "waiting for its device" in mission.output(),
+              "the restarted agent host waiting for its device", mission)
+        _wait(lambda: "robot 1 dropped out: serial link down" in mission.output(), "robot 1 reported absent", mission)
+        _wait(lambda: "is there after" in agent_log.read_text(errors="replace")
+              and agent_log.read_text(errors="replace").count(" ready: ") == 2,
+              "the agent host connecting to the pty that came back", mission)
+        _wait(lambda: "robot 1: link back at mission" in mission.output(), "the tool seeing robot 1's link back", mission)
+        assert "agent_host_1 exited" not in mission.output().split("restarting it")[-1]   # no second restart
+    finally:
+        mission.proc.send_signal(signal.SIGINT)
+        mission.finish(timeout=WALL_DEADLINE)
+    summary = json.loads((run / "summary.json").read_text())
+    assert "serial link down" in summary["dropped"]["1"] and "link back at mission" in summary["dropped"]["1"], summary
+    [rec] = [r for r in summary["restarts"] if r["component"] == "agent_host_1"]
+    assert rec["waiting"] == "its device" and rec["recovery_s"] is not None, rec

@@ -196,6 +196,8 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
             for rid in back:
                 if rid in dropped and agents[rid].alive():
                     dropped[rid] += f"; link back at mission {clock.now() - clock.origin:.0f} s"
+                    print(f"\nrobot {rid}: link back at mission {clock.now() - clock.origin:.0f} s (it stays "
+                          "dropped from this run)", flush=True)
             if all(not c.alive() for c in agents.values()):
                 reason = "aborted: every agent host died"
                 prog.publish_event(args.prefix, prog.bus.EVENT_ABORT, "every agent host died")
