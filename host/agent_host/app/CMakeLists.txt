@@ -8,7 +8,8 @@ add_library(agent_app STATIC
   src/config.cpp
   src/cli.cpp
   src/log.cpp
-  src/bus_inbox.cpp)
+  src/bus_inbox.cpp
+  src/obs_outbox.cpp)
 target_include_directories(agent_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(agent_app PUBLIC agent_control mas_protocol tomlplusplus::tomlplusplus CLI11::CLI11)
 
