@@ -151,6 +151,9 @@ bool Agent::open_bus(bool fatal) {
       inbox_.on_event(s.payload.data, s.payload.size);
     });
     obs_pub_ = session_->declare_publisher(bus::key_obs(p, id), zb::qos::observation());
+    ack_sub_ = session_->declare_subscriber(bus::key_obs_ack(p, id), [this](const zb::Sample& s) {
+      outbox_.on_ack(s.payload.data, s.payload.size, rejects_);
+    });
     telemetry_pub_ = session_->declare_publisher(bus::key_telemetry(p, id), zb::qos::telemetry());
     heartbeat_pub_ = session_->declare_publisher(bus::key_heartbeat(p, "agent", id), zb::qos::heartbeat());
     event_pub_ = session_->declare_publisher(bus::key_event_agent(p, id), zb::qos::event());  // escapes, camera off
@@ -161,6 +164,7 @@ bool Agent::open_bus(bool fatal) {
     pose_sub_ = {};
     map_sub_ = {};
     event_sub_ = {};
+    ack_sub_ = {};
     obs_pub_ = {};
     telemetry_pub_ = {};
     heartbeat_pub_ = {};
@@ -394,11 +398,15 @@ void Agent::step(double now, Clock::time_point next_wall) {
       if (ob.sensor == bus::SENSOR_CAMERA) ++totals_.image_detections;
     }
     try {
-      if (obs_pub_.put(zb::Bytes(bus::encode(o))) != 0) ++bus_errors_;
+      std::vector<uint8_t> bytes = bus::encode(o);
+      if (obs_pub_.put(zb::Bytes(bytes)) != 0) ++bus_errors_;
+      outbox_.sent(o.seq, std::move(bytes), now);  // until the state server acknowledges it
     } catch (const std::exception& e) {  // a non-finite cell from a bad input must not kill us
       rejects_.reject("bad_value", std::string("observation not sent: ") + e.what());
     }
   }
+  for (auto& bytes : outbox_.due(now))  // unacknowledged: the server may have been down
+    if (obs_pub_.put(zb::Bytes(bytes)) != 0) ++bus_errors_;
   ++totals_.steps;
   last_out_ = out;
   last_link_ = r.state;
@@ -547,6 +555,8 @@ void Agent::log_status(double now) {
     s << " prox age ms median " << prox_age_.quantile(0.5) << " p99 " << prox_age_.quantile(0.99);
   s << " clock offset " << clock_sync_->describe(now);
   if (bus_errors_) s << " bus put errors " << bus_errors_;
+  const ObsOutbox::Counts ob = outbox_.counts();
+  s << " obs unacked " << ob.pending << " resent " << ob.resent << " given up " << ob.dropped;
   if (last_out_.stop_reason) s << " stop_reason " << last_out_.stop_reason;
   log_info(s.str());
 }

@@ -14,6 +14,7 @@
 #include "config.hpp"
 #include "log.hpp"
 #include "mission_clock.hpp"
+#include "obs_outbox.hpp"
 #include "prox_age.hpp"
 
 namespace agent_host::app {
@@ -69,6 +70,8 @@ class Agent {
   void track_path(const mas::bus::Pose& p);
 
   AgentConfig cfg_;
+  // Observations published and not yet acknowledged by the state server (published again).
+  ObsOutbox outbox_{static_cast<uint16_t>(cfg_.robot_id), mas::bus::process_epoch()};
   MissionClock clock_;
   RejectCounter rejects_;
   BusInbox inbox_;
@@ -76,7 +79,7 @@ class Agent {
   lk::Link link_;
   std::unique_ptr<agent::bus::Session> session_;
   agent::bus::Publisher obs_pub_, telemetry_pub_, heartbeat_pub_, event_pub_;
-  agent::bus::Subscriber pose_sub_, map_sub_, event_sub_;
+  agent::bus::Subscriber pose_sub_, map_sub_, event_sub_, ack_sub_;
 
   lk::WheelSpeeds command_{};         // last controller output, sent with the next poll
   control::ControllerOutputs last_out_;
