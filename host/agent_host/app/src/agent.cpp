@@ -220,6 +220,8 @@ bool Agent::wait_for_device(const std::atomic<bool>& stop, double give_up_at) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  log_info("stopping: still waiting for the device");
+  if (session_) publish_heartbeat(clock_.now(), bus::STATE_STOPPING);
   return false;
 }
 

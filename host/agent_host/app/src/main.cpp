@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
     std::cerr << "agent_host: " << e.what() << "\n";
     return kExitUsage;
   }
-  if (!agent->start(g_stop)) return kExitRuntime;
+  // A signal while it still waits for the robot is a clean stop: nothing was commanded.
+  if (!agent->start(g_stop)) return g_stop.load() ? kExitOk : kExitRuntime;
   return agent->run(g_stop);
 }

@@ -31,6 +31,7 @@ TEST(AgentHostE2E, WaitsForADeviceThatAppearsLaterAndThenDrives) {
   }, 10s)) << slurp(log);
   EXPECT_TRUE(running(pid)) << slurp(log);
   EXPECT_EQ(server.last_telemetry().link, bus::LINK_DOWN);
+  EXPECT_EQ(server.last_telemetry().mode, bus::MODE_SAFETY_STOP);
   EXPECT_EQ(server.last_telemetry().stop_reason & bus::STOP_LINK_DOWN, bus::STOP_LINK_DOWN);
 
   ASSERT_EQ(::symlink(robot.device().c_str(), path.c_str()), 0);
@@ -45,6 +46,17 @@ TEST(AgentHostE2E, WaitsForADeviceThatAppearsLaterAndThenDrives) {
   const std::string text = slurp(log);
   EXPECT_NE(text.find("is there after"), std::string::npos) << text;
   EXPECT_NE(text.find("agent_host 1 ready"), std::string::npos) << text;
+}
+
+TEST(AgentHostE2E, ASignalWhileWaitingForTheDeviceIsACleanStop) {
+  FakeServer server("e2ewaitstop" + std::to_string(::getpid()), 4);
+  const std::string log = ::testing::TempDir() + "agent_host_e2e_waitstop.log";
+  const pid_t pid = spawn({"--robot-id", "4", "--device", ::testing::TempDir() + "no_robot_here", "--connect",
+                           server.endpoint(), "--prefix", "e2ewaitstop" + std::to_string(::getpid())}, log, server.env());
+  ASSERT_TRUE(wait_for([&] { return !server.heartbeat_states().empty(); }, 10s)) << slurp(log);
+  ::kill(pid, SIGTERM);
+  EXPECT_EQ(wait_exit(pid, 10s), 0) << slurp(log);
+  EXPECT_NE(slurp(log).find("stopping: still waiting for the device"), std::string::npos) << slurp(log);
 }
 
 TEST(AgentHostE2E, GivesUpOnADeviceThatNeverAppearsAfterTheBoundInMissionTime) {
