@@ -223,6 +223,28 @@ def test_only_the_state_server_publishes_maps(lab):
             s.close()
 
 
+def test_only_the_state_server_acknowledges_observations_and_only_to_their_robot(lab):
+    """An acknowledgement (mas/ack/obs/<id>) makes an agent host forget the observations it
+    covers: robot 2's or the bridge's forged one for robot 1 reaches neither robot 1 nor the
+    state server, and robot 2 does not read robot 1's; the state server's own reaches robot 1."""
+    d, server = lab
+    a1, a2, br = _client(d, "agent_host_1"), _client(d, "agent_host_2"), _client(d, "tracking_bridge")
+    key = bus.key_obs_ack("mas", 1)
+    at_a1, spy, at_server = Inbox(a1, key), Inbox(a2, key), Inbox(server, "mas/ack/**")
+    try:
+        _exchange([(a2, key, b"forged by robot 2"), (br, key, b"forged by the bridge"),
+                   (server, key, b"server ack"), (a1, "mas/obs/1", b"proof a1 is up")],
+                  [(at_a1, key, b"server ack")], [at_a1, spy, at_server])
+        assert not at_a1.has(key, b"forged by robot 2") and not at_a1.has(key, b"forged by the bridge")
+        assert not at_server.has(key, b"forged by robot 2") and not at_server.has(key, b"forged by the bridge")
+        assert not spy.has(key, b"server ack")
+    finally:
+        for b in (at_a1, spy, at_server):
+            b.sub.undeclare()
+        for s in (a1, a2, br):
+            s.close()
+
+
 def test_a_robot_cannot_read_another_robots_data(lab):
     """Robot 2 subscribing to robot 1's observations and telemetry, or to everything, gets none
     of them, while the tool reads robot 1's telemetry and robot 2 its poses."""

@@ -17,7 +17,8 @@ an agent host may publish only its own robot's keys and read poses, the map and 
 and tracking only from the bridge; maps and run events only from the state server (and run events
 from the tool, which aborts and reports dropped robots). An agent host's escape and camera-off
 events go on its own `event/agent/<id>`, read by the state server, the tool and the viewer.
-Certificates are made with the
+Observation acknowledgements (`ack/obs/<id>`) come only from the state server, and only robot
+<id>'s host (and the viewer) is sent them. Certificates are made with the
 `cryptography` package (ECDSA P-256, PKCS#8 keys, which Zenoh's TLS link loads)."""
 from __future__ import annotations
 
@@ -177,10 +178,14 @@ def access_control(robots: list[int], prefix: str = "mas") -> dict:
     for r in robots:
         rules.append(_rule(f"agent_{r}_publishes", ["put"], ["ingress"],
                            [f"{p}/obs/{r}", f"{p}/telemetry/{r}", f"{p}/heartbeat/agent/{r}", f"{p}/event/agent/{r}"]))
+        # The state server's acknowledgement of robot r's observations: only it publishes one
+        # (nobody may put it), and only robot r's host is sent it (and the read-only viewer).
+        rules.append(_rule(f"agent_{r}_reads_acks", ["declare_subscriber"], ["ingress"], [f"{p}/ack/obs/{r}"]))
+        rules.append(_rule(f"agent_{r}_receives_acks", ["put"], ["egress"], [f"{p}/ack/obs/{r}"]))
         subjects.append({"id": f"agent_{r}", "cert_common_names": [common_name(agent(r))]})
         policies.append({"id": f"agent_{r}", "subjects": [f"agent_{r}"],
                          "rules": [*common, "ask_state", "state_answered", "agents_read", "agents_receive",
-                                   f"agent_{r}_publishes"]})
+                                   f"agent_{r}_publishes", f"agent_{r}_reads_acks", f"agent_{r}_receives_acks"]})
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,
             "policies": policies}
 

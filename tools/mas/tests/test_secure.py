@@ -63,6 +63,13 @@ def test_access_rules_grant_each_robot_only_its_own_keys():
     ingress_puts = [k for rid in by_subject["agent_2"] for k in rules[rid]["key_exprs"]
                     if rules[rid]["messages"] == ["put"] and rules[rid]["flows"] == ["ingress"]]
     assert sorted(ingress_puts) == ["lab/event/agent/2", "lab/heartbeat/agent/2", "lab/obs/2", "lab/telemetry/2"]
+    # Observation acknowledgements: nobody may put one (only the state server's own session
+    # does), and robot 2's host is sent only its own.
+    assert not [k for r in acl["rules"] for k in r["key_exprs"]
+                if "/ack/" in k and r["messages"] == ["put"] and r["flows"] == ["ingress"]]
+    egress_acks = [k for rid in by_subject["agent_2"] for k in rules[rid]["key_exprs"]
+                   if "/ack/" in k and rules[rid]["messages"] == ["put"] and rules[rid]["flows"] == ["egress"]]
+    assert egress_acks == ["lab/ack/obs/2"]
     for rid in {r for rs in by_subject.values() for r in rs}:
         assert rid in rules                                   # every policy names existing rules
     assert all(r["permission"] == "allow" for r in acl["rules"])
