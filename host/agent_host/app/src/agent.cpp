@@ -557,6 +557,7 @@ void Agent::log_status(double now) {
     s << " prox age ms median " << prox_age_.quantile(0.5) << " p99 " << prox_age_.quantile(0.99);
   s << " clock offset " << clock_sync_->describe(now);
   if (bus_errors_) s << " bus put errors " << bus_errors_;
+  if (late_steps_) s << " late steps " << late_steps_ << " (worst " << worst_late_s_ << " s)";
   const ObsOutbox::Counts ob = outbox_.counts();
   s << " obs unacked " << ob.pending << " resent " << ob.resent << " given up " << ob.dropped;
   if (last_out_.stop_reason) s << " stop_reason " << last_out_.stop_reason;
@@ -574,7 +575,12 @@ int Agent::run(const std::atomic<bool>& stop) {
   next_status_ = next + status_period;
   while (!stop.load()) {
     next += period;
-    if (next < Clock::now()) next = Clock::now() + period;  // fell behind: skip, never burst
+    if (const auto late = Clock::now() - next; late > Clock::duration::zero()) {  // fell behind: skip, never burst
+      // (a step that ran late: the robot held its speeds that long; see the pose age bound)
+      ++late_steps_;
+      worst_late_s_ = std::max(worst_late_s_, std::chrono::duration<double>(late).count() * cfg_.time_scale);
+      next = Clock::now() + period;
+    }
     const double now = clock_.now();
     step(now, next);
     if (now >= next_heartbeat_) {

@@ -105,6 +105,8 @@ class Agent {
   bool holding_ = false;       // no map for kServerSilenceS: robot held
   double pose_age_ = -1;
   uint64_t pose_stops_ = 0;    // zero speeds sent mid-step as the own pose turned stale
+  uint64_t late_steps_ = 0;    // steps that started a period or more late (mission s of the worst)
+  double worst_late_s_ = 0;
   const std::atomic<bool>* stop_ = nullptr;  // run()'s flag, for waits inside a step
   ProxAge prox_age_;  // of the sample each step uses (status line)
   InboxSnapshot last_snap_;
