@@ -15,7 +15,10 @@ Where each figure comes from:
 - proximity age: the agent host's `prox age ms median M p99 P` (mission ms from the sample's
   arrival on the host to the control step that uses it, every step of the run; the link's
   one-way transit comes on top: --transit measures it on the robot's clock, the step counters
-  of a robot driving at 1000 steps/s);
+  of a robot driving at 1000 steps/s, streaming paced as the agent host paces it: at 95 % of
+  the profile's throughput, where the agent host's measurement of the arriving bytes settles,
+  host/agent_host/link/tests/test_hil_stream_pace.cpp; and the age at use of a 10 Hz control
+  step that takes the newest sample, from the robot's sample);
 - link errors: the agent host's `errors N` (timeouts, garbage, hang-ups, reconnects): a run
   with errors lost link time, and its figures show it;
 - wire share: the HIL's per-robot count of bytes delivered to the host (control socket
@@ -23,7 +26,8 @@ Where each figure comes from:
   profile's throughput;
 - allowed frame rate: the profile's throughput less the sensor packets (20 per second, 22 bytes
   each, serial.md section 9) over one frame and its chunk framing (8 bytes per chunk, chunks
-  sized to end at the next sensor packet at the UART's rate).
+  sized to end at the next sensor packet at the slower of the UART and the profile's
+  throughput: the pace of a robot streaming at the radio's rate).
 Polling is forced with the agent option link.stream_rate_hz = 0 (an --agent-config file).
 """
 from __future__ import annotations
@@ -62,7 +66,7 @@ def allowed_fps(profile, hz: int = STREAM_HZ) -> float:
     """Frames per second the profile's throughput leaves a 40x40 colour stream beside `hz`
     sensor packets per second (serial.md 9)."""
     wire = min(UART, profile.throughput)
-    chunk = UART / hz - SENSOR_PACKET - CHUNK_OVERHEAD   # firmware: gaps at the UART rate
+    chunk = wire / hz - SENSOR_PACKET - CHUNK_OVERHEAD   # firmware: gaps at its pace
     per_frame = FRAME + CHUNK_OVERHEAD * math.ceil(FRAME / chunk)
     return (wire - hz * SENSOR_PACKET) / per_frame
 
@@ -172,18 +176,30 @@ def one_run(n: int, profile: str, mode: str, a, out: str, attempt: int = 1) -> l
     return rows
 
 
-def transit(profile: str, seconds: float, hz: int = STREAM_HZ) -> dict:
+def stream_budget(prof) -> int:
+    """The -'s' byte budget (100 B/s units, 0 the wire) the agent host settles on behind a radio:
+    95 % of the bytes that arrive, which is the radio's throughput."""
+    return 0 if not prof.radio or prof.throughput >= UART else max(10, int(0.95 * prof.throughput // 100))
+
+
+def transit(profile: str, seconds: float, hz: int = STREAM_HZ, paced: bool = True) -> dict:
     """Robot-to-host transit of streamed sensor packets, on the robot's own clock: one HIL robot
     (in this process) drives at 1000 steps/s, so a packet's step counter says when the robot
-    sampled it, to the millisecond. Returns the transit above the fastest packet (median, p99,
-    max; ms) and the host's byte rate. The fastest packet's own transit is its 22 bytes on the
-    UART (1.9 ms) plus the profile's latency draw (at least 0)."""
+    sampled it, to the millisecond, and packets are stamped with the HIL's sim time when they
+    are read (a loaded machine's HIL falls behind the wall clock: that is not the link's
+    transit; the probe's own late reads still count). The robot streams paced as the agent host paces it
+    (stream_budget). Returns the transit above the fastest packet (median, p99, max; ms), the
+    age of the newest sample at a control step, counted from the robot's sample
+    (median, p99, max; ms, above the fastest packet too), and the host's byte rate. The
+    fastest packet's own transit is its 22 bytes on the UART (1.9 ms) plus the profile's
+    latency draw (at least 0)."""
     from hil_stub.stub import start_world
     from hil_stub.world.loader import default_world
     from mas_protocol import serial as sp
     import serial as pyserial
     w = default_world()
     w.robots = w.robots[:1]
+    budget = stream_budget(load_profile(profile)) if paced else None
     st = start_world(world=w, time_scale=1.0, link_profile=profile, vrpn_port=None)
     rows, nbytes = [], 0
     try:
@@ -192,7 +208,7 @@ def transit(profile: str, seconds: float, hz: int = STREAM_HZ) -> dict:
         port.write(b"\x00\r")
         time.sleep(0.5)
         port.reset_input_buffer()
-        port.write(drive + sp.stream_command(hz))
+        port.write(drive + sp.stream_command(hz, budget=budget))
         rx = sp.StreamReceiver()
         t0 = time.monotonic()
         next_drive = t0
@@ -202,8 +218,8 @@ def transit(profile: str, seconds: float, hz: int = STREAM_HZ) -> dict:
             nbytes += len(data) if now - t0 > 2 else 0
             for pk in rx.feed(data):
                 f = pk.fields()
-                if pk.type == sp.ST_SENSORS and "steps" in f and now - t0 > 2:
-                    rows.append((now, f["steps"][0]))
+                if pk.type == sp.ST_SENSORS and "steps" in f:   # the first 2 s: for the fastest only
+                    rows.append((st.sim_time(), f["steps"][0], now - t0 > 2))  # the robot's clock, not the wall's
             if now >= next_drive:            # the speed again, as the agent host does each step
                 port.write(drive)
                 next_drive = now + 0.1
@@ -212,17 +228,34 @@ def transit(profile: str, seconds: float, hz: int = STREAM_HZ) -> dict:
     finally:
         st.stop()
     off, prev, x = 0, None, []
-    for t, steps in rows:                    # unwrap the 16-bit counter
+    for t, steps, _ in rows:                 # unwrap the 16-bit counter
         if prev is not None and steps - prev < -32768:
             off += 65536
         prev = steps
         x.append(t - (steps + off) / 1000.0)
+    # The fastest packet may be one of the first (a radio that backs up is empty at the start);
+    # the figures are of the packets after the first 2 s.
+    fastest = min(x)
+    keep = [i for i, r in enumerate(rows) if r[2]]
+    rows, x = [rows[i][:2] for i in keep], [x[i] for i in keep]
     if len(x) < 20:
         return {}
-    ex = sorted((v - min(x)) * 1000.0 for v in x)
-    return {"profile": profile, "packets": len(ex), "median_ms": round(statistics.median(ex), 1),
+    ex = sorted((v - fastest) * 1000.0 for v in x)
+    # A control step takes the newest sample: its age from the robot's sample (the sample's
+    # arrival less its transit above the fastest packet), for a step at any moment (every 7 ms,
+    # which no sensor period divides: the steps' phase to the packets is uniform).
+    sampled = [t_ - (v - fastest) for (t_, _), v in zip(rows, x)]
+    ages, k, t = [], 0, rows[0][0] + 0.1
+    while t < rows[-1][0]:
+        while k + 1 < len(rows) and rows[k + 1][0] <= t:
+            k += 1
+        ages.append((t - sampled[k]) * 1000.0)
+        t += 0.007
+    ages.sort()
+    return {"profile": profile, "packets": len(ex), "budget_bps": (budget or 0) * 100, "median_ms": round(statistics.median(ex), 1),
             "p99_ms": round(ex[int(0.99 * (len(ex) - 1))], 1), "max_ms": round(ex[-1], 1),
-            "bytes_per_s": round(nbytes / (seconds - 2))}
+            "use_median_ms": round(statistics.median(ages), 1), "use_p99_ms": round(ages[int(0.99 * (len(ages) - 1))], 1),
+            "use_max_ms": round(ages[-1], 1), "bytes_per_s": round(nbytes / (seconds - 2))}
 
 
 def fmt(v, spec: str) -> str:
@@ -354,9 +387,11 @@ def main() -> int:
               f"({worst['robots']} robots); proximity age p99 at most {max(ages) if ages else '-'} ms; "
               f"wire {min(wires):.0%}..{max(wires):.0%}" if wires else "")
     for t in transits:
+        pace = f"paced at {t['budget_bps']} B/s" if t.get("budget_bps") else "at the wire's pace"
         print(f"  {t['profile']} transit of sensor packets (robot clock, {t['packets']} packets, streaming with the "
-              f"camera): above the fastest median {t['median_ms']} ms, p99 {t['p99_ms']} ms, max {t['max_ms']} ms; "
-              f"{t['bytes_per_s']} B/s")
+              f"camera {pace}): above the fastest median {t['median_ms']} ms, p99 {t['p99_ms']} ms, max {t['max_ms']} ms; "
+              f"age at a control step from the robot's sample median {t['use_median_ms']} ms, p99 {t['use_p99_ms']} ms, "
+              f"max {t['use_max_ms']} ms; {t['bytes_per_s']} B/s")
     path = a.plot or os.path.join(a.out, "link_bench.png")
     plot(rows, path, f"link benchmark: full stack at x{a.time_scale:g}, {a.mission:g} s missions, "
                      f"40x40 RGB565, {os.cpu_count()} CPUs, load {load0[0]:.1f}-{load1[0]:.1f}")
