@@ -484,6 +484,12 @@ std::vector<std::string> validate(const AgentConfig& cfg) {
   const double period_ms = 1000.0 / cfg.rate_hz;
   if (cfg.stream_rate_hz > 0 && cfg.stream_rate_hz < 20)
     e.push_back("link.stream_rate_hz must be 0 (poll) or 20..100");
+  // The speeds feed our firmware's watchdog once a step (streaming): a shorter watchdog stops the
+  // robot between steps, a jerky robot with nothing said.
+  if (cfg.watchdog_ms > 0 && cfg.watchdog_ms < period_ms * 2)
+    e.push_back("link.watchdog_ms (" + std::to_string(cfg.watchdog_ms) + ") is under two control periods (" +
+                std::to_string(static_cast<int>(period_ms * 2)) + " ms at control.rate_hz): the robot would stop "
+                "between steps; raise it or control.rate_hz");
   if (cfg.camera && cfg.max_prox_gap_ms > period_ms * 4)
     e.push_back("link.max_prox_gap_ms is more than four control periods: proximity would go stale");
   if (auto m = control::validate(cfg.controller); !m.empty()) e.push_back("controller: " + m);

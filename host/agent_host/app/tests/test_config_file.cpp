@@ -80,3 +80,16 @@ TEST(Config, SyntaxErrorsGiveTheLine) {
   const auto e = joined(load_toml(c, "[robot]\nid = = 3\n", "broken.toml"));
   EXPECT_NE(e.find("broken.toml:2: TOML syntax error"), std::string::npos) << e;
 }
+
+TEST(Config, AWatchdogShorterThanTwoControlPeriodsIsRefused) {
+  // At control.rate_hz 1 the default 500 ms watchdog stopped the robot half of every step.
+  AgentConfig c;
+  c.device = "/dev/rfcomm1";
+  c.rate_hz = 1.0;
+  const auto e = joined(validate(c));
+  EXPECT_NE(e.find("link.watchdog_ms (500) is under two control periods (2000 ms"), std::string::npos) << e;
+  c.watchdog_ms = 0;  // off: nothing to feed
+  EXPECT_TRUE(validate(c).empty()) << joined(validate(c));
+  c.watchdog_ms = 2000;
+  EXPECT_TRUE(validate(c).empty()) << joined(validate(c));
+}
