@@ -40,7 +40,7 @@ from .records import RunRecords, build_metrics, snapshot_state, write_fallback
 
 log = logging.getLogger("state_server")
 LIVE_REPORT_MIN_WALL_S = 10.0   # wall s between live metrics screens (the final one is always drawn)
-OBS_DIGESTS_KEPT = 1024    # per robot: (epoch, seq) -> crc32 of the newest accepted, to know a resend
+OBS_DIGESTS_KEPT = 512     # per robot: (epoch, seq) -> crc32 of the newest accepted, to know a resend
 ACK_MIN_INTERVAL_S = 0.2    # mission s between two acknowledgements of a robot (at most 5 Hz) ...
 ACK_MAX_INTERVAL_S = 1.0    # ... and at least one per second
 MAP_SEQ_RESERVE = 4096   # map seqs reserved in the journal ahead of use: a restart resumes above them
