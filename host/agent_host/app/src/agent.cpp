@@ -171,7 +171,8 @@ bool Agent::open_bus(bool fatal) {
     event_pub_ = {};
     session_.reset();
     if (fatal) log_error("cannot open the Zenoh session: " + std::string(e.what()));
-    else log_warn("cannot open the Zenoh session (trying again): " + std::string(e.what()));
+    else if (!bus_warned_) log_warn("cannot open the Zenoh session (trying again): " + std::string(e.what()));
+    bus_warned_ = true;
     return false;
   }
 }
@@ -324,6 +325,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
     }
     last_sample_ = r.sample;
     prox_age_.add(std::chrono::duration<double, std::milli>(Clock::now() - r.sample->time).count() * cfg_.time_scale);
+    robot_age_.add(std::chrono::duration<double, std::milli>(Clock::now() - r.sample->sampled).count() * cfg_.time_scale);
   }
   in.link = r.sample ? control::LinkState::kUp
                      : r.state == lk::LinkState::Reconnecting ? control::LinkState::kReconnecting : control::LinkState::kDown;
@@ -375,11 +377,23 @@ void Agent::step(double now, Clock::time_point next_wall) {
     log_warn("camera off: image strips cannot fit between polls within link.max_prox_gap_ms = " +
              std::to_string(cfg_.max_prox_gap_ms) + " ms on this link (poll round trip " +
              std::to_string(static_cast<int>(rtt_ms + 0.5)) + " ms of mission time; " +
-             mas::serial::to_string(link_.firmware().kind) + " firmware, no streaming); raise link.max_prox_gap_ms"
+             link_.polling_reason() + "); raise link.max_prox_gap_ms"
              " (e.g. 250) to get images at the cost of older proximity");
     warned_camera_ = link_.camera_off_reason();
     camera_off_unsent_ = true;
     publish_camera_off();
+  }
+  if (link_.images_resumed() != logged_resumed_) {  // the round trip got shorter: strips fit again
+    logged_resumed_ = link_.images_resumed();
+    warned_images_ = false;
+    warned_camera_.clear();
+    const double rtt_ms = std::chrono::duration<double, std::milli>(link_.client().predicted_poll()).count() * cfg_.time_scale;
+    log_info("camera back on: the poll round trip is " + std::to_string(static_cast<int>(rtt_ms + 0.5)) +
+             " ms of mission time, image strips fit between polls again");
+  }
+  if (link_.client().budget_changes() != logged_budget_) {
+    logged_budget_ = link_.client().budget_changes();
+    log_info("link: " + link_.client().budget_reason());
   }
   if (!link_.images_blocked()) warn_camera_off();
   if (r.image) {
@@ -554,7 +568,9 @@ void Agent::log_status(double now) {
     << " escapes " << controller_.escapes() << " rejects " << rejects_.total();
   s << " frames received " << c.images;  // by the link; "images" counts those the steps used
   if (prox_age_.count())
-    s << " prox age ms median " << prox_age_.quantile(0.5) << " p99 " << prox_age_.quantile(0.99);
+    s << " prox age ms median " << prox_age_.quantile(0.5) << " p99 " << prox_age_.quantile(0.99)
+      << " from the robot's sample median " << robot_age_.quantile(0.5) << " p99 " << robot_age_.quantile(0.99)
+      << " max " << robot_age_.quantile(1.0);
   s << " clock offset " << clock_sync_->describe(now);
   if (bus_errors_) s << " bus put errors " << bus_errors_;
   if (late_steps_) s << " late steps " << late_steps_ << " (worst " << worst_late_s_ << " s)";

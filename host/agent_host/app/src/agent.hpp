@@ -95,6 +95,7 @@ class Agent {
   uint32_t last_run_starts_ = 0;
   double start_mission_ = 0, next_heartbeat_ = 0, next_image_ = 0;
   double process_start_ = 0;  // mission time start() began (heartbeat uptime)
+  bool bus_warned_ = false;   // a failed session while waiting for the device, said once
   lk::Clock::time_point next_status_{};
   uint64_t bus_errors_ = 0;
   std::string warned_camera_;
@@ -109,6 +110,8 @@ class Agent {
   double worst_late_s_ = 0;
   const std::atomic<bool>* stop_ = nullptr;  // run()'s flag, for waits inside a step
   ProxAge prox_age_;  // of the sample each step uses (status line)
+  ProxAge robot_age_;  // the same from the robot's sample (link Sample::sampled)
+  unsigned logged_resumed_ = 0, logged_budget_ = 0;  // camera-back-on and stream-pace lines logged
   InboxSnapshot last_snap_;
   std::unique_ptr<ClockSync> clock_sync_;  // after session_: stops before the session closes
 };
