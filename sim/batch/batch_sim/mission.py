@@ -5,6 +5,7 @@ instead (tests compare the two)."""
 from __future__ import annotations
 
 import copy
+import math
 import random
 from dataclasses import dataclass, field
 
@@ -54,6 +55,12 @@ class MissionSpec:
     server_cfg: server_config.Config | None = None
     record_every: int = 10            # control steps between explored-cells samples
     world_impl: str = "native"        # "native" (hil_world) or "python" (the reference models)
+    # Mission seconds at which each robot's agent starts stepping (robots beyond the list: 0).
+    # In the full stack the agent hosts start one after another and each first calibrates its
+    # IR over the link (2.6 s of robot time each), so robot k first moves about 2.6 (k + 1) s
+    # after the mission clock started; until then it stands at its start pose, seen by the
+    # others and by the map. Measure a run's with tools/mas/bench/agreement.py.
+    start_s: tuple = ()
 
 
 @dataclass
@@ -275,9 +282,13 @@ def run_mission(spec: MissionSpec) -> MissionResult:
                          f"{spec.camera_every:g} and {spec.camera_delay_steps:g}")
     # Each robot's next frame, in control steps: robot k starts at step k mod the period (the
     # period's own step for k = 0), as an integer period always did.
+    starts = [float(spec.start_s[k]) if k < len(spec.start_s) else 0.0 for k in range(n)]
+    if not all(math.isfinite(v) and v >= 0 for v in starts):
+        raise ValueError(f"start_s must be finite mission seconds >= 0, got {spec.start_s!r}")
     phases = max(1, int(spec.camera_every))
     next_frame = [float(k % phases or spec.camera_every) for k in range(n)]
     frames = [0] * n
+    started = [0] * n                              # the step each agent started at
     step = 0
     for step in range(1, max_steps + 1):
         occ = quantise(engine.grid.p)
@@ -286,6 +297,12 @@ def run_mission(spec: MissionSpec) -> MissionResult:
         bodies = physics.poses()
         for k, rid in enumerate(ids):
             b = bodies[k]
+            if (step - 1) * dt < starts[k] - 1e-9:     # its agent is not up yet: it stands
+                speeds.append((0, 0))
+                continue
+            if not started[k]:                         # its camera starts with its agent
+                started[k] = step
+                next_frame[k] = max(next_frame[k], step + (k % phases))
             irv = irs[k].controller(physics.ir(k))  # the firmware's prox = ambient - lit, less offsets
             peers = [ac.Peer(ids[j], ac.Pose2(o.x, o.z, o.phi), agent_q) for j, o in enumerate(bodies) if j != k]
             dets = None
@@ -298,8 +315,11 @@ def run_mission(spec: MissionSpec) -> MissionResult:
                     in_flight[k].append((step + spec.camera_delay_steps, targets))
             if in_flight[k] and in_flight[k][0][0] <= step + 1e-9:
                 dets = in_flight[k].pop(0)[1]
+            # Each controller's clock starts at 0 when its agent starts (a first step at, say, 5.3 s
+            # made agent_core's StuckDetector read a null sample when its 60 s window first
+            # filled: float rounding; see the report of this change).
             out = ctrls[k].step(irv, ac.Pose2(b.x, b.z, b.phi), 0.0, True, peers, occ, vis, cell, 0.0, 0.0,
-                                engine.coverage_n, dets, time_s=(step - 1) * dt)
+                                engine.coverage_n, dets, time_s=(step - started[k]) * dt)
             speeds.append(irs[k].wheels(out.speeds.left, out.speeds.right))
             ev = out.escape_event
             if ev is not None:

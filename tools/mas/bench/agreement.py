@@ -5,9 +5,13 @@ difference of the means with its 95 % interval and a permutation test, and plots
 
     python tools/mas/bench/agreement.py [--robots 3] [--seeds 1-10] [--time-scale auto]
                                         [--link-profile bluetooth] [--out runs/agreement]
+                                        [--batch-start measured|together] [--reuse]
 
 The batch models the full stack's link: the camera rate and the frames' transfer delay follow
-the link profile (batch_sim.mission.camera_link), so both ways see what the robot can send.
+the link profile (batch_sim.mission.camera_link), so both ways see what the robot can send. Each
+full-stack robot starts when its agent host is up (one after another, each after its IR
+calibration: about 2.6, 5.3 and 8.0 mission s for three); the batch starts its robots at the
+times the same seed's full-stack run measured (--batch-start together: all at 0).
 """
 from __future__ import annotations
 
@@ -43,16 +47,26 @@ def run_health(run_dir: str, control_hz: float = 10.0) -> dict:
     """What slowed a full-stack run beside the model: mission seconds the agents stood still on a
     stale pose (older than the controller's limit) or a down link, summed over robots and read
     from the recorded telemetry (bus.mcap, one record per control step), and the link errors and
-    the link's own stale-command stops (the agent logs' last status line)."""
+    the link's own stale-command stops (the agent logs' last status line). Also when each robot
+    first moved (mission s, by robot id): the agent hosts start one after another, each after
+    its IR calibration, so the robots start about 2.6 s apart."""
     from mcap.reader import make_reader
     stale = down = 0
     errors = 0
+    start, moved = None, {}
     path = os.path.join(run_dir, "bus.mcap")
     if os.path.exists(path):
         last: dict[str, int] = {}
         try:
             with open(path, "rb") as f:
                 for _schema, ch, msg in make_reader(f).iter_messages():
+                    if ch.topic == "mas/event" and start is None:
+                        try:
+                            ev = bus.decode(msg.data, bus.Event)
+                            start = ev.stamp - ev.mission_time
+                        except bus.DecodeError:
+                            pass
+                        continue
                     if not ch.topic.startswith("mas/telemetry/"):
                         continue
                     try:
@@ -61,6 +75,8 @@ def run_health(run_dir: str, control_hz: float = 10.0) -> dict:
                         continue
                     if t.stop_reason & bus.STOP_RUN_COMPLETE:
                         continue
+                    if t.speed_left or t.speed_right:
+                        moved.setdefault(t.robot_id, t.stamp)
                     stale += bool(t.stop_reason & bus.STOP_POSE_STALE)
                     down += bool(t.stop_reason & bus.STOP_LINK_DOWN)
                     last[ch.topic] = t.link_errors
@@ -76,14 +92,18 @@ def run_health(run_dir: str, control_hz: float = 10.0) -> dict:
         with open(os.path.join(logs, name), encoding="utf-8", errors="replace") as f:
             found = re.findall(r"stale stops (\d+)", f.read())
         link_stale += int(found[-1]) if found else 0
+    first_move = [round(max(0.0, moved[r] - start), 2) for r in sorted(moved)] if start is not None else []
     return {"pose_stale_stop_s": round(stale / control_hz, 1), "link_down_stop_s": round(down / control_hz, 1),
-            "link_errors": errors, "link_stale_stops": link_stale}
+            "link_errors": errors, "link_stale_stops": link_stale, "first_move_s": first_move}
 
 
 def full_stack(robots: int, seed: int, a, out: str) -> dict:
     run_dir = os.path.join(out, f"full_seed{seed}")
     t0 = time.monotonic()
     load0 = os.getloadavg()[0]
+    old = reused(a, seed)
+    if old is not None:
+        return old
     rc = subprocess.call([sys.executable, "-m", "mas_cli", "sim", "--robots", str(robots), "--seed", str(seed),
                           "--completion", str(a.completion), "--time-scale", str(a.time_scale),
                           "--link-profile", a.link_profile,
@@ -103,15 +123,26 @@ def full_stack(robots: int, seed: int, a, out: str) -> dict:
             "load_before": round(load0, 2), "load_after": round(os.getloadavg()[0], 2), **run_health(run_dir)}
 
 
-def batch(robots: int, seed: int, a) -> dict:
+def reused(a, seed: int) -> dict | None:
+    """--reuse: this seed's completed full-stack row of an earlier run into the same --out (its
+    health re-read from its run folder), so only the batch side runs again."""
+    if not a.reuse or seed not in a.previous:
+        return None
+    row = dict(a.previous[seed])
+    row.update(run_health(os.path.join(a.out, f"full_seed{seed}")), reused=True)
+    return row
+
+
+def batch(robots: int, seed: int, a, full: dict | None) -> dict:
     t0 = time.monotonic()
     every, delay = camera_link(load_profile(a.link_profile))
+    starts = tuple(full.get("first_move_s") or ()) if full and a.batch_start == "measured" else ()
     r = run_mission(MissionSpec(world=default_world(), robots=robots, seed=seed, completion=a.completion,
                                 time_limit_s=a.time_limit, camera=not a.no_camera,
-                                camera_every=every, camera_delay_steps=delay))
+                                camera_every=every, camera_delay_steps=delay, start_s=starts))
     return {"way": "batch", "seed": seed, "rc": 0 if r.completed else 1, "wall_s": round(time.monotonic() - t0, 1),
             "world_max_lag_s": None, "time_to_complete_s": r.time_to_complete_s,
-            "total_distance_cm": r.total_distance_cm}
+            "total_distance_cm": r.total_distance_cm, "start_s": list(starts)}
 
 
 def plot(rows: list[dict], comparisons: dict, path: str, title: str) -> None:
@@ -145,14 +176,24 @@ def main() -> int:
     ap.add_argument("--link-profile", default="bluetooth", help="of the full stack; the batch models it")
     ap.add_argument("--time-limit", type=float, default=1800.0, help="mission s per run")
     ap.add_argument("--no-camera", action="store_true", help="both ways without cameras")
+    ap.add_argument("--batch-start", choices=("measured", "together"), default="measured",
+                    help="measured: each batch robot starts when the same seed's full-stack robot first "
+                         "moved (the agent hosts start one after another); together: all at 0")
+    ap.add_argument("--reuse", action="store_true",
+                    help="keep the completed full-stack runs of an earlier run into --out; run the batch again")
     ap.add_argument("--out", default="runs/agreement")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
+    a.previous = {}
+    if a.reuse and os.path.exists(os.path.join(a.out, "agreement.json")):
+        with open(os.path.join(a.out, "agreement.json"), encoding="utf-8") as f:
+            a.previous = {r["seed"]: r for r in json.load(f) if r["way"] == "full" and r["rc"] == 0}
     rows = []
     total = 2 * len(a.seeds)
     for seed in a.seeds:
+        full = None
         for way in ("full", "batch"):
-            r = full_stack(a.robots, seed, a, a.out) if way == "full" else batch(a.robots, seed, a)
+            r = full = full_stack(a.robots, seed, a, a.out) if way == "full" else batch(a.robots, seed, a, full)
             rows.append(r)
             ttc = r["time_to_complete_s"]
             print(f"[{len(rows)}/{total}] {way:5} seed {seed}: time to complete "
@@ -161,7 +202,9 @@ def main() -> int:
                                              f"load {r['load_before']}->{r['load_after']}, stopped on a stale "
                                              f"pose {r['pose_stale_stop_s']} s, link down {r['link_down_stop_s']} s, "
                                              f"link errors {r['link_errors']}, link stale stops "
-                                             f"{r['link_stale_stops']}" if way == "full" else ""),
+                                             f"{r['link_stale_stops']}, first moves {r['first_move_s']} s"
+                                             + (" (reused)" if r.get("reused") else "")
+                                             if way == "full" else f", robots started at {r['start_s']} s"),
                   flush=True)
     with open(os.path.join(a.out, "agreement.json"), "w", encoding="utf-8") as f:
         json.dump(rows, f, indent=2)
