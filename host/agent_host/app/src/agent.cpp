@@ -229,8 +229,10 @@ bool Agent::wait_for_device(const std::atomic<bool>& stop, double give_up_at) {
 bool Agent::calibrate_at_start(Clock::duration patience, const std::atomic<bool>& stop) {
   const IrCalibration cal = calibrate_ir(cfg_, patience, stop);
   if (cfg_.ir_calibrate && !cal.reached) {
-    if (device_exists() || stop.load() || cfg_.device_wait_s <= 0) log_error("cannot use the robot on " + cfg_.device + " (IR calibration): " + cal.error);
-    else log_warn("IR calibration: " + cfg_.device + " went away: " + cal.error);
+    if (device_exists() || stop.load() || cfg_.device_wait_s <= 0)
+      log_error("cannot use the robot on " + cfg_.device + " (IR calibration): " + cal.error);
+    else
+      log_warn("IR calibration: " + cfg_.device + " went away: " + cal.error);  // waited for again
     return false;
   }
   const std::string record = calibration_json(cfg_, cal);  // with the configured offsets
