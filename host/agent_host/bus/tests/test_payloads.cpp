@@ -22,7 +22,8 @@ TEST(BusPayloads, LargestMapPayloadArrivesIntact) {
   std::vector<std::uint8_t> big(48 + 2 * 2048 * 2048);
   for (size_t k = 0; k < big.size(); ++k) big[k] = static_cast<std::uint8_t>(k * 2654435761u >> 24);
   ASSERT_EQ(pub.put(big), ZSHIM_OK) << last_error();
-  ASSERT_TRUE(wait_until([&] { return inbox.size() == 1; }));
+  // 56 MiB in Zenoh fragments: seconds on a loaded 2-core machine; a lost payload never comes.
+  ASSERT_TRUE(wait_until([&] { return inbox.size() == 1; }, std::chrono::seconds(60)));
   EXPECT_TRUE(inbox.got[0].second == big);
 }
 
