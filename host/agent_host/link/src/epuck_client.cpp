@@ -511,6 +511,8 @@ bool EpuckClient::start_stream() {
     late_run_ = 0;
     window_start_ = last_packet_;
     window_bytes_ = 0;
+    window_gap_ = {};
+    last_sensor_.reset();
     drain_until_.reset();
     budget_drain_ = budget_;
     hold_until_ = last_packet_;
@@ -670,7 +672,11 @@ Clock::time_point EpuckClient::robot_clock(Clock::time_point arrival) {
   if (sensor_n_ == 0) {  // the arrival rate is measured from here: the bytes before came at once
     window_start_ = arrival;
     window_bytes_ = 0;
+    window_gap_ = {};
+  } else if (last_sensor_) {
+    window_gap_ = std::max(window_gap_, arrival - *last_sensor_);
   }
+  last_sensor_ = arrival;
   const auto nominal = arrival - period * static_cast<int64_t>(sensor_n_);
   clock_base_ = clock_base_ ? std::min(nominal, *clock_base_ + period / 20) : nominal;
   if (clock_prev_) *clock_prev_ += period / 20;
@@ -703,8 +709,10 @@ bool EpuckClient::send_budget(uint8_t b) {
 // packet arrives later than the one before. Sensor packets later than max(60 ms, two periods)
 // (robot time) while clearly fewer bytes arrive than the robot sends (under 80 % over at least
 // 2 s: a host or HIL that stalls a few hundred ms does not lower it): the radio is the
-// bottleneck (an 8000 B/s radio behind the 11520 B/s UART gives 69 %). A radio within 20 % of
-// the robot's pace is not found this way: give stream_budget_bps then. Drain its buffer at half the arrival rate (for
+// bottleneck (an 8000 B/s radio behind the 11520 B/s UART gives 69 %). Not when a sensor packet
+// came more than three periods after the one before in that window: a radio that backs up
+// still delivers every packet, a robot or host that stalled does not (it lost that time). A
+// radio within 20 % of the robot's pace is not found this way: give stream_budget_bps then. Drain its buffer at half the arrival rate (for
 // twice the delay), then pace at 95 % of the arrival rate and take the robot clock afresh. Only ever lowered (a reconnect
 // keeps it): a link that got better is not probed.
 void EpuckClient::check_pace(Clock::time_point now) {
@@ -729,9 +737,11 @@ void EpuckClient::check_pace(Clock::time_point now) {
   const double bound_s = std::max(0.060, 2.0 / std::max<unsigned>(info_.rate, 1));
   const double span_s = std::chrono::duration<double>(now - window_start_).count() * scale;
   late_run_ = excess_s > bound_s ? late_run_ + 1 : 0;
-  if (late_run_ == 0 && span_s > 5.0) {  // keep the rate recent
-    window_start_ = now;
+  const double gap_s = std::chrono::duration<double>(window_gap_).count() * scale;
+  if ((late_run_ == 0 && span_s > 5.0) || gap_s > 3.0 / std::max<unsigned>(info_.rate, 1)) {
+    window_start_ = now;  // keep the rate recent; a stall is not the radio's rate
     window_bytes_ = 0;
+    window_gap_ = {};
     return;
   }
   if (late_run_ < 3 || now < hold_until_ || span_s < 2.0) return;
@@ -744,6 +754,7 @@ void EpuckClient::check_pace(Clock::time_point now) {
   late_run_ = 0;
   window_start_ = now;
   window_bytes_ = 0;
+  window_gap_ = {};
   budget_final_ = units(0.95 * arriving);
   if (budget_ != 0 && budget_final_ >= budget_) return;
   budget_drain_ = units(0.5 * arriving);

@@ -132,19 +132,20 @@ std::string Link::camera_off_reason() const {
   if (!opt_.client.camera) return "";
   if (!client_.camera_off_reason().empty()) return client_.camera_off_reason();
   if (!images_blocked_) return "";
-  // Why this link polls: it is what decides whether streaming would have helped.
-  const auto& fw = client_.firmware();
-  std::string why;
-  if (fw.has_streaming() && opt_.client.stream_rate_hz == 0)
-    why = "polling forced (link.stream_rate_hz = 0) on our firmware, which can stream";
-  else if (fw.kind == mas::serial::FirmwareKind::Ours)
-    why = "our firmware " + fw.version + " cannot stream";
-  else
-    why = std::string(mas::serial::to_string(fw.kind)) + " firmware, no streaming";
   return "image strips cannot fit between polls within the proximity bound (poll round trip " +
          std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(client_.predicted_poll()).count()) +
-         " ms wall): " + why + "; the round trip is checked again every " +
+         " ms wall): " + polling_reason() + "; the round trip is checked again every " +
          std::to_string(std::chrono::duration_cast<std::chrono::seconds>(opt_.recheck_blocked).count()) + " s";
+}
+
+// What decides whether streaming would have helped.
+std::string Link::polling_reason() const {
+  if (client_.streaming()) return "";
+  const auto& fw = client_.firmware();
+  if (fw.has_streaming() && opt_.client.stream_rate_hz == 0)
+    return "polling forced (link.stream_rate_hz = 0) on our firmware, which can stream";
+  if (fw.kind == mas::serial::FirmwareKind::Ours) return "our firmware " + fw.version + " cannot stream";
+  return std::string(mas::serial::to_string(fw.kind)) + " firmware, no streaming";
 }
 
 void Link::block_images(Clock::duration strip) {

@@ -178,6 +178,7 @@ void PtyRobot::run() {
     const double radio_rate = radio_bps_ * scale_;  // bytes per wall second
     if (radio_rate > 0) {  // the UART waits while the radio's buffer is full
       const double backlog = std::max(0.0, std::chrono::duration<double>(radio_free_ - now).count() * radio_rate);
+      radio_peak_ = std::max(radio_peak_, backlog);
       room = std::min<std::size_t>(room, static_cast<std::size_t>(std::max(0.0, radio_buffer_ - backlog)));
     }
     std::size_t n_out = 0;

@@ -60,6 +60,10 @@ class PtyRobot {
   // sim/hil_stub/hil_stub/robot/profiles.py): it carries `bytes_per_s` of robot time, and the
   // UART waits while `buffer_bytes` are queued in it. 0: none (the bare wire).
   void set_radio(double bytes_per_s, double buffer_bytes = 1024);
+  // Most bytes queued in the radio since the last reset_radio_peak() (what a sensor packet
+  // waited behind).
+  double radio_peak() { return with([&](epuck_host*) { return radio_peak_; }); }
+  void reset_radio_peak() { with([&](epuck_host*) { radio_peak_ = 0; return 0; }); }
   // Changes the robot -> host latency given at construction (bytes already sent keep theirs).
   void set_latency(std::chrono::milliseconds latency);
   // Bytes hit so far (corrupted, dropped), both directions.
@@ -86,7 +90,7 @@ class PtyRobot {
   int master_ = -1;  // guarded by mu_
   std::string dir_, link_;
   std::vector<uint8_t> inject_, received_;
-  double radio_bps_ = 0, radio_buffer_ = 1024;      // guarded by mu_
+  double radio_bps_ = 0, radio_buffer_ = 1024, radio_peak_ = 0;  // guarded by mu_
   std::chrono::steady_clock::time_point radio_free_{};  // robot thread: the radio's last byte leaves then
   double corrupt_rate_ = 0, drop_rate_ = 0;  // guarded by mu_, as the fault counts
   bool faults_to_robot_ = true, faults_to_host_ = false;

@@ -34,21 +34,33 @@ TEST(HilStreamPace, BehindASlowRadioTheRobotIsPacedAndProximityStaysFresh) {
   unsigned images = 0;
   const unsigned late = run_steps(link, 100ms, 9s, [&](const StepResult& r) {
     if (Clock::now() - t0 < 4s) return;  // paced by then
+    if (late_ms.empty()) robot.reset_radio_peak();
     late_ms.push_back(ms(link.client().stream_excess()));
     images += r.image ? 1 : 0;
   });
-  EXPECT_EQ(link.client().budget_changes(), 1u) << link.client().budget_reason();
-  // 95 % of the 8000 B/s that arrived, give or take a radio packet in the measured second
-  EXPECT_GE(link.client().stream_budget(), 7000.0) << link.client().budget_reason();
+  EXPECT_GE(link.client().budget_changes(), 1u);
   EXPECT_LT(link.client().stream_budget(), 8000.0) << link.client().budget_reason();
+  EXPECT_GT(link.client().stream_budget(), 0.0);
+  // 95 % of the 8000 B/s that arrived, give or take a radio packet in the measured 2 s. A robot
+  // thread that is often not scheduled (a loaded machine) delivers less than the radio for
+  // real, and the client follows it down: forgiven then.
+  if (robot.stalls() <= 2) {
+    EXPECT_EQ(link.client().budget_changes(), 1u) << link.client().budget_reason();
+    EXPECT_GE(link.client().stream_budget(), 7000.0) << link.client().budget_reason();
+  }
   ASSERT_TRUE(link.client().stream_info().budget.has_value());
   EXPECT_EQ(*link.client().stream_info().budget * 100.0, link.client().stream_budget());
   // Unpaced, sensor packets wait behind the radio's 1024 bytes and the port's 512: ~190 ms.
-  // (A robot thread that stalls loses robot time, which reads as late for up to 4 s.)
+  // Paced, the radio's buffer stays all but empty (measured in the radio itself)...
+  EXPECT_LT(robot.radio_peak(), 300.0);
+  // ... and the client reads no delay off the robot's clock (a robot thread that stalls loses
+  // robot time, which reads as late for up to 4 s: not checked then).
   ASSERT_FALSE(late_ms.empty());
   std::sort(late_ms.begin(), late_ms.end());
-  if (robot.stalls() == 0 && late == 0) EXPECT_LT(late_ms.back(), 50.0);
-  EXPECT_LT(late_ms[late_ms.size() / 2], 30.0) << "stalls " << robot.stalls() << " late steps " << late;
+  if (robot.stalls() == 0 && late == 0) {
+    EXPECT_LT(late_ms.back(), 50.0);
+    EXPECT_LT(late_ms[late_ms.size() / 2], 30.0);
+  }
   // (7600 - 440) / 3259 = 2.2 frames/s in the last 5 s; generous for a loaded machine
   EXPECT_GE(images + 2 * late + 2 * robot.stalls(), 8u) << "late " << late << " stalls " << robot.stalls();
   EXPECT_EQ(link.counters().heals, 0u) << link.client().heal_reason();

@@ -242,6 +242,8 @@ class EpuckClient {
   unsigned late_run_ = 0;              // sensor packets in a row later than the bound
   Clock::time_point window_start_{};   // bytes received since then, for the arrival rate
   uint64_t window_bytes_ = 0;
+  Clock::duration window_gap_{};       // longest wait between two sensor packets in the window
+  std::optional<Clock::time_point> last_sensor_;
   uint8_t budget_final_ = 0, budget_drain_ = 0;  // a lowering in progress: drain first
   std::optional<Clock::time_point> drain_until_;
   Clock::time_point hold_until_{};     // no new lowering before (the radio is still draining)

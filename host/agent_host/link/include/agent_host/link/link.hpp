@@ -87,6 +87,9 @@ class Link {
   bool streaming() const { return client_.streaming(); }
   // Why the camera is not running although it was asked for; empty while it runs.
   std::string camera_off_reason() const;
+  // Why this link polls instead of streaming (stock firmware, ours without streaming, or
+  // polling forced); empty while it streams.
+  std::string polling_reason() const;
   Clock::duration backoff() const { return backoff_; }
   const EpuckClient& client() const { return client_; }
 
