@@ -1,7 +1,8 @@
 /* epk_stream.c: the streaming extension (serial.md §9): after -'s' the robot pushes framed
  * packets by itself (sensors at the host's rate, camera frames chunked into the gaps, replies
  * to commands framed too), paced at the wire's byte rate, or at the host's byte budget when
- * a slower radio lies behind the UART, so a sensor packet never waits behind a queue. Packet: [0xA0|type][seq][len u16][payload][CRC-16/CCITT-FALSE u16]. */
+ * a slower radio lies behind the UART, so a sensor packet never waits behind a queue.
+ * Packet: [0xA0|type][seq][len u16][payload][CRC-16/CCITT-FALSE u16]. */
 #include "epk_internal.h"
 
 #define SYNC 0xA0u
