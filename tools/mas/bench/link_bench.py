@@ -12,6 +12,9 @@ Where each figure comes from:
 - frames/s: the agent host's status lines (`frames received N` by the link at mission `t=`),
   the rise from the end of --warmup to the last line before the stop, over that mission time;
   `used/s` the same for `images N`, the frames the control steps used (one per step at most);
+- proximity age from the robot's sample: the agent host's `from the robot's sample median M p99 P
+  max X` (mission ms from when the robot sampled it, as the host reads the robot's clock off
+  the sensor packets' period, to the control step that uses it; polling: from the request);
 - proximity age: the agent host's `prox age ms median M p99 P` (mission ms from the sample's
   arrival on the host to the control step that uses it, every step of the run; the link's
   one-way transit comes on top: --transit measures it on the robot's clock, the step counters
@@ -60,6 +63,7 @@ _STATUS = re.compile(r"status t=([0-9.]+)s .* images (\d+) ")
 _RECEIVED = re.compile(r" frames received (\d+)")
 _ERRORS = re.compile(r" errors (\d+) \(")
 _AGE = re.compile(r"prox age ms median (\d+) p99 (\d+)")
+_RAGE = re.compile(r"from the robot's sample median (\d+) p99 (\d+) max (\d+)")
 
 
 def allowed_fps(profile, hz: int = STREAM_HZ) -> float:
@@ -82,7 +86,7 @@ def counts_arg(text: str) -> list[int]:
 def agent_log(run_dir: str, rid: int) -> dict:
     """(mission t, frames received, frames used) of each status line but the one after the
     stop, and the last proximity-age figures, of one agent host's log."""
-    pts, age, errors = [], None, 0
+    pts, age, rage, errors = [], None, None, 0
     try:
         with open(os.path.join(run_dir, "logs", f"agent_host_{rid}.log"), encoding="utf-8", errors="replace") as f:
             for line in f:
@@ -95,9 +99,12 @@ def agent_log(run_dir: str, rid: int) -> dict:
                     a = _AGE.search(line)
                     if a:
                         age = (int(a.group(1)), int(a.group(2)))
+                    ra = _RAGE.search(line)
+                    if ra:
+                        rage = tuple(int(g) for g in ra.groups())
     except OSError:
         pass
-    return {"status": pts[:-1], "age": age, "errors": errors}     # the last line is the one after the stop
+    return {"status": pts[:-1], "age": age, "robot_age": rage, "errors": errors}     # the last line is the one after the stop
 
 
 def rate(points: list[tuple[float, float]], t0: float, t1: float = math.inf) -> float | None:
@@ -169,6 +176,9 @@ def one_run(n: int, profile: str, mode: str, a, out: str, attempt: int = 1) -> l
                      "allowed_fps": round(allowed_fps(prof, a.stream_rate), 3),
                      "prox_age_median_ms": lg["age"][0] if lg["age"] else None,
                      "prox_age_p99_ms": lg["age"][1] if lg["age"] else None,
+                     "robot_age_median_ms": lg["robot_age"][0] if lg["robot_age"] else None,
+                     "robot_age_p99_ms": lg["robot_age"][1] if lg["robot_age"] else None,
+                     "robot_age_max_ms": lg["robot_age"][2] if lg["robot_age"] else None,
                      "wire_share": None if bps is None else round(bps / wire, 4),
                      "wall_s": round(wall, 1)})
     if not rows or all(r["frames_per_s"] is None for r in rows):
@@ -267,17 +277,19 @@ def plot(rows: list[dict], path: str, title: str) -> None:
     keys = sorted({(r["profile"], r["mode"]) for r in rows}, key=lambda k: (k[0], k[1] != "stream"))
     colour = {p: f"C{i}" for i, p in enumerate(dict.fromkeys(k[0] for k in keys))}
     right = max(r["robots"] for r in rows) + 0.1
+    # the age from the robot's sample where the agent hosts report it, else from the arrival
+    age_key = "robot_age_p99_ms" if any(r.get("robot_age_p99_ms") is not None for r in rows) else "prox_age_p99_ms"
     for prof, mode in keys:
         sel = [r for r in rows if r["profile"] == prof and r["mode"] == mode]
         ns = sorted({r["robots"] for r in sel})
         style = dict(color=colour[prof], marker="o" if mode == "stream" else "s",
                      linestyle="-" if mode == "stream" else "--", label=f"{prof}, {mode}")
-        for ax, key, scale in ((axes[0], "frames_per_s", 1.0), (axes[1], "prox_age_p99_ms", 1.0),
+        for ax, key, scale in ((axes[0], "frames_per_s", 1.0), (axes[1], age_key, 1.0),
                                (axes[2], "wire_share", 100.0)):
             ys = []
             for n in ns:
-                vals = [r[key] for r in sel if r["robots"] == n and r[key] is not None]
-                pick = max if key == "prox_age_p99_ms" else statistics.mean   # the worst robot's age
+                vals = [r.get(key) for r in sel if r["robots"] == n and r.get(key) is not None]
+                pick = max if key == age_key else statistics.mean   # the worst robot's age
                 ys.append(pick(vals) * scale if vals else float("nan"))
             ax.plot(ns, ys, **style)
     for prof in sorted({r["profile"] for r in rows}):
@@ -293,7 +305,8 @@ def plot(rows: list[dict], path: str, title: str) -> None:
     for ax in axes:
         ax.set_xticks(sorted({r["robots"] for r in rows}))
     for ax, label in zip(axes, ("camera frames per mission s (mean per robot)",
-                                "proximity age at use, p99, worst robot (mission ms)",
+                                "proximity age at use, p99, worst robot (mission ms)" +
+                                ("\nfrom the robot's sample" if age_key == "robot_age_p99_ms" else ""),
                                 "robot-to-host wire used (%)")):
         ax.set_xlabel("robots")
         ax.set_ylabel(label, fontsize=9)
@@ -366,12 +379,15 @@ def main() -> int:
           f"streams at {a.stream_rate} Hz; "
           f"{os.cpu_count()} CPUs, load average {load0[0]:.1f} before, {load1[0]:.1f} after")
     print(f"{'profile':10} {'mode':6} {'N':>2} {'robot':>5} {'frames/s':>8} {'of allowed':>10} {'used/s':>6} "
-          f"{'prox age med':>12} {'p99 ms':>6} {'wire':>6} {'pty lost':>8} {'link errors':>11}")
+          f"{'prox age med':>12} {'p99 ms':>6} {'from sample med':>15} {'p99':>4} {'max':>4} {'wire':>6} "
+          f"{'pty lost':>8} {'link errors':>11}")
     for r in rows:
         share = r["frames_per_s"] / r["allowed_fps"] if r["frames_per_s"] is not None else None
         print(f"{r['profile']:10} {r['mode']:6} {r['robots']:2d} {r['robot']:5d} {fmt(r['frames_per_s'], '8.2f')} "
               f"{fmt(share, '10.0%')} {fmt(r['frames_used_per_s'], '6.2f')} {fmt(r['prox_age_median_ms'], '12d')} "
-              f"{fmt(r['prox_age_p99_ms'], '6d')} {fmt(r['wire_share'], '6.0%')} {fmt(r['pty_overflow_bytes'], '8d')} "
+              f"{fmt(r['prox_age_p99_ms'], '6d')} {fmt(r.get('robot_age_median_ms'), '15d')} "
+              f"{fmt(r.get('robot_age_p99_ms'), '4d')} {fmt(r.get('robot_age_max_ms'), '4d')} "
+              f"{fmt(r['wire_share'], '6.0%')} {fmt(r['pty_overflow_bytes'], '8d')} "
               f"{fmt(r['link_errors'], '11d')}")
     print("\ntargets (streaming): proximity age p99 <= 100 ms; ideal >= 3.4 frames/s and >= 95 % of the wire; "
           "bluetooth >= 90 % of the allowed rate")
@@ -381,10 +397,13 @@ def main() -> int:
             continue
         worst = min(sel, key=lambda r: r["frames_per_s"])
         ages = [r["prox_age_p99_ms"] for r in sel if r["prox_age_p99_ms"] is not None]
+        rages = [r["robot_age_max_ms"] for r in sel if r.get("robot_age_max_ms") is not None]
+        rp99 = [r["robot_age_p99_ms"] for r in sel if r.get("robot_age_p99_ms") is not None]
         wires = [r["wire_share"] for r in sel if r["wire_share"] is not None]
         print(f"  {p}: slowest robot {worst['frames_per_s']:.2f} frames/s = "
               f"{worst['frames_per_s'] / worst['allowed_fps']:.0%} of the {worst['allowed_fps']:.2f} allowed "
               f"({worst['robots']} robots); proximity age p99 at most {max(ages) if ages else '-'} ms; "
+              f"from the robot's sample p99 at most {max(rp99) if rp99 else '-'} ms, max {max(rages) if rages else '-'} ms; "
               f"wire {min(wires):.0%}..{max(wires):.0%}" if wires else "")
     for t in transits:
         pace = f"paced at {t['budget_bps']} B/s" if t.get("budget_bps") else "at the wire's pace"
