@@ -708,8 +708,7 @@ bool EpuckClient::send_budget(uint8_t b) {
 // Automatic budget: a radio slower than the robot's pace fills its buffer, so every sensor
 // packet arrives later than the one before. Sensor packets later than max(60 ms, two periods)
 // (robot time) while clearly fewer bytes arrive than the robot sends (under 80 % over at least
-// 2 s: a host or HIL that stalls a few hundred ms does not lower it): the radio is the
-// bottleneck (an 8000 B/s radio behind the 11520 B/s UART gives 69 %). Not when a sensor packet
+// half a second): the radio is the bottleneck (an 8000 B/s radio behind the 11520 B/s UART gives 69 %). Not when a sensor packet
 // came more than three periods after the one before in that window: a radio that backs up
 // still delivers every packet, a robot or host that stalled does not (it lost that time). A
 // radio within 20 % of the robot's pace is not found this way: give stream_budget_bps then. Drain its buffer at half the arrival rate (for
@@ -744,7 +743,7 @@ void EpuckClient::check_pace(Clock::time_point now) {
     window_gap_ = {};
     return;
   }
-  if (late_run_ < 3 || now < hold_until_ || span_s < 2.0) return;
+  if (late_run_ < 3 || now < hold_until_ || span_s < 0.5) return;
   const double arriving = static_cast<double>(window_bytes_) / span_s;
   const double pace = budget_ ? budget_ * st::kBudgetUnit : 11520.0;
   if (arriving >= 0.8 * pace) return;  // the link carries what the robot sends: late for another reason

@@ -29,7 +29,7 @@ TEST(HilStreamPace, BehindASlowRadioTheRobotIsPacedAndProximityStaysFresh) {
   ASSERT_TRUE(link.start()) << link.last_error();
   ASSERT_TRUE(link.streaming());
   EXPECT_TRUE(link.client().stream_paced());
-  const auto t0 = Clock::now();  // found after 2 s of robot time, drained within 0.5 s
+  const auto t0 = Clock::now();  // found within a second of robot time, drained within 0.5 s
   std::vector<double> late_ms;
   unsigned images = 0;
   const unsigned late = run_steps(link, 100ms, 9s, [&](const StepResult& r) {
