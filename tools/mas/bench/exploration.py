@@ -163,14 +163,16 @@ CODE_DIRS = ("sim/batch", "sim/hil_stub", "host/state_server", "host/agent_host/
 
 
 def code_fingerprint() -> str | None:
-    """The git trees of CODE_DIRS at HEAD plus any uncommitted change in them, hashed; None
-    outside a git checkout (then only the presets are compared)."""
+    """The files of CODE_DIRS at HEAD (their blob ids, documentation left out) plus any
+    uncommitted change in them, hashed; None outside a git checkout (then only the presets are
+    compared)."""
     import hashlib
     import subprocess
     try:
-        trees = subprocess.run(["git", "rev-parse", *(f"HEAD:{d}" for d in CODE_DIRS)], cwd=REPO, check=True,
-                               capture_output=True, text=True).stdout
-        diff = subprocess.run(["git", "diff", "HEAD", "--", *CODE_DIRS], cwd=REPO, check=True,
+        listing = subprocess.run(["git", "ls-tree", "-r", "HEAD", "--", *CODE_DIRS], cwd=REPO, check=True,
+                                 capture_output=True, text=True).stdout
+        trees = "".join(line + "\n" for line in listing.splitlines() if not line.endswith(".md"))
+        diff = subprocess.run(["git", "diff", "HEAD", "--", *CODE_DIRS, ":(exclude)*.md"], cwd=REPO, check=True,
                               capture_output=True).stdout
     except (OSError, subprocess.CalledProcessError):
         return None
@@ -401,15 +403,35 @@ def _throughput_lines(figures) -> list[str]:
     return L
 
 
+def finished_only(plan) -> list[dict]:
+    """The runs of `plan` already in its folders (nothing is run); says what is missing."""
+    from batch_sim.study import finished_runs, jobs
+    rows, missing = [], {}
+    for study, d in plan:
+        done = finished_runs(d)
+        for j in jobs(study, d):
+            if j.key in done:
+                rows.append(done[j.key])
+            else:
+                missing[j.conf["robots"]] = missing.get(j.conf["robots"], 0) + 1
+    print(f"--report-only: {len(rows)} finished runs" + (
+        "; missing " + ", ".join(f"{m} at N = {n}" for n, m in sorted(missing.items())) if missing else ""), flush=True)
+    return rows
+
+
 def benchmark(a) -> int:
     t_start = time.monotonic()
-    changed = forget_changed_presets(a.out, a.controllers, code_fingerprint())
-    if changed:
-        print(f"presets or code changed since the runs in {a.out} (or not recorded): {', '.join(changed)}; "
-              "their runs are redone", flush=True)
-    plan = _studies(a, a.out)
-    with _cluster(a.workers) as cluster:
-        rows, figures = run_all(plan, a, cluster.scheduler_address)
+    figures = []
+    if a.report_only:
+        rows = finished_only(_studies(a, a.out))
+    else:
+        changed = forget_changed_presets(a.out, a.controllers, code_fingerprint())
+        if changed:
+            print(f"presets or code changed since the runs in {a.out} (or not recorded): {', '.join(changed)}; "
+                  "their runs are redone", flush=True)
+        plan = _studies(a, a.out)
+        with _cluster(a.workers) as cluster:
+            rows, figures = run_all(plan, a, cluster.scheduler_address)
     rows = [r for r in rows if r["robots"] in a.robots]
     write_csv(rows, os.path.join(a.out, "runs.csv"))
     if a.csv:
@@ -548,6 +570,8 @@ def parse(argv=None):
     ap.add_argument("--out", default=None, help="work folder (default runs/bench/exploration, -quick with --quick)")
     ap.add_argument("--csv", default=None, help="all runs (default docs/figures/exploration_bench.csv; '' for none)")
     ap.add_argument("--plot", default=None, help="default docs/figures/exploration_bench.png; '' for none")
+    ap.add_argument("--report-only", action="store_true",
+                    help="run nothing: report the runs already in --out (an interrupted study), as they are")
     ap.add_argument("--charge-sweep", action="store_true", help="the cell charge sweep instead")
     ap.add_argument("--charge-robots", type=int, default=3)
     ap.add_argument("--charge-seeds", type=int, default=10)
