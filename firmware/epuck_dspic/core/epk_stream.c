@@ -179,6 +179,16 @@ static void enter(epk_ctx *c)
     s->flags = s->start_flags;
     s->pace = s->start_pace;
     s->mpt = pace_mpt(s->pace);
+    if (s->flags & (F_PROX | F_STEPS)) {
+        /* Sensor packets take at most half the output, so replies, a stop and image chunks
+         * always get through (a small budget at 100 Hz starved them: a fuzz finding); the
+         * info packet reports the lowered rate. mpt * 10 is the output in bytes per second. */
+        uint16_t bytes = (uint16_t)(OVERHEAD + ((s->flags & F_PROX) ? 12u : 0u) +
+                                    ((s->flags & F_STEPS) ? 4u : 0u));
+        uint32_t fit = ((uint32_t)s->mpt * 10u) / (2u * bytes);
+        if (s->rate > fit)
+            s->rate = (uint8_t)(fit < EPK_ST_RATE_MIN ? EPK_ST_RATE_MIN : fit);
+    }
     s->period = (uint16_t)(10000u / s->rate);
     s->due = s->now;
     s->info_pending = 1;

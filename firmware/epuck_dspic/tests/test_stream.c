@@ -206,6 +206,29 @@ TEST(stream_restarted_while_bytes_are_queued_still_queues_at_most_512)
     epuck_host_free(h);
 }
 
+TEST(stream_budget_too_small_for_the_sensor_rate_lowers_the_rate_and_still_stops)
+{
+    /* 100 sensor packets/s (22 bytes each) do not fit a 1000 B/s budget: the rate in effect is
+     * lowered so that they take at most half of it, and replies and the stop still get out
+     * (before, they waited behind the sensors for ever: a fuzz finding). */
+    static const uint8_t start[] = { 0x8d, 100, 3 | 8, 10, 0 };
+    epuck_host *h = r_boot();
+    run_stats s;
+    stats_init(&s);
+    r_send(h, start, sizeof start);
+    run_stream(h, &s, 5000);
+    CHECK(epuck_host_stream_rate(h) <= 22u && epuck_host_stream_rate(h) >= 20u);
+    CHECK_INT(s.last[SRX_INFO].payload[1], epuck_host_stream_rate(h));
+    r_sends(h, "V\r");
+    run_stream(h, &s, 5000);
+    CHECK(s.n[SRX_REPLY] >= 1u);
+    r_send(h, stop_stream, sizeof stop_stream);
+    run_stream(h, &s, 5000);
+    CHECK_INT(epuck_host_stream_rate(h), 0);
+    CHECK_INT(s.rx.bad_crc, 0);
+    epuck_host_free(h);
+}
+
 TEST(stream_stopped_by_the_hosts_resync_prefix)
 {
     /* the agent host's resync: 00 x5, CR, then -'s' 0 0 and 00 (serial.md 7) */
