@@ -15,7 +15,8 @@ import pytest
 
 from e2e_helpers import REPO, mission_wall_budget
 
-pytestmark = pytest.mark.slow
+# Its subprocess may take 3 mission budgets (two full-stack missions and the batch): so may the test.
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(3 * mission_wall_budget() + 60)]
 
 
 def test_full_stack_and_batch_complete_and_roughly_agree(tmp_path, mas_env):
