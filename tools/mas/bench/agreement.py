@@ -104,6 +104,8 @@ def full_stack(robots: int, seed: int, a, out: str) -> dict:
     old = reused(a, seed)
     if old is not None:
         return old
+    if os.path.exists(run_dir):   # a run folder is resumed from its journal: keep the old one aside
+        os.rename(run_dir, f"{run_dir}.old-{time.strftime('%Y%m%d-%H%M%S')}")
     rc = subprocess.call([sys.executable, "-m", "mas_cli", "sim", "--robots", str(robots), "--seed", str(seed),
                           "--completion", str(a.completion), "--time-scale", str(a.time_scale),
                           "--link-profile", a.link_profile,
