@@ -708,10 +708,11 @@ bool EpuckClient::send_budget(uint8_t b) {
 // Automatic budget: a radio slower than the robot's pace fills its buffer, so every sensor
 // packet arrives later than the one before. Sensor packets later than max(60 ms, two periods)
 // (robot time) while clearly fewer bytes arrive than the robot sends (under 80 % over at least
-// half a second): the radio is the bottleneck (an 8000 B/s radio behind the 11520 B/s UART gives 69 %). Not when a sensor packet
+// a second), or still late after two seconds of them with any shortfall (over 3 %: a pace
+// measured too high on a host that read in bursts): the radio is the bottleneck (an 8000 B/s radio behind the 11520 B/s UART gives 69 %). Not when a sensor packet
 // came more than three periods after the one before in that window: a radio that backs up
 // still delivers every packet, a robot or host that stalled does not (it lost that time). A
-// radio within 20 % of the robot's pace is not found this way: give stream_budget_bps then. Drain its buffer at half the arrival rate (for
+// radio within 3 % of the robot's pace is not found this way: give stream_budget_bps then. Drain its buffer at half the arrival rate (for
 // twice the delay), then pace at 95 % of the arrival rate and take the robot clock afresh. Only ever lowered (a reconnect
 // keeps it): a link that got better is not probed.
 void EpuckClient::check_pace(Clock::time_point now) {
@@ -743,10 +744,11 @@ void EpuckClient::check_pace(Clock::time_point now) {
     window_gap_ = {};
     return;
   }
-  if (late_run_ < 3 || now < hold_until_ || span_s < 0.5) return;
+  if (late_run_ < 3 || now < hold_until_ || span_s < 1.0) return;
   const double arriving = static_cast<double>(window_bytes_) / span_s;
   const double pace = budget_ ? budget_ * st::kBudgetUnit : 11520.0;
-  if (arriving >= 0.8 * pace) return;  // the link carries what the robot sends: late for another reason
+  const bool persistent = late_run_ >= 2u * std::max<unsigned>(info_.rate, 1);  // two seconds late
+  if (arriving >= (persistent ? 0.97 : 0.8) * pace) return;  // the link carries what the robot sends
   const auto units = [](double bps) {
     return static_cast<uint8_t>(std::clamp<double>(std::floor(bps / st::kBudgetUnit), st::kBudgetMin, st::kBudgetMax));
   };

@@ -76,9 +76,9 @@ struct ClientOptions {
   // radio that drains slower than the UART (Bluetooth SPP ~8000 B/s): at or below the radio's
   // rate nothing queues in it and sensor packets are not delayed behind image chunks. 0: the
   // client measures it: it starts at the wire rate and, when sensor packets come later and
-  // later while under 80 % of the bytes the robot sends arrive, paces the robot at 95 % of
-  // what arrived (found about a second after the stream starts). 11520 or more: the wire,
-  // never changed.
+  // later while under 80 % of the bytes the robot sends arrive (or under 97 % for two
+  // seconds), paces the robot at 95 % of what arrived (found about a second after the stream
+  // starts). 11520 or more: the wire, never changed.
   double stream_budget_bps = 0;
   // Wall-clock bound on the age of the newest proximity sample while the motors run: a wait
   // that outlasts it sends zero speeds (the next poll or speed command starts them again).
