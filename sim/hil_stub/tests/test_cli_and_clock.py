@@ -15,8 +15,16 @@ from hil_stub.control import send_command
 ROOT = Path(__file__).resolve().parents[3]
 
 
+def stub_env() -> dict[str, str]:
+    """The stub's own packages and the native world (hil_world, in the build tree) on the path,
+    not the venv's pointer to whichever clone last ran set-up."""
+    build_python = Path(os.environ.get("MAS_BUILD", ROOT / "build")) / "python"
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(ROOT / "sim/hil_stub"), str(ROOT / "protocol/python"), str(build_python)]))
+
+
 def test_command_prints_endpoints_and_stops_on_sigterm(firmware, tmp_path):
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "sim/hil_stub"), str(ROOT / "protocol/python")]))
+    env = stub_env()
     run = tmp_path / "run"
     p = subprocess.Popen([sys.executable, "-m", "hil_stub", "--robots", "2", "--vrpn-port", "0",
                           "--time-scale", "2", "--boot-window", "0.05", "--run-dir", str(run)],
@@ -45,7 +53,7 @@ def test_command_prints_endpoints_and_stops_on_sigterm(firmware, tmp_path):
 def test_bad_world_file_is_a_clear_error(tmp_path):
     bad = tmp_path / "w.toml"
     bad.write_text("[arena]\nwidht = 3\n")
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "sim/hil_stub"), str(ROOT / "protocol/python")]))
+    env = stub_env()
     r = subprocess.run([sys.executable, "-m", "hil_stub", "--world", str(bad)], capture_output=True,
                        text=True, env=env, timeout=30)
     assert r.returncode == 2 and "unknown key 'arena.widht'" in r.stderr
