@@ -5,71 +5,11 @@
 #include "t.h"
 #include "harness.h"
 #include "stream_rx.h"
+#include "stream_run.h"
 
 static const uint8_t start_20_all[] = { 0x8d, 20, 7, 0 };
 /* -'s' 20 Hz, all flags, bit 3: a budget byte follows, 80 x 100 B/s (a radio's 8000 B/s) */
 static const uint8_t start_20_all_8000[] = { 0x8d, 20, 7 | 8, 80, 0 };
-
-typedef struct {
-    srx rx;
-    unsigned n[5];                  /* packets per type */
-    unsigned long bytes;
-    unsigned frames;                /* image chunks that completed a frame */
-    uint16_t frame_bytes;           /* from the info packet */
-    long last_sensor_tick, worst_gap, best_gap;
-    int seq_errors, last_seq;
-    srx_packet last[5];
-} run_stats;
-
-static void stats_init(run_stats *s)
-{
-    memset(s, 0, sizeof *s);
-    s->last_sensor_tick = -1;
-    s->best_gap = 1000000;
-    s->last_seq = -1;
-}
-
-/* Runs `ticks`, one at a time, decoding everything the robot sends. */
-static void run_stream(epuck_host *h, run_stats *s, uint32_t ticks)
-{
-    uint8_t buf[256];
-    uint32_t i;
-    srx_packet p;
-    for (i = 0; i < ticks; i++) {
-        size_t n;
-        epuck_host_run(h, 1);
-        n = epuck_host_uart_out(h, buf, sizeof buf);
-        s->bytes += n;
-        (void)srx_feed(&s->rx, buf, n);
-        while (srx_next(&s->rx, &p)) {
-            long t = (long)epuck_host_time_ticks(h);
-            if (s->last_seq >= 0 && p.seq != (uint8_t)(s->last_seq + 1))
-                s->seq_errors++;
-            s->last_seq = p.seq;
-            if (p.type < 5) {
-                s->n[p.type]++;
-                s->last[p.type] = p;
-            }
-            if (p.type == SRX_INFO)
-                s->frame_bytes = (uint16_t)(p.payload[8] | p.payload[9] << 8);
-            if (p.type == SRX_SENSORS) {
-                if (s->last_sensor_tick >= 0 && s->n[SRX_SENSORS] > 2) {
-                    long gap = t - s->last_sensor_tick;
-                    if (gap > s->worst_gap)
-                        s->worst_gap = gap;
-                    if (gap < s->best_gap)
-                        s->best_gap = gap;
-                }
-                s->last_sensor_tick = t;
-            }
-            if (p.type == SRX_IMAGE) {
-                uint16_t off = (uint16_t)(p.payload[0] | p.payload[1] << 8);
-                if (s->frame_bytes && off + p.len - 2u == s->frame_bytes)
-                    s->frames++;
-            }
-        }
-    }
-}
 
 TEST(stream_paced_at_the_hosts_byte_budget)
 {
