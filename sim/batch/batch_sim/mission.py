@@ -117,7 +117,7 @@ def _set_param(params, dotted: str, value) -> None:
 
 
 def camera_link(profile, control_hz: float = 10.0, sensor_hz: float = 20.0,
-                frame_bytes: int = 3203) -> tuple[float, float]:
+                frame_bytes: int = 3203, pace_bps: float | None = None) -> tuple[float, float]:
     """(camera_every, camera_delay_steps) that model streaming 40x40 RGB565 frames over a link
     profile (hil_stub.robot.profiles), as the firmware streams them (epk_stream.c): it takes
     the next frame as soon as the last chunk of the previous one has left its buffer, so frames
@@ -125,12 +125,21 @@ def camera_link(profile, control_hz: float = 10.0, sensor_hz: float = 20.0,
     LinkProfile.stream_frame_seconds). A frame reaches the host after its own wire time, behind
     what the radio's buffer still holds of the previous frame then (buffer_bytes, at the same
     rate) and one radio latency; the agent host detects on it in the control step after the one
-    it arrived in (agent.cpp: the frame read while filling a step is used by the next)."""
-    if control_hz <= 0 or sensor_hz < 0:
-        raise ValueError("camera_link: control_hz > 0 and sensor_hz >= 0")
-    frame_s = profile.stream_frame_seconds(sensor_hz, frame_bytes)
+    it arrived in (agent.cpp: the frame read while filling a step is used by the next).
+    pace_bps: the firmware's byte budget when the host paces the stream below the radio's rate
+    (the agent host's automatic pacing picks 95 % of what arrives): frames then come at that
+    rate and the radio's buffer stays empty, so their delay has no buffer term."""
+    if control_hz <= 0 or sensor_hz < 0 or (pace_bps is not None and not pace_bps > sensor_hz * 28):
+        raise ValueError("camera_link: control_hz > 0, sensor_hz >= 0, pace_bps above the sensor packets' rate")
+    paced = pace_bps is not None and pace_bps < min(11520.0, profile.throughput)
+    if paced:
+        frame_s = frame_bytes / (pace_bps - sensor_hz * 28)
+    else:
+        frame_s = profile.stream_frame_seconds(sensor_hz, frame_bytes)
     delay_s = frame_s + 1.0 / control_hz
-    if profile.radio:
+    if profile.radio and paced:
+        delay_s += profile.latency_ms / 1000.0
+    elif profile.radio:
         rate = max(min(11520.0, profile.throughput) - sensor_hz * 28, 1.0)
         delay_s += min(profile.buffer_bytes, frame_bytes) / rate + profile.latency_ms / 1000.0
     return control_hz * frame_s, control_hz * delay_s

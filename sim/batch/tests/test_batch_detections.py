@@ -67,6 +67,12 @@ def test_the_camera_follows_the_link_profile_at_its_fractional_frame_period():
     assert delay == pytest.approx(every + 1 + 10 * (1024 / (8000 - 20 * 28) + 0.015))
     ideal_every, ideal_delay = camera_link(load_profile("ideal"))
     assert ideal_delay == pytest.approx(ideal_every + 1)
+    # Paced below the radio (the agent host's automatic budget): slower frames, no buffer wait.
+    p_every, p_delay = camera_link(bt, pace_bps=7600)
+    assert p_every == pytest.approx(10 * 3203 / (7600 - 560)) and p_delay == pytest.approx(p_every + 1 + 0.15)
+    assert camera_link(bt, pace_bps=11520) == (every, delay)     # a budget above the radio: unpaced
+    with pytest.raises(ValueError, match="pace_bps"):
+        camera_link(bt, pace_bps=100)
     spec = dict(world=load_world(THESIS), robots=2, seed=1, completion=1.0, time_limit_s=60.0, camera=True)
     r = run_mission(MissionSpec(**spec, camera_every=every, camera_delay_steps=delay))
     assert r.steps == 600

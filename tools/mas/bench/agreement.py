@@ -137,7 +137,7 @@ def reused(a, seed: int) -> dict | None:
 
 def batch(robots: int, seed: int, a, full: dict | None) -> dict:
     t0 = time.monotonic()
-    every, delay = camera_link(load_profile(a.link_profile))
+    every, delay = camera_link(load_profile(a.link_profile), pace_bps=a.batch_pace)
     starts = tuple(full.get("first_move_s") or ()) if full and a.batch_start == "measured" else ()
     r = run_mission(MissionSpec(world=default_world(), robots=robots, seed=seed, completion=a.completion,
                                 time_limit_s=a.time_limit, camera=not a.no_camera,
@@ -181,6 +181,9 @@ def main() -> int:
     ap.add_argument("--batch-start", choices=("measured", "together"), default="measured",
                     help="measured: each batch robot starts when the same seed's full-stack robot first "
                          "moved (the agent hosts start one after another); together: all at 0")
+    ap.add_argument("--batch-pace", type=float, default=None, metavar="BPS",
+                    help="the batch's camera as over a stream the host paces at BPS bytes/s "
+                         "(the agent host's automatic budget, its log says which); default unpaced")
     ap.add_argument("--reuse", action="store_true",
                     help="keep the completed full-stack runs of an earlier run into --out; run the batch again")
     ap.add_argument("--out", default="runs/agreement")
