@@ -98,6 +98,15 @@ class Mission:
             assert time.monotonic() < end, f"the mission loop did not start within {deadline} s of wall time"
             time.sleep(0.2)
 
+    def wait_for(self, pred, what: str, deadline: float = WALL_DEADLINE) -> None:
+        """Wait until pred() holds while the mission runs; fails naming `what` if the mission ended
+        or `deadline` wall seconds passed."""
+        end = time.monotonic() + deadline
+        while not pred():
+            assert self.proc.poll() is None, f"the mission ended: {self.output()[-3000:]}"
+            assert time.monotonic() < end, f"no {what} within {deadline} s: {self.output()[-3000:]}"
+            time.sleep(0.1)
+
     def finish(self, timeout: float | None = None) -> tuple[int, str]:
         rc = self.proc.wait(timeout=timeout or mission_wall_budget())
         self._reader.join(timeout=30)

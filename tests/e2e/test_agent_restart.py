@@ -7,11 +7,10 @@ import os
 import signal
 import subprocess
 import threading
-import time
 
 import pytest
 
-from e2e_helpers import WALL_DEADLINE, Mission, mission_wall_budget, process_alive
+from e2e_helpers import WALL_DEADLINE, Mission, mission_wall_budget
 
 from hil_stub.control import send_command
 from mas_protocol import bus, zsession
@@ -54,14 +53,6 @@ class ObsLog:
         self.session.close()
 
 
-def _wait(pred, what: str, mission: Mission, deadline: float = WALL_DEADLINE):
-    end = time.monotonic() + deadline
-    while not pred():
-        assert mission.proc.poll() is None, f"the mission ended: {mission.output()[-3000:]}"
-        assert time.monotonic() < end, f"no {what} within {deadline} s: {mission.output()[-3000:]}"
-        time.sleep(0.2)
-
-
 def test_restarted_agent_host_observations_are_applied(tmp_path, mas_env):
     run = tmp_path / "run"
     mission = Mission(run, mas_env, "--completion", "0.95")
@@ -74,13 +65,13 @@ def test_restarted_agent_host_observations_are_applied(tmp_path, mas_env):
         # Its front IR sensor reads an obstacle whatever it faces: proximity hits at once, so the
         # test need not wait for the robot to reach a wall (both incarnations see it).
         assert send_command(run / "hil" / "control.sock", "ir_stuck 1 0 3000")["ok"]
-        _wait(lambda: log.entries() >= 5, "observations from agent 1", mission)
+        mission.wait_for(lambda: log.entries() >= 5, "observations from agent 1")
         first = log.epochs()[0]
         os.kill(pids["agent_host_1"], signal.SIGKILL)
         # The tool's supervisor starts it again (same command, a new process: a new epoch).
-        _wait(lambda: "agent_host_1 back after" in mission.output(), "restarted agent host", mission)
-        _wait(lambda: len(log.epochs()) == 2 and log.entries(log.epochs()[1]) >= 10,
-              "observations from the restarted agent host", mission)
+        mission.wait_for(lambda: "agent_host_1 back after" in mission.output(), "restarted agent host")
+        mission.wait_for(lambda: len(log.epochs()) == 2 and log.entries(log.epochs()[1]) >= 10,
+                         "observations from the restarted agent host")
         second = log.epochs()[1]
         assert second != first
         with log.lock:
@@ -124,13 +115,13 @@ def test_agent_host_restarted_while_its_pty_is_hung_up_waits_and_its_absence_is_
         # 20 mission s without the pty: longer than the tool's 15 s link-loss bound (dropped).
         assert send_command(run / "hil" / "control.sock", "hangup 1 20")["ok"]
         os.kill(pids["agent_host_1"], signal.SIGKILL)
-        _wait(lambda: "agent_host_1 up again" in mission.output() and "waiting for its device" in mission.output(),
-              "the restarted agent host waiting for its device", mission)
-        _wait(lambda: "robot 1 dropped out: serial link down" in mission.output(), "robot 1 reported absent", mission)
-        _wait(lambda: "is there after" in agent_log.read_text(errors="replace")
-              and agent_log.read_text(errors="replace").count(" ready: ") == 2,
-              "the agent host connecting to the pty that came back", mission)
-        _wait(lambda: "robot 1: link back at mission" in mission.output(), "the tool seeing robot 1's link back", mission)
+        mission.wait_for(lambda: "agent_host_1 up again" in mission.output() and "waiting for its device" in mission.output(),
+                         "the restarted agent host waiting for its device")
+        mission.wait_for(lambda: "robot 1 dropped out: serial link down" in mission.output(), "robot 1 reported absent")
+        mission.wait_for(lambda: "is there after" in agent_log.read_text(errors="replace")
+                         and agent_log.read_text(errors="replace").count(" ready: ") == 2,
+                         "the agent host connecting to the pty that came back")
+        mission.wait_for(lambda: "robot 1: link back at mission" in mission.output(), "the tool seeing robot 1's link back")
         assert "agent_host_1 exited" not in mission.output().split("restarting it")[-1]   # no second restart
     finally:
         mission.proc.send_signal(signal.SIGINT)

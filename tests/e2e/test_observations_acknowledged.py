@@ -6,7 +6,6 @@ import json
 import os
 import signal
 import threading
-import time
 
 import pytest
 
@@ -49,14 +48,6 @@ class Watch:
         self.session.close()
 
 
-def _wait(pred, what: str, mission: Mission, deadline: float = WALL_DEADLINE):
-    end = time.monotonic() + deadline
-    while not pred():
-        assert mission.proc.poll() is None, f"the mission ended: {mission.output()[-3000:]}"
-        assert time.monotonic() < end, f"no {what} within {deadline} s: {mission.output()[-3000:]}"
-        time.sleep(0.1)
-
-
 def _agent_pid(run) -> int:
     return json.loads((run / "pids.json").read_text())["agent_host_1"]
 
@@ -73,24 +64,24 @@ def test_observations_published_while_the_server_is_down_are_not_lost(tmp_path, 
         # Its front IR sensor reads an obstacle whatever it faces: an observation every step,
         # also while the agent holds its robot for want of a map.
         assert send_command(run / "hil" / "control.sock", "ir_stuck 1 0 3000")["ok"]
-        _wait(lambda: len(watch.seen) >= 5 and watch.last_ack() is not None, "acknowledged observations", mission)
+        mission.wait_for(lambda: len(watch.seen) >= 5 and watch.last_ack() is not None, "acknowledged observations")
         epoch = watch.seen[0][0]
         first_server = watch.last_ack().epoch
         os.kill(pids["state_server"], signal.SIGKILL)
         with watch.lock:
             before = max(s for e, s in watch.seen if e == epoch)
             n_before = len(watch.seen)
-        _wait(lambda: server_log.read_text(errors="replace").count("state_server ready") >= 2,
-              "restarted state server", mission)
-        _wait(lambda: len(watch.seen) > n_before, "observations through the restarted state server", mission)
+        mission.wait_for(lambda: server_log.read_text(errors="replace").count("state_server ready") >= 2,
+                         "restarted state server")
+        mission.wait_for(lambda: len(watch.seen) > n_before, "observations through the restarted state server")
         with watch.lock:
             after = min(s for e, s in watch.seen[n_before:] if e == epoch and s > before)
         # Published while nobody was there: never seen on the bus (until published again).
         assert after > before + 1, (before, after)
         # The restarted server acknowledges everything up to past `after`: the ones published
         # while it was down were published again and applied.
-        _wait(lambda: (a := watch.last_ack()) is not None and a.epoch != first_server and a.obs_epoch == epoch
-              and a.next_seq > after, f"an acknowledgement of seqs 0..{after}", mission)
+        mission.wait_for(lambda: (a := watch.last_ack()) is not None and a.epoch != first_server and a.obs_epoch == epoch
+                         and a.next_seq > after, f"an acknowledgement of seqs 0..{after}")
     finally:
         watch.close()
         mission.proc.send_signal(signal.SIGINT)
