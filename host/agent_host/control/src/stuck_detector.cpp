@@ -49,8 +49,12 @@ void StuckDetector::reset() {
   last_avoid_ = 0.0;
 }
 
+// The newest sample at or before t; the oldest one when t lies before it. update() asks only
+// once the history spans the window (t_now - front.t >= w), but t_now - w can still round to just
+// below front.t (7.54 and 22.54 with w = 15): that front sample is the one meant (it segfaulted
+// on a null here, seen in batch runs).
 const StuckDetector::Sample* StuckDetector::at_or_before(double t) const {
-  const Sample* s = nullptr;
+  const Sample* s = hist_.empty() ? nullptr : &hist_.front();
   for (const Sample& h : hist_) {
     if (h.t > t) break;
     s = &h;

@@ -26,6 +26,16 @@ TEST(StuckDetector, StandingStillFiresNoDisplacementAfterItsWindowOnly) {
   EXPECT_TRUE(d.update(15.0, {60, 120, 0}, false) & kStuckNoDisplacement);
 }
 
+TEST(StuckDetector, AWindowThatRoundsBelowTheOldestSampleUsesIt) {
+  // 22.54 - 7.54 >= 15 but 22.54 - 15 < 7.54 in doubles: the window's start is the oldest sample.
+  StuckDetector d;
+  d.configure(StuckParams{}, grid120x240());
+  ASSERT_GE(22.54 - 7.54, 15.0);
+  ASSERT_LT(22.54 - 15.0, 7.54);
+  EXPECT_EQ(d.update(7.54, {60, 120, 0}, false), 0u);
+  EXPECT_TRUE(d.update(22.54, {60, 120, 0}, false) & kStuckNoDisplacement);
+}
+
 TEST(StuckDetector, DrivingThroughFreshCellsIsProgress) {
   StuckDetector d;
   d.configure(StuckParams{}, grid120x240());
