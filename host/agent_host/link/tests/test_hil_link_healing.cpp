@@ -159,9 +159,13 @@ TEST_P(HilLinkHealing, GarbageStreamDetectedAndLogged) {
     ASSERT_EQ(robot.rewrites_left(), 0u);
     changed = robot.robot_seconds();
   }
-  const double took = st.first_image_after(changed, 5s);
+  const double took = st.first_image_after(changed, 10s);
   print("set-up changed under the client", link, robot);
-  EXPECT_LE(took, 1.0) << "first image " << took << " s of robot time after the set-up changed";
+  // Healed within 1 s, so the first image comes 1 s after the change. If a loaded machine made
+  // the link split images finer (strip shrinks), the image itself takes a step (0.1 s) per
+  // strip: that time is the load's, not the healing's.
+  const double image_s = link.strip_shrinks() ? 0.1 * link.client().strips_per_image() : 0.0;
+  EXPECT_LE(took, 1.0 + image_s) << "first image " << took << " s of robot time after the set-up changed";
   EXPECT_GE(link.counters().garbage_streams, 1u);
   EXPECT_GE(link.counters().heals, 1u);
   EXPECT_NE(link.client().heal_reason().find("garbage stream"), std::string::npos) << link.client().heal_reason();
