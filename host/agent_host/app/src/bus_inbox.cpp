@@ -1,6 +1,9 @@
 // Decoding and bookkeeping of received bus samples (poses, map, events) with reject counting.
 #include "bus_inbox.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 namespace agent_host::app {
@@ -17,8 +20,31 @@ void BusInbox::on_pose(std::string_view key, const uint8_t* data, std::size_t n,
   const long id = std::strtol(id_text.c_str(), &end, 10);
   if (id_text.empty() || *end != '\0' || id != d.value.robot_id)
     return rejects_.reject("unknown_robot", "pose of robot " + std::to_string(d.value.robot_id) + " on " + std::string(key));
+  const bus::Pose& p = d.value;
+  if (!std::isfinite(p.stamp) || !std::isfinite(p.x) || !std::isfinite(p.z))
+    return rejects_.reject("bad_value", "pose of robot " + std::to_string(p.robot_id) + " with a non-finite field");
   std::lock_guard<std::mutex> lock(mu_);
-  poses_[d.value.robot_id] = TimedPose{d.value, now};
+  const auto allowed = [](double dt) { return kMaxSpeedCmS * std::max(dt, 0.0) + kPoseSlackCm; };
+  const auto known = tracks_.find(p.robot_id);
+  if (known != tracks_.end()) {
+    PoseTrack& t = known->second;
+    const double jump = std::hypot(p.x - t.x, p.z - t.z);
+    if (jump > allowed(p.stamp - t.stamp)) {
+      const bool follows = t.far_run > 0 && std::hypot(p.x - t.far_x, p.z - t.far_z) <= allowed(p.stamp - t.far_stamp);
+      t.far_run = follows ? t.far_run + 1 : 1;
+      t.far_x = p.x, t.far_z = p.z, t.far_stamp = p.stamp;
+      if (t.far_run < kReanchorAfter) {
+        char what[160];
+        std::snprintf(what, sizeof what, "pose of robot %u %.1f cm from its last in %.2f s (at most %.1f)",
+                      static_cast<unsigned>(p.robot_id), jump, p.stamp - t.stamp, allowed(p.stamp - t.stamp));
+        return rejects_.reject("implausible_pose", what);
+      }
+      log_warn("robot " + std::to_string(p.robot_id) + "'s poses re-anchored " + std::to_string(static_cast<int>(jump + 0.5)) +
+               " cm away (" + std::to_string(kReanchorAfter) + " consistent poses: moved by hand or a body re-assigned)");
+    }
+  }
+  tracks_[p.robot_id] = PoseTrack{p.x, p.z, p.stamp};
+  poses_[p.robot_id] = TimedPose{p, now};
   ++poses_accepted_;
 }
 

@@ -63,6 +63,22 @@ class BusInbox {
   RejectCounter& rejects_;
   std::mutex mu_;
   std::map<uint16_t, TimedPose> poses_;
+  // A pose is judged against the robot's last accepted one, as the state server does
+  // (state_server/plausibility.py): it may be at most kMaxSpeedCmS x (stamp difference) +
+  // kPoseSlackCm away. A farther one is rejected (implausible_pose) unless kReanchorAfter of
+  // them in a row agree with one another by the same rule (a robot picked up and put down, a
+  // mocap body re-assigned): a forged pose with a fresh stamp cannot move a robot.
+  static constexpr double kMaxSpeedCmS = 13.0;   // 1000 steps/s x 0.01288 cm/step = 12.9 cm/s
+  static constexpr double kPoseSlackCm = 10.0;
+  static constexpr int kReanchorAfter = 3;
+  struct PoseTrack {
+    float x = 0, z = 0;
+    double stamp = 0;
+    int far_run = 0;                             // consecutive consistent implausible poses
+    float far_x = 0, far_z = 0;
+    double far_stamp = 0;
+  };
+  std::map<uint16_t, PoseTrack> tracks_;
   std::shared_ptr<const mas::bus::MapMsg> map_;
   bool map_new_ = false;
   // Map revisions by the server's epoch (protocol/bus.md): a restarted server is new once its

@@ -19,11 +19,11 @@ class BusInboxTest : public ::testing::Test {
  protected:
   static constexpr uint16_t kRobot = 3;
 
-  void pose(const std::string& key, uint16_t id, float x, double now = 1.0) {
+  void pose(const std::string& key, uint16_t id, float x, double now = 1.0, double stamp = 100.0) {
     bus::Pose p;
     p.robot_id = id;
     p.seq = 1;
-    p.stamp = 100.0;
+    p.stamp = stamp;
     p.x = x;
     p.z = 50;
     p.tracking_valid = true;
@@ -103,6 +103,37 @@ TEST_F(BusInboxTest, PosesAreTakenFromTheirOwnKeyOnly) {
   EXPECT_TRUE(inbox.snapshot(4.0, 2.0).peers.empty());  // stale peer left out
   ASSERT_TRUE(inbox.own_pose());                         // the own pose between snapshots
   EXPECT_FLOAT_EQ(inbox.own_pose()->pose.x, 10);
+}
+
+TEST_F(BusInboxTest, AForgedPoseFarFromTheRobotIsRejectedWhileItsRealPosesGoOn) {
+  // The soak's hostile peer: one pose with a fresh stamp at a point the robot cannot have
+  // reached. It must not move the robot (it drove on one for 0.3 s while its bridge restarted).
+  pose("mas/pose/3", 3, 10, 1.0, 100.0);
+  pose("mas/pose/3", 3, 90, 1.1, 100.5);   // 80 cm in 0.5 s: at most 13 x 0.5 + 10
+  EXPECT_EQ(rejected("implausible_pose"), 1u);
+  ASSERT_TRUE(inbox.own_pose());
+  EXPECT_FLOAT_EQ(inbox.own_pose()->pose.x, 10);
+  pose("mas/pose/3", 3, 12, 1.2, 100.6);   // the real one, 2 cm on
+  EXPECT_FLOAT_EQ(inbox.own_pose()->pose.x, 12);
+  pose("mas/pose/3", 3, 30, 1.3, 102.0);   // 18 cm in 1.4 s: within 13 x 1.4 + 10
+  EXPECT_FLOAT_EQ(inbox.own_pose()->pose.x, 30);
+  EXPECT_EQ(rejected("implausible_pose"), 1u);
+}
+
+TEST_F(BusInboxTest, ARobotPutDownElsewhereIsTakenAfterThreeConsistentPoses) {
+  pose("mas/pose/3", 3, 10, 1.0, 100.0);
+  pose("mas/pose/3", 3, 100, 1.01, 100.01);
+  pose("mas/pose/3", 3, 100.2f, 1.02, 100.02);
+  EXPECT_FLOAT_EQ(inbox.own_pose()->pose.x, 10);      // two far ones: not yet
+  pose("mas/pose/3", 3, 100.4f, 1.03, 100.03);
+  EXPECT_FLOAT_EQ(inbox.own_pose()->pose.x, 100.4f);  // the third re-anchors
+  EXPECT_EQ(rejected("implausible_pose"), 2u);
+  // Far ones that do not agree with one another never re-anchor.
+  pose("mas/pose/3", 3, 10, 1.1, 100.1);
+  pose("mas/pose/3", 3, 60, 1.2, 100.2);
+  pose("mas/pose/3", 3, 20, 1.3, 100.3);
+  EXPECT_FLOAT_EQ(inbox.own_pose()->pose.x, 100.4f);
+  EXPECT_EQ(rejected("implausible_pose"), 5u);
 }
 
 TEST_F(BusInboxTest, MapsAreDeliveredOnceAndNeverGoBack) {
