@@ -66,31 +66,26 @@ def test_observations_published_while_the_server_is_down_are_not_lost(tmp_path, 
         assert send_command(run / "hil" / "control.sock", "ir_stuck 1 0 3000")["ok"]
         mission.wait_for(lambda: len(watch.seen) >= 5 and watch.last_ack() is not None, "acknowledged observations")
         epoch = watch.seen[0][0]
-        # Kill the state server until the agent host published at least one observation while
-        # it was down (a restart can be quicker than the agent's next observation), at most
-        # three times (the tool restarts it three times per mission).
-        for attempt in range(3):
+        # Kill the state server twice: each time the agent host publishes observations nobody
+        # receives until it publishes them again (the watch may see those resends first, so the
+        # test counts resends on the agent's side, below).
+        for attempt in range(2):
             killed_server = watch.last_ack().epoch
             server_pid = json.loads((run / "pids.json").read_text())["state_server"]
             os.kill(server_pid, signal.SIGKILL)
-            with watch.lock:
-                before = max(s for e, s in watch.seen if e == epoch)
-                n_before = len(watch.seen)
             mission.wait_for(lambda: server_log.read_text(errors="replace").count("state_server ready") >= attempt + 2,
                              "restarted state server")
-            mission.wait_for(lambda: len(watch.seen) > n_before, "observations through the restarted state server")
             with watch.lock:
-                after = min(s for e, s in watch.seen[n_before:] if e == epoch and s > before)
-            # Published while nobody was there: never seen on the bus (until published again).
-            if after > before + 1:
-                break
-            mission.wait_for(lambda: (a := watch.last_ack()) is not None and a.epoch != killed_server,
-                             "an acknowledgement from the restarted state server")
-        assert after > before + 1, f"in 3 restarts the agent published nothing while the server was down {(before, after)}"
-        # The restarted server acknowledges everything up to past `after`: the ones published
-        # while it was down were published again and applied.
-        mission.wait_for(lambda: (a := watch.last_ack()) is not None and a.epoch != killed_server and a.obs_epoch == epoch
-                         and a.next_seq > after, f"an acknowledgement of seqs 0..{after}")
+                newest = max(s for e, s in watch.seen if e == epoch)
+            mission.wait_for(lambda: any(e == epoch and s > newest + 2 for e, s in watch.seen),
+                             "observations through the restarted state server")
+            with watch.lock:
+                newest = max(s for e, s in watch.seen if e == epoch)
+            # The restarted server acknowledges everything up to the newest: the ones published
+            # while it was down were published again and applied.
+            mission.wait_for(lambda: (a := watch.last_ack()) is not None and a.epoch != killed_server
+                             and a.obs_epoch == epoch and a.next_seq > newest,
+                             f"an acknowledgement of seqs 0..{newest}")
     finally:
         watch.close()
         mission.proc.send_signal(signal.SIGINT)
@@ -103,4 +98,4 @@ def test_observations_published_while_the_server_is_down_are_not_lost(tmp_path, 
     assert status, "no status line with the outbox counts"
     resent = int(status[-1].split(" resent ")[1].split()[0])
     given_up = int(status[-1].split(" given up ")[1].split()[0])
-    assert resent >= after - before - 1 and given_up == 0, status[-1]
+    assert resent >= 1 and given_up == 0, status[-1]     # some were lost on the way and resent
