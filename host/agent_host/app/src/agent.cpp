@@ -42,6 +42,8 @@ lk::LinkOptions link_options(const AgentConfig& c) {
   o.client.strip_rows = static_cast<unsigned>(c.strip_rows);
   o.client.watchdog_ms = static_cast<uint16_t>(c.watchdog_ms);
   o.client.stream_rate_hz = static_cast<unsigned>(c.stream_rate_hz);
+  o.client.stream_budget_bps = c.stream_budget_bps;
+  o.client.stream_start_budget_bps = c.stream_start_budget_bps;
   o.client.time_scale = c.time_scale;
   o.backoff_min = std::chrono::milliseconds(c.backoff_min_ms);
   o.backoff_max = std::chrono::milliseconds(c.backoff_max_ms);

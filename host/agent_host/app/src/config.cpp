@@ -262,6 +262,8 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
       integer("link.reply_timeout_ms", "wall ms to wait for a binary reply before resynchronising", c.reply_timeout_ms, 10, 10000),
       integer("link.watchdog_ms", "our firmware's command watchdog, ms (0 off; stock firmware has none)", c.watchdog_ms, 0, 65535),
       integer("link.stream_rate_hz", "our firmware streams sensor packets at this rate, per mission second (20..100); 0 polls as with stock firmware", c.stream_rate_hz, 0, 100),
+      real("link.stream_budget_bps", "streaming: the robot's output in bytes per mission second (serial.md 9, the -'s' budget), e.g. 95 % of a radio's measured throughput; 0: measured by the agent host (a ramp from link.stream_start_budget_bps, lowered when the radio backs up); 11520 or more: the wire's pace", c.stream_budget_bps, 0, 1e6),
+      real("link.stream_start_budget_bps", "streaming with link.stream_budget_bps = 0: the budget the ramp starts at, bytes per mission second (a guess under the thesis's ~9 KB/s Bluetooth; 11520 or more starts at the wire's pace)", c.stream_start_budget_bps, 1000, 1e6),
       integer("link.backoff_min_ms", "first reconnect delay after the link is lost, wall ms", c.backoff_min_ms, 10, 60000),
       integer("link.backoff_max_ms", "longest reconnect delay (doubling stops here), wall ms", c.backoff_max_ms, 10, 600000),
       integer("link.failures_to_reconnect", "consecutive failed polls that declare the link lost", c.failures_to_reconnect, 1, 100),
@@ -482,6 +484,8 @@ std::vector<std::string> validate(const AgentConfig& cfg) {
   if (cfg.camera_width * cfg.camera_height * (cfg.camera_grey ? 1 : 2) > 3456)
     e.push_back("camera: image over 3456 bytes (the firmware's buffer); reduce width, height or use grey");
   const double period_ms = 1000.0 / cfg.rate_hz;
+  if (cfg.stream_budget_bps > 0 && cfg.stream_budget_bps < 1000)
+    e.push_back("link.stream_budget_bps must be 0 (measured) or 1000 or more bytes per second");
   if (cfg.stream_rate_hz > 0 && cfg.stream_rate_hz < 20)
     e.push_back("link.stream_rate_hz must be 0 (poll) or 20..100");
   // The speeds feed our firmware's watchdog once a step (streaming): a shorter watchdog stops the

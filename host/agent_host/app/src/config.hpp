@@ -38,6 +38,8 @@ struct AgentConfig {
   double device_wait_s = 60.0;      // a device path that does not exist: wait this long (mission s)
   int watchdog_ms = 500;            // our firmware's command watchdog; 0 off
   int stream_rate_hz = 20;          // our firmware's sensor packets per mission second; 0 polls
+  double stream_budget_bps = 0;     // streaming byte budget, B per mission s; 0: measured (ramp)
+  double stream_start_budget_bps = 9200;  // where the measured budget's ramp starts
   int backoff_min_ms = 250;
   int backoff_max_ms = 8000;
   int failures_to_reconnect = 3;

@@ -26,14 +26,23 @@ int16_t clamp_speed(int16_t v) {
 
 }  // namespace
 
-EpuckClient::EpuckClient(ClientOptions opt) : opt_(std::move(opt)) {
+namespace {
+
+uint8_t budget_units(double bps) {  // 0: the wire
   namespace st = ser::stream;
+  if (bps >= 11520.0) return 0;
+  return static_cast<uint8_t>(std::clamp<double>(std::floor(bps / st::kBudgetUnit), st::kBudgetMin, st::kBudgetMax));
+}
+
+}  // namespace
+
+EpuckClient::EpuckClient(ClientOptions opt) : opt_(std::move(opt)) {
   if (opt_.stream_budget_bps > 0) {  // given: kept as it is (the wire at 11520 and above)
     budget_auto_ = false;
-    const double units = opt_.stream_budget_bps / st::kBudgetUnit;
-    budget_ = opt_.stream_budget_bps >= 11520.0
-                  ? 0
-                  : static_cast<uint8_t>(std::clamp<double>(std::floor(units), st::kBudgetMin, st::kBudgetMax));
+    budget_ = budget_units(opt_.stream_budget_bps);
+  } else if (opt_.stream_start_budget_bps > 0) {
+    budget_ = budget_units(opt_.stream_start_budget_bps);
+    ramping_ = budget_ != 0;
   }
 }
 
@@ -705,16 +714,35 @@ bool EpuckClient::send_budget(uint8_t b) {
   return true;
 }
 
-// Automatic budget: a radio slower than the robot's pace fills its buffer, so every sensor
-// packet arrives later than the one before. Sensor packets later than max(60 ms, two periods)
-// (robot time) while clearly fewer bytes arrive than the robot sends (under 80 % over at least
-// a second), or still late after two seconds of them with any shortfall (over 3 %: a pace
-// measured too high on a host that read in bursts): the radio is the bottleneck (an 8000 B/s radio behind the 11520 B/s UART gives 69 %). Not when a sensor packet
-// came more than three periods after the one before in that window: a radio that backs up
-// still delivers every packet, a robot or host that stalled does not (it lost that time). A
-// radio within 3 % of the robot's pace is not found this way: give stream_budget_bps then. Drain its buffer at half the arrival rate (for
-// twice the delay), then pace at 95 % of the arrival rate and take the robot clock afresh. Only ever lowered (a reconnect
-// keeps it): a link that got better is not probed.
+void EpuckClient::reset_window(Clock::time_point now) {
+  window_start_ = now;
+  window_bytes_ = 0;
+  window_gap_ = {};
+}
+
+// Automatic budget. A radio slower than the robot's pace fills its buffer, so every sensor
+// packet arrives later than the one before, on the robot's clock.
+//
+// The start (slow start): the stream begins at stream_start_budget_bps and every half robot
+// second in which at least 93 % of the robot's bytes arrived and the newest sensor packet is
+// not late, the budget rises by 12 %, up to the wire. A packet over 40 ms late while under 95 %
+// of the bytes arrive (over at least a quarter second) ends the ramp: the radio is found before
+// its buffer delays proximity by more than about 60 ms (the old start at the wire's pace let
+// it reach 200 ms behind an 8000 B/s radio before a second of evidence was in). The robot's
+// sensor schedule restarts on every -'s', always earlier than the old one, which the robot
+// clock's minimum takes in its stride.
+//
+// After it: sensor packets later than max(60 ms, two periods) while clearly fewer bytes arrive
+// than the robot sends (under 80 % over at least a second), or still late after two seconds
+// of them with any shortfall (over 3 %: a pace measured too high on a host that read in
+// bursts): the radio is the bottleneck. Not when a sensor packet came more than three periods
+// after the one before in that window: a radio that backs up still delivers every packet, a
+// robot or host that stalled does not (it lost that time). A radio within 3 % of the robot's
+// pace is not found this way: give stream_budget_bps then.
+//
+// Either way: drain the radio's buffer at half the arrival rate (for twice the delay), then
+// pace at 95 % of the arrival rate and take the robot clock afresh. Lowered only, after the
+// start (a reconnect keeps it): a link that got better is not probed.
 void EpuckClient::check_pace(Clock::time_point now) {
   namespace st = ser::stream;
   if (!budget_auto_ || !info_.budget || info_.frame_bytes == 0 || !streaming_) return;
@@ -734,28 +762,45 @@ void EpuckClient::check_pace(Clock::time_point now) {
     return;
   }
   const double excess_s = std::chrono::duration<double>(excess_).count() * scale;
-  const double bound_s = std::max(0.060, 2.0 / std::max<unsigned>(info_.rate, 1));
   const double span_s = std::chrono::duration<double>(now - window_start_).count() * scale;
-  late_run_ = excess_s > bound_s ? late_run_ + 1 : 0;
   const double gap_s = std::chrono::duration<double>(window_gap_).count() * scale;
-  if ((late_run_ == 0 && span_s > 5.0) || gap_s > 3.0 / std::max<unsigned>(info_.rate, 1)) {
-    window_start_ = now;  // keep the rate recent; a stall is not the radio's rate
-    window_bytes_ = 0;
-    window_gap_ = {};
-    return;
+  const double pace = budget_ ? budget_ * st::kBudgetUnit : 11520.0;
+  const double stall_s = 3.0 / std::max<unsigned>(info_.rate, 1);
+  if (ramping_) {
+    if (gap_s > stall_s) return reset_window(now);  // a stall says nothing of the radio
+    const double arriving = span_s > 0 ? static_cast<double>(window_bytes_) / span_s : 0.0;
+    if (excess_s > 0.040 && span_s >= 0.25 && arriving < 0.95 * pace) {
+      ramping_ = false;
+      return lower_budget(now, arriving, pace, excess_s);
+    }
+    if (span_s < 0.5) return;
+    if (excess_s <= 0.040 && arriving >= 0.93 * pace) {
+      const uint8_t next = budget_units(pace * 1.12);
+      ramping_ = next != 0;
+      ++budget_raises_;
+      if (!send_budget(next)) return;
+    }
+    return reset_window(now);
+  }
+  const double bound_s = std::max(0.060, 2.0 / std::max<unsigned>(info_.rate, 1));
+  late_run_ = excess_s > bound_s ? late_run_ + 1 : 0;
+  if ((late_run_ == 0 && span_s > 5.0) || gap_s > stall_s) {
+    return reset_window(now);  // keep the rate recent; a stall is not the radio's rate
   }
   if (late_run_ < 3 || now < hold_until_ || span_s < 1.0) return;
   const double arriving = static_cast<double>(window_bytes_) / span_s;
-  const double pace = budget_ ? budget_ * st::kBudgetUnit : 11520.0;
   const bool persistent = late_run_ >= 2u * std::max<unsigned>(info_.rate, 1);  // two seconds late
   if (arriving >= (persistent ? 0.97 : 0.8) * pace) return;  // the link carries what the robot sends
+  lower_budget(now, arriving, pace, excess_s);
+}
+
+void EpuckClient::lower_budget(Clock::time_point now, double arriving, double pace, double excess_s) {
+  namespace st = ser::stream;
   const auto units = [](double bps) {
     return static_cast<uint8_t>(std::clamp<double>(std::floor(bps / st::kBudgetUnit), st::kBudgetMin, st::kBudgetMax));
   };
   late_run_ = 0;
-  window_start_ = now;
-  window_bytes_ = 0;
-  window_gap_ = {};
+  reset_window(now);
   budget_final_ = units(0.95 * arriving);
   if (budget_ != 0 && budget_final_ >= budget_) return;
   budget_drain_ = units(0.5 * arriving);
@@ -766,7 +811,7 @@ void EpuckClient::check_pace(Clock::time_point now) {
                    " B/s: the radio backs up; pacing the robot at " + std::to_string(budget_final_ * 100) + " B/s";
   if (!send_budget(budget_drain_)) return;
   drain_until_ = now + std::chrono::duration_cast<Clock::duration>(
-                           std::chrono::duration<double>((2.0 * excess_s + 0.1) / scale));
+                           std::chrono::duration<double>((2.0 * excess_s + 0.1) / opt_.time_scale));
 }
 
 bool EpuckClient::stop() {

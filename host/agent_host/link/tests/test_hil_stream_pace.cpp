@@ -66,6 +66,49 @@ TEST(HilStreamPace, BehindASlowRadioTheRobotIsPacedAndProximityStaysFresh) {
   EXPECT_EQ(link.counters().heals, 0u) << link.client().heal_reason();
 }
 
+// The start: the client ramps up from stream_start_budget_bps (9200 B/s) and finds the 8000 B/s
+// radio before its buffer holds much; starting at the wire's pace filled the radio's 1024 bytes
+// and delayed proximity by about 200 ms until a second of evidence was in.
+TEST(HilStreamPace, FromTheStartProximityIsNotDelayedBehindTheRadio) {
+  PtyRobot robot(1.0, 15ms);
+  robot.set_radio(8000, 1024);
+  Link link(opts(robot.device(), true, true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  ASSERT_TRUE(link.client().stream_paced());
+  EXPECT_TRUE(link.client().budget_ramping());
+  EXPECT_EQ(link.client().stream_budget(), 9200.0);
+  robot.reset_radio_peak();
+  double worst_ms = 0;
+  const unsigned late = run_steps(link, 100ms, 4s, [&](const StepResult&) {
+    worst_ms = std::max(worst_ms, ms(link.client().stream_excess()));
+  });
+  EXPECT_FALSE(link.client().budget_ramping()) << link.client().budget_reason();
+  EXPECT_EQ(link.client().budget_changes(), 1u) << link.client().budget_reason();
+  EXPECT_LT(link.client().stream_budget(), 8000.0) << link.client().budget_reason();
+  // A robot thread or test process that is not scheduled (a loaded machine) reads as late for
+  // real: the bounds hold on a machine that ran both on time.
+  if (robot.stalls() == 0 && late == 0) {
+    EXPECT_LT(robot.radio_peak(), 700.0);  // bytes: under 90 ms of the radio's drain; unpaced 1024
+    EXPECT_LT(worst_ms, 100.0) << link.client().budget_reason();
+  }
+}
+
+// On the bare wire the ramp reaches the wire's pace within about a robot second.
+TEST(HilStreamPace, OnTheBareWireTheStartRampsToTheWire) {
+  PtyRobot robot;
+  Link link(opts(robot.device(), true, true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  EXPECT_EQ(link.client().stream_budget(), 9200.0);
+  const unsigned late = run_steps(link, 100ms, 3s, [](const StepResult&) {});
+  if (late + robot.stalls() == 0) {
+    EXPECT_FALSE(link.client().budget_ramping());
+    EXPECT_EQ(link.client().budget_raises(), 2u);  // 9200, 10300, then the wire
+    EXPECT_EQ(link.client().stream_budget(), 0.0) << link.client().budget_reason();
+    ASSERT_TRUE(link.client().stream_info().budget.has_value());
+    EXPECT_EQ(*link.client().stream_info().budget, 0);
+  }
+}
+
 TEST(HilStreamPace, OnTheBareWireTheRobotKeepsTheWiresPace) {
   PtyRobot robot;
   Link link(opts(robot.device(), true, true));

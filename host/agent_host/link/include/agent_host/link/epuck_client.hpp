@@ -75,11 +75,17 @@ struct ClientOptions {
   // Streaming: the robot's output in bytes per robot second (serial.md 9, -'s' budget), for a
   // radio that drains slower than the UART (Bluetooth SPP ~8000 B/s): at or below the radio's
   // rate nothing queues in it and sensor packets are not delayed behind image chunks. 0: the
-  // client measures it: it starts at the wire rate and, when sensor packets come later and
-  // later while under 80 % of the bytes the robot sends arrive (or under 97 % for two
-  // seconds), paces the robot at 95 % of what arrived (found about a second after the stream
-  // starts). 11520 or more: the wire, never changed.
+  // client measures it. It starts at stream_start_budget_bps and raises the budget by 12 %
+  // every half robot second while the link carries what the robot sends (up to the wire); when
+  // sensor packets come more than 40 ms late while under 95 % of the bytes arrive, it paces the
+  // robot at 95 % of what arrived and stops raising. Later, when sensor packets come later and
+  // later while under 80 % of the bytes arrive (or under 97 % for two seconds), it lowers the
+  // budget the same way. 11520 or more: the wire, never changed.
   double stream_budget_bps = 0;
+  // The automatic budget's first value, bytes per robot second (11520 or more: start at the
+  // wire's pace). 80 % of the wire: a guess under the thesis's "~9 KB/s" Bluetooth link, so a
+  // radio of about that rate backs up only slightly before the client paces it.
+  double stream_start_budget_bps = 9200;
   // Wall-clock bound on the age of the newest proximity sample while the motors run: a wait
   // that outlasts it sends zero speeds (the next poll or speed command starts them again).
   // Zero: no bound. Link sets it from its max_prox_gap.
@@ -150,6 +156,8 @@ class EpuckClient {
   double stream_budget() const { return budget_ * mas::serial::stream::kBudgetUnit; }
   bool stream_paced() const { return info_.budget.has_value(); }
   unsigned budget_changes() const { return budget_changes_; }
+  unsigned budget_raises() const { return budget_raises_; }  // the start's ramp toward the wire
+  bool budget_ramping() const { return ramping_; }
   const std::string& budget_reason() const { return budget_reason_; }
   // How much later than the fastest sensor packet since the stream started the newest one
   // arrived, on the robot's clock (from the packets' period), wall time: the robot-side age of
@@ -233,7 +241,8 @@ class EpuckClient {
   // Byte budget (serial.md 9): in effect (100 B/s units, 0 the wire) and the automatic pacing.
   uint8_t budget_ = 0;
   bool budget_auto_ = true;
-  unsigned budget_changes_ = 0;
+  unsigned budget_changes_ = 0, budget_raises_ = 0;
+  bool ramping_ = false;  // the start: raising the budget while the link carries it
   std::string budget_reason_;
   // Robot clock from the sensor packets: n-th packet since the stream (re)started, and the
   // smallest arrival - n x period seen (the fastest packet's transit).
@@ -249,6 +258,8 @@ class EpuckClient {
   std::optional<Clock::time_point> drain_until_;
   Clock::time_point hold_until_{};     // no new lowering before (the radio is still draining)
   bool send_budget(uint8_t b);
+  void lower_budget(Clock::time_point now, double arriving, double pace, double excess_s);
+  void reset_window(Clock::time_point now);
   // Self-healing: what was set may have been changed by a corrupted byte.
   bool rearm_watchdog_ = false, recheck_window_ = false;  // send them again (after a resync)
   Clock::time_point reassert_at_{};
