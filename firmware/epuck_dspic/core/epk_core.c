@@ -79,10 +79,11 @@ void epk_request_reset(epk_ctx *c)
     c->reset_pending = 1;
 }
 
-/* Busy states in which no new request byte is read (serial.md §2). */
-static uint8_t stalled(const epk_ctx *c)
+/* Busy states in which no new request byte is read (serial.md §2, §9). */
+static uint8_t stalled(epk_ctx *c)
 {
-    return (uint8_t)(c->out_sending || c->cam_busy || c->cal_active || c->reset_pending);
+    return (uint8_t)(c->out_sending || c->cam_busy || c->cal_active || c->reset_pending ||
+                     epk_stream_start_held(c));
 }
 
 void epk_poll(epk_ctx *c)

@@ -68,6 +68,9 @@ void epk_stream_reset(epk_ctx *c);
 void epk_stream_command(epk_ctx *c, uint8_t rate, uint8_t flags, uint8_t pace);
 #define EPK_ST_F_PACE 0x08u    /* -'s' flags bit 3: a budget byte follows */
 void epk_stream_poll(epk_ctx *c);      /* command loop: schedule and send packets */
+/* 1 while a -'s' waits for the port's queue to shrink to the look-ahead before the stream
+ * starts: the commands behind it wait too, so their replies come framed. */
+uint8_t epk_stream_start_held(epk_ctx *c);
 void epk_stream_camera_changed(epk_ctx *c);
 uint16_t epk_crc16(uint16_t crc, const uint8_t *p, uint16_t n);  /* CRC-16/CCITT-FALSE step */
 uint8_t epk_cam_orientation(epk_ctx *c);

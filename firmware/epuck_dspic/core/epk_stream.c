@@ -205,20 +205,27 @@ static void enter(epk_ctx *c)
     }
 }
 
+/* Bytes in the port's queue, whoever wrote them. */
+static uint16_t queued(epk_ctx *c)
+{
+    epk_stream *s = &c->st;
+    uint16_t space = hal_uart_tx_space(c->port);
+    if (space > s->tx_cap)
+        s->tx_cap = space;
+    return (uint16_t)(s->tx_cap - space);
+}
+
 /* Bytes the wire has room for now: banked credit, the port's queue, the look-ahead bound. */
 static uint16_t room(epk_ctx *c)
 {
     epk_stream *s = &c->st;
-    uint16_t space = hal_uart_tx_space(c->port), n = (uint16_t)(s->credit / 1000u), queued;
-    if (space > s->tx_cap)
-        s->tx_cap = space;
-    queued = (uint16_t)(s->tx_cap - space);
-    if (queued >= EPK_ST_AHEAD)
+    uint16_t q = queued(c), space = (uint16_t)(s->tx_cap - q), n = (uint16_t)(s->credit / 1000u);
+    if (q >= EPK_ST_AHEAD)
         return 0;
     if (n > space)
         n = space;
-    if (n > EPK_ST_AHEAD - queued)
-        n = (uint16_t)(EPK_ST_AHEAD - queued);
+    if (n > EPK_ST_AHEAD - q)
+        n = (uint16_t)(EPK_ST_AHEAD - q);
     return n;
 }
 
@@ -349,13 +356,29 @@ static uint8_t schedule(epk_ctx *c)
     }
 }
 
+/* A stream starts once the reply buffer is empty and the camera idle (serial.md §9). */
+static uint8_t start_ready(const epk_ctx *c)
+{
+    return (uint8_t)(!c->out_sending && c->out_len == 0 && !c->cam_busy);
+}
+
+/* Room() bounds only what the stream writes. Plain replies may have queued more (the last
+ * ones before a stop, behind the stream's look-ahead: a fuzz finding), so a stream starts
+ * only on a queue no longer than its look-ahead, or it would be on with more queued. */
+uint8_t epk_stream_start_held(epk_ctx *c)
+{
+    epk_stream *s = &c->st;
+    return (uint8_t)(s->start_pending && !s->active && !c->reset_pending && start_ready(c) &&
+                     queued(c) > EPK_ST_AHEAD);
+}
+
 void epk_stream_poll(epk_ctx *c)
 {
     epk_stream *s = &c->st;
     uint16_t now = s->now, elapsed;
     uint32_t credit;
     if (s->start_pending && !c->reset_pending &&
-        (s->active ? 1 : (!c->out_sending && c->out_len == 0 && !c->cam_busy)))
+        (s->active || (start_ready(c) && queued(c) <= EPK_ST_AHEAD)))
         enter(c);
     if (!s->active)
         return;
