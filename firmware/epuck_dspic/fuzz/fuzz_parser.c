@@ -51,7 +51,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     epuck_host *h = epuck_host_new();
     size_t i = 0;
-    unsigned s, streaming;
+    unsigned s;
+    uint32_t t;
     if (!h)
         return 0;
     epuck_host_set_camera(h, frame, NULL);
@@ -69,13 +70,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (epuck_host_uart_in(h, data + i, len) > (len < room ? room : len))
             abort();
         i += len;
-        streaming = epuck_host_stream_rate(h);
-        epuck_host_run(h, ticks);
-        /* EPK_ST_AHEAD: the stream paces itself. Known, not fixed yet (issue 12): a -'s' that
-         * changes rate and budget while the port holds a full look-ahead can queue one small
-         * packet (19 bytes seen) beyond it; 32 bytes of slack until that is found. */
-        if (streaming && epuck_host_stream_rate(h) && epuck_host_tx_pending(h) > 512u + 32u)
-            abort();
+        for (t = 0; t < ticks; t++) {
+            epuck_host_run(h, 1);
+            /* EPK_ST_AHEAD: while a stream is on, the port never holds more than its
+             * look-ahead (nothing is read here, so it is the most the stream let queue) */
+            if (epuck_host_stream_rate(h) && epuck_host_tx_pending(h) > 512u)
+                abort();
+        }
         if (epuck_host_stream_rate(h) > 100u)
             abort();
         drain(h);
