@@ -48,6 +48,7 @@ typedef struct {
     uint8_t active;            /* packets flow */
     uint8_t start_rate, start_flags, start_pending;  /* -'s' parsed, applied when idle */
     uint8_t start_pace;        /* -'s' byte budget, 100 B/s (0: the wire); 0xff: old form */
+    uint8_t start_held;        /* the start waits for the port's queue: so do the commands */
     uint8_t rate, flags;       /* in effect */
     uint8_t pace;              /* in effect, as start_pace: 0xff sends version 1 info packets */
     uint16_t mpt;              /* output pace, 1/1000 byte per tick (1152: the wire) */

@@ -364,12 +364,19 @@ static uint8_t start_ready(const epk_ctx *c)
 
 /* Room() bounds only what the stream writes. Plain replies may have queued more (the last
  * ones before a stop, behind the stream's look-ahead: a fuzz finding), so a stream starts
- * only on a queue no longer than its look-ahead, or it would be on with more queued. */
+ * only on a queue no longer than its look-ahead, or it would be on with more queued. Once
+ * it had to wait, the parser waits until it is on: a command read in the poll in which the
+ * queue got short enough would still be answered plain. */
 uint8_t epk_stream_start_held(epk_ctx *c)
 {
     epk_stream *s = &c->st;
-    return (uint8_t)(s->start_pending && !s->active && !c->reset_pending && start_ready(c) &&
-                     queued(c) > EPK_ST_AHEAD);
+    if (!s->start_pending || s->active) {
+        s->start_held = 0;
+        return 0;
+    }
+    if (!c->reset_pending && start_ready(c) && queued(c) > EPK_ST_AHEAD)
+        s->start_held = 1;
+    return s->start_held;
 }
 
 void epk_stream_poll(epk_ctx *c)
