@@ -12,13 +12,22 @@ void stats_init(run_stats *s)
 
 void run_stream(epuck_host *h, run_stats *s, uint32_t ticks)
 {
+    run_stream_reading(h, s, ticks, 256);
+}
+
+void run_stream_reading(epuck_host *h, run_stats *s, uint32_t ticks, size_t per_tick)
+{
     uint8_t buf[256];
     uint32_t i;
     srx_packet p;
+    if (per_tick > sizeof buf)
+        per_tick = sizeof buf;
     for (i = 0; i < ticks; i++) {
         size_t n;
         epuck_host_run(h, 1);
-        n = epuck_host_uart_out(h, buf, sizeof buf);
+        if (epuck_host_stream_rate(h) && epuck_host_tx_pending(h) > s->most_queued)
+            s->most_queued = epuck_host_tx_pending(h);
+        n = per_tick ? epuck_host_uart_out(h, buf, per_tick) : 0;
         s->bytes += n;
         (void)srx_feed(&s->rx, buf, n);
         while (srx_next(&s->rx, &p)) {
