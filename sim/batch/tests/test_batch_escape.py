@@ -28,6 +28,23 @@ def test_named_controllers():
         controller_params({"controller": "thesys"}, 120, 240, 1.0)
 
 
+def test_frontier_goal_settings_pass_through():
+    # The default plans with the frontier goal around known walls, the thesis without it; the
+    # settings are batch overrides like every other, and bad values are refused.
+    d = controller_params({}, 120, 240, 1.0)
+    assert d.planner.geodesic.enabled and d.planner.geodesic.goal_force > 0 and d.planner.geodesic.switch_cm > 0
+    t = controller_params({"controller": "thesis"}, 120, 240, 1.0)
+    assert not t.planner.geodesic.enabled and t.planner.geodesic.goal_force == 0
+    o = controller_params({"planner.geodesic.goal_force": 50.0, "planner.geodesic.goal_turn_cm": 0.0,
+                           "heading.spin_above": 1.5, "heading.spin_speed": 300}, 120, 240, 1.0)
+    assert o.planner.geodesic.goal_force == 50.0 and o.planner.geodesic.goal_turn_cm == 0.0
+    assert o.heading.spin_above == 1.5 and o.heading.spin_speed == 300
+    with pytest.raises(ValueError, match="goal_force"):
+        controller_params({"planner.geodesic.goal_force": -1.0}, 120, 240, 1.0)
+    with pytest.raises(KeyError, match="goal_forse"):
+        controller_params({"planner.geodesic.goal_forse": 1.0}, 120, 240, 1.0)
+
+
 def test_detector_overrides_are_honoured_and_checked():
     assert detector_params({"detector.min_width_px": 25.0}).min_width_px == 25.0
     with pytest.raises(KeyError, match="detector.min_widht_px"):

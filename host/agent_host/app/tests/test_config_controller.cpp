@@ -61,3 +61,40 @@ TEST(ConfigController, CommandLineNameWinsOverTheFileAndKeepsTheFilesKeys) {
   EXPECT_DOUBLE_EQ(cli.config.controller.escape.max_duration_s, 33.0);
   EXPECT_DOUBLE_EQ(cli.config.controller.stuck.window_s, 45.0);
 }
+
+TEST(ConfigController, GeodesicGoalAndSpinKeysLoadAndUnknownOnesAreRejected) {
+  AgentConfig c;
+  const auto e = load_toml(c,
+                           "[geodesic]\nenabled = true\nmin_fill = 0.3\nfill_radius = 2\ngoal_force = 80.0\n"
+                           "sum_weight = 0.5\ngoal_min_charge = 0.25\ngoal_turn_cm = 5.0\ngoal_spread_cm = 30.0\n"
+                           "switch_cm = 15.0\n[heading]\nspin_above_deg = 90.0\nspin_speed = 300\n",
+                           "g.toml");
+  ASSERT_TRUE(e.empty()) << joined(e);
+  const auto& g = c.controller.planner.geodesic;
+  EXPECT_TRUE(g.enabled);
+  EXPECT_DOUBLE_EQ(g.min_fill, 0.3);
+  EXPECT_EQ(g.fill_radius, 2);
+  EXPECT_DOUBLE_EQ(g.goal_force, 80.0);
+  EXPECT_DOUBLE_EQ(g.sum_weight, 0.5);
+  EXPECT_DOUBLE_EQ(g.goal_min_charge, 0.25);
+  EXPECT_DOUBLE_EQ(g.goal_turn_cm, 5.0);
+  EXPECT_DOUBLE_EQ(g.goal_spread_cm, 30.0);
+  EXPECT_DOUBLE_EQ(g.switch_cm, 15.0);
+  EXPECT_NEAR(c.controller.heading.spin_above, 3.14159265358979 / 2, 1e-9);
+  EXPECT_EQ(c.controller.heading.spin_speed, 300);
+  // The round trip keeps them.
+  AgentConfig back;
+  ASSERT_TRUE(load_toml(back, to_toml(c), "back.toml").empty());
+  EXPECT_DOUBLE_EQ(back.controller.planner.geodesic.goal_force, 80.0);
+  EXPECT_NEAR(back.controller.heading.spin_above, c.controller.heading.spin_above, 1e-9);
+  // Unknown keys and values out of range are errors naming the key.
+  AgentConfig d;
+  EXPECT_NE(joined(load_toml(d, "[geodesic]\ngoal_forse = 1.0\n", "u.toml")).find("goal_forse"), std::string::npos);
+  EXPECT_NE(joined(load_toml(d, "[geodesic]\ngoal_min_charge = 2.0\n", "r.toml")).find("goal_min_charge"), std::string::npos);
+  EXPECT_NE(joined(load_toml(d, "[heading]\nspin_above_deg = 0.0\n", "s.toml")).find("spin_above_deg"), std::string::npos);
+  // The thesis configuration has none of the geodesic terms.
+  AgentConfig t;
+  ASSERT_TRUE(load_toml(t, "[control]\ncontroller = \"thesis\"\n", "t.toml").empty());
+  EXPECT_FALSE(t.controller.planner.geodesic.enabled);
+  EXPECT_EQ(t.controller.planner.geodesic.goal_force, 0.0);
+}

@@ -18,6 +18,12 @@ std::string validate(const GeodesicParams& p) {
   if (!(p.peer_share >= 0 && p.peer_share <= 1)) return "geodesic.peer_share must be in [0, 1]";
   if (!(p.min_fill >= 0 && p.min_fill <= 1)) return "geodesic.min_fill must be in [0, 1]";
   if (p.fill_radius < 0 || p.fill_radius > 8) return "geodesic.fill_radius must be in 0..8";
+  if (!(p.goal_force >= 0) || !std::isfinite(p.goal_force)) return "geodesic.goal_force must be >= 0";
+  if (!(p.sum_weight >= 0) || !std::isfinite(p.sum_weight)) return "geodesic.sum_weight must be >= 0";
+  if (!(p.goal_min_charge >= 0 && p.goal_min_charge <= 1)) return "geodesic.goal_min_charge must be in [0, 1]";
+  if (!(p.goal_turn_cm >= 0) || !std::isfinite(p.goal_turn_cm)) return "geodesic.goal_turn_cm must be >= 0";
+  if (!(p.goal_spread_cm >= 0) || !std::isfinite(p.goal_spread_cm)) return "geodesic.goal_spread_cm must be >= 0";
+  if (!(p.switch_cm >= 0) || !std::isfinite(p.switch_cm)) return "geodesic.switch_cm must be >= 0";
   return {};
 }
 
@@ -42,10 +48,17 @@ void GeodesicField::set_map(const MapView& map, const std::vector<float>& charge
       if (map.occupancy[row + static_cast<std::size_t>(j)] >= wall_level) raw[b] = 1;
     }
   }
+  float top = 0.0f;
+  if (p.min_fill > 0 || p.goal_force > 0)
+    for (float c : charge) top = std::max(top, c);
+  goal_ok_.assign(n, 0);
+  if (p.goal_force > 0) {
+    // Blocks with a wall cell are not goals: the inside of a wall stays unexplored for ever.
+    const double need = std::max(1e-9, p.goal_min_charge * static_cast<double>(top) * f * f);
+    for (std::size_t b = 0; b < n; ++b) goal_ok_[b] = !raw[b] && top > 0 && q_[b] >= need;
+  }
   kept_.assign(n, 1);
   if (p.min_fill > 0) {
-    float top = 0.0f;
-    for (float c : charge) top = std::max(top, c);
     // Box sums of the block charges over (2 r + 1)^2 blocks, through a summed-area table.
     const int r = p.fill_radius;
     std::vector<double> sat(static_cast<std::size_t>(rows_ + 1) * static_cast<std::size_t>(cols_ + 1), 0.0);
@@ -179,6 +192,98 @@ Vec2 GeodesicField::pull(const Pose2& self, double k, const std::vector<Peer>& p
   }
   if (!any_kept) return {ax_all, az_all};
   return {fx, fz};
+}
+
+bool GeodesicField::blocked(const Pose2& self, Vec2 dir, double length_cm) const {
+  const double len = std::hypot(dir.x, dir.z);
+  if (!ready() || !(len > 0) || !std::isfinite(len) || !std::isfinite(self.x) || !std::isfinite(self.z)) return false;
+  const int own = block_of(self.x, self.z);
+  const double step = 0.25 * block_;
+  for (double s = step; s <= length_cm + 1e-9; s += step) {
+    const int b = block_of(self.x + dir.x / len * s, self.z + dir.z / len * s);
+    if (b != own && wall_[static_cast<std::size_t>(b)] == 1) return true;
+  }
+  return false;
+}
+
+FrontierGoal GeodesicField::goal(const Pose2& self, const std::vector<Peer>& peers) const {
+  FrontierGoal none;
+  if (!ready() || p_.goal_force <= 0 || !std::isfinite(self.x) || !std::isfinite(self.z)) return none;
+  thread_local std::vector<Pose2> robots;
+  thread_local std::vector<std::vector<float>> dist, cost;
+  thread_local std::vector<std::vector<int>> via;
+  thread_local std::vector<std::uint8_t> taken;
+  robots.assign(1, self);
+  for (const Peer& peer : peers)
+    if (std::isfinite(peer.pose.x) && std::isfinite(peer.pose.z)) robots.push_back(peer.pose);
+  const std::size_t nr = robots.size(), n = q_.size();
+  dist.resize(nr);
+  via.resize(nr);
+  cost.resize(nr);
+  auto centre = [&](int b) {
+    return Vec2{origin_x_ + (b / cols_ + 0.5) * block_, origin_z_ + (b % cols_ + 0.5) * block_};
+  };
+  bool any = false;
+  for (std::size_t r = 0; r < nr; ++r) {
+    const Pose2& at = robots[r];
+    search(block_of(at.x, at.z), dist[r], &via[r]);
+    cost[r].assign(n, -1.0f);
+    const double phi = std::isfinite(at.heading) ? at.heading : 0.0;
+    for (std::size_t b = 0; b < n; ++b) {
+      if (!goal_ok_[b] || dist[r][b] < 0.0f) continue;
+      const Vec2 w = centre(via[r][b]);
+      double turn = std::atan2(w.z - at.z, w.x - at.x) - phi;
+      turn = std::fabs(std::remainder(turn, 2.0 * M_PI));
+      cost[r][b] = static_cast<float>(dist[r][b] * block_ + p_.goal_turn_cm * turn);
+      any = true;
+    }
+  }
+  if (!any) return none;
+  // Total order over (robot, block) pairs: cost, then the robot's position, then the block, so
+  // every robot picks the same pair whatever order its peers arrive in.
+  auto before = [&](float c, std::size_t r, std::size_t b, float c2, std::size_t r2, std::size_t b2) {
+    if (c != c2) return c < c2;
+    if (robots[r].x != robots[r2].x) return robots[r].x < robots[r2].x;
+    if (robots[r].z != robots[r2].z) return robots[r].z < robots[r2].z;
+    return b < b2;
+  };
+  auto result = [&](std::size_t b) {
+    FrontierGoal g;
+    g.found = true;
+    g.at = centre(static_cast<int>(b));
+    g.waypoint = centre(via[0][b]);
+    if (via[0][b] == static_cast<int>(b)) g.waypoint = g.at;
+    g.cost = cost[0][b];
+    return g;
+  };
+  taken.assign(n, 0);
+  std::vector<std::uint8_t> assigned(nr, 0);
+  const int spread = static_cast<int>(std::ceil(p_.goal_spread_cm / block_));
+  const double spread2 = (p_.goal_spread_cm / block_) * (p_.goal_spread_cm / block_);
+  for (std::size_t round = 0; round < nr; ++round) {
+    float bc = 0.0f;
+    std::size_t br = nr, bb = n;
+    for (std::size_t r = 0; r < nr; ++r) {
+      if (assigned[r]) continue;
+      for (std::size_t b = 0; b < n; ++b) {
+        const float c = cost[r][b];
+        if (c < 0.0f || taken[b]) continue;
+        if (br == nr || before(c, r, b, bc, br, bb)) bc = c, br = r, bb = b;
+      }
+    }
+    if (br == nr) break;
+    if (br == 0) return result(bb);
+    assigned[br] = 1;
+    const int gi = static_cast<int>(bb) / cols_, gj = static_cast<int>(bb) % cols_;
+    for (int a = std::max(0, gi - spread); a <= std::min(rows_ - 1, gi + spread); ++a)
+      for (int c = std::max(0, gj - spread); c <= std::min(cols_ - 1, gj + spread); ++c)
+        if ((a - gi) * (a - gi) + (c - gj) * (c - gj) <= spread2) taken[static_cast<std::size_t>(a) * cols_ + c] = 1;
+  }
+  // More robots than goal areas: this one takes its own cheapest goal.
+  std::size_t bb = n;
+  for (std::size_t b = 0; b < n; ++b)
+    if (cost[0][b] >= 0.0f && (bb == n || before(cost[0][b], 0, b, cost[0][bb], 0, bb))) bb = b;
+  return bb == n ? none : result(bb);
 }
 
 std::vector<float> GeodesicField::distances(const Pose2& self) const {

@@ -41,6 +41,7 @@ std::optional<ControllerParams> controller_preset(const std::string& name) {
     p.escape_turn_speed = 0;
     p.stuck.enabled = false;
     p.planner.charge.visit_gating = false;  // Appendix C: charge from occupancy alone
+    p.planner.geodesic = GeodesicParams{};  // the straight-line sum of eq. 4-9 only
     return p;
   }
   return std::nullopt;

@@ -196,12 +196,31 @@ PlannerResult PotentialPlanner::plan(const Pose2& self, const std::vector<Peer>&
                                      const std::vector<Vec2>& payload_forces) const {
   PlannerResult r;
   if (!std::isfinite(self.x) || !std::isfinite(self.z)) return r;
-  if (params_.geodesic.enabled && geodesic_.ready()) {
-    const Vec2 g = geodesic_.pull(self, params_.distance_exponent, peers);
-    const double scale = params_.agent_charge * params_.mu1;
-    r.cell_force = {scale * g.x, scale * g.z};
-  } else {
+  // The straight-line sum, unless the geodesic terms replace it (always, or with switch_cm
+  // when a known wall lies across its direction).
+  const GeodesicParams& gp = params_.geodesic;
+  const bool field = gp.enabled && geodesic_.ready();
+  bool geodesic = field;
+  if (!field || gp.switch_cm > 0) {
     r.cell_force = cell_sum(self);
+    if (field) geodesic = geodesic_.blocked(self, r.cell_force, gp.switch_cm);
+  }
+  if (geodesic) {
+    r.cell_force = {};
+    if (gp.sum_weight > 0) {
+      const Vec2 g = geodesic_.pull(self, params_.distance_exponent, peers);
+      const double scale = params_.agent_charge * params_.mu1 * gp.sum_weight;
+      r.cell_force = {scale * g.x, scale * g.z};
+    }
+    if (gp.goal_force > 0) {
+      const FrontierGoal goal = geodesic_.goal(self, peers);
+      const double wx = goal.waypoint.x - self.x, wz = goal.waypoint.z - self.z;
+      const double len = std::hypot(wx, wz);
+      if (goal.found && len > 1e-9) {
+        r.cell_force.x += gp.goal_force * wx / len;
+        r.cell_force.z += gp.goal_force * wz / len;
+      }
+    }
   }
 
   const double k = params_.distance_exponent;

@@ -205,3 +205,119 @@ TEST(Geodesic, MinFillAndFillRadiusAreValidated) {
   p.geodesic.fill_radius = 0;
   EXPECT_EQ(validate(p), "");
 }
+
+namespace {
+
+PlannerParams goal_params() {
+  PlannerParams p;
+  p.geodesic.enabled = true;
+  p.geodesic.goal_force = 100.0;
+  p.geodesic.sum_weight = 0.0;
+  return p;
+}
+
+}  // namespace
+
+TEST(GeodesicGoal, GoesAroundAWallThatBlocksTheStraightLine) {
+  Map m;
+  m.fill(0, 120, 124, 240, kOccupancyUnknown);  // unexplored beyond z = 124
+  m.fill(0, 100, 118, 122, kOccupancyMax);      // a found wall at z = 118..122, gap at x > 100
+  PotentialPlanner planner(goal_params());
+  ASSERT_EQ(planner.set_map(m.view()), "");
+  const Pose2 at{30, 100, M_PI / 2};  // facing the wall, far from the gap
+  GeodesicField field;
+  field.set_map(m.view(), planner.charges(), planner.params().geodesic);
+  const FrontierGoal g = field.goal(at);
+  ASSERT_TRUE(g.found);
+  EXPECT_GT(g.at.z, 122.0) << "the goal is beyond the wall";
+  EXPECT_GT(g.at.x, 96.0) << "through the gap: the nearest goal by path, not by straight line";
+  EXPECT_LT(g.waypoint.z, 118.0) << "the first leg stays on this side of the wall";
+  const PlannerResult r = planner.plan(at, {});
+  EXPECT_GT(r.cell_force.x, std::fabs(r.cell_force.z)) << "heading " << r.heading;
+  EXPECT_NEAR(std::hypot(r.cell_force.x, r.cell_force.z), 100.0, 1e-6) << "magnitude goal_force";
+}
+
+TEST(GeodesicGoal, TwoRobotsFacingTwoFrontiersGetDifferentOnesAndAgree) {
+  Map m;
+  m.fill(45, 75, 0, 30, kOccupancyUnknown);     // an unexplored patch at the low-z end
+  m.fill(45, 75, 210, 240, kOccupancyUnknown);  // and one at the high-z end
+  PlannerParams p = goal_params();
+  PotentialPlanner planner(p);
+  ASSERT_EQ(planner.set_map(m.view()), "");
+  GeodesicField field;
+  field.set_map(m.view(), planner.charges(), p.geodesic);
+  // Both robots nearer to the low-z frontier; b is nearer still, so a goes to the other one.
+  const Pose2 a{60, 100, 0}, b{60, 70, 0};
+  const FrontierGoal ga = field.goal(a, {Peer{2, b, 100.0}});
+  const FrontierGoal gb = field.goal(b, {Peer{1, a, 100.0}});
+  ASSERT_TRUE(ga.found);
+  ASSERT_TRUE(gb.found);
+  // (a block half unexplored is a goal: the patches' edge blocks are centred at z = 30, 210)
+  EXPECT_LE(gb.at.z, 30.0);
+  EXPECT_GE(ga.at.z, 210.0) << "a leaves b's frontier to b";
+  // Alone, a would take the nearer one.
+  EXPECT_LE(field.goal(a).at.z, 30.0);
+  // Deterministic: the same answer again, whatever order the peers come in.
+  const Pose2 c{100, 230, 0};
+  const FrontierGoal g1 = field.goal(a, {Peer{2, b, 100.0}, Peer{3, c, 100.0}});
+  const FrontierGoal g2 = field.goal(a, {Peer{3, c, 100.0}, Peer{2, b, 100.0}});
+  const FrontierGoal g3 = field.goal(a, {Peer{2, b, 100.0}, Peer{3, c, 100.0}});
+  EXPECT_EQ(g1.at.x, g2.at.x);
+  EXPECT_EQ(g1.at.z, g2.at.z);
+  EXPECT_EQ(g1.at.x, g3.at.x);
+  EXPECT_EQ(g1.at.z, g3.at.z);
+}
+
+TEST(GeodesicGoal, TurnCostPrefersTheFrontierAhead) {
+  Map m;
+  m.fill(0, 120, 0, 60, kOccupancyUnknown);
+  m.fill(0, 120, 180, 240, kOccupancyUnknown);
+  PlannerParams p = goal_params();
+  p.geodesic.goal_turn_cm = 40.0;
+  PotentialPlanner planner(p);
+  ASSERT_EQ(planner.set_map(m.view()), "");
+  GeodesicField field;
+  field.set_map(m.view(), planner.charges(), p.geodesic);
+  // 55 cm from the low-z frontier behind, 65 cm from the one ahead: the turn decides.
+  EXPECT_GT(field.goal(Pose2{60, 115, M_PI / 2}).at.z, 180.0);
+  EXPECT_LT(field.goal(Pose2{60, 115, -M_PI / 2}).at.z, 60.0);
+}
+
+TEST(GeodesicGoal, SwitchKeepsTheStraightLineSumUntilAWallBlocksIt) {
+  Map m;
+  m.fill(0, 120, 124, 240, kOccupancyUnknown);
+  PlannerParams p = goal_params();
+  p.geodesic.switch_cm = 20.0;
+  PotentialPlanner euclid, sw(p);
+  ASSERT_EQ(euclid.set_map(m.view()), "");
+  ASSERT_EQ(sw.set_map(m.view()), "");
+  const Pose2 at{30, 100, 0};
+  // No wall: exactly the thesis's sum.
+  EXPECT_EQ(sw.plan(at, {}).cell_force.x, euclid.plan(at, {}).cell_force.x);
+  EXPECT_EQ(sw.plan(at, {}).cell_force.z, euclid.plan(at, {}).cell_force.z);
+  // A found wall across the sum's direction: the goal's path around it instead.
+  m.fill(0, 100, 110, 114, kOccupancyMax);
+  ASSERT_EQ(euclid.set_map(m.view()), "");
+  ASSERT_EQ(sw.set_map(m.view()), "");
+  const PlannerResult e = euclid.plan(at, {}), s = sw.plan(at, {});
+  EXPECT_GT(e.cell_force.z, 2 * std::fabs(e.cell_force.x)) << "the sum pulls into the wall";
+  EXPECT_GT(s.cell_force.x, std::fabs(s.cell_force.z)) << "heading " << s.heading;
+}
+
+TEST(GeodesicGoal, NoGoalWhenEverythingIsExploredAndBadParametersAreRefused) {
+  Map m;  // all free
+  PotentialPlanner planner(goal_params());
+  ASSERT_EQ(planner.set_map(m.view()), "");
+  GeodesicField field;
+  field.set_map(m.view(), planner.charges(), planner.params().geodesic);
+  EXPECT_FALSE(field.goal(Pose2{60, 120, 0}).found);
+  EXPECT_FALSE(planner.plan(Pose2{60, 120, 0}, {}).has_force);
+  for (auto set : std::vector<void (*)(GeodesicParams&)>{
+           [](GeodesicParams& g) { g.goal_force = -1; }, [](GeodesicParams& g) { g.sum_weight = -0.5; },
+           [](GeodesicParams& g) { g.goal_min_charge = 1.5; }, [](GeodesicParams& g) { g.goal_turn_cm = NAN; },
+           [](GeodesicParams& g) { g.goal_spread_cm = -1; }, [](GeodesicParams& g) { g.switch_cm = INFINITY; }}) {
+    GeodesicParams g;
+    set(g);
+    EXPECT_NE(validate(g), "");
+  }
+}

@@ -86,7 +86,13 @@ void bind_params(py::module_& m) {
       .def_readwrite("lookahead_cm", &GeodesicParams::lookahead_cm)
       .def_readwrite("peer_share", &GeodesicParams::peer_share)
       .def_readwrite("min_fill", &GeodesicParams::min_fill)
-      .def_readwrite("fill_radius", &GeodesicParams::fill_radius);
+      .def_readwrite("fill_radius", &GeodesicParams::fill_radius)
+      .def_readwrite("goal_force", &GeodesicParams::goal_force)
+      .def_readwrite("sum_weight", &GeodesicParams::sum_weight)
+      .def_readwrite("goal_min_charge", &GeodesicParams::goal_min_charge)
+      .def_readwrite("goal_turn_cm", &GeodesicParams::goal_turn_cm)
+      .def_readwrite("goal_spread_cm", &GeodesicParams::goal_spread_cm)
+      .def_readwrite("switch_cm", &GeodesicParams::switch_cm);
 
   py::class_<PlannerParams> pp(m, "PlannerParams", "Potential-field planner coefficients (eq. 4-9).");
   kwargs_init(pp);

@@ -44,6 +44,33 @@ struct GeodesicParams {
   // once none is left sweeps the scraps. 0 = every block pulls.
   double min_fill = 0.0;       // 0..1, a share of the largest cell charge in the map
   int fill_radius = 1;         // blocks, 0..8 (1: 3 x 3 blocks, 12 cm at 4 cm blocks)
+  // Frontier goal with implicit task allocation (beyond the thesis; goal_force 0 = off): every
+  // robot runs the same deterministic assignment from the shared map and the robots' poses. A
+  // block is a goal when it holds at least goal_min_charge of a fully unexplored block's charge
+  // and a path reaches it. Cost of a goal for a robot: its path length plus goal_turn_cm per
+  // radian between the robot's heading and the path's first leg. Greedily, the cheapest
+  // (robot, goal) pair over all robots is fixed, the goals within goal_spread_cm of it are
+  // taken off, and so on; a robot left without a goal takes its own cheapest one. The pull
+  // toward the robot's goal has magnitude goal_force (force units of eq. 4-9, like the peer
+  // term 1e4 / r^2 at the defaults) and points along the path's first lookahead_cm; the summed
+  // cell term is weighted by sum_weight (0: the goal alone).
+  double goal_force = 0.0;       // >= 0
+  double sum_weight = 1.0;       // >= 0
+  double goal_min_charge = 0.5;  // 0..1
+  double goal_turn_cm = 10.0;    // cm per radian, >= 0
+  double goal_spread_cm = 40.0;  // cm, >= 0
+  // > 0: the thesis's straight-line sum stays the cell term while the first switch_cm of its
+  // direction crosses no block with a known wall; when one does, the terms above replace it.
+  // 0: they always replace it.
+  double switch_cm = 0.0;        // cm, >= 0
+};
+
+// A robot's frontier goal (GeodesicField::goal).
+struct FrontierGoal {
+  bool found = false;
+  Vec2 at;         // centre of the goal block, arena frame
+  Vec2 waypoint;   // where the path to it first gets lookahead_cm away (the goal when nearer)
+  double cost = 0; // path length + turn cost, cm
 };
 
 std::string validate(const GeodesicParams& p);
@@ -58,6 +85,15 @@ class GeodesicField {
   // reachable has charge. Thread-compatible: scratch is per thread.
   // Peers (their poses) discount the blocks they are nearer to by params.peer_share.
   Vec2 pull(const Pose2& self, double k, const std::vector<Peer>& peers = {}) const;
+
+  // This robot's goal under the implicit allocation among `self` and `peers` (geodesic.hpp);
+  // found = false when no reachable block qualifies. Deterministic: robots that share a map
+  // and the poses compute the same assignment.
+  FrontierGoal goal(const Pose2& self, const std::vector<Peer>& peers = {}) const;
+
+  // True when the segment from `self` along `dir` for `length_cm` crosses a block holding a
+  // known wall (the robot's own block left out).
+  bool blocked(const Pose2& self, Vec2 dir, double length_cm) const;
 
   int rows() const { return rows_; }
   int cols() const { return cols_; }
@@ -75,6 +111,7 @@ class GeodesicField {
   std::vector<float> q_;             // summed charge per block
   std::vector<std::uint8_t> wall_;   // 1 wall, 2 grown around a wall
   std::vector<std::uint8_t> kept_;   // 1: the block's neighbourhood passes min_fill
+  std::vector<std::uint8_t> goal_ok_;  // 1: the block holds goal_min_charge
 };
 
 }  // namespace agent_host::control

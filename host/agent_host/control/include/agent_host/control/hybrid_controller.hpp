@@ -32,9 +32,21 @@ enum StopReason : std::uint16_t {
   kStopNoMap = 8,
 };
 
+// The default configuration's planner: the thesis's (PlannerParams{}) while no known wall lies
+// within 20 cm along its pull, else the pull toward this robot's frontier goal along the
+// shortest path, the goals shared out among the robots (geodesic.hpp; control/README.md).
+inline PlannerParams default_planner_params() {
+  PlannerParams p;
+  p.geodesic.enabled = true;
+  p.geodesic.switch_cm = 20.0;
+  p.geodesic.goal_force = 100.0;
+  p.geodesic.sum_weight = 0.0;
+  return p;
+}
+
 struct ControllerParams {
   BraitenbergParams avoidance;
-  PlannerParams planner;
+  PlannerParams planner = default_planner_params();
   HeadingControlParams heading;
   double max_pose_age_s = 0.3;  // own pose older than this stops the robot
   // Mitigation of the wall oscillation the thesis reports (off by default = thesis behaviour):
@@ -99,8 +111,9 @@ struct ControllerOutputs {
 };
 
 // Named configurations: "default" (ControllerParams{}: thesis controller plus head-on turn,
-// stuck detection and wall-following escape) and "thesis" (Appendix C as printed: no escape,
-// no head-on turn, no visit gating). Unknown names return std::nullopt.
+// stuck detection and wall-following escape, and the frontier goal around known walls) and
+// "thesis" (Appendix C as printed: no escape, no head-on turn, no visit gating, no geodesic
+// term). Unknown names return std::nullopt.
 std::optional<ControllerParams> controller_preset(const std::string& name);
 const std::vector<std::string>& controller_preset_names();
 
