@@ -179,11 +179,14 @@ def code_fingerprint() -> str | None:
     return hashlib.sha256(trees.encode() + diff).hexdigest()[:16]
 
 
-def forget_changed_presets(out: str, controllers, code: str | None = None) -> list[str]:
+def forget_changed_presets(out: str, controllers, code: str | None = None, keep=()) -> list[str]:
     """The run files are keyed by a preset's name, not by what it is nor by the code that ran
     it: drop the runs of every controller whose settings differ from those recorded in
     <out>/presets.json, and every run when the code fingerprint differs (they are run again);
-    record today's. Returns the controllers whose runs were dropped."""
+    record today's. Returns the controllers whose runs were dropped. `keep`: controllers whose
+    runs survive a change of code or of the recorded settings (--keep-runs: a change that cannot
+    touch them, e.g. new settings they leave off; benchmark() re-runs a sample of them and stops
+    unless every one comes out as stored)."""
     path = os.path.join(out, "presets.json")
     try:
         with open(path, encoding="utf-8") as f:
@@ -194,7 +197,7 @@ def forget_changed_presets(out: str, controllers, code: str | None = None) -> li
     code_changed = old is not None and old.get("_code") != code
     if code_changed:
         old = {}
-    changed = [c for c in controllers if old is None or old.get(c) != now[c]]
+    changed = [c for c in controllers if c not in keep and (old is None or old.get(c) != now[c])]
     if changed and os.path.isdir(out):
         for d in sorted(os.listdir(out)):
             runs = os.path.join(out, d, "runs")
@@ -275,6 +278,25 @@ def run_all(plan, a, cluster_address: str) -> tuple[list[dict], list[tuple[str, 
     finally:
         client.close()
     return rows, figures
+
+
+def verify_kept(plan, controllers, k: int) -> bool:
+    """Re-run the first k kept runs (by key) of `controllers` in this process: every row must
+    come out as stored, else the kept runs are not today's code's and the benchmark stops."""
+    from batch_sim.study import finished_runs, jobs, run_job
+    kept = []
+    for study, d in plan:
+        done = finished_runs(d)
+        kept += [(j, done[j.key]) for j in jobs(study, d)
+                 if j.key in done and (done[j.key].get("controller") or "default") in controllers]
+    sample = sorted(kept, key=lambda jr: jr[0].key)[:k]
+    for j, old in sample:
+        if _plain([run_job(j)]) != _plain([old]):
+            print(f"exploration: kept run {j.key} ({old.get('controller')}) comes out differently with this code: "
+                  "drop --keep-runs", file=sys.stderr)
+            return False
+    print(f"kept the runs of {', '.join(controllers)} ({len(kept)}); {len(sample)} re-run, identical", flush=True)
+    return True
 
 
 def _cluster(workers: int):
@@ -425,11 +447,14 @@ def benchmark(a) -> int:
     if a.report_only:
         rows = finished_only(_studies(a, a.out))
     else:
-        changed = forget_changed_presets(a.out, a.controllers, code_fingerprint())
+        changed = forget_changed_presets(a.out, a.controllers, code_fingerprint(), a.keep_runs)
         if changed:
             print(f"presets or code changed since the runs in {a.out} (or not recorded): {', '.join(changed)}; "
                   "their runs are redone", flush=True)
         plan = _studies(a, a.out)
+        kept = [c for c in a.keep_runs if c not in changed]
+        if kept and not verify_kept(plan, kept, a.verify_kept):
+            return 2
         with _cluster(a.workers) as cluster:
             rows, figures = run_all(plan, a, cluster.scheduler_address)
     rows = [r for r in rows if r["robots"] in a.robots]
@@ -564,6 +589,9 @@ def parse(argv=None):
     ap.add_argument("--layouts", type=int, default=20, help="K: layouts per class, and thesis-arena seeds (default 20)")
     ap.add_argument("--controllers", default=",".join(CONTROLLERS), help="named configurations (agent_core presets)")
     ap.add_argument("--camera", action="store_true", help="cameras on (default off)")
+    ap.add_argument("--keep-runs", default="", help="controllers whose runs are kept though the code or their "
+                    "recorded settings changed (a sample is re-run and must match), e.g. thesis")
+    ap.add_argument("--verify-kept", type=int, default=6, help="kept runs re-run to check (--keep-runs)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="Dask worker processes")
     ap.add_argument("--throughput-runs", type=int, default=4, help="runs timed in this process and on Dask")
     ap.add_argument("--quick", action="store_true", help="a smoke run: N = 3, 1 layout per class (charge sweep: 2 seeds, c = 0.1, 10); no numbers to quote")
@@ -585,6 +613,9 @@ def parse(argv=None):
     except ValueError as e:
         ap.error(f"bad list: {e}")
     a.controllers = [c for c in a.controllers.split(",") if c]
+    a.keep_runs = [c for c in a.keep_runs.split(",") if c]
+    if any(c not in a.controllers for c in a.keep_runs) or a.verify_kept < 1:
+        ap.error("--keep-runs: controllers among --controllers; --verify-kept >= 1")
     bad = [c for c in a.classes if c not in CLASSES]
     if bad or not a.classes:
         ap.error(f"--classes: unknown {', '.join(bad) or '(none given)'}; choose from {', '.join(CLASSES)}")

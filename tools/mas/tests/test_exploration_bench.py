@@ -70,3 +70,31 @@ def test_preset_fingerprint_tells_the_presets_apart():
     d, t = bench.preset_fingerprint("default"), bench.preset_fingerprint("thesis")
     assert d != t and d["stuck"]["enabled"] is True and t["stuck"]["enabled"] is False
     assert d["planner"]["charge"]["q_max"] == t["planner"]["charge"]["q_max"]
+
+
+def test_kept_controllers_survive_a_change_the_others_are_redone(tmp_path, monkeypatch):
+    # --keep-runs thesis: a controller change that cannot touch the thesis preset keeps its runs
+    # (benchmark() then re-runs a sample of them and stops unless they come out as stored).
+    runs = tmp_path / "n1-layouts" / "runs"
+    runs.mkdir(parents=True)
+    prints = {"default": {"k": 1}, "thesis": {"k": 0}}
+    monkeypatch.setattr(bench, "preset_fingerprint", lambda c: prints[c])
+    assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"], code="a") == ["thesis", "default"]
+    (runs / "a.json").write_text('{"controller": "default"}')
+    (runs / "b.json").write_text('{"controller": "thesis"}')
+    prints["thesis"] = {"k": 0, "new_setting_off": 0}
+    assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"], code="b", keep=["thesis"]) == ["default"]
+    assert sorted(p.name for p in runs.iterdir()) == ["b.json"]
+    assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"], code="c") == ["thesis", "default"]
+    assert not any(runs.iterdir())
+
+
+def test_a_kept_run_that_comes_out_differently_stops_the_benchmark(monkeypatch):
+    import batch_sim.study as study
+    job = type("J", (), {"key": "k1"})()
+    monkeypatch.setattr(study, "finished_runs", lambda d: {"k1": {"key": "k1", "controller": "thesis", "t": 1.0}})
+    monkeypatch.setattr(study, "jobs", lambda s, d: [job])
+    monkeypatch.setattr(study, "run_job", lambda j: {"key": "k1", "controller": "thesis", "t": 1.0, "wall_s": 3})
+    assert bench.verify_kept([(None, "d")], ["thesis"], 3)
+    monkeypatch.setattr(study, "run_job", lambda j: {"key": "k1", "controller": "thesis", "t": 2.0})
+    assert not bench.verify_kept([(None, "d")], ["thesis"], 3)
