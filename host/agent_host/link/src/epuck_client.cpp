@@ -132,20 +132,36 @@ bool EpuckClient::write_stop() {
     return false;
   }
   motors_stopped_ = true;
+  last_stop_ = Clock::now();
   return true;
 }
 
+// A stop is sent again every stop_resend while proximity stays stale: on a noisy link the stop
+// itself can be lost, or a corrupted byte of it can be read as a speed.
 bool EpuckClient::stop_if_stale() {
   // (A wait ends up to a millisecond before its deadline: SerialPort rounds to milliseconds.)
-  if (!port_.is_open() || motors_stopped_ || !stop_at_ || Clock::now() + milliseconds(1) < *stop_at_) return false;
+  const auto now = Clock::now();
+  if (!port_.is_open() || !stop_at_ || now + milliseconds(1) < *stop_at_) return false;
+  if (motors_stopped_) {
+    if (now + milliseconds(1) < last_stop_ + stop_resend()) return false;
+    if (!write_stop()) return false;
+    ++counters_.stop_resends;
+    return true;
+  }
   if (!write_stop()) return false;
   ++counters_.stale_stops;
   return true;
 }
 
+Clock::duration EpuckClient::stop_resend() const {
+  return std::max<Clock::duration>(milliseconds(10), opt_.max_prox_age / 3);
+}
+
 Clock::time_point EpuckClient::guarded(Clock::time_point deadline) const {
-  if (motors_stopped_ || !stop_at_ || *stop_at_ >= deadline) return deadline;
-  return std::max(*stop_at_, Clock::now());
+  if (!stop_at_) return deadline;
+  const auto at = motors_stopped_ ? std::max(*stop_at_, last_stop_ + stop_resend()) : *stop_at_;
+  if (at >= deadline) return deadline;
+  return std::max(at, Clock::now());
 }
 
 void EpuckClient::fresh_sample(Clock::time_point t) {
@@ -367,6 +383,7 @@ std::optional<Sample> EpuckClient::poll(WheelSpeeds cmd) {
   const ser::ReplyShape shape{};
   uint8_t buf[20];
   const auto t0 = Clock::now();
+  const uint64_t resyncs = counters_.resyncs;
   if (!transact(ser::encode(req), buf, sizeof buf)) return std::nullopt;
   const auto t = Clock::now();
   auto rep = ser::decode_bin_reply(req, buf, sizeof buf, shape);
@@ -382,7 +399,9 @@ std::optional<Sample> EpuckClient::poll(WheelSpeeds cmd) {
     right_.rebase();
     return std::nullopt;
   }
-  poll_time_.add(t - t0);
+  // A poll that first resynchronised (bytes left over from garbage: a drain of tens of ms) is
+  // not a round trip to plan for: it made the link split images finer for nothing.
+  if (counters_.resyncs == resyncs) poll_time_.add(t - t0);
   fresh_sample(t);
   Sample s;
   s.prox = *rep->prox;
@@ -419,6 +438,7 @@ std::optional<ser::Image> EpuckClient::fetch_strip() {
   if (!port_.is_open() || !opt_.camera) return std::nullopt;
   const auto t0 = Clock::now();
   const bool resent = recheck_window_;
+  const uint64_t resyncs = counters_.resyncs;
   if (!window_strip(next_strip_)) {
     bad_image("camera window (J) not confirmed: " + error_);
     next_strip_ = 0;
@@ -447,7 +467,9 @@ std::optional<ser::Image> EpuckClient::fetch_strip() {
     return std::nullopt;
   }
   good_image();
-  if (!resent) {  // a strip that also sent its window again is not the strip time to plan for
+  // A strip that also sent its window again, or resynchronised first, is not the strip time
+  // to plan for.
+  if (!resent && counters_.resyncs == resyncs) {
     strip_time_.add(took);
     measured_.add(took);
     ++measured_n_;
@@ -635,7 +657,11 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
     reassert_timer();
     if (rearm_watchdog_ && fw_.has_watchdog() && opt_.watchdog_ms > 0) req.set_watchdog(opt_.watchdog_ms);
     rearm_watchdog_ = false;
-    req.set_speeds(clamp_speed(cmd.left), clamp_speed(cmd.right));
+    // Speeds computed from proximity older than the bound (sensor packets lost or late) would
+    // start the motors on it: zero until a fresh sensor packet comes.
+    const bool stale = stop_at_ && Clock::now() + milliseconds(1) >= *stop_at_;
+    if (stale) req.set_speeds(0, 0);
+    else req.set_speeds(clamp_speed(cmd.left), clamp_speed(cmd.right));
     const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
     if (w != Io::Ok) {
       if (w == Io::Timeout) ++counters_.timeouts;
@@ -643,7 +669,8 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
       on_hangup(w);
       return false;
     }
-    motors_stopped_ = false;
+    if (stale && !motors_stopped_) ++counters_.stale_stops;
+    motors_stopped_ = stale;
   }
   uint8_t buf[1024];
   for (;;) {
@@ -662,8 +689,11 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
       error_ = "the robot stopped streaming (rebooted?)";
       return false;
     }
-    if (r == Io::Timeout && stop_if_stale()) continue;  // no sensor packet within the bound
+    // No sensor packet within the bound: stop the motors. Checked after every read, not only
+    // when the wire goes quiet: image packets may keep coming while sensor packets are lost.
+    const bool stopped = stop_if_stale();
     if (!port_.is_open()) return false;
+    if (r == Io::Timeout && stopped) continue;
     if (r == Io::Timeout || Clock::now() >= until) return true;
   }
 }

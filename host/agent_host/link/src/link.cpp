@@ -77,7 +77,9 @@ bool Link::start(Clock::duration patience, const std::function<bool()>& cancelle
 
 void Link::lost(const std::string& why) {
   error_ = why;
-  if (client_.is_open()) client_.write_stop();  // no proximity until the reconnect: stand still
+  // No proximity until the reconnect: stand still. Twice: the port closes next, so a stop lost
+  // or corrupted on a noisy line is not sent again (the firmware's watchdog is the last resort).
+  if (client_.is_open() && client_.write_stop()) client_.write_stop();
   client_.close();
   state_ = LinkState::Reconnecting;
   retry_at_ = Clock::now() + backoff_;

@@ -161,10 +161,13 @@ TEST_P(HilLinkHealing, GarbageStreamDetectedAndLogged) {
   }
   const double took = st.first_image_after(changed, 10s);
   print("set-up changed under the client", link, robot);
-  // Healed within 1 s, so the first image comes 1 s after the change. If a loaded machine made
-  // the link split images finer (strip shrinks), the image itself takes a step (0.1 s) per
-  // strip: that time is the load's, not the healing's.
-  const double image_s = link.strip_shrinks() ? 0.1 * link.client().strips_per_image() : 0.0;
+  // Healed within 1 s, so the first image comes 1 s after the change. The garbage itself never
+  // makes the link split images finer (a poll or strip that resynchronised is not timed). If a
+  // loaded machine did (a stalled robot thread or late test steps: polls slow for real), the
+  // image itself takes a step (0.1 s) per strip: that time is the load's, not the healing's.
+  const bool loaded = robot.stalls() + st.late_starts > 0;
+  if (!loaded) EXPECT_EQ(link.strip_shrinks(), 0u) << "strips/image " << link.client().strips_per_image();
+  const double image_s = loaded && link.strip_shrinks() ? 0.1 * link.client().strips_per_image() : 0.0;
   EXPECT_LE(took, 1.0 + image_s) << "first image " << took << " s of robot time after the set-up changed";
   EXPECT_GE(link.counters().garbage_streams, 1u);
   EXPECT_GE(link.counters().heals, 1u);

@@ -48,6 +48,7 @@ struct LinkCounters {
   uint64_t garbage_streams = 0;  // runs of images that did not match the camera set (see heal_reason)
   uint64_t heals = 0;         // camera / stream / watchdog set up again on an open link
   uint64_t stale_stops = 0;   // zero speeds sent because proximity outlived max_prox_age
+  uint64_t stop_resends = 0;  // those zero speeds sent again while proximity stayed stale
   uint64_t errors() const { return timeouts + garbage + hangups + reconnects + garbage_streams; }
 };
 
@@ -272,6 +273,8 @@ class EpuckClient {
   Clock::time_point last_heal_{};
   std::optional<Clock::time_point> stop_at_;  // proximity too old from then on
   bool motors_stopped_ = true;     // no speed sent since the last stop
+  Clock::time_point last_stop_{};  // when the last stop was sent (resent while proximity is stale)
+  Clock::duration stop_resend() const;
 };
 
 }  // namespace agent::link
