@@ -280,6 +280,16 @@ def run_all(plan, a, cluster_address: str) -> tuple[list[dict], list[tuple[str, 
     return rows, figures
 
 
+def unrecord_presets(out: str, controllers) -> None:
+    """Forget the recorded settings of `controllers` in <out>/presets.json, so that the next
+    forget_changed_presets() drops their runs."""
+    path = os.path.join(out, "presets.json")
+    with open(path, encoding="utf-8") as f:
+        rec = json.load(f)
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump({k: v for k, v in rec.items() if k not in controllers}, f, indent=1, sort_keys=True)
+
+
 def verify_kept(plan, controllers, k: int) -> bool:
     """Re-run the first k kept runs (by key) of `controllers` in this process: every row must
     come out as stored, else the kept runs are not today's code's and the benchmark stops."""
@@ -454,6 +464,7 @@ def benchmark(a) -> int:
         plan = _studies(a, a.out)
         kept = [c for c in a.keep_runs if c not in changed]
         if kept and not verify_kept(plan, kept, a.verify_kept):
+            unrecord_presets(a.out, kept)     # the next run redoes them
             return 2
         with _cluster(a.workers) as cluster:
             rows, figures = run_all(plan, a, cluster.scheduler_address)

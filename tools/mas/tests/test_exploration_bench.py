@@ -85,7 +85,9 @@ def test_kept_controllers_survive_a_change_the_others_are_redone(tmp_path, monke
     prints["thesis"] = {"k": 0, "new_setting_off": 0}
     assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"], code="b", keep=["thesis"]) == ["default"]
     assert sorted(p.name for p in runs.iterdir()) == ["b.json"]
-    assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"], code="c") == ["thesis", "default"]
+    # A kept run that came out differently: its settings are unrecorded, so the next run redoes them.
+    bench.unrecord_presets(str(tmp_path), ["thesis"])
+    assert bench.forget_changed_presets(str(tmp_path), ["thesis", "default"], code="b") == ["thesis"]
     assert not any(runs.iterdir())
 
 
