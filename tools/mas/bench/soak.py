@@ -30,8 +30,10 @@ Figures, from records the stack keeps anyway plus a bus monitor of our own:
   (metrics.json); real entries the plausibility bounds rejected (sent entries minus applied);
 - forged ones applied: any forged observation entry (matched by its exact coordinates) in the
   journal, any forged pose in trajectories.csv;
-- the longest drive without fresh data: pose, from the agents' telemetry (wheel speeds not 0)
-  against the newest valid real pose the monitor had (bound: safety.max_pose_age_s = 0.3 s; the
+- the longest drive without fresh data: pose, by each agent host's own mission clock (its status
+  lines: the oldest pose it let the robot drive on, i.e. the age at which a stale pose stopped a
+  driving robot; bound safety.max_pose_age_s = 0.3 s), and as the monitor saw it, from the
+  agents' telemetry (wheel speeds not 0) against the newest valid real pose the monitor had (the
   monitor's own delays on a loaded machine count too, so this is an upper bound);
   proximity, from the HIL's status polled every 0.1 s wall: the robot's body moving while no byte
   reached its host (resolution one poll; the bound is link.max_prox_gap_ms, stopped at once by
@@ -417,7 +419,7 @@ def _agent_counters(run_dir: Path, rid: int) -> dict:
         lines = (run_dir / "logs" / f"agent_host_{rid}.log").read_text(errors="replace").splitlines()
     except OSError:
         return tot
-    p99 = 0.0
+    p99 = oldest = 0.0
     for ln in lines + ["# start"]:
         if ln.startswith("#") and " start: " in ln or ln == "# start":
             if last:
@@ -431,7 +433,11 @@ def _agent_counters(run_dir: Path, rid: int) -> dict:
             m = re.search(r"prox age ms median \S+ p99 (\S+)", ln)
             if m:
                 p99 = max(p99, float(m.group(1)))
+            m = re.search(r"oldest pose driven on ([0-9.]+)s", ln)
+            if m:
+                oldest = max(oldest, float(m.group(1)))
     tot["prox_age_p99_ms_max"] = p99
+    tot["oldest_pose_driven_s_max"] = oldest
     return tot
 
 
@@ -663,7 +669,13 @@ def report(results: list[dict], args, out: Path, timeline: list) -> dict:
         fs = [f.label() + f" at {f.at:.0f} s" for f in faults_of.get(w[2], [])
               if f.robot in (0, w[3]) and f.at - 2 <= w[1] <= f.at + f.duration + 5]
         return "; near " + ", ".join(fs) if fs else "; no fault near"
-    print(f"longest drive on a stale pose: {worst_pose[0]:.2f} mission s (robot {worst_pose[3]}, mission "
+    worst_agent = max(((c.get("oldest_pose_driven_s_max", 0.0), r["mission"], rid) for r in results
+                       for rid, c in r.get("agents", {}).items()), default=(0.0, 0, 0))
+    print(f"oldest pose a robot drove on, by its agent host's clock (the age at which a stale pose stopped it): "
+          f"{worst_agent[0]:.3f} mission s (robot {worst_agent[2]}, mission {worst_agent[1]}; bound "
+          f"{MAX_POSE_AGE_S} s plus the stop's few ms)")
+    print(f"longest drive on a stale pose as the monitor saw it (its own delays included: an upper bound): "
+          f"{worst_pose[0]:.2f} mission s (robot {worst_pose[3]}, mission "
           f"{worst_pose[2]} at {worst_pose[1]:.0f} s{near(worst_pose)}; bound {MAX_POSE_AGE_S} s)")
     print(f"longest drive with no byte reaching the host (HIL, 0.1 s wall polls): {worst_prox[0]:.2f} mission s "
           f"(robot {worst_prox[3]}, mission {worst_prox[2]} at {worst_prox[1]:.0f} s{near(worst_prox)})")
@@ -687,14 +699,15 @@ def report(results: list[dict], args, out: Path, timeline: list) -> dict:
         "every mission completes": completed == len(results),
         "0 real observations lost": tot("obs_lost") == 0,
         "0 forged applied": tot("forged_obs_applied") + tot("forged_pose_applied") == 0,
-        f"no drive on a pose older than {MAX_POSE_AGE_S} s": worst_pose[0] <= MAX_POSE_AGE_S + 0.1,
+        f"no drive on a pose older than {MAX_POSE_AGE_S} s (agents' clocks)": worst_agent[0] <= MAX_POSE_AGE_S + 0.05,
     }
     print("targets: " + "; ".join(f"{k}: {'met' if v else 'NOT met'}" for k, v in targets.items()))
     figures = {"missions": len(results), "completed": completed, "mission_minutes": round(total_s / 60, 1),
                "faults": by_class, "obs_sent": tot("obs_sent"), "obs_applied": tot("obs_applied"),
                "obs_lost": tot("obs_lost"), "rejects": rejects, "seq": seqk, "forged": forged,
                "forged_applied": tot("forged_obs_applied") + tot("forged_pose_applied"),
-               "pose_stale_max_s": round(worst_pose[0], 3), "prox_silent_drive_max_s": round(worst_prox[0], 3),
+               "pose_stale_max_s": round(worst_pose[0], 3), "oldest_pose_driven_s": round(worst_agent[0], 3),
+               "prox_silent_drive_max_s": round(worst_prox[0], 3),
                "agents": ag, "restarts": rs, "targets": targets,
                "outcomes": [r["outcome"] for r in results]}
     (out / "soak.json").write_text(json.dumps(figures, indent=1, default=str))

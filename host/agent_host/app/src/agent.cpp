@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <thread>
 
@@ -317,7 +318,10 @@ void Agent::step(double now, Clock::time_point next_wall) {
   }
   // The last step's speeds go out with this poll: only if the pose is still fresh now (they
   // were decided on its age then; a late step must not carry them on a stale pose).
-  if (!in.pose_valid || !(in.pose_age_s <= cfg_.controller.max_pose_age_s)) command_ = {};
+  if (!in.pose_valid || !(in.pose_age_s <= cfg_.controller.max_pose_age_s)) {
+    if ((command_.left != 0 || command_.right != 0) && own) note_stale_drive(clock_sync_->pose_age(now, own->stamp));
+    command_ = {};
+  }
   lk::StepResult r = link_.poll_step(command_);
   if (r.sample) {
     for (std::size_t i = 0; i < control::kNumIr; ++i)  // the host's calibration (ir.offsets)
@@ -458,6 +462,8 @@ void Agent::fill_rest(Clock::time_point next_wall, bool image_due, lk::StepResul
     if (stop_ && stop_->load()) return;
   }
   // The newest pose turned stale before the step's end: zero speeds now, not with the next step.
+  if (const auto own = inbox_.own_pose(); own && (command_.left != 0 || command_.right != 0))
+    note_stale_drive(std::max(0.0, clock_.now() + clock_sync_->offset() - own->pose.stamp));
   command_ = {};
   ++pose_stops_;
   if (link_.state() != lk::LinkState::Up) return;
@@ -567,7 +573,9 @@ void Agent::log_status(double now) {
   s << " link " << lk::to_string(last_link_) << " polls " << c.polls << " errors " << c.errors() << " (timeouts "
     << c.timeouts << " garbage " << c.garbage << " hangups " << c.hangups << " reconnects " << c.reconnects
     << " garbage streams " << c.garbage_streams << " heals " << c.heals << " stale stops " << c.stale_stops
-    << ") pose stale stops " << pose_stops_ << " images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
+    << ") pose stale stops " << pose_stops_;
+  if (stale_drive_max_s_ >= 0) s << " (oldest pose driven on " << std::setprecision(3) << stale_drive_max_s_ << std::setprecision(2) << "s)";
+  s << " images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
     << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
     << " escapes " << controller_.escapes() << " rejects " << rejects_.total();
   s << " frames received " << c.images;  // by the link; "images" counts those the steps used

@@ -106,6 +106,11 @@ class Agent {
   bool holding_ = false;       // no map for kServerSilenceS: robot held
   double pose_age_ = -1;
   uint64_t pose_stops_ = 0;    // zero speeds sent mid-step as the own pose turned stale
+  // The oldest the own pose was (mission s) while speeds other than zero were in effect: the
+  // age at which a stale pose stopped a driving robot (the bound is safety.max_pose_age_s plus
+  // the few ms the stop takes); -1 before any such stop.
+  double stale_drive_max_s_ = -1;
+  void note_stale_drive(double age_s) { stale_drive_max_s_ = std::max(stale_drive_max_s_, age_s); }
   uint64_t late_steps_ = 0;    // steps that started a period or more late (mission s of the worst)
   double worst_late_s_ = 0;
   const std::atomic<bool>* stop_ = nullptr;  // run()'s flag, for waits inside a step

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <regex>
+
 #include "e2e_fake_server.hpp"
 #include "pty_robot.hpp"
 
@@ -51,4 +53,17 @@ TEST(AgentHostE2E, StopsWithinThePoseAgeBoundWhenThePosesStop) {
   ::kill(pid, SIGTERM);
   EXPECT_EQ(wait_exit(pid, 10s), 0) << slurp(log);
   EXPECT_FALSE(driving());
+  // The agent's own account (its status lines, which the soak benchmark reads): the oldest pose
+  // it let the robot drive on, by its mission clock. At least the bound (it drove until then),
+  // at most the bound plus a period, and no less than the wheels showed.
+  const std::string text = slurp(log);
+  std::smatch m;
+  double said = -1;
+  for (auto it = text.cbegin(); std::regex_search(it, text.cend(), m, std::regex(R"(oldest pose driven on ([0-9.]+)s)"));
+       it = m.suffix().first)
+    said = std::stod(m[1]);
+  ASSERT_GE(said, 0) << "no 'oldest pose driven on' in the status lines\n" << text;
+  EXPECT_GE(said, kMaxAgeS - 0.01);
+  EXPECT_LE(said, kMaxAgeS + kPeriodS);
+  EXPECT_GE(said, drove - 0.1) << "the wheels drove " << drove << " mission s after the last pose";
 }
