@@ -17,6 +17,11 @@ def create(path: str | None) -> str:
     """Create the run folder (default runs/<date-time>) and prove it is writable; returns its
     absolute path."""
     run_dir = path or os.path.join("runs", time.strftime("%Y%m%d-%H%M%S"))
+    # A folder that holds a run already would have its journal resumed by the new state server
+    # (its map, coverage and sequence numbers) and its records mixed with the new run's.
+    if os.path.exists(os.path.join(run_dir, "run.json")) or os.path.isdir(os.path.join(run_dir, "journal")):
+        raise RunFolderError(f"the run folder {run_dir} holds a run already (run.json, journal/): "
+                             "give a new folder, or remove that one")
     probe = os.path.join(run_dir, f".write-test-{os.getpid()}")
     try:
         os.makedirs(run_dir, exist_ok=True)

@@ -53,3 +53,16 @@ def test_read_only_run_dir_is_a_clear_error(tmp_path):
     assert r.returncode == 2
     assert f"cannot write the run folder {disk / 'run'}: Read-only file system" in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_a_run_folder_that_holds_a_run_is_refused(tmp_path):
+    # A new state server would resume the old run's journal (its map and coverage) and mix the
+    # two runs' records: the tool refuses before starting anything.
+    run = tmp_path / "run"
+    (run / "journal").mkdir(parents=True)
+    (run / "run.json").write_text("{}")
+    r = _sim(tmp_path, "--robots", "1")
+    assert r.returncode == 2
+    assert f"the run folder {run} holds a run already" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert sorted(p.name for p in run.iterdir()) == ["journal", "run.json"]   # untouched
