@@ -534,6 +534,7 @@ bool EpuckClient::start_stream() {
       continue;
     }
     streaming_ = true;
+    step_cmd_ = {};
     last_packet_ = Clock::now();
     sensor_n_ = 0;
     clock_base_.reset();
@@ -581,6 +582,10 @@ void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample
                               std::optional<ser::Image>* image) {
   namespace st = ser::stream;
   ++counters_.packets;
+  // The arrival rate counts whole packets between two sensor packets' arrivals: exactly what the
+  // robot sent between them. (Counting bytes as reads returned them was off by up to a chunk,
+  // ~380 bytes behind an 8000 B/s radio: 16 % of a 0.3 s window.)
+  window_bytes_ += 6 + p.payload.size();
   const bool gap = rx_.seq_gaps() + rx_.bad_crc() > counters_.bad_packets;
   counters_.bad_packets = rx_.seq_gaps() + rx_.bad_crc();
   switch (p.type) {
@@ -660,8 +665,9 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
     // Speeds computed from proximity older than the bound (sensor packets lost or late) would
     // start the motors on it: zero until a fresh sensor packet comes.
     const bool stale = stop_at_ && Clock::now() + milliseconds(1) >= *stop_at_;
+    step_cmd_ = {clamp_speed(cmd.left), clamp_speed(cmd.right)};
     if (stale) req.set_speeds(0, 0);
-    else req.set_speeds(clamp_speed(cmd.left), clamp_speed(cmd.right));
+    else req.set_speeds(step_cmd_.left, step_cmd_.right);
     const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
     if (w != Io::Ok) {
       if (w == Io::Timeout) ++counters_.timeouts;
@@ -681,13 +687,27 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
       return false;
     }
     rx_.feed(buf, got);
-    window_bytes_ += got;
+    const uint64_t polls = counters_.polls;
     while (auto p = rx_.next()) take_packet(*p, sample, image);
     counters_.garbage_bytes = rx_.skipped();
     if (!port_.is_open()) return false;
     if (!streaming_) {
       error_ = "the robot stopped streaming (rebooted?)";
       return false;
+    }
+    // Stopped on stale proximity and a fresh sensor packet came: this step's speeds go out now,
+    // not with the next step (the robot would stand for the rest of the step).
+    if (motors_stopped_ && counters_.polls > polls && (step_cmd_.left != 0 || step_cmd_.right != 0)) {
+      ser::BinRequest req;
+      req.set_speeds(step_cmd_.left, step_cmd_.right);
+      const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
+      if (w != Io::Ok) {
+        error_ = std::string("cannot send speeds: ") + to_string(w);
+        on_hangup(w);
+        return false;
+      }
+      motors_stopped_ = false;
+      ++counters_.stale_resumes;
     }
     // No sensor packet within the bound: stop the motors. Checked after every read, not only
     // when the wire goes quiet: image packets may keep coming while sensor packets are lost.
@@ -755,8 +775,9 @@ void EpuckClient::reset_window(Clock::time_point now) {
 //
 // The start (slow start): the stream begins at stream_start_budget_bps and every half robot
 // second in which at least 93 % of the robot's bytes arrived and the newest sensor packet is
-// not late, the budget rises by 12 %, up to the wire. A packet over 40 ms late while under 95 %
-// of the bytes arrive (over at least a quarter second) ends the ramp: the radio is found before
+// not late, the budget rises by 12 %, up to the wire. Two packets in a row over 40 ms late while
+// under 90 % of the bytes arrive (over at least 0.3 s; a 12 % step above the radio gives 89 %,
+// a loaded host that reads late about 93 %) end the ramp: the radio is found before
 // its buffer delays proximity by more than about 60 ms (the old start at the wire's pace let
 // it reach 200 ms behind an 8000 B/s radio before a second of evidence was in). The robot's
 // sensor schedule restarts on every -'s', always earlier than the old one, which the robot
@@ -799,11 +820,13 @@ void EpuckClient::check_pace(Clock::time_point now) {
   if (ramping_) {
     if (gap_s > stall_s) return reset_window(now);  // a stall says nothing of the radio
     const double arriving = span_s > 0 ? static_cast<double>(window_bytes_) / span_s : 0.0;
-    if (excess_s > 0.040 && span_s >= 0.25 && arriving < 0.95 * pace) {
+    ramp_late_ = excess_s > 0.040 ? ramp_late_ + 1 : 0;
+    if (ramp_late_ >= 2 && span_s >= 0.3 && arriving < 0.9 * pace) {
       ramping_ = false;
       return lower_budget(now, arriving, pace, excess_s);
     }
-    if (span_s < 0.5) return;
+    // Late: the window goes on (its rate decides); on time, each half second may raise.
+    if (span_s < 0.5 || (ramp_late_ > 0 && span_s < 2.0)) return;
     if (excess_s <= 0.040 && arriving >= 0.93 * pace) {
       const uint8_t next = budget_units(pace * 1.12);
       ramping_ = next != 0;

@@ -90,13 +90,21 @@ TEST(HilClient, UnwrapsTheSixteenBitCountersOfTheFirmware) {
   ASSERT_TRUE(c.connect()) << c.last_error();
   auto s0 = c.poll({1000, -1000});
   ASSERT_TRUE(s0);
-  for (int i = 0; i < 6; ++i) {
+  // Polls every 100 ms until 400 steps each way are counted: from 32600 that is past +32767 on
+  // the left and past -32768 on the right (about 0.4 s of robot time; a loaded machine runs the robot slower:
+  // up to 5 s of wall time), each count going on from the one before.
+  auto last = s0;
+  const auto end = Clock::now() + 5s;
+  while (Clock::now() < end && last->steps_left - s0->steps_left <= 400) {
     std::this_thread::sleep_for(100ms);
-    ASSERT_TRUE(c.poll({1000, -1000})) << c.last_error();
+    auto s = c.poll({1000, -1000});
+    ASSERT_TRUE(s) << c.last_error();
+    EXPECT_GE(s->steps_left, last->steps_left);
+    EXPECT_LE(s->steps_right, last->steps_right);
+    last = s;
   }
   auto s1 = c.poll({0, 0});
   ASSERT_TRUE(s1);
-  // About 600 steps each way: past +32767 on the left and past -32768 on the right.
   EXPECT_GT(s1->steps_left - s0->steps_left, 400);
   EXPECT_LT(s1->steps_right - s0->steps_right, -400);
   EXPECT_EQ(c.counters().garbage, 0u);

@@ -116,3 +116,33 @@ TEST(HilStream, StreamingOffPollsAsWithStockFirmware) {
   const auto r = link.step({0, 0}, Clock::now() + 100ms);
   EXPECT_TRUE(r.sample.has_value());
 }
+
+// Sensor packets stop for longer than the proximity bound (here the radio's delay jumps by
+// 150 ms), so the link stops the motors; when packets come again within the step, the step's
+// speeds go out at once instead of with the next step (the robot stood for the rest of it).
+TEST(HilStream, AfterAStaleStopTheStepsSpeedsResumeWithTheNextSensorPacket) {
+  PtyRobot robot;
+  Link link(opts(robot.device(), false, true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  ASSERT_TRUE(link.streaming());
+  run_steps(link, 300ms, 1s, [](const StepResult&) {});
+  ASSERT_EQ(robot.motor_speed(0), 100);
+  const auto before = link.client().counters();
+  robot.set_latency(150ms);
+  unsigned late = 0, stopped_and_driving = 0;
+  auto next = Clock::now();
+  for (int i = 0; i < 4; ++i) {
+    if (Clock::now() - next > 15ms) ++late;
+    next += 300ms;
+    const uint64_t stops = link.client().counters().stale_stops;
+    link.step({100, 100}, next);
+    // A step in which the motors were stopped on stale proximity ends with them driving.
+    if (link.client().counters().stale_stops > stops && robot.motor_speed(0) == 100) ++stopped_and_driving;
+    std::this_thread::sleep_until(next);
+  }
+  const auto& c = link.client().counters();
+  EXPECT_GE(c.stale_stops, before.stale_stops + 1);
+  EXPECT_GE(c.stale_resumes, before.stale_resumes + 1);
+  if (late + robot.stalls() == 0) EXPECT_GE(stopped_and_driving, 1u);
+  EXPECT_EQ(robot.motor_speed(0), 100);
+}

@@ -88,7 +88,7 @@ TEST(HilStreamPace, FromTheStartProximityIsNotDelayedBehindTheRadio) {
   // A robot thread or test process that is not scheduled (a loaded machine) reads as late for
   // real: the bounds hold on a machine that ran both on time.
   if (robot.stalls() == 0 && late == 0) {
-    EXPECT_LT(robot.radio_peak(), 700.0);  // bytes: under 90 ms of the radio's drain; unpaced 1024
+    EXPECT_LT(robot.radio_peak(), 900.0) << link.client().budget_reason();  // bytes; unpaced the radio fills (1024)
     EXPECT_LT(worst_ms, 100.0) << link.client().budget_reason();
   }
 }

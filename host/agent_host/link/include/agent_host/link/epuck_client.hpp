@@ -49,6 +49,7 @@ struct LinkCounters {
   uint64_t heals = 0;         // camera / stream / watchdog set up again on an open link
   uint64_t stale_stops = 0;   // zero speeds sent because proximity outlived max_prox_age
   uint64_t stop_resends = 0;  // those zero speeds sent again while proximity stayed stale
+  uint64_t stale_resumes = 0; // streaming: the step's speeds sent again when a fresh sample came
   uint64_t errors() const { return timeouts + garbage + hangups + reconnects + garbage_streams; }
 };
 
@@ -78,8 +79,8 @@ struct ClientOptions {
   // rate nothing queues in it and sensor packets are not delayed behind image chunks. 0: the
   // client measures it. It starts at stream_start_budget_bps and raises the budget by 12 %
   // every half robot second while the link carries what the robot sends (up to the wire); when
-  // sensor packets come more than 40 ms late while under 95 % of the bytes arrive, it paces the
-  // robot at 95 % of what arrived and stops raising. Later, when sensor packets come later and
+  // two sensor packets in a row come more than 40 ms late while under 90 % of the bytes arrive,
+  // it paces the robot at 95 % of what arrived and stops raising. Later, when sensor packets come later and
   // later while under 80 % of the bytes arrive (or under 97 % for two seconds), it lowers the
   // budget the same way. 11520 or more: the wire, never changed.
   double stream_budget_bps = 0;
@@ -244,6 +245,7 @@ class EpuckClient {
   bool budget_auto_ = true;
   unsigned budget_changes_ = 0, budget_raises_ = 0;
   bool ramping_ = false;  // the start: raising the budget while the link carries it
+  unsigned ramp_late_ = 0;  // sensor packets in a row over 40 ms late while ramping
   std::string budget_reason_;
   // Robot clock from the sensor packets: n-th packet since the stream (re)started, and the
   // smallest arrival - n x period seen (the fastest packet's transit).
@@ -274,6 +276,7 @@ class EpuckClient {
   std::optional<Clock::time_point> stop_at_;  // proximity too old from then on
   bool motors_stopped_ = true;     // no speed sent since the last stop
   Clock::time_point last_stop_{};  // when the last stop was sent (resent while proximity is stale)
+  WheelSpeeds step_cmd_{};         // streaming: this step's speeds (resumed after a stale stop)
   Clock::duration stop_resend() const;
 };
 
