@@ -198,8 +198,10 @@ def test_old_version_observation_is_rejected_and_counted(served):
 
 
 def test_observation_seq_state_survives_a_server_restart(restartable):
-    """The agent keeps its epoch across a server restart: what it sent meanwhile is counted as
-    gaps, and its next observations are applied (not taken for a restart or duplicates)."""
+    """The agent keeps its epoch across a server restart: its next observations are applied
+    (not taken for a restart or duplicates). One that moved further on than a forged jump could
+    (here 5000 ahead) is re-anchored after three, and the resends of the two refused before it
+    (an agent host resends what no acknowledgement covered) are applied late."""
     srv = restartable.start()
     c = restartable.client
     got: list[tuple[int, int]] = []
@@ -212,12 +214,15 @@ def test_observation_seq_state_survives_a_server_restart(restartable):
     assert wait_for(lambda: any(e == srv.epoch for e, _ in got), timeout=15)   # reconnected
     for s in range(5000, 5003):                     # sent while the server was down
         c.obs(3, (20.5, 10.5 + s % 50), seq=s, epoch=77)
+    assert wait_for(lambda: _applied(srv, 3) == 5 + 1, timeout=10), _applied(srv, 3)
+    for s in range(5000, 5002):                     # the agent's resends
+        c.obs(3, (20.5, 10.5 + s % 50), seq=s, epoch=77)
     assert wait_for(lambda: _applied(srv, 3) == 5 + 3, timeout=10), _applied(srv, 3)
-    assert (srv.obs_gaps, srv.obs_restarts) == (4995, 0)
+    assert (srv.obs_gaps, srv.obs_restarts) == (0, 0)
     sub.undeclare()
     restartable.stop()
     m = json.loads((restartable.run / "metrics.json").read_text())
-    assert m["observation_seq_gaps"] == 4995
+    assert m["observation_seq_gaps"] == 0 and m["observation_seq_resyncs"] == 1
 
 
 def _acks(c: Client, rid: int, got: list):

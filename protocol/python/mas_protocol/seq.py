@@ -28,7 +28,7 @@ class Verdict:
     reclaim: bool = False   # the epoch a takeover had replaced came back: the takeover is undone
 
 
-_EPOCH_FIELDS = ("last", "_holes", "_jumped", "_recent", "_resumed", "_cand", "_chain", "_jump")
+_EPOCH_FIELDS = ("last", "_holes", "_jumped", "_recent", "_resumed", "_cand", "_chain", "_chain_first", "_jump")
 
 
 class SeqTracker:
@@ -60,8 +60,12 @@ class SeqTracker:
     `RECENT` newest, seen again with a different payload is accepted once too (counted in
     `collisions`: a forged message took that seq first). Any other repeat is a duplicate.
     state() keeps all of this for a checkpoint (digests must then be JSON numbers or strings);
-    after restore(), the first message of the same epoch is accepted at any forward step (the
-    messages the receiver missed while it was down are gaps)."""
+    after restore(), a message of the same epoch up to max_jump ahead is accepted as usual (the
+    messages the receiver missed while it was down are gaps); one further ahead is a seq_jump
+    like any other: a forged far jump sent while the receiver was down would otherwise be taken
+    first and make the real sender's next messages duplicates (the soak lost two that way). A
+    sender that really moved further on is re-anchored after resync_after of its messages, and
+    with `window` the run's earlier ones are holes then, so its resends fill them."""
 
     def __init__(self, max_jump: int = MAX_JUMP, resync_after: int = RESYNC_AFTER,
                  window: int = 0, takeover_s: float = TAKEOVER_S, from_zero: bool = False):
@@ -85,6 +89,7 @@ class SeqTracker:
         self._resumed = False
         self._cand: int | None = None
         self._chain = 0
+        self._chain_first: int | None = None   # the first seq of the rejected run (resync)
         self._live_at: float | None = None     # caller's time of the epoch's last accepted message
         self._established = 0                  # messages accepted in the epoch since it took over
         self._prev: dict | None = None         # the epoch the last takeover replaced, its state
@@ -180,7 +185,7 @@ class SeqTracker:
 
     def _seq(self, seq: int, digest) -> Verdict:
         d = self._step(self.last, seq)
-        if 1 <= d <= self.max_jump or (self._resumed and 1 <= d < SEQ_MOD // 2):
+        if 1 <= d <= self.max_jump:
             if self.window:
                 if 1 < d <= self.max_jump:
                     self._holes.update((self.last + k) % SEQ_MOD for k in range(1, d))
@@ -215,10 +220,17 @@ class SeqTracker:
         if self._cand is not None and 1 <= self._step(self._cand, seq) <= self.max_jump:
             self._chain += 1
         else:
-            self._chain = 1
+            self._chain, self._chain_first = 1, seq
         self._cand = seq
         if self._chain >= self.resync_after:
+            first = self._chain_first
             self._anchor(seq)
+            if self.window and first is not None:
+                # The run's earlier messages were rejected: they are holes now, so the sender's
+                # resends of them (it resends what no acknowledgement covered) are taken late.
+                run = {(first + k) % SEQ_MOD for k in range(min(self._step(first, seq), self.window))}
+                self._holes |= run
+                self.gaps += len(run)
             self.accepted += 1
             self.resyncs += 1
             return Verdict(True, resync=True)
@@ -288,8 +300,8 @@ class SeqTracker:
             self.resyncs += 1
 
     def mark_resumed(self) -> None:
-        """The receiver was down (call after restore() and replay()): the next message of the
-        epoch is accepted at any forward step, its gap counting what was missed meanwhile."""
+        """The receiver was down (call after restore() and replay()). Kept for the checkpoint
+        format; a step after an outage follows the usual rule (see the class)."""
         self._resumed = self.epoch is not None
 
     def state(self) -> dict | None:

@@ -123,9 +123,32 @@ def test_window_late_message_fills_its_gap_but_not_before_the_first():
 def test_resumed_tracker_accepts_the_first_message_after_an_outage_and_counts_its_gap():
     t = SeqTracker(window=MAX_JUMP)
     t.restore([9, 100])
-    v = t.check(9, 100 + 5 * MAX_JUMP)                         # sent while the receiver was down
-    assert v.accept and v.gap == 5 * MAX_JUMP - 1
+    v = t.check(9, 130)                                        # sent while the receiver was down
+    assert v.accept and v.gap == 29
+    assert t.check(9, 120).late                                # its resend of one missed
     assert not t.check(9, 90).accept                           # replayed from before the outage
+
+
+def test_resumed_tracker_refuses_a_forged_far_jump_that_comes_first():
+    """The soak: the state server restarted, a forged seq + 5000 with the real epoch reached it
+    before the agent's next observation; the real ones after it were rejected as duplicates."""
+    t = SeqTracker(window=256)
+    t.restore([9, 129])
+    assert t.check(9, 129 + 5000).reason == "seq_jump"
+    for s in (130, 131, 132):
+        assert t.check(9, s).accept
+    assert t.last == 132 and t.gaps == 0
+
+
+def test_resumed_tracker_re_anchors_a_sender_that_moved_far_on_and_takes_its_resends():
+    t = SeqTracker(window=256)
+    t.restore([9, 100])
+    far = 100 + 5 * MAX_JUMP
+    assert not t.check(9, far).accept and not t.check(9, far + 1).accept
+    v = t.check(9, far + 2)                                    # third in a run: re-anchored
+    assert v.accept and v.resync
+    assert t.check(9, far).late and t.check(9, far + 1).late   # the resends of the two refused
+    assert t.gaps == 0 and not t.check(9, far + 1).accept
 
 
 def test_window_forged_message_that_took_the_next_seq_costs_the_real_one_nothing():

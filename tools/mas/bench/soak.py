@@ -66,6 +66,9 @@ ROOT = Path(__file__).resolve().parents[3]
 CLASSES = ("corrupt", "drop", "hangup", "freeze", "dropout", "kill_agent", "kill_bridge", "kill_server", "hostile")
 ARENA = (120.0, 240.0)
 MAX_POSE_AGE_S = 0.3
+# The documented bound on a stale-pose drive (host/agent_host/README.md, "Pose age bound"): the
+# pose age bound plus one control period (10 Hz) at worst, a step that runs late.
+POSE_DRIVE_BOUND_S = MAX_POSE_AGE_S + 0.1
 
 
 def _mission_now(origin: float, scale: float) -> float:
@@ -673,7 +676,7 @@ def report(results: list[dict], args, out: Path, timeline: list) -> dict:
                        for rid, c in r.get("agents", {}).items()), default=(0.0, 0, 0))
     print(f"oldest pose a robot drove on, by its agent host's clock (the age at which a stale pose stopped it): "
           f"{worst_agent[0]:.3f} mission s (robot {worst_agent[2]}, mission {worst_agent[1]}; bound "
-          f"{MAX_POSE_AGE_S} s plus the stop's few ms)")
+          f"{POSE_DRIVE_BOUND_S:g} s: {MAX_POSE_AGE_S} s plus one control period at worst)")
     print(f"longest drive on a stale pose as the monitor saw it (its own delays included: an upper bound): "
           f"{worst_pose[0]:.2f} mission s (robot {worst_pose[3]}, mission "
           f"{worst_pose[2]} at {worst_pose[1]:.0f} s{near(worst_pose)}; bound {MAX_POSE_AGE_S} s)")
@@ -699,7 +702,7 @@ def report(results: list[dict], args, out: Path, timeline: list) -> dict:
         "every mission completes": completed == len(results),
         "0 real observations lost": tot("obs_lost") == 0,
         "0 forged applied": tot("forged_obs_applied") + tot("forged_pose_applied") == 0,
-        f"no drive on a pose older than {MAX_POSE_AGE_S} s (agents' clocks)": worst_agent[0] <= MAX_POSE_AGE_S + 0.05,
+        f"no drive on a pose older than {POSE_DRIVE_BOUND_S:g} s (agents' clocks)": worst_agent[0] <= POSE_DRIVE_BOUND_S,
     }
     print("targets: " + "; ".join(f"{k}: {'met' if v else 'NOT met'}" for k, v in targets.items()))
     figures = {"missions": len(results), "completed": completed, "mission_minutes": round(total_s / 60, 1),
