@@ -322,6 +322,9 @@ void Agent::step(double now, Clock::time_point next_wall) {
     if ((command_.left != 0 || command_.right != 0) && own) note_stale_drive(clock_sync_->pose_age(now, own->stamp));
     command_ = {};
   }
+  // The link's waits (a reply that times out on a noisy line) stop the robot when the pose turns
+  // stale, not only this loop between them.
+  bound_drive();
   lk::StepResult r = link_.poll_step(command_);
   if (r.sample) {
     for (std::size_t i = 0; i < control::kNumIr; ++i)  // the host's calibration (ir.offsets)
@@ -449,10 +452,16 @@ Clock::time_point Agent::drive_deadline() {
   return wall + clock_.to_wall(left);
 }
 
+void Agent::bound_drive() {
+  const auto d = drive_deadline();
+  link_.set_drive_deadline(d == Clock::time_point::max() ? std::nullopt : std::optional<Clock::time_point>(d));
+}
+
 void Agent::fill_rest(Clock::time_point next_wall, bool image_due, lk::StepResult& r) {
   for (;;) {
     if (drive_deadline() <= Clock::now()) break;
     const auto until = std::min(next_wall, drive_deadline());
+    bound_drive();
     link_.fill_step(command_, until, image_due && !r.image, r);  // (at most one image a step)
     if (until >= next_wall || link_.state() != lk::LinkState::Up) return;
     // fill_step may return early (no camera, nothing fits): wait for the deadline, awake to a
@@ -467,6 +476,7 @@ void Agent::fill_rest(Clock::time_point next_wall, bool image_due, lk::StepResul
   command_ = {};
   ++pose_stops_;
   if (link_.state() != lk::LinkState::Up) return;
+  bound_drive();
   lk::StepResult z = link_.poll_step(command_);
   if (z.sample) last_sample_ = z.sample;
   if (z.image && !r.image) r.image = std::move(z.image);

@@ -110,6 +110,7 @@ class Agent {
   // age at which a stale pose stopped a driving robot (the bound is safety.max_pose_age_s plus
   // the few ms the stop takes); -1 before any such stop.
   double stale_drive_max_s_ = -1;
+  void bound_drive();  // tells the link when the own pose turns stale (drive_deadline())
   void note_stale_drive(double age_s) { stale_drive_max_s_ = std::max(stale_drive_max_s_, age_s); }
   uint64_t late_steps_ = 0;    // steps that started a period or more late (mission s of the worst)
   double worst_late_s_ = 0;

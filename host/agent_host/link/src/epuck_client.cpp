@@ -141,7 +141,8 @@ bool EpuckClient::write_stop() {
 bool EpuckClient::stop_if_stale() {
   // (A wait ends up to a millisecond before its deadline: SerialPort rounds to milliseconds.)
   const auto now = Clock::now();
-  if (!port_.is_open() || !stop_at_ || now + milliseconds(1) < *stop_at_) return false;
+  const auto stop_at = stop_deadline();
+  if (!port_.is_open() || !stop_at || now + milliseconds(1) < *stop_at) return false;
   if (motors_stopped_) {
     if (now + milliseconds(1) < last_stop_ + stop_resend()) return false;
     if (!write_stop()) return false;
@@ -153,13 +154,22 @@ bool EpuckClient::stop_if_stale() {
   return true;
 }
 
+// The moment the motors must stop: proximity older than max_prox_age, or the caller's drive
+// deadline (the agent host's own pose turning older than its bound), whichever comes first.
+std::optional<Clock::time_point> EpuckClient::stop_deadline() const {
+  if (!drive_deadline_) return stop_at_;
+  if (!stop_at_) return drive_deadline_;
+  return std::min(*stop_at_, *drive_deadline_);
+}
+
 Clock::duration EpuckClient::stop_resend() const {
   return std::max<Clock::duration>(milliseconds(10), opt_.max_prox_age / 3);
 }
 
 Clock::time_point EpuckClient::guarded(Clock::time_point deadline) const {
-  if (!stop_at_) return deadline;
-  const auto at = motors_stopped_ ? std::max(*stop_at_, last_stop_ + stop_resend()) : *stop_at_;
+  const auto stop_at = stop_deadline();
+  if (!stop_at) return deadline;
+  const auto at = motors_stopped_ ? std::max(*stop_at, last_stop_ + stop_resend()) : *stop_at;
   if (at >= deadline) return deadline;
   return std::max(at, Clock::now());
 }
@@ -664,7 +674,8 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
     rearm_watchdog_ = false;
     // Speeds computed from proximity older than the bound (sensor packets lost or late) would
     // start the motors on it: zero until a fresh sensor packet comes.
-    const bool stale = stop_at_ && Clock::now() + milliseconds(1) >= *stop_at_;
+    const auto stop_at = stop_deadline();
+    const bool stale = stop_at && Clock::now() + milliseconds(1) >= *stop_at;
     step_cmd_ = {clamp_speed(cmd.left), clamp_speed(cmd.right)};
     if (stale) req.set_speeds(0, 0);
     else req.set_speeds(step_cmd_.left, step_cmd_.right);
@@ -697,7 +708,9 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
     }
     // Stopped on stale proximity and a fresh sensor packet came: this step's speeds go out now,
     // not with the next step (the robot would stand for the rest of the step).
-    if (motors_stopped_ && counters_.polls > polls && (step_cmd_.left != 0 || step_cmd_.right != 0)) {
+    const auto stop_at = stop_deadline();
+    if (motors_stopped_ && counters_.polls > polls && (step_cmd_.left != 0 || step_cmd_.right != 0) &&
+        !(stop_at && Clock::now() + milliseconds(1) >= *stop_at)) {
       ser::BinRequest req;
       req.set_speeds(step_cmd_.left, step_cmd_.right);
       const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);

@@ -146,3 +146,22 @@ TEST(HilStream, AfterAStaleStopTheStepsSpeedsResumeWithTheNextSensorPacket) {
   if (late + robot.stalls() == 0) EXPECT_GE(stopped_and_driving, 1u);
   EXPECT_EQ(robot.motor_speed(0), 100);
 }
+
+// The caller's drive deadline (the agent host's pose turning stale) stops the motors in the
+// middle of the link's own wait, and fresh sensor packets do not start them again.
+TEST(HilStream, TheDriveDeadlineStopsTheMotorsWithinTheStep) {
+  PtyRobot robot;
+  Link link(opts(robot.device(), false, true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  run_steps(link, 300ms, 900ms, [](const StepResult&) {});
+  ASSERT_EQ(robot.motor_speed(0), 100);
+  const auto t0 = Clock::now();
+  link.set_drive_deadline(t0 + 100ms);
+  link.step({100, 100}, t0 + 300ms);  // the step's own wait runs past the deadline
+  const auto stopped = link.client().counters().stale_stops;
+  EXPECT_EQ(robot.motor_speed(0), 0) << "still driving at the end of the step";
+  EXPECT_GE(stopped, 1u);
+  link.set_drive_deadline(std::nullopt);
+  link.step({100, 100}, Clock::now() + 300ms);
+  EXPECT_EQ(robot.motor_speed(0), 100);
+}

@@ -47,7 +47,7 @@ struct LinkCounters {
   uint64_t bad_packets = 0;   // streaming packets refused (CRC) or lost (sequence gaps)
   uint64_t garbage_streams = 0;  // runs of images that did not match the camera set (see heal_reason)
   uint64_t heals = 0;         // camera / stream / watchdog set up again on an open link
-  uint64_t stale_stops = 0;   // zero speeds sent because proximity outlived max_prox_age
+  uint64_t stale_stops = 0;   // zero speeds sent because proximity outlived max_prox_age (or the drive deadline passed)
   uint64_t stop_resends = 0;  // those zero speeds sent again while proximity stayed stale
   uint64_t stale_resumes = 0; // streaming: the step's speeds sent again when a fresh sample came
   uint64_t errors() const { return timeouts + garbage + hangups + reconnects + garbage_streams; }
@@ -179,8 +179,13 @@ class EpuckClient {
   const std::string& heal_due_reason() const { return heal_due_; }
   const std::string& heal_reason() const { return heal_reason_; }
   // Sends zero speeds now (binary, no reply) if the newest proximity is older than
-  // max_prox_age and the motors were not stopped since; true if it sent them.
+  // max_prox_age, or the drive deadline passed, and the motors were not stopped since; true if
+  // it sent them.
   bool stop_if_stale();
+  // The caller's own bound on driving (the agent host's pose age): from `t` on, every wait of
+  // the link stops the motors as for stale proximity, and streamed speeds stay zero. nullopt:
+  // none (the speeds are zero, or nothing bounds them).
+  void set_drive_deadline(std::optional<Clock::time_point> t) { drive_deadline_ = t; }
   // Zero speeds now (binary, no reply), prefixed so a batch or line that lost bytes cannot
   // swallow them. False if it could not be written.
   bool write_stop();
@@ -277,6 +282,8 @@ class EpuckClient {
   bool motors_stopped_ = true;     // no speed sent since the last stop
   Clock::time_point last_stop_{};  // when the last stop was sent (resent while proximity is stale)
   WheelSpeeds step_cmd_{};         // streaming: this step's speeds (resumed after a stale stop)
+  std::optional<Clock::time_point> drive_deadline_;  // the caller's: stop the motors from then on
+  std::optional<Clock::time_point> stop_deadline() const;
   Clock::duration stop_resend() const;
 };
 

@@ -92,6 +92,8 @@ class Link {
   std::string polling_reason() const;
   Clock::duration backoff() const { return backoff_; }
   const EpuckClient& client() const { return client_; }
+  // EpuckClient::set_drive_deadline: the caller's bound on driving (its pose age).
+  void set_drive_deadline(std::optional<Clock::time_point> t) { client_.set_drive_deadline(t); }
 
  private:
   bool poll_into(WheelSpeeds cmd, StepResult& out);
