@@ -100,6 +100,10 @@ class ServerConfig:
     camera_range_cm: float = 120.0     # farthest camera target (or free claim) from the robot
     proximity_range_cm: float = 12.0   # farthest proximity hit from the robot's centre
     pose_slack_cm: float = 10.0        # mocap noise, cell rounding, pose age
+    # An entry stamped after the robot's newest accepted pose is judged as if at most this long
+    # after it (mission s): the agents stop their robots within safety.max_pose_age_s plus a
+    # control period (0.4 s by default) of their pose going stale. Keep it above that.
+    stale_drive_s: float = 1.0
     # Another agent-host epoch takes over a robot's observations after its current one was
     # silent this long, mission s (protocol/bus.md "Epochs and sequence numbers").
     epoch_takeover_s: float = 1.0
@@ -215,7 +219,7 @@ def _validate(c: Config) -> None:
     _check(0 < v.visit_fraction <= 1, "coverage.visit_fraction", "must be in (0, 1]")
     s = c.server
     for k in ("step_hz", "map_rate_hz", "heartbeat_hz", "pose_timeout_s", "reject_log_interval_s",
-              "max_speed_cm_s", "camera_range_cm", "proximity_range_cm"):
+              "max_speed_cm_s", "camera_range_cm", "proximity_range_cm", "stale_drive_s"):
         _check(getattr(s, k) > 0, f"server.{k}", "must be > 0")
     _check(s.pose_slack_cm >= 0, "server.pose_slack_cm", "must be >= 0")
     _check(s.epoch_takeover_s >= 0, "server.epoch_takeover_s", "must be >= 0")

@@ -17,8 +17,10 @@ A pose is judged against the last accepted one: allowed = max_speed * dt + slack
 forged (or mis-tracked) pose cannot lock the real robot out, POSE_RESYNC_AFTER consecutive
 rejected poses that are plausible among themselves re-anchor the robot there (counted). An
 entry is judged against the robot's accepted pose nearest its stamp (the stamp clamped to the
-last HISTORY_S): allowed = sensor range + max_speed * |dt| + slack. A robot with no pose yet
-is not judged (nothing to judge by).
+last HISTORY_S): allowed = sensor range + max_speed * |dt| + slack, where a stamp after the
+newest accepted pose counts at most `stale_drive_s` (1 s) past it: a robot without fresh poses
+is stopped by its agent host (a forged camera target 170 cm off was taken after a 6 s dropout,
+when the bound had grown to 208 cm). A robot with no pose yet is not judged (nothing to judge by).
 """
 from __future__ import annotations
 
@@ -100,8 +102,12 @@ class Plausibility:
             return None
         when = min(max(stamp, now - HISTORY_S), now) if math.isfinite(stamp) else now
         ts, px, pz = min(t.history, key=lambda s: abs(s[0] - when))
-        if when > t.t:      # after the newest accepted pose: the robot may have moved since
+        if when > t.t:      # after the newest accepted pose: the robot may have moved since,
+            # but not for long: an agent host stops its robot once its pose is older than its
+            # bound (safety.max_pose_age_s plus a control period, 0.4 s by default), so a pose
+            # stream that stopped (a dropout, a dead bridge) does not widen the bound for ever.
             ts, px, pz = t.t, t.x, t.z
+            when = min(when, t.t + self.cfg.stale_drive_s)
         rng = {SENSOR_PROX: self.cfg.proximity_range_cm, SENSOR_CAMERA: self.cfg.camera_range_cm,
                SENSOR_FREE: self.cfg.camera_range_cm}.get(sensor)
         if rng is None:

@@ -44,8 +44,10 @@ def test_entries_are_judged_against_the_pose_nearest_their_stamp():
     assert p.entry(1, SENSOR_CAMERA, 30.0, 56.0 + 125.0, stamp=12.0, now=12.0) is None
     assert p.entry(1, SENSOR_CAMERA, 30.0, 56.0 + 150.0, stamp=12.0, now=12.0) == "implausible_range"
     assert p.entry(1, SENSOR_FREE, 30.0, 56.0 + 150.0, stamp=12.0, now=12.0) == "implausible_range"
-    # Later than the newest pose: the robot may have gone on since.
-    assert p.entry(1, SENSOR_PROX, 30.0, 56.0 + 40.0, stamp=14.0, now=14.0) is None
+    # Later than the newest pose: the robot may have gone on since, for stale_drive_s (1 s) at
+    # most (its agent stops it when its pose goes stale): 12 + 13 + 10 cm.
+    assert p.entry(1, SENSOR_PROX, 30.0, 56.0 + 34.0, stamp=14.0, now=14.0) is None
+    assert p.entry(1, SENSOR_PROX, 30.0, 56.0 + 40.0, stamp=14.0, now=14.0) == "implausible_range"
     assert p.entry(9, SENSOR_CAMERA, 500.0, 500.0, stamp=12.0, now=12.0) is None   # no pose: not judged
 
 
@@ -67,6 +69,18 @@ def test_the_checks_can_be_switched_off():
 def test_bad_bounds_are_config_errors():
     import pytest
     for key, v in (("max_speed_cm_s", 0.0), ("camera_range_cm", -1.0), ("pose_slack_cm", -0.5),
-                   ("proximity_range_cm", float("inf"))):
+                   ("proximity_range_cm", float("inf")), ("stale_drive_s", 0.0)):
         with pytest.raises(config.ConfigError, match=key):
             config.from_dict({"server": {key: v}})
+
+
+def test_a_forged_far_target_during_a_long_dropout_is_refused():
+    """The soak: poses stopped for 6 s (a mocap dropout); a forged camera target 170 cm from the
+    robot was taken, the bound having grown by 13 cm/s meanwhile."""
+    p = _p()
+    p.pose(1, 30.0, 30.0, now=100.0)
+    assert p.entry(1, SENSOR_CAMERA, 30.0, 200.0, stamp=106.0, now=106.0) == "implausible_range"
+    assert p.entry(1, SENSOR_CAMERA, 30.0, 170.0, stamp=106.0, now=106.0) is None     # 120 + 13 + 10
+    q = _p(stale_drive_s=10.0)                           # agents allowed to drive longer on old poses
+    assert q.pose(1, 30.0, 30.0, now=100.0) is None
+    assert q.entry(1, SENSOR_CAMERA, 30.0, 200.0, stamp=106.0, now=106.0) is None
