@@ -319,7 +319,15 @@ void Agent::step(double now, Clock::time_point next_wall) {
   // The last step's speeds go out with this poll: only if the pose is still fresh now (they
   // were decided on its age then; a late step must not carry them on a stale pose).
   if (!in.pose_valid || !(in.pose_age_s <= cfg_.controller.max_pose_age_s)) {
-    if ((command_.left != 0 || command_.right != 0) && own) note_stale_drive(clock_sync_->pose_age(now, own->stamp));
+    if ((command_.left != 0 || command_.right != 0) && own) {
+      // The link may have stopped the motors at the pose's deadline already (in one of its
+      // waits): the robot drove until then, not until now.
+      double age = clock_sync_->pose_age(now, own->stamp);
+      const auto& cl = link_.client();
+      if (cl.motors_stopped() && cl.last_stop() <= lk::Clock::now())
+        age -= std::chrono::duration<double>(lk::Clock::now() - cl.last_stop()).count() * cfg_.time_scale;
+      note_stale_drive(std::max(0.0, age));
+    }
     command_ = {};
   }
   // The link's waits (a reply that times out on a noisy line) stop the robot when the pose turns

@@ -686,7 +686,10 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
       on_hangup(w);
       return false;
     }
-    if (stale && !motors_stopped_) ++counters_.stale_stops;
+    if (stale && !motors_stopped_) {
+      ++counters_.stale_stops;
+      last_stop_ = Clock::now();
+    }
     motors_stopped_ = stale;
   }
   uint8_t buf[1024];

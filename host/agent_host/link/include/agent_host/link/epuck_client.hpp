@@ -140,6 +140,10 @@ class EpuckClient {
 
   // Streaming (our firmware 1.1+): connect() starts it when stream_rate_hz > 0.
   bool streaming() const { return streaming_; }
+  // Zero speeds were the last sent (a stop: stale proximity, the drive deadline, or zero
+  // commanded through a stop), and when the last stop went out.
+  bool motors_stopped() const { return motors_stopped_; }
+  Clock::time_point last_stop() const { return last_stop_; }
   const mas::serial::stream::Info& stream_info() const { return info_; }
   // Sends the speeds (a binary setter, no reply), then takes every packet that has arrived,
   // waiting until `until` (wall clock) for more. Returns the newest sensor sample that arrived
