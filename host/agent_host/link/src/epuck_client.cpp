@@ -864,15 +864,12 @@ void EpuckClient::check_pace(Clock::time_point now) {
 }
 
 void EpuckClient::lower_budget(Clock::time_point now, double arriving, double pace, double excess_s) {
-  namespace st = ser::stream;
-  const auto units = [](double bps) {
-    return static_cast<uint8_t>(std::clamp<double>(std::floor(bps / st::kBudgetUnit), st::kBudgetMin, st::kBudgetMax));
-  };
+  // (arriving is below the pace, at most the wire: budget_units never gives the wire's 0 here)
   late_run_ = 0;
   reset_window(now);
-  budget_final_ = units(0.95 * arriving);
+  budget_final_ = budget_units(0.95 * arriving);
   if (budget_ != 0 && budget_final_ >= budget_) return;
-  budget_drain_ = units(0.5 * arriving);
+  budget_drain_ = budget_units(0.5 * arriving);
   ++budget_changes_;
   budget_reason_ = "sensor packets " + std::to_string(static_cast<int>(excess_s * 1000 + 0.5)) +
                    " ms late (robot clock) with " + std::to_string(static_cast<int>(arriving + 0.5)) +
