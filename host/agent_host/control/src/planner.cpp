@@ -206,6 +206,7 @@ PlannerResult PotentialPlanner::plan(const Pose2& self, const std::vector<Peer>&
     if (field) geodesic = geodesic_.blocked(self, r.cell_force, gp.switch_cm);
   }
   if (geodesic) {
+    r.geodesic = true;
     r.cell_force = {};
     if (gp.sum_weight > 0) {
       const Vec2 g = geodesic_.pull(self, params_.distance_exponent, peers);

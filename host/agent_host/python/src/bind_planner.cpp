@@ -27,7 +27,8 @@ void bind_planner(py::module_& m) {
       .def_readonly("agent_force", &PlannerResult::agent_force)
       .def_readonly("payload_force", &PlannerResult::payload_force)
       .def_readonly("heading", &PlannerResult::heading)
-      .def_readonly("has_force", &PlannerResult::has_force);
+      .def_readonly("has_force", &PlannerResult::has_force)
+      .def_readonly("geodesic", &PlannerResult::geodesic);
 
   py::class_<PotentialPlanner>(m, "PotentialPlanner",
                                "Potential-field planner. set_map() once per new map, plan() per step.")

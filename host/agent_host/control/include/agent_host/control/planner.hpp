@@ -45,6 +45,7 @@ struct PlannerResult {
   Vec2 payload_force;  // mu3 sum P_j
   double heading = 0;  // theta = atan2(F_z, F_x), rad (eq. 4-10)
   bool has_force = false;  // false when F is exactly zero (heading then meaningless)
+  bool geodesic = false;   // the cell term came from the geodesic field (a known wall lay across the straight one)
 };
 
 class PotentialPlanner {
