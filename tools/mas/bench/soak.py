@@ -67,7 +67,9 @@ CLASSES = ("corrupt", "drop", "hangup", "freeze", "dropout", "kill_agent", "kill
 ARENA = (120.0, 240.0)
 MAX_POSE_AGE_S = 0.3
 # The documented bound on a stale-pose drive (host/agent_host/README.md, "Pose age bound"): the
-# pose age bound plus one control period (10 Hz) at worst, a step that runs late.
+# pose age bound plus the lease command's transit to the robot (bluetooth profile: 15 +/- 8 ms
+# one way) and the HIL's lag on the mission clock; 0.1 s for both. (Before the lease: the bound
+# plus one control period, a step that ran late.)
 POSE_DRIVE_BOUND_S = MAX_POSE_AGE_S + 0.1
 
 
@@ -676,7 +678,7 @@ def report(results: list[dict], args, out: Path, timeline: list) -> dict:
                        for rid, c in r.get("agents", {}).items()), default=(0.0, 0, 0))
     print(f"oldest pose a robot drove on, by its agent host's clock (the age at which a stale pose stopped it): "
           f"{worst_agent[0]:.3f} mission s (robot {worst_agent[2]}, mission {worst_agent[1]}; bound "
-          f"{POSE_DRIVE_BOUND_S:g} s: {MAX_POSE_AGE_S} s plus one control period at worst)")
+          f"{POSE_DRIVE_BOUND_S:g} s: {MAX_POSE_AGE_S} s plus the lease's transit and the HIL's lag)")
     print(f"longest drive on a stale pose as the monitor saw it (its own delays included: an upper bound): "
           f"{worst_pose[0]:.2f} mission s (robot {worst_pose[3]}, mission "
           f"{worst_pose[2]} at {worst_pose[1]:.0f} s{near(worst_pose)}; bound {MAX_POSE_AGE_S} s)")

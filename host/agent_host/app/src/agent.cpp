@@ -42,6 +42,7 @@ lk::LinkOptions link_options(const AgentConfig& c) {
   o.client.camera_config.zoom = static_cast<uint16_t>(c.camera_zoom);
   o.client.strip_rows = static_cast<unsigned>(c.strip_rows);
   o.client.watchdog_ms = static_cast<uint16_t>(c.watchdog_ms);
+  o.client.speed_lease = c.speed_lease;
   o.client.stream_rate_hz = static_cast<unsigned>(c.stream_rate_hz);
   o.client.stream_budget_bps = c.stream_budget_bps;
   o.client.stream_start_budget_bps = c.stream_start_budget_bps;
@@ -322,10 +323,16 @@ void Agent::step(double now, Clock::time_point next_wall) {
     if ((command_.left != 0 || command_.right != 0) && own) {
       // The link may have stopped the motors at the pose's deadline already (in one of its
       // waits): the robot drove until then, not until now.
+      // Or the robot stopped itself when the lease its last speeds carried ran out (our firmware,
+      // streaming): at the lease's end plus the command's transit (the link's shortest round
+      // trip, an estimate).
       double age = clock_sync_->pose_age(now, own->stamp);
       const auto& cl = link_.client();
-      if (cl.motors_stopped() && cl.last_stop() <= lk::Clock::now())
-        age -= std::chrono::duration<double>(lk::Clock::now() - cl.last_stop()).count() * cfg_.time_scale;
+      const auto wall = lk::Clock::now();
+      auto stopped = wall;
+      if (cl.motors_stopped() && cl.last_stop() <= wall) stopped = cl.last_stop();
+      else if (const auto lease = cl.lease_end()) stopped = std::min(wall, *lease + cl.shortest_round_trip());
+      age -= std::chrono::duration<double>(wall - stopped).count() * cfg_.time_scale;
       note_stale_drive(std::max(0.0, age));
     }
     command_ = {};
@@ -379,6 +386,10 @@ void Agent::step(double now, Clock::time_point next_wall) {
   in.time_s = now;
   control::ControllerOutputs out = controller_.step(in);
   if (out.escape_event) publish_escape(now, *out.escape_event);
+  if (out.mode == control::Mode::kPlanner) {
+    ++totals_.planner_steps;
+    totals_.geodesic_steps += out.plan.geodesic ? 1u : 0u;
+  }
   if (!out.map_error.empty()) rejects_.reject("bad_value", "map refused: " + out.map_error);
   command_ = r.sample ? lk::WheelSpeeds{wheel(out.speeds.left, 0), wheel(out.speeds.right, 1)} : lk::WheelSpeeds{};
   if (holding_) command_ = {};  // the state server is away: nothing we see would be mapped
@@ -595,7 +606,8 @@ void Agent::log_status(double now) {
   if (stale_drive_max_s_ >= 0) s << " (oldest pose driven on " << std::setprecision(3) << stale_drive_max_s_ << std::setprecision(2) << "s)";
   s << " images " << totals_.images << " prox hits " << totals_.prox_detections << " targets "
     << totals_.image_detections << " peers " << last_snap_.peers.size() << " maps " << last_snap_.maps
-    << " escapes " << controller_.escapes() << " rejects " << rejects_.total();
+    << " escapes " << controller_.escapes() << " rejects " << rejects_.total() << " planner steps "
+    << totals_.planner_steps << " on the geodesic field " << totals_.geodesic_steps;
   s << " frames received " << c.images;  // by the link; "images" counts those the steps used
   if (prox_age_.count())
     s << " prox age ms median " << prox_age_.quantile(0.5) << " p99 " << prox_age_.quantile(0.99)

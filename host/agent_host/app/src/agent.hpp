@@ -40,6 +40,7 @@ class Agent {
  private:
   struct Totals {  // cumulative counts reported in telemetry
     uint32_t steps = 0, prox_detections = 0, image_detections = 0, images = 0;
+    uint32_t planner_steps = 0, geodesic_steps = 0;  // steps steered by the planner; of them, on the geodesic field
     double path_length_cm = 0;
     std::optional<mas::bus::Pose> last_pose;
   };

@@ -37,6 +37,7 @@ struct AgentConfig {
   double connect_timeout_s = 10.0;  // keep trying the first connection this long (wall s)
   double device_wait_s = 60.0;      // a device path that does not exist: wait this long (mission s)
   int watchdog_ms = 500;            // our firmware's command watchdog; 0 off
+  bool speed_lease = true;          // streaming: speeds carry the time their pose has left
   int stream_rate_hz = 20;          // our firmware's sensor packets per mission second; 0 polls
   double stream_budget_bps = 0;     // streaming byte budget, B per mission s; 0: measured (ramp)
   double stream_start_budget_bps = 9200;  // where the measured budget's ramp starts

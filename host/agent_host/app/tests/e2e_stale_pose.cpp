@@ -4,6 +4,7 @@
 // fresh used to go out with the next step's poll and stay on the robot until the step after.
 // A slow control rate (1 Hz) makes that one-period lag plain; the poses coming back resume.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <regex>
@@ -66,4 +67,54 @@ TEST(AgentHostE2E, StopsWithinThePoseAgeBoundWhenThePosesStop) {
   EXPECT_GE(said, kMaxAgeS - 0.01);
   EXPECT_LE(said, kMaxAgeS + kPeriodS);
   EXPECT_GE(said, drove - 0.1) << "the wheels drove " << drove << " mission s after the last pose";
+}
+
+// The agent host itself stalls (SIGSTOP: a descheduled process on a loaded machine, a laptop
+// that sleeps) while the robot drives on fresh poses. Nothing on the host can stop the robot
+// then; the lease its last speeds carried (link.speed_lease: the watchdog set to the time that
+// pose had left) must, within safety.max_pose_age_s of the newest pose the agent could have
+// had. Without the lease the robot drives on until the 3 s watchdog.
+static double drive_while_frozen(bool lease, double* bound_out) {
+  constexpr double kScale = 2.0, kMaxAgeS = 0.3;
+  PtyRobot robot(kScale);
+  const std::string prefix = "e2elease" + std::to_string(::getpid()) + (lease ? "a" : "b");
+  FakeServer server(prefix, 1, kScale);
+  const std::string log = ::testing::TempDir() + "agent_host_e2e_lease.log";
+  const pid_t pid = spawn({"--robot-id", "1", "--device", robot.device(), "--connect", server.endpoint(), "--prefix",
+                           prefix, "--safety.max_pose_age_s", std::to_string(kMaxAgeS), "--link.watchdog_ms", "3000",
+                           "--link.speed_lease", lease ? "true" : "false"}, log, server.env());
+  auto driving = [&] { return robot.motor_speed(0) != 0 || robot.motor_speed(1) != 0; };
+  EXPECT_TRUE(wait_for([&] { return server.last_telemetry().mode == bus::MODE_PLANNER; }, 20s)) << slurp(log);
+  EXPECT_TRUE(wait_for(driving, 5s)) << slurp(log);
+  std::this_thread::sleep_for(730ms);  // (any phase of the control step)
+  ::kill(pid, SIGSTOP);
+  const double newest = server.last_pose_stamp();  // the newest pose the agent could have had
+  double driving_at = newest;
+  while (server.mission_now() < newest + 4.0) {
+    if (driving()) driving_at = server.mission_now();
+    std::this_thread::sleep_for(1ms);
+  }
+  ::kill(pid, SIGCONT);
+  if (lease) {
+    EXPECT_TRUE(wait_for(driving, 10s)) << "drives again once the host runs\n" << slurp(log);
+  }
+  ::kill(pid, SIGTERM);
+  EXPECT_EQ(wait_exit(pid, 10s), 0) << slurp(log);
+  // (A robot thread that stalled stretches robot time against the mission clock.)
+  *bound_out = kMaxAgeS + 0.05 + 0.015 * kScale * robot.stalls();
+  return driving_at - newest;
+}
+
+TEST(AgentHostE2E, TheRobotStopsByItselfWhenTheAgentHostStallsOnFreshPoses) {
+  double bound = 0;
+  const double drove = drive_while_frozen(true, &bound);
+  RecordProperty("frozen_drive_mission_s", std::to_string(drove));
+  EXPECT_LE(drove, bound) << "the robot drove " << drove << " mission s past the newest pose with its host stopped";
+  EXPECT_GT(drove, 0.0);
+}
+
+TEST(AgentHostE2E, WithoutTheLeaseOnlyTheWatchdogStopsAStalledAgentHostsRobot) {
+  double bound = 0;
+  const double drove = drive_while_frozen(false, &bound);
+  EXPECT_GT(drove, 2.0) << "(the 3 s watchdog, robot time) this test's frozen host is not what stops the robot";
 }

@@ -232,6 +232,7 @@ void EpuckClient::resync() {
 
 bool EpuckClient::ascii(const ser::AsciiCommand& cmd, std::string* reply) {
   const std::string expect = ser::reply_prefix(cmd);
+  const auto t0 = Clock::now();
   const Io w = port_.write_all(ser::encode(cmd), Clock::now() + opt_.reply_timeout);
   if (w != Io::Ok) {
     error_ = std::string("cannot send ") + cmd.letter + ": " + to_string(w);
@@ -257,6 +258,8 @@ bool EpuckClient::ascii(const ser::AsciiCommand& cmd, std::string* reply) {
     }
     if (line.compare(0, expect.size(), expect) == 0 && (line.size() == expect.size() || line[expect.size()] == ',')) {
       if (reply) *reply = line;
+      const auto rtt = Clock::now() - t0;
+      if (!rtt_min_ || rtt < *rtt_min_) rtt_min_ = rtt;
       return true;
     }
     if (!line.empty()) ++counters_.garbage;  // banner text or noise before the answer
@@ -670,13 +673,16 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
   if (send_speeds) {
     ser::BinRequest req;
     reassert_timer();
-    if (rearm_watchdog_ && fw_.has_watchdog() && opt_.watchdog_ms > 0) req.set_watchdog(opt_.watchdog_ms);
-    rearm_watchdog_ = false;
     // Speeds computed from proximity older than the bound (sensor packets lost or late) would
     // start the motors on it: zero until a fresh sensor packet comes.
     const auto stop_at = stop_deadline();
-    const bool stale = stop_at && Clock::now() + milliseconds(1) >= *stop_at;
     step_cmd_ = {clamp_speed(cmd.left), clamp_speed(cmd.right)};
+    const bool moving = step_cmd_.left != 0 || step_cmd_.right != 0;
+    bool stale = stop_at && Clock::now() + milliseconds(1) >= *stop_at;
+    if (!stale && moving && !add_lease(req)) stale = true;  // (the deadline passed just now)
+    if (rearm_watchdog_ && fw_.has_watchdog() && opt_.watchdog_ms > 0) req.set_watchdog(opt_.watchdog_ms);
+    rearm_watchdog_ = false;
+    if (stale || !moving) lease_end_.reset();
     if (stale) req.set_speeds(0, 0);
     else req.set_speeds(step_cmd_.left, step_cmd_.right);
     const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
@@ -694,8 +700,14 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
   }
   uint8_t buf[1024];
   for (;;) {
+    if (!renew_lease()) return false;
     std::size_t got = 0;
-    const Io r = port_.read_some(buf, sizeof buf, guarded(until), &got);
+    // (Awake when the lease is due for renewal, if the deadline has moved past its end.)
+    auto wake = guarded(until);
+    const bool renewal = lease_end_ && !motors_stopped_ && drive_deadline_ &&
+                         *drive_deadline_ > *lease_end_ + milliseconds(1) && lease_renew_at_ < wake;
+    if (renewal) wake = std::max(lease_renew_at_, Clock::now());
+    const Io r = port_.read_some(buf, sizeof buf, wake, &got);
     if (r == Io::HangUp || r == Io::Error) {
       on_hangup(r);
       return false;
@@ -715,21 +727,24 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
     if (motors_stopped_ && counters_.polls > polls && (step_cmd_.left != 0 || step_cmd_.right != 0) &&
         !(stop_at && Clock::now() + milliseconds(1) >= *stop_at)) {
       ser::BinRequest req;
-      req.set_speeds(step_cmd_.left, step_cmd_.right);
-      const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
-      if (w != Io::Ok) {
-        error_ = std::string("cannot send speeds: ") + to_string(w);
-        on_hangup(w);
-        return false;
+      if (add_lease(req)) {
+        req.set_speeds(step_cmd_.left, step_cmd_.right);
+        const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
+        if (w != Io::Ok) {
+          error_ = std::string("cannot send speeds: ") + to_string(w);
+          on_hangup(w);
+          return false;
+        }
+        motors_stopped_ = false;
+        ++counters_.stale_resumes;
       }
-      motors_stopped_ = false;
-      ++counters_.stale_resumes;
     }
     // No sensor packet within the bound: stop the motors. Checked after every read, not only
     // when the wire goes quiet: image packets may keep coming while sensor packets are lost.
     const bool stopped = stop_if_stale();
     if (!port_.is_open()) return false;
     if (r == Io::Timeout && stopped) continue;
+    if (r == Io::Timeout && renewal && Clock::now() < until) continue;  // (woke to renew the lease)
     if (r == Io::Timeout || Clock::now() >= until) return true;
   }
 }
@@ -769,7 +784,14 @@ Clock::time_point EpuckClient::robot_clock(Clock::time_point arrival) {
 
 bool EpuckClient::send_budget(uint8_t b) {
   namespace st = ser::stream;
-  const Io w = port_.write_all(st::start_command(info_.rate, stream_set_.flags, b), Clock::now() + opt_.reply_timeout);
+  // Any command kicks the watchdog: while the motors run, this one renews the lease as well,
+  // with the time left (not the last lease's length).
+  ser::Bytes bytes;
+  ser::BinRequest lease;
+  if (lease_end() && add_lease(lease)) bytes = ser::encode(lease);
+  const auto start = st::start_command(info_.rate, stream_set_.flags, b);
+  bytes.insert(bytes.end(), start.begin(), start.end());
+  const Io w = port_.write_all(bytes, Clock::now() + opt_.reply_timeout);
   if (w != Io::Ok) {
     error_ = std::string("cannot send the stream budget: ") + to_string(w);
     on_hangup(w);
@@ -878,6 +900,42 @@ void EpuckClient::lower_budget(Clock::time_point now, double arriving, double pa
   if (!send_budget(budget_drain_)) return;
   drain_until_ = now + std::chrono::duration_cast<Clock::duration>(
                            std::chrono::duration<double>((2.0 * excess_s + 0.1) / opt_.time_scale));
+}
+
+bool EpuckClient::add_lease(ser::BinRequest& req) {
+  if (!opt_.speed_lease || !streaming_ || !fw_.has_watchdog() || opt_.watchdog_ms == 0) return true;
+  const auto now = Clock::now();
+  double ms = opt_.watchdog_ms;
+  if (drive_deadline_) {
+    const double left = std::chrono::duration<double, std::milli>(*drive_deadline_ - now).count() * opt_.time_scale;
+    if (!(left >= 1.0)) return false;
+    ms = std::min(ms, std::floor(left));
+  }
+  req.set_watchdog(static_cast<uint16_t>(ms));
+  rearm_watchdog_ = false;
+  const auto len = duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(ms / opt_.time_scale));
+  lease_end_ = now + len;
+  lease_renew_at_ = now + len / 2;
+  return true;
+}
+
+// A lease shorter than the time to the next speed command (a slow control rate, a short
+// safety.max_pose_age_s) would stop the robot between commands: once half of it has run and a
+// newer pose moved the deadline past its end, a lease alone (-'x', 3 bytes) renews it.
+bool EpuckClient::renew_lease() {
+  if (!lease_end_ || motors_stopped_ || !drive_deadline_) return true;
+  const auto now = Clock::now();
+  if (now + milliseconds(1) < lease_renew_at_ || *drive_deadline_ <= *lease_end_ + milliseconds(1)) return true;
+  ser::BinRequest req;
+  if (!add_lease(req)) return true;  // the deadline is here: stop_if_stale stops the motors
+  const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
+  if (w != Io::Ok) {
+    error_ = std::string("cannot renew the speeds' lease: ") + to_string(w);
+    on_hangup(w);
+    return false;
+  }
+  ++counters_.lease_renewals;
+  return true;
 }
 
 bool EpuckClient::stop() {

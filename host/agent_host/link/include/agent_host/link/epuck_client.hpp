@@ -50,6 +50,7 @@ struct LinkCounters {
   uint64_t stale_stops = 0;   // zero speeds sent because proximity outlived max_prox_age (or the drive deadline passed)
   uint64_t stop_resends = 0;  // those zero speeds sent again while proximity stayed stale
   uint64_t stale_resumes = 0; // streaming: the step's speeds sent again when a fresh sample came
+  uint64_t lease_renewals = 0; // streaming: a lease sent alone (a newer pose moved the deadline between speed commands)
   uint64_t errors() const { return timeouts + garbage + hangups + reconnects + garbage_streams; }
 };
 
@@ -71,6 +72,12 @@ struct ClientOptions {
   double time_scale = 1.0;
   // Our firmware's command watchdog (stops the motors if no command arrives): period in ms, 0 off.
   uint16_t watchdog_ms = 500;
+  // Streaming with our firmware and a watchdog: every command that leaves the motors running
+  // also sets the watchdog to the time left until the caller's drive deadline (robot ms, at most
+  // watchdog_ms), a lease: the robot stops by itself at the deadline when nothing newer comes,
+  // even if this host is descheduled or its stop is late (serial.md 5.3). Polling sends the
+  // watchdog as set (its getters and strips would each renew a lease).
+  bool speed_lease = true;
   // Streaming with our firmware (protocol/serial.md 9): sensor packets per robot second
   // (20..100); 0 polls as with stock firmware.
   unsigned stream_rate_hz = 20;
@@ -193,6 +200,13 @@ class EpuckClient {
   // Zero speeds now (binary, no reply), prefixed so a batch or line that lost bytes cannot
   // swallow them. False if it could not be written.
   bool write_stop();
+  // When the robot stops by itself if no command comes (the last lease sent: its send time
+  // plus the lease, wall clock; the command's transit to the robot comes on top). nullopt: no
+  // lease runs (not streaming, stopped, no deadline, stock firmware, or speed_lease off).
+  std::optional<Clock::time_point> lease_end() const { return motors_stopped_ ? std::nullopt : lease_end_; }
+  // Shortest wall round trip of an ASCII command and its reply seen on this link: an upper
+  // bound on a command's transit to the robot (zero before the first).
+  Clock::duration shortest_round_trip() const { return rtt_min_ ? *rtt_min_ : Clock::duration::zero(); }
 
   const mas::serial::FirmwareInfo& firmware() const { return fw_; }
   const LinkCounters& counters() const { return counters_; }
@@ -219,6 +233,13 @@ class EpuckClient {
                    std::optional<mas::serial::Image>* image);
   Clock::time_point robot_clock(Clock::time_point arrival);  // a sensor packet's sampling time
   void check_pace(Clock::time_point now);  // auto budget: lower it when the radio backs up
+  // Streaming: adds the lease (the watchdog set to the time left to the drive deadline) to a
+  // request that leaves the motors running; false if the deadline has passed (send zero).
+  bool add_lease(mas::serial::BinRequest& req);
+  bool renew_lease();  // false when the link failed
+  std::optional<Clock::time_point> lease_end_;
+  Clock::time_point lease_renew_at_{};
+  std::optional<Clock::duration> rtt_min_;
 
   ClientOptions opt_;
   SerialPort port_;
