@@ -320,14 +320,16 @@ void Agent::step(double now, Clock::time_point next_wall) {
   // The last step's speeds go out with this poll: only if the pose is still fresh now (they
   // were decided on its age then; a late step must not carry them on a stale pose).
   if (!in.pose_valid || !(in.pose_age_s <= cfg_.controller.max_pose_age_s)) {
-    if ((command_.left != 0 || command_.right != 0) && own) {
+    // (What the robot drove on is what the link last wrote, not this loop's unsent command_:
+    // after a zero command it stood; after a stop it drove until the stop.)
+    const auto& cl = link_.client();
+    if ((command_.left != 0 || command_.right != 0) && own && (cl.driving() || cl.motors_stopped())) {
       // The link may have stopped the motors at the pose's deadline already (in one of its
       // waits): the robot drove until then, not until now.
       // Or the robot stopped itself when the lease its last speeds carried ran out (our firmware,
       // streaming): at the lease's end plus the command's transit (the link's shortest round
       // trip, an estimate).
       double age = clock_sync_->pose_age(now, own->stamp);
-      const auto& cl = link_.client();
       const auto wall = lk::Clock::now();
       auto stopped = wall;
       if (cl.motors_stopped() && cl.last_stop() <= wall) stopped = cl.last_stop();

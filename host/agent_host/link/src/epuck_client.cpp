@@ -132,6 +132,7 @@ bool EpuckClient::write_stop() {
     return false;
   }
   motors_stopped_ = true;
+  sent_ = {};
   last_stop_ = Clock::now();
   return true;
 }
@@ -224,7 +225,9 @@ void EpuckClient::resync() {
     on_hangup(st);
     return;
   }
+  if (!motors_stopped_) last_stop_ = Clock::now();
   motors_stopped_ = true;
+  sent_ = {};
   // Lost bytes may have reached the robot as commands: send the window and watchdog again.
   rearm_watchdog_ = recheck_window_ = true;
   counters_.garbage_bytes += port_.drain(opt_.drain_quiet, opt_.drain_limit);
@@ -393,6 +396,7 @@ std::optional<Sample> EpuckClient::poll(WheelSpeeds cmd) {
   rearm_watchdog_ = false;
   req.set_speeds(clamp_speed(cmd.left), clamp_speed(cmd.right)).get('N').get('Q');
   motors_stopped_ = false;
+  sent_ = {clamp_speed(cmd.left), clamp_speed(cmd.right)};
   const ser::ReplyShape shape{};
   uint8_t buf[20];
   const auto t0 = Clock::now();
@@ -697,6 +701,7 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
       last_stop_ = Clock::now();
     }
     motors_stopped_ = stale;
+    sent_ = stale ? WheelSpeeds{} : step_cmd_;
   }
   uint8_t buf[1024];
   for (;;) {
@@ -736,6 +741,7 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
           return false;
         }
         motors_stopped_ = false;
+        sent_ = step_cmd_;
         ++counters_.stale_resumes;
       }
     }
@@ -948,6 +954,7 @@ bool EpuckClient::stop() {
     b.insert(b.end(), s.begin(), s.end());
     const Io w = port_.write_all(b, Clock::now() + opt_.reply_timeout);
     streaming_ = false;
+    sent_ = {};
     if (w != Io::Ok) {
       on_hangup(w);
       return false;
@@ -958,6 +965,7 @@ bool EpuckClient::stop() {
   ser::BinRequest req;
   req.set_speeds(0, 0);
   const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);
+  sent_ = {};
   if (w != Io::Ok) {
     on_hangup(w);
     return false;

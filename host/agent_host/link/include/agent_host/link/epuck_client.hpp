@@ -151,6 +151,9 @@ class EpuckClient {
   // commanded through a stop), and when the last stop went out.
   bool motors_stopped() const { return motors_stopped_; }
   Clock::time_point last_stop() const { return last_stop_; }
+  // The speeds last written to the robot were not zero: it drives on them (unless the lease or
+  // the watchdog stopped it since). False after any stop, resync or zero command.
+  bool driving() const { return sent_.left != 0 || sent_.right != 0; }
   const mas::serial::stream::Info& stream_info() const { return info_; }
   // Sends the speeds (a binary setter, no reply), then takes every packet that has arrived,
   // waiting until `until` (wall clock) for more. Returns the newest sensor sample that arrived
@@ -238,6 +241,7 @@ class EpuckClient {
   bool add_lease(mas::serial::BinRequest& req);
   bool renew_lease();  // false when the link failed
   std::optional<Clock::time_point> lease_end_;
+  WheelSpeeds sent_{};  // the speeds last written (zero after a stop)
   Clock::time_point lease_renew_at_{};
   std::optional<Clock::duration> rtt_min_;
 
