@@ -430,7 +430,11 @@ class StateServer:
 
     @property
     def obs_gaps(self) -> int:
-        return self._obs_count("gaps")
+        """Observation seqs missing: the holes behind each robot's newest confirmed seq (the
+        holes a forward jump opened count once the robot's next message confirms it; a forged
+        jump that nothing confirmed left up to 1000 in the soak's metrics). The checkpoint
+        keeps the raw counts (_obs_count), so a restored jump is still told apart."""
+        return self._obs_count("gaps") - sum(t.unconfirmed_gaps() for t in self._obs_seq.values())
 
     @property
     def obs_seq_jumps(self) -> int:

@@ -115,6 +115,12 @@ def test_large_valid_payload_is_not_recorded_beyond_the_cap(tmp_path):
     assert got == [("mas/a", 100), ("mas/b", 1)]
 
 
+def _accepted(srv) -> int:
+    """Robot 1's observations the sequence check accepted (applied at the next step)."""
+    t = srv._obs_seq.get(1)
+    return 0 if t is None else t.accepted
+
+
 def test_one_forged_sequence_number_does_not_inflate_observation_gaps(live_server, endpoint):
     srv = live_server(cfg=_cfg(), robots={1}).server
     c = Client(endpoint)
@@ -122,8 +128,28 @@ def test_one_forged_sequence_number_does_not_inflate_observation_gaps(live_serve
         c.obs(1, (10.5, 10.5), seq=0)                   # an agent's seqs start at 0
         c.obs(1, (11.5, 10.5), seq=3)                   # two lost: a real gap
         c.obs(1, (12.5, 10.5), seq=3 + 2_000_000_000)   # fuzzed
-        assert wait_for(lambda: srv.obs_seq_jumps == 1, timeout=5)
+        c.obs(1, (12.5, 11.5), seq=4)                   # the agent goes on: its jump was real
+        assert wait_for(lambda: srv.obs_seq_jumps == 1 and _accepted(srv) == 3, timeout=5)
         assert srv.obs_gaps == 2
+    finally:
+        c.close()
+
+
+def test_a_forged_jump_that_nothing_follows_counts_no_gaps(live_server, endpoint):
+    """What broke: the soak's hostile peer sent seq + 999 with a robot's real epoch near the
+    end of a mission (or just before its agent host restarted); nothing confirmed the jump, and
+    metrics.json said observation_seq_gaps 995 to 1992 with no real observation lost."""
+    srv = live_server(cfg=_cfg(), robots={1}).server
+    c = Client(endpoint)
+    try:
+        for s in range(5):
+            c.obs(1, (10.5 + s, 10.5), seq=s)
+        c.obs(1, (30.5, 10.5), seq=4 + 999)            # forged, within the late window
+        assert wait_for(lambda: _accepted(srv) == 6, timeout=5)
+        assert srv.obs_gaps == 0
+        c.obs(1, (30.5, 11.5), seq=4 + 1000)           # the sender does go on from there
+        assert wait_for(lambda: _accepted(srv) == 7, timeout=5)
+        assert srv.obs_gaps == 998
     finally:
         c.close()
 

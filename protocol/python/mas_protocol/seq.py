@@ -240,6 +240,14 @@ class SeqTracker:
             self.jumps += 1
         return Verdict(False, reason)
 
+    def unconfirmed_gaps(self) -> int:
+        """(window) Holes ahead of a forward jump that no later message has confirmed: counted
+        in `gaps`, but a forged seq ahead of a sender that then stopped (the mission ended, its
+        host restarted in a new epoch) would leave up to max_jump of them. A receiver that
+        reports lost messages reports gaps - unconfirmed_gaps(); a real sender's next message
+        confirms its jump."""
+        return len(self._unconfirmed_holes())
+
     def _unconfirmed_holes(self) -> set[int]:
         j = self._jump
         if j is None:
