@@ -66,6 +66,7 @@ TEST(AgentHostE2E, LateJoinerDrivesReportsAndStopsOnSigterm) {
   const std::string log = ::testing::TempDir() + "agent_host_e2e.log";
   const pid_t pid = spawn({"--robot-id", "1", "--device", robot.device(), "--connect", ep, "--prefix", prefix,
                            "--control.status_period_s", "0.5"}, log);
+  Reaper reap{pid};
   auto last = [&] { std::lock_guard<std::mutex> l(mu); return telemetry.empty() ? bus::Telemetry{} : telemetry.back(); };
   EXPECT_TRUE(wait_for([&] { return last().mode == bus::MODE_PLANNER; }, 8s)) << slurp(log);
   EXPECT_EQ(last().link, bus::LINK_UP);
@@ -119,6 +120,7 @@ TEST(AgentHostE2E, ACameraThatCannotRunIsSaidOnTheBus) {
   const std::string log = ::testing::TempDir() + "agent_host_e2e_camera.log";
   const pid_t pid = spawn({"--robot-id", "3", "--device", robot.device(), "--connect", ep, "--prefix", prefix,
                            "--link.stream_rate_hz", "0", "--link.max_prox_gap_ms", "20"}, log);
+  Reaper reap{pid};
   const bool got = wait_for([&] {
     std::lock_guard<std::mutex> l(mu);
     for (const auto& e : events)

@@ -22,6 +22,7 @@ TEST(AgentHostE2E, WaitsForADeviceThatAppearsLaterAndThenDrives) {
   const std::string log = ::testing::TempDir() + "agent_host_e2e_wait.log";
   const pid_t pid = spawn({"--robot-id", "1", "--device", path, "--connect", server.endpoint(), "--prefix",
                            "e2ewait" + std::to_string(::getpid()), "--link.backoff_max_ms", "500"}, log, server.env());
+  Reaper reap{pid};
   EXPECT_TRUE(wait_for([&] { return slurp(log).find("agent_host 1 waiting for its device " + path) != std::string::npos; },
                        10s)) << slurp(log);
   // Alive without its robot: heartbeat "starting", telemetry with the link down.
@@ -53,6 +54,7 @@ TEST(AgentHostE2E, ASignalWhileWaitingForTheDeviceIsACleanStop) {
   const std::string log = ::testing::TempDir() + "agent_host_e2e_waitstop.log";
   const pid_t pid = spawn({"--robot-id", "4", "--device", ::testing::TempDir() + "no_robot_here", "--connect",
                            server.endpoint(), "--prefix", "e2ewaitstop" + std::to_string(::getpid())}, log, server.env());
+  Reaper reap{pid};
   ASSERT_TRUE(wait_for([&] { return !server.heartbeat_states().empty(); }, 10s)) << slurp(log);
   ::kill(pid, SIGTERM);
   EXPECT_EQ(wait_exit(pid, 10s), 0) << slurp(log);
@@ -69,6 +71,7 @@ TEST(AgentHostE2E, GivesUpOnADeviceThatNeverAppearsAfterTheBoundInMissionTime) {
   const pid_t pid = spawn({"--robot-id", "2", "--device", path, "--connect", server.endpoint(), "--prefix",
                            "e2enever" + std::to_string(::getpid()), "--link.device_wait_s", std::to_string(kBoundS)},
                           log, server.env());
+  Reaper reap{pid};
   const int rc = wait_exit(pid, 60s);
   const double waited = server.mission_now() - t0;
   const std::string text = slurp(log);

@@ -18,6 +18,7 @@ TEST(AgentHostE2E, AForgedFreshEpochMapIsRefusedAndARealServerRestartIsTaken) {
   const std::string log = ::testing::TempDir() + "agent_host_e2e_forge.log";
   const pid_t pid = spawn({"--robot-id", "1", "--device", robot.device(), "--connect", server.endpoint(), "--prefix",
                            prefix}, log, server.env());
+  Reaper reap{pid};
   ASSERT_TRUE(wait_for([&] { return server.last_telemetry().mode == bus::MODE_PLANNER; }, 20s)) << slurp(log);
 
   for (uint32_t i = 0; i < 3; ++i) {  // a hostile peer's maps between the server's

@@ -85,6 +85,18 @@ inline bool running(pid_t pid) {
   return ::waitpid(pid, &status, WNOHANG) == 0;
 }
 
+// Kills the child at the end of the scope if it still runs: a failed ASSERT returns before the
+// test's own SIGTERM, and the agent host would outlive the test binary.
+struct Reaper {
+  pid_t pid;
+  ~Reaper() {
+    if (pid > 0 && running(pid)) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+};
+
 inline std::string slurp(const std::string& path) {
   std::ifstream f(path);
   std::stringstream ss;

@@ -26,6 +26,7 @@ TEST(AgentHostE2E, StopsWithinThePoseAgeBoundWhenThePosesStop) {
                            prefix, "--control.rate_hz", std::to_string(1.0 / kPeriodS), "--safety.max_pose_age_s",
                            std::to_string(kMaxAgeS), "--link.max_prox_gap_ms", "2000", "--link.watchdog_ms", "3000"}, log,
                           server.env());
+  Reaper reap{pid};
   auto driving = [&] { return robot.motor_speed(0) != 0 || robot.motor_speed(1) != 0; };
   ASSERT_TRUE(wait_for([&] { return server.last_telemetry().mode == bus::MODE_PLANNER; }, 20s)) << slurp(log);
   ASSERT_TRUE(wait_for(driving, 5s)) << slurp(log);
@@ -83,6 +84,7 @@ static double drive_while_frozen(bool lease, double* bound_out) {
   const pid_t pid = spawn({"--robot-id", "1", "--device", robot.device(), "--connect", server.endpoint(), "--prefix",
                            prefix, "--safety.max_pose_age_s", std::to_string(kMaxAgeS), "--link.watchdog_ms", "3000",
                            "--link.speed_lease", lease ? "true" : "false"}, log, server.env());
+  Reaper reap{pid};
   auto driving = [&] { return robot.motor_speed(0) != 0 || robot.motor_speed(1) != 0; };
   EXPECT_TRUE(wait_for([&] { return server.last_telemetry().mode == bus::MODE_PLANNER; }, 20s)) << slurp(log);
   EXPECT_TRUE(wait_for(driving, 5s)) << slurp(log);
