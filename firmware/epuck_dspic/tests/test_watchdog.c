@@ -93,3 +93,25 @@ TEST(watchdog_unknown_commands_do_not_feed_it)
     CHECK_INT(epuck_host_watchdog_trips(h), 1);
     epuck_host_free(h);
 }
+
+/* The agent host's lease (serial.md 5.3): a batch of -'x' t then -'D' speeds restarts the
+ * count at t, so the robot stops t after the last one unless a -'x' alone renews it. */
+TEST(watchdog_binary_lease_restarts_its_count_and_stops_at_its_end)
+{
+    epuck_host *h = r_boot();
+    static const uint8_t go[] = { 0x88, 200, 0, 0xbc, 0x2c, 0x01, 0x2c, 0x01, 0 };  /* x 200, D 300 300 */
+    static const uint8_t renew[] = { 0x88, 200, 0, 0 };                              /* x 200 alone */
+    CHECK_ASCII(h, "#W,500\r", "#w,500,0\r\n");
+    r_send(h, go, sizeof go);
+    epuck_host_run(h, 150 * MS);
+    CHECK_INT(epuck_host_motor_speed(h, 0), 300);
+    r_send(h, renew, sizeof renew);              /* at 150 ms: the lease ends at 350 ms now */
+    epuck_host_run(h, 150 * MS);
+    CHECK_INT(epuck_host_motor_speed(h, 0), 300);  /* 300 ms after the first: renewed */
+    epuck_host_run(h, 70 * MS);
+    CHECK_INT(epuck_host_motor_speed(h, 0), 0);
+    CHECK_INT(epuck_host_motor_speed(h, 1), 0);
+    CHECK_INT(epuck_host_watchdog_trips(h), 1);
+    CHECK_ASCII(h, "#W\r", "#w,200,1\r\n");      /* the lease stays the timeout until set again */
+    epuck_host_free(h);
+}
