@@ -104,7 +104,7 @@ class Plausibility:
         ts, px, pz = min(t.history, key=lambda s: abs(s[0] - when))
         if when > t.t:      # after the newest accepted pose: the robot may have moved since,
             # but not for long: an agent host stops its robot once its pose is older than its
-            # bound (safety.max_pose_age_s plus a control period, 0.4 s by default), so a pose
+            # bound (safety.max_pose_age_s, 0.3 s, plus the speed lease's transit), so a pose
             # stream that stopped (a dropout, a dead bridge) does not widen the bound for ever.
             ts, px, pz = t.t, t.x, t.z
             when = min(when, t.t + self.cfg.stale_drive_s)

@@ -25,8 +25,6 @@ from dataclasses import dataclass
 import agent_core as ac
 from mas_protocol import bus
 
-MODE_PLANNER = 1
-
 
 @dataclass
 class RobotReplay:
@@ -92,7 +90,7 @@ def replay(path: str, controller: dict | None = None, lag_s: float = 0.08, tol_d
         planner = ac.PotentialPlanner(params.planner)
         current = None
         for t in tel[rid]:
-            if t.mode != MODE_PLANNER or rid not in poses:
+            if t.mode != bus.MODE_PLANNER or rid not in poses:
                 continue
             at = t.stamp - lag_s
             i = bisect.bisect_right(map_t, at) - 1
