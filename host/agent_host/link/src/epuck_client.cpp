@@ -709,8 +709,7 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
     std::size_t got = 0;
     // (Awake when the lease is due for renewal, if the deadline has moved past its end.)
     auto wake = guarded(until);
-    const bool renewal = lease_end_ && !motors_stopped_ && drive_deadline_ &&
-                         *drive_deadline_ > *lease_end_ + milliseconds(1) && lease_renew_at_ < wake;
+    const bool renewal = lease_outdated() && lease_renew_at_ < wake;
     if (renewal) wake = std::max(lease_renew_at_, Clock::now());
     const Io r = port_.read_some(buf, sizeof buf, wake, &got);
     if (r == Io::HangUp || r == Io::Error) {
@@ -928,10 +927,12 @@ bool EpuckClient::add_lease(ser::BinRequest& req) {
 // A lease shorter than the time to the next speed command (a slow control rate, a short
 // safety.max_pose_age_s) would stop the robot between commands: once half of it has run and a
 // newer pose moved the deadline past its end, a lease alone (-'x', 3 bytes) renews it.
+bool EpuckClient::lease_outdated() const {
+  return lease_end_ && !motors_stopped_ && drive_deadline_ && *drive_deadline_ > *lease_end_ + milliseconds(1);
+}
+
 bool EpuckClient::renew_lease() {
-  if (!lease_end_ || motors_stopped_ || !drive_deadline_) return true;
-  const auto now = Clock::now();
-  if (now + milliseconds(1) < lease_renew_at_ || *drive_deadline_ <= *lease_end_ + milliseconds(1)) return true;
+  if (!lease_outdated() || Clock::now() + milliseconds(1) < lease_renew_at_) return true;
   ser::BinRequest req;
   if (!add_lease(req)) return true;  // the deadline is here: stop_if_stale stops the motors
   const Io w = port_.write_all(ser::encode(req), Clock::now() + opt_.reply_timeout);

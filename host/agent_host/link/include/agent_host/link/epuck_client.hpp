@@ -240,6 +240,7 @@ class EpuckClient {
   // request that leaves the motors running; false if the deadline has passed (send zero).
   bool add_lease(mas::serial::BinRequest& req);
   bool renew_lease();  // false when the link failed
+  bool lease_outdated() const;  // a lease runs and a newer pose moved the deadline past its end
   std::optional<Clock::time_point> lease_end_;
   WheelSpeeds sent_{};  // the speeds last written (zero after a stop)
   Clock::time_point lease_renew_at_{};
