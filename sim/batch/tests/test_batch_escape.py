@@ -45,6 +45,23 @@ def test_frontier_goal_settings_pass_through():
         controller_params({"planner.geodesic.goal_forse": 1.0}, 120, 240, 1.0)
 
 
+def test_switch_hysteresis_settings_pass_through():
+    # The switch's hysteresis (geodesic.hold_s, release_cm) is a batch override like the other
+    # frontier goal settings; it reaches the controller, and bad values are refused by name.
+    d = controller_params({}, 120, 240, 1.0)
+    assert d.planner.geodesic.hold_s >= 0 and d.planner.geodesic.release_cm >= 0
+    o = controller_params({"planner.geodesic.hold_s": 3.0, "planner.geodesic.release_cm": 40.0}, 120, 240, 1.0)
+    assert o.planner.geodesic.hold_s == 3.0 and o.planner.geodesic.release_cm == 40.0
+    ctl = agent_core.HybridController(o)
+    assert ctl.params.planner.geodesic.hold_s == 3.0 and ctl.params.planner.geodesic.release_cm == 40.0
+    with pytest.raises(ValueError, match="hold_s"):
+        controller_params({"planner.geodesic.hold_s": -1.0}, 120, 240, 1.0)
+    with pytest.raises(ValueError, match="release_cm"):
+        controller_params({"planner.geodesic.release_cm": 10.0}, 120, 240, 1.0)  # below switch_cm 20
+    with pytest.raises(KeyError, match="hold_secs"):
+        controller_params({"planner.geodesic.hold_secs": 1.0}, 120, 240, 1.0)
+
+
 def test_detector_overrides_are_honoured_and_checked():
     assert detector_params({"detector.min_width_px": 25.0}).min_width_px == 25.0
     with pytest.raises(KeyError, match="detector.min_widht_px"):

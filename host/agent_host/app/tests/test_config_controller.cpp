@@ -67,7 +67,7 @@ TEST(ConfigController, GeodesicGoalAndSpinKeysLoadAndUnknownOnesAreRejected) {
   const auto e = load_toml(c,
                            "[geodesic]\nenabled = true\nmin_fill = 0.3\nfill_radius = 2\ngoal_force = 80.0\n"
                            "sum_weight = 0.5\ngoal_min_charge = 0.25\ngoal_turn_cm = 5.0\ngoal_spread_cm = 30.0\n"
-                           "switch_cm = 15.0\n[heading]\nspin_above_deg = 90.0\nspin_speed = 300\n",
+                           "switch_cm = 15.0\nhold_s = 2.5\nrelease_cm = 30.0\n[heading]\nspin_above_deg = 90.0\nspin_speed = 300\n",
                            "g.toml");
   ASSERT_TRUE(e.empty()) << joined(e);
   const auto& g = c.controller.planner.geodesic;
@@ -80,18 +80,27 @@ TEST(ConfigController, GeodesicGoalAndSpinKeysLoadAndUnknownOnesAreRejected) {
   EXPECT_DOUBLE_EQ(g.goal_turn_cm, 5.0);
   EXPECT_DOUBLE_EQ(g.goal_spread_cm, 30.0);
   EXPECT_DOUBLE_EQ(g.switch_cm, 15.0);
+  EXPECT_DOUBLE_EQ(g.hold_s, 2.5);
+  EXPECT_DOUBLE_EQ(g.release_cm, 30.0);
   EXPECT_NEAR(c.controller.heading.spin_above, 3.14159265358979 / 2, 1e-9);
   EXPECT_EQ(c.controller.heading.spin_speed, 300);
   // The round trip keeps them.
   AgentConfig back;
   ASSERT_TRUE(load_toml(back, to_toml(c), "back.toml").empty());
   EXPECT_DOUBLE_EQ(back.controller.planner.geodesic.goal_force, 80.0);
+  EXPECT_DOUBLE_EQ(back.controller.planner.geodesic.hold_s, 2.5);
+  EXPECT_DOUBLE_EQ(back.controller.planner.geodesic.release_cm, 30.0);
   EXPECT_NEAR(back.controller.heading.spin_above, c.controller.heading.spin_above, 1e-9);
   // Unknown keys and values out of range are errors naming the key.
   AgentConfig d;
   EXPECT_NE(joined(load_toml(d, "[geodesic]\ngoal_forse = 1.0\n", "u.toml")).find("goal_forse"), std::string::npos);
   EXPECT_NE(joined(load_toml(d, "[geodesic]\ngoal_min_charge = 2.0\n", "r.toml")).find("goal_min_charge"), std::string::npos);
   EXPECT_NE(joined(load_toml(d, "[heading]\nspin_above_deg = 0.0\n", "s.toml")).find("spin_above_deg"), std::string::npos);
+  EXPECT_NE(joined(load_toml(d, "[geodesic]\nhold_s = -1.0\n", "h.toml")).find("hold_s"), std::string::npos);
+  // release_cm below switch_cm would leave the goal before it entered it: the controller check names it.
+  AgentConfig rc;
+  ASSERT_TRUE(load_toml(rc, "[geodesic]\nswitch_cm = 20.0\nrelease_cm = 10.0\n", "rc.toml").empty());
+  EXPECT_NE(joined(validate(rc)).find("release_cm"), std::string::npos) << joined(validate(rc));
   // The thesis configuration has none of the geodesic terms.
   AgentConfig t;
   ASSERT_TRUE(load_toml(t, "[control]\ncontroller = \"thesis\"\n", "t.toml").empty());

@@ -24,6 +24,9 @@ std::string validate(const GeodesicParams& p) {
   if (!(p.goal_turn_cm >= 0) || !std::isfinite(p.goal_turn_cm)) return "geodesic.goal_turn_cm must be >= 0";
   if (!(p.goal_spread_cm >= 0) || !std::isfinite(p.goal_spread_cm)) return "geodesic.goal_spread_cm must be >= 0";
   if (!(p.switch_cm >= 0) || !std::isfinite(p.switch_cm)) return "geodesic.switch_cm must be >= 0";
+  if (!(p.hold_s >= 0) || !std::isfinite(p.hold_s)) return "geodesic.hold_s must be >= 0";
+  if (!std::isfinite(p.release_cm) || !(p.release_cm == 0 || p.release_cm >= p.switch_cm))
+    return "geodesic.release_cm must be 0 or >= geodesic.switch_cm";
   return {};
 }
 

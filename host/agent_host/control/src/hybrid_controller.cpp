@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <stdexcept>
 
 namespace agent_host::control {
@@ -91,6 +92,8 @@ std::string HybridController::set_params(const ControllerParams& params) {
   stuck_.configure(params_.stuck, grid_);
   escape_.stop();
   escape_.reseed(params_.escape.seed);
+  was_geodesic_ = false;
+  hold_until_ = -std::numeric_limits<double>::infinity();
   return {};
 }
 
@@ -106,6 +109,18 @@ void HybridController::reset() {
   escape_.reseed(params_.escape.seed);
   escapes_ = 0;
   repeats_ = 0;
+  was_geodesic_ = false;
+  hold_until_ = -std::numeric_limits<double>::infinity();
+}
+
+PlannerResult HybridController::plan(double t, const ControllerInputs& in) {
+  SwitchMemory memory;
+  memory.was_geodesic = was_geodesic_;
+  memory.hold = t < hold_until_;
+  PlannerResult r = planner_.plan_with_memory(in.pose, in.peers, in.payload_forces, memory);
+  if (r.blocked) hold_until_ = t + params_.planner.geodesic.hold_s;
+  was_geodesic_ = r.geodesic;
+  return r;
 }
 
 ControllerOutputs HybridController::start_escape(double t, const ControllerInputs& in, unsigned bits,
@@ -190,7 +205,7 @@ ControllerOutputs HybridController::step(const ControllerInputs& in) {
   if (escape_.active()) {
     // The planner's heading each step: the wall follower leaves when it points clear.
     if (planner_.has_map()) {
-      out.plan = planner_.plan(in.pose, in.peers, in.payload_forces);
+      out.plan = plan(t, in);
       if (out.plan.has_force) {
         last_heading_ = out.plan.heading;
         have_heading_ = true;
@@ -242,7 +257,7 @@ ControllerOutputs HybridController::step(const ControllerInputs& in) {
         out.mode = Mode::kSafetyStop;
         out.stop_reason = kStopNoMap;
       } else {
-        out.plan = planner_.plan(in.pose, in.peers, in.payload_forces);
+        out.plan = plan(t, in);
         if (out.plan.has_force) {
           last_heading_ = out.plan.heading;
           have_heading_ = true;

@@ -194,6 +194,12 @@ Vec2 PotentialPlanner::cell_sum(const Pose2& self) const {
 
 PlannerResult PotentialPlanner::plan(const Pose2& self, const std::vector<Peer>& peers,
                                      const std::vector<Vec2>& payload_forces) const {
+  return plan_with_memory(self, peers, payload_forces, SwitchMemory{});
+}
+
+PlannerResult PotentialPlanner::plan_with_memory(const Pose2& self, const std::vector<Peer>& peers,
+                                                 const std::vector<Vec2>& payload_forces,
+                                                 const SwitchMemory& memory) const {
   PlannerResult r;
   if (!std::isfinite(self.x) || !std::isfinite(self.z)) return r;
   // The straight-line sum, unless the geodesic terms replace it (always, or with switch_cm
@@ -203,7 +209,11 @@ PlannerResult PotentialPlanner::plan(const Pose2& self, const std::vector<Peer>&
   bool geodesic = field;
   if (!field || gp.switch_cm > 0) {
     r.cell_force = cell_sum(self);
-    if (field) geodesic = geodesic_.blocked(self, r.cell_force, gp.switch_cm);
+    if (field) {
+      const double reach = memory.was_geodesic && gp.release_cm > gp.switch_cm ? gp.release_cm : gp.switch_cm;
+      r.blocked = geodesic_.blocked(self, r.cell_force, reach);
+      geodesic = r.blocked || memory.hold;
+    }
   }
   if (geodesic) {
     r.geodesic = true;

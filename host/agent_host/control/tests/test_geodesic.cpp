@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "agent_host/control/geodesic.hpp"
+#include "agent_host/control/hybrid_controller.hpp"
 #include "agent_host/control/planner.hpp"
 
 using namespace agent_host::control;
@@ -320,4 +321,133 @@ TEST(GeodesicGoal, NoGoalWhenEverythingIsExploredAndBadParametersAreRefused) {
     set(g);
     EXPECT_NE(validate(g), "");
   }
+}
+
+namespace {
+
+// The switch's scene: unexplored cells at z 120..124 beyond a found wall at z 110..114 across
+// x 0..100; a robot at z 100 has the wall 10 cm along its straight pull, one at z 80 30 cm.
+Map switch_scene() {
+  Map m;
+  m.fill(0, 120, 124, 240, kOccupancyUnknown);
+  m.fill(0, 100, 110, 114, kOccupancyMax);
+  return m;
+}
+
+ControllerParams switch_controller(double hold_s, double release_cm) {
+  ControllerParams c;
+  c.planner = goal_params();
+  c.planner.geodesic.switch_cm = 20.0;
+  c.planner.geodesic.hold_s = hold_s;
+  c.planner.geodesic.release_cm = release_cm;
+  c.stuck.enabled = false;
+  return c;
+}
+
+PlannerResult step_at(HybridController& c, const Pose2& at, double t, const MapView* map = nullptr) {
+  ControllerInputs in;
+  in.pose = at;
+  in.map = map;
+  in.time_s = t;
+  const ControllerOutputs out = c.step(in);
+  EXPECT_EQ(out.mode, Mode::kPlanner) << "t " << t;
+  return out.plan;
+}
+
+}  // namespace
+
+TEST(GeodesicSwitch, HoldKeepsTheGoalForItsTimeAfterTheWallStopsBlocking) {
+  Map m = switch_scene();
+  const MapView v = m.view();
+  HybridController c(switch_controller(2.0, 0.0));
+  const Pose2 near{30, 100, 0}, far{30, 80, 0};
+  const PlannerResult blocked = step_at(c, near, 10.0, &v);
+  EXPECT_TRUE(blocked.blocked);
+  EXPECT_TRUE(blocked.geodesic);
+  // 30 cm from the wall the straight pull is clear, but for 2 s after the last blocked step
+  // the goal's pull (around the wall's end, +x) stays.
+  for (double t : {10.1, 11.0, 11.9}) {
+    const PlannerResult held = step_at(c, far, t);
+    EXPECT_FALSE(held.blocked) << t;
+    EXPECT_TRUE(held.geodesic) << t;
+    EXPECT_GT(held.cell_force.x, std::fabs(held.cell_force.z)) << t;
+  }
+  const PlannerResult clear = step_at(c, far, 12.0);
+  EXPECT_FALSE(clear.geodesic);
+  EXPECT_GT(clear.cell_force.z, 2 * std::fabs(clear.cell_force.x)) << "the thesis's sum again";
+  // A new blocked step restarts the hold from its own time.
+  EXPECT_TRUE(step_at(c, near, 20.0).geodesic);
+  EXPECT_TRUE(step_at(c, far, 21.5).geodesic);
+  EXPECT_FALSE(step_at(c, far, 22.1).geodesic);
+  // reset() forgets the hold.
+  EXPECT_TRUE(step_at(c, near, 30.0).geodesic);
+  c.reset();
+  EXPECT_FALSE(step_at(c, far, 30.1).geodesic);
+}
+
+TEST(GeodesicSwitch, ReleaseDistanceKeepsTheGoalWhileTheWallIsWithinIt) {
+  Map m = switch_scene();
+  PlannerParams p = goal_params();
+  p.geodesic.switch_cm = 20.0;
+  p.geodesic.release_cm = 40.0;
+  PotentialPlanner planner(p);
+  ASSERT_EQ(planner.set_map(m.view()), "");
+  const Pose2 far{30, 80, 0}, farther{30, 65, 0};
+  // Entering needs the wall within switch_cm ...
+  EXPECT_FALSE(planner.plan_with_memory(far, {}, {}, SwitchMemory{}).geodesic);
+  // ... leaving needs it beyond release_cm.
+  SwitchMemory on;
+  on.was_geodesic = true;
+  EXPECT_TRUE(planner.plan_with_memory(far, {}, {}, on).geodesic);
+  EXPECT_FALSE(planner.plan_with_memory(farther, {}, {}, on).geodesic);
+  // release_cm 0 is switch_cm.
+  p.geodesic.release_cm = 0.0;
+  ASSERT_EQ(planner.set_params(p), "");
+  ASSERT_EQ(planner.set_map(m.view()), "");
+  EXPECT_FALSE(planner.plan_with_memory(far, {}, {}, on).geodesic);
+}
+
+TEST(GeodesicSwitch, ZeroHysteresisIsBitIdenticalToChoosingAfreshEveryStep) {
+  Map m = switch_scene();
+  const MapView v = m.view();
+  HybridController c(switch_controller(0.0, 0.0));
+  PotentialPlanner fresh(switch_controller(0.0, 0.0).planner);
+  ASSERT_EQ(fresh.set_map(v), "");
+  // Back and forth across the switch's edge (z 88: the wall's block 20 cm away), millimetres apart.
+  double t = 0.0;
+  int flips = 0;
+  bool last = false;
+  for (int k = 0; k < 200; ++k) {
+    const Pose2 at{30.0 + 0.05 * k, 86.0 + ((k * 7) % 11) * 0.4, 0.01 * k};
+    const PlannerResult a = step_at(c, at, t, k == 0 ? &v : nullptr);
+    const PlannerResult b = fresh.plan(at, {});
+    EXPECT_EQ(a.geodesic, b.geodesic) << k;
+    EXPECT_EQ(a.force.x, b.force.x) << k;
+    EXPECT_EQ(a.force.z, b.force.z) << k;
+    EXPECT_EQ(a.heading, b.heading) << k;
+    flips += k > 0 && a.geodesic != last;
+    last = a.geodesic;
+    t += 0.1;
+  }
+  EXPECT_GT(flips, 4) << "the scene must cross the switch's edge for the comparison to mean anything";
+}
+
+TEST(GeodesicSwitch, BadHysteresisSettingsAreRefused) {
+  for (auto set : std::vector<void (*)(GeodesicParams&)>{
+           [](GeodesicParams& g) { g.hold_s = -0.1; }, [](GeodesicParams& g) { g.hold_s = NAN; },
+           [](GeodesicParams& g) { g.hold_s = INFINITY; }, [](GeodesicParams& g) { g.release_cm = NAN; },
+           [](GeodesicParams& g) { g.switch_cm = 20; g.release_cm = 10; },
+           [](GeodesicParams& g) { g.release_cm = -1; }}) {
+    GeodesicParams g;
+    set(g);
+    EXPECT_NE(validate(g), "");
+  }
+  GeodesicParams ok;
+  ok.switch_cm = 20;
+  ok.hold_s = 3;
+  ok.release_cm = 20;
+  EXPECT_EQ(validate(ok), "");
+  ControllerParams c = switch_controller(-1.0, 0.0);
+  EXPECT_THROW(HybridController{c}, std::invalid_argument);
+  EXPECT_NE(validate(c).find("hold_s"), std::string::npos);
 }

@@ -92,7 +92,9 @@ void bind_params(py::module_& m) {
       .def_readwrite("goal_min_charge", &GeodesicParams::goal_min_charge)
       .def_readwrite("goal_turn_cm", &GeodesicParams::goal_turn_cm)
       .def_readwrite("goal_spread_cm", &GeodesicParams::goal_spread_cm)
-      .def_readwrite("switch_cm", &GeodesicParams::switch_cm);
+      .def_readwrite("switch_cm", &GeodesicParams::switch_cm)
+      .def_readwrite("hold_s", &GeodesicParams::hold_s)
+      .def_readwrite("release_cm", &GeodesicParams::release_cm);
 
   py::class_<PlannerParams> pp(m, "PlannerParams", "Potential-field planner coefficients (eq. 4-9).");
   kwargs_init(pp);

@@ -63,6 +63,12 @@ struct GeodesicParams {
   // direction crosses no block with a known wall; when one does, the terms above replace it.
   // 0: they always replace it.
   double switch_cm = 0.0;        // cm, >= 0
+  // Hysteresis of that switch (0 and 0 = none: the choice is made afresh every step). Once a
+  // wall has blocked the straight pull, the terms above stay for hold_s mission seconds after
+  // the last step it blocked (HybridController keeps the time), and while they are on, a wall
+  // within release_cm (instead of switch_cm) along the straight pull keeps them on.
+  double hold_s = 0.0;           // s, >= 0
+  double release_cm = 0.0;       // cm, 0 (= switch_cm) or >= switch_cm
 };
 
 // A robot's frontier goal (GeodesicField::goal).

@@ -137,6 +137,7 @@ class HybridController {
  private:
   ControllerParams params_;
   ControllerOutputs start_escape(double t, const ControllerInputs& in, unsigned bits, ControllerOutputs out);
+  PlannerResult plan(double t, const ControllerInputs& in);
   PotentialPlanner planner_;
   MapView grid_;  // geometry only (no planes): last accepted map, or the configured default
   std::uint64_t steps_ = 0;
@@ -150,6 +151,10 @@ class HybridController {
   std::uint32_t escapes_ = 0;
   int repeats_ = 0;                 // escapes in a row near the same place
   Vec2 last_escape_at_{};
+  // The planner switch's hysteresis (geodesic.hold_s, release_cm): the last plan's choice and
+  // the mission time until which the geodesic terms are held.
+  bool was_geodesic_ = false;
+  double hold_until_ = -std::numeric_limits<double>::infinity();
 };
 
 }  // namespace agent_host::control

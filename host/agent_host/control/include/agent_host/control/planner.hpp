@@ -46,6 +46,13 @@ struct PlannerResult {
   double heading = 0;  // theta = atan2(F_z, F_x), rad (eq. 4-10)
   bool has_force = false;  // false when F is exactly zero (heading then meaningless)
   bool geodesic = false;   // the cell term came from the geodesic field (a known wall lay across the straight one)
+  bool blocked = false;    // with switch_cm > 0: a known wall lay across the straight pull this step
+};
+
+// The switch's previous choice (geodesic.hold_s, release_cm), kept by the caller per robot.
+struct SwitchMemory {
+  bool was_geodesic = false;  // the previous plan's cell term came from the geodesic field
+  bool hold = false;          // keep the geodesic terms even with the straight pull clear
 };
 
 class PotentialPlanner {
@@ -73,6 +80,11 @@ class PotentialPlanner {
   // Safe to call from several threads at once, but not concurrently with set_map/set_params.
   PlannerResult plan(const Pose2& self, const std::vector<Peer>& peers,
                      const std::vector<Vec2>& payload_forces = {}) const;
+  // As plan(), with the switch's previous choice: while memory.was_geodesic a wall within
+  // geodesic.release_cm (when set) keeps the geodesic terms, and memory.hold keeps them
+  // whatever the straight pull meets. SwitchMemory{} is plan().
+  PlannerResult plan_with_memory(const Pose2& self, const std::vector<Peer>& peers,
+                                 const std::vector<Vec2>& payload_forces, const SwitchMemory& memory) const;
 
   void set_kernel(PlannerKernel k) { kernel_ = k; }
   // The kernel plan() uses with the current settings (kAvx2 or kPortable).
