@@ -40,7 +40,7 @@ struct AgentConfig {
   bool speed_lease = true;          // streaming: speeds carry the time their pose has left
   int stream_rate_hz = 20;          // our firmware's sensor packets per mission second; 0 polls
   double stream_budget_bps = 0;     // streaming byte budget, B per mission s; 0: measured (ramp)
-  double stream_start_budget_bps = 9200;  // where the measured budget's ramp starts
+  double stream_start_budget_bps = 6400;  // where the measured budget's ramp starts
   int backoff_min_ms = 250;
   int backoff_max_ms = 8000;
   int failures_to_reconnect = 3;

@@ -567,6 +567,7 @@ bool EpuckClient::start_stream() {
     hold_until_ = last_packet_;
     frames_.set_frame_bytes(info_.frame_bytes);
     stream_set_ = info_;
+    budgets_in_flight_.clear();
     gaps_at_frame_ = counters_.bad_packets = rx_.seq_gaps() + rx_.bad_crc();
     if (opt_.camera && info_.frame_bytes == 0) camera_off_ = "the firmware streams no camera frames";
     if (opt_.camera && info_.frame_bytes != 0 && info_.frame_bytes != opt_.camera_config.image_bytes()) {
@@ -590,7 +591,12 @@ bool EpuckClient::start_stream() {
 bool EpuckClient::stream_matches(const ser::stream::Info& i) const {
   const auto& s = stream_set_;
   // A budget change in progress sends two budgets (the drain, then the final one).
-  const bool budget_ok = !i.budget || !s.budget || *i.budget == *s.budget || *i.budget == budget_drain_;
+  // A new info packet comes only once the frame in progress is complete (serial.md 9), so the
+  // info of an earlier -'s' may arrive after the next one was sent: every budget sent since the
+  // last info that matched is fine.
+  const bool budget_ok = !i.budget || !s.budget || *i.budget == *s.budget || *i.budget == budget_drain_ ||
+                         std::find(budgets_in_flight_.begin(), budgets_in_flight_.end(), *i.budget) !=
+                             budgets_in_flight_.end();
   return i.rate == s.rate && i.flags == s.flags && i.mode == s.mode && i.width == s.width && i.height == s.height &&
          i.frame_bytes == s.frame_bytes && budget_ok;
 }
@@ -658,6 +664,8 @@ void EpuckClient::take_packet(const ser::stream::Packet& p, std::optional<Sample
       info_ = st::info(p);
       if (info_.rate == 0) streaming_ = false;  // the robot stopped streaming (not asked to)
       frames_.set_frame_bytes(info_.frame_bytes);
+      if (streaming_ && stream_matches(info_) && info_.budget && stream_set_.budget && *info_.budget == *stream_set_.budget)
+        budgets_in_flight_.clear();  // the newest -'s' is in effect
       if (streaming_ && !stream_matches(info_) && heal_due_.empty()) {  // a byte reached it as -'s' or J
         ++counters_.garbage_streams;
         heal_due_ = "garbage stream: the robot streams " + std::to_string(info_.rate) + " Hz flags " +
@@ -768,6 +776,7 @@ Clock::time_point EpuckClient::robot_clock(Clock::time_point arrival) {
     window_start_ = arrival;
     window_bytes_ = 0;
     window_gap_ = {};
+    window_bad_ = counters_.bad_packets;
   } else if (last_sensor_) {
     window_gap_ = std::max(window_gap_, arrival - *last_sensor_);
   }
@@ -802,6 +811,10 @@ bool EpuckClient::send_budget(uint8_t b) {
     on_hangup(w);
     return false;
   }
+  if (stream_set_.budget) {
+    if (budgets_in_flight_.size() >= 8) budgets_in_flight_.erase(budgets_in_flight_.begin());
+    budgets_in_flight_.push_back(*stream_set_.budget);
+  }
   budget_ = b;
   stream_set_.budget = b;
   return true;
@@ -811,20 +824,25 @@ void EpuckClient::reset_window(Clock::time_point now) {
   window_start_ = now;
   window_bytes_ = 0;
   window_gap_ = {};
+  window_bad_ = counters_.bad_packets;
 }
 
 // Automatic budget. A radio slower than the robot's pace fills its buffer, so every sensor
 // packet arrives later than the one before, on the robot's clock.
 //
-// The start (slow start): the stream begins at stream_start_budget_bps and every half robot
-// second in which at least 93 % of the robot's bytes arrived and the newest sensor packet is
-// not late, the budget rises by 12 %, up to the wire. Two packets in a row over 40 ms late while
-// under 90 % of the bytes arrive (over at least 0.3 s; a 12 % step above the radio gives 89 %,
-// a loaded host that reads late about 93 %) end the ramp: the radio is found before
-// its buffer delays proximity by more than about 60 ms (the old start at the wire's pace let
-// it reach 200 ms behind an 8000 B/s radio before a second of evidence was in). The robot's
-// sensor schedule restarts on every -'s', always earlier than the old one, which the robot
-// clock's minimum takes in its stride.
+// The start (slow start): the stream begins at stream_start_budget_bps (below the radios the
+// thesis measured) and every half robot second in which at least 93 % of the robot's bytes
+// arrived and the newest sensor packet is not late, the budget rises by 12 %, up to the wire.
+// A radio slower than the pace delivers its own rate from the first byte while its buffer
+// fills, so the ramp ends when under 95 % of the bytes arrive over half a second of evenly
+// spaced sensor packets (a 12 % step above the radio gives 89 %; a loaded host that reads
+// late also sees fewer bytes, but in bursts), or when two packets in a row come over 40 ms
+// late with under 97 % arriving. The budget then is 95 % of what arrived, at most the ramp's
+// last budget that was carried on time. Behind the HIL's 8000 B/s radio this keeps proximity
+// within about 75 ms of its sample from the first second (the old start at 9200 B/s, ended
+// by lateness alone, reached 176 ms; a start at the wire's pace 200 ms). The robot's sensor
+// schedule restarts on every -'s', always earlier than the old one, which the robot clock's
+// minimum takes in its stride.
 //
 // After it: sensor packets later than max(60 ms, two periods) while clearly fewer bytes arrive
 // than the robot sends (under 80 % over at least a second), or still late after two seconds
@@ -864,13 +882,21 @@ void EpuckClient::check_pace(Clock::time_point now) {
     if (gap_s > stall_s) return reset_window(now);  // a stall says nothing of the radio
     const double arriving = span_s > 0 ? static_cast<double>(window_bytes_) / span_s : 0.0;
     ramp_late_ = excess_s > 0.040 ? ramp_late_ + 1 : 0;
-    if (ramp_late_ >= 2 && span_s >= 0.3 && arriving < 0.9 * pace) {
+    // A radio slower than the pace delivers its own rate from the first packet on, while its
+    // buffer fills: a short arrival rate over half a second finds it before proximity is late.
+    // (Not when a sensor packet waited over two periods in the window: a host that read late
+    // sees fewer bytes for a while too, but not evenly spaced ones; nor when packets were lost
+    // to line noise in it: a radio that backs up loses nothing.)
+    const bool short_rate = span_s >= 0.5 && arriving < 0.95 * pace && gap_s <= 2.0 * stall_s / 3.0 &&
+                            counters_.bad_packets == window_bad_;
+    if (short_rate || (ramp_late_ >= 2 && span_s >= 0.3 && arriving < 0.97 * pace)) {
       ramping_ = false;
-      return lower_budget(now, arriving, pace, excess_s);
+      return lower_budget(now, arriving, pace, excess_s, ramp_ok_);
     }
     // Late: the window goes on (its rate decides); on time, each half second may raise.
     if (span_s < 0.5 || (ramp_late_ > 0 && span_s < 2.0)) return;
     if (excess_s <= 0.040 && arriving >= 0.93 * pace) {
+      ramp_ok_ = budget_;  // carried: the lowest the ramp falls back to
       const uint8_t next = budget_units(pace * 1.12);
       ramping_ = next != 0;
       ++budget_raises_;
@@ -890,11 +916,13 @@ void EpuckClient::check_pace(Clock::time_point now) {
   lower_budget(now, arriving, pace, excess_s);
 }
 
-void EpuckClient::lower_budget(Clock::time_point now, double arriving, double pace, double excess_s) {
+void EpuckClient::lower_budget(Clock::time_point now, double arriving, double pace, double excess_s,
+                               uint8_t carried) {
   // (arriving is below the pace, at most the wire: budget_units never gives the wire's 0 here)
   late_run_ = 0;
   reset_window(now);
   budget_final_ = budget_units(0.95 * arriving);
+  if (carried != 0) budget_final_ = std::min(budget_final_, carried);
   if (budget_ != 0 && budget_final_ >= budget_) return;
   budget_drain_ = budget_units(0.5 * arriving);
   ++budget_changes_;

@@ -194,8 +194,18 @@ void Link::stream_poll(WheelSpeeds cmd, StepResult& out) {
     out.sample = s;
     return;
   }
-  if (client_.stream_silence() > opt_.client.reply_timeout && ++failures_ >= opt_.failures_to_reconnect)
+  if (client_.stream_silence() <= opt_.client.reply_timeout) return;
+  if (++failures_ >= opt_.failures_to_reconnect) {
     lost(std::to_string(failures_) + " steps without a sensor packet");
+  } else if (failures_ == 1) {
+    // A robot that stopped streaming unasked (a command byte corrupted into a stop or a reset,
+    // its last info packet lost) still answers: set it up again on the open link at once; a
+    // reconnect follows only if that fails or the stream stays silent.
+    client_.request_heal("stream silent for " +
+                         std::to_string(static_cast<int>(
+                             std::chrono::duration<double, std::milli>(client_.stream_silence()).count() + 0.5)) +
+                         " ms");
+  }
 }
 
 void Link::fill_step(WheelSpeeds cmd, Clock::time_point next_step, bool start_image, StepResult& out) {

@@ -81,6 +81,8 @@ void print(const char* what, const Link& link, const PtyRobot& robot) {
             << " strips/image " << link.client().strips_per_image() << " shrinks " << link.strip_shrinks()
             << (link.images_blocked() ? " blocked" : "") << " strip "
             << std::chrono::duration<double, std::milli>(link.client().predicted_strip()).count() << " ms"
+            << " budget " << link.client().stream_budget() << " B/s" << (link.client().budget_ramping() ? " ramping" : "")
+            << (link.last_error().empty() ? "" : "; last error: " + link.last_error())
             << (link.client().heal_reason().empty() ? "" : "; last heal: " + link.client().heal_reason()) << "\n";
 }
 

@@ -66,9 +66,10 @@ TEST(HilStreamPace, BehindASlowRadioTheRobotIsPacedAndProximityStaysFresh) {
   EXPECT_EQ(link.counters().heals, 0u) << link.client().heal_reason();
 }
 
-// The start: the client ramps up from stream_start_budget_bps (9200 B/s) and finds the 8000 B/s
-// radio before its buffer holds much; starting at the wire's pace filled the radio's 1024 bytes
-// and delayed proximity by about 200 ms until a second of evidence was in.
+// The start: the client ramps up from stream_start_budget_bps (6400 B/s, under the radio) and
+// finds the 8000 B/s radio by its arrival rate within half a second of the step past it, before
+// its buffer holds much; starting at the wire's pace filled the radio's 1024 bytes and delayed
+// proximity by about 200 ms, a start at 9200 B/s ended by lateness alone about 130 ms.
 TEST(HilStreamPace, FromTheStartProximityIsNotDelayedBehindTheRadio) {
   PtyRobot robot(1.0, 15ms);
   robot.set_radio(8000, 1024);
@@ -76,7 +77,7 @@ TEST(HilStreamPace, FromTheStartProximityIsNotDelayedBehindTheRadio) {
   ASSERT_TRUE(link.start()) << link.last_error();
   ASSERT_TRUE(link.client().stream_paced());
   EXPECT_TRUE(link.client().budget_ramping());
-  EXPECT_EQ(link.client().stream_budget(), 9200.0);
+  EXPECT_EQ(link.client().stream_budget(), 6400.0);
   robot.reset_radio_peak();
   double worst_ms = 0;
   const unsigned late = run_steps(link, 100ms, 4s, [&](const StepResult&) {
@@ -85,24 +86,51 @@ TEST(HilStreamPace, FromTheStartProximityIsNotDelayedBehindTheRadio) {
   EXPECT_FALSE(link.client().budget_ramping()) << link.client().budget_reason();
   EXPECT_EQ(link.client().budget_changes(), 1u) << link.client().budget_reason();
   EXPECT_LT(link.client().stream_budget(), 8000.0) << link.client().budget_reason();
+  EXPECT_GE(link.client().stream_budget(), 7000.0) << link.client().budget_reason();
+  // Budgets sent while an earlier one's info packet was still behind a frame are no garbage.
+  EXPECT_EQ(link.counters().garbage_streams, 0u) << link.client().heal_reason();
   // A robot thread or test process that is not scheduled (a loaded machine) reads as late for
   // real: the bounds hold on a machine that ran both on time.
   if (robot.stalls() == 0 && late == 0) {
-    EXPECT_LT(robot.radio_peak(), 900.0) << link.client().budget_reason();  // bytes; unpaced the radio fills (1024)
+    EXPECT_LT(robot.radio_peak(), 600.0) << link.client().budget_reason();  // bytes; unpaced the radio fills (1024)
+    EXPECT_LT(worst_ms, 75.0) << link.client().budget_reason();
+  }
+}
+
+// A radio slower than the start (5000 B/s, under every figure the thesis gives): the first half
+// second's arrival rate ends the ramp before the radio's buffer delays proximity by 100 ms.
+TEST(HilStreamPace, ARadioSlowerThanTheStartIsFoundInHalfASecond) {
+  PtyRobot robot(1.0, 15ms);
+  robot.set_radio(5000, 1024);
+  Link link(opts(robot.device(), true, true));
+  ASSERT_TRUE(link.start()) << link.last_error();
+  EXPECT_EQ(link.client().stream_budget(), 6400.0);
+  robot.reset_radio_peak();
+  double worst_ms = 0;
+  const unsigned late = run_steps(link, 100ms, 4s, [&](const StepResult&) {
+    worst_ms = std::max(worst_ms, ms(link.client().stream_excess()));
+  });
+  EXPECT_FALSE(link.client().budget_ramping()) << link.client().budget_reason();
+  EXPECT_EQ(link.client().budget_raises(), 0u) << link.client().budget_reason();
+  EXPECT_LT(link.client().stream_budget(), 5000.0) << link.client().budget_reason();
+  EXPECT_GE(link.client().stream_budget(), 4200.0) << link.client().budget_reason();
+  EXPECT_EQ(link.counters().garbage_streams, 0u) << link.client().heal_reason();
+  if (robot.stalls() == 0 && late == 0) {
+    EXPECT_LT(robot.radio_peak(), 600.0) << link.client().budget_reason();
     EXPECT_LT(worst_ms, 100.0) << link.client().budget_reason();
   }
 }
 
-// On the bare wire the ramp reaches the wire's pace within about a robot second.
+// On the bare wire the ramp reaches the wire's pace within about three robot seconds.
 TEST(HilStreamPace, OnTheBareWireTheStartRampsToTheWire) {
   PtyRobot robot;
   Link link(opts(robot.device(), true, true));
   ASSERT_TRUE(link.start()) << link.last_error();
-  EXPECT_EQ(link.client().stream_budget(), 9200.0);
-  const unsigned late = run_steps(link, 100ms, 3s, [](const StepResult&) {});
+  EXPECT_EQ(link.client().stream_budget(), 6400.0);
+  const unsigned late = run_steps(link, 100ms, 4500ms, [](const StepResult&) {});
   if (late + robot.stalls() == 0) {
     EXPECT_FALSE(link.client().budget_ramping());
-    EXPECT_EQ(link.client().budget_raises(), 2u);  // 9200, 10300, then the wire
+    EXPECT_EQ(link.client().budget_raises(), 6u);  // 6400, 7100, 7900, 8800, 9800, 10900, then the wire
     EXPECT_EQ(link.client().stream_budget(), 0.0) << link.client().budget_reason();
     ASSERT_TRUE(link.client().stream_info().budget.has_value());
     EXPECT_EQ(*link.client().stream_info().budget, 0);

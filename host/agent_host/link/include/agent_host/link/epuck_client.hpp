@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "agent_host/link/serial_port.hpp"
 #include "agent_host/link/step_counter.hpp"
@@ -86,15 +87,17 @@ struct ClientOptions {
   // rate nothing queues in it and sensor packets are not delayed behind image chunks. 0: the
   // client measures it. It starts at stream_start_budget_bps and raises the budget by 12 %
   // every half robot second while the link carries what the robot sends (up to the wire); when
-  // two sensor packets in a row come more than 40 ms late while under 90 % of the bytes arrive,
-  // it paces the robot at 95 % of what arrived and stops raising. Later, when sensor packets come later and
-  // later while under 80 % of the bytes arrive (or under 97 % for two seconds), it lowers the
-  // budget the same way. 11520 or more: the wire, never changed.
+  // under 95 % of the bytes arrive over half a second (or two sensor packets in a row come more
+  // than 40 ms late while under 97 % arrive), it paces the robot at 95 % of what arrived, at
+  // most the ramp's last budget that was carried, and stops raising. Later, when sensor packets
+  // come later and later while under 80 % of the bytes arrive (or under 97 % for two seconds),
+  // it lowers the budget the same way. 11520 or more: the wire, never changed.
   double stream_budget_bps = 0;
   // The automatic budget's first value, bytes per robot second (11520 or more: start at the
-  // wire's pace). 80 % of the wire: a guess under the thesis's "~9 KB/s" Bluetooth link, so a
-  // radio of about that rate backs up only slightly before the client paces it.
-  double stream_start_budget_bps = 9200;
+  // wire's pace). The thesis's slowest Bluetooth figure (a 40x40 colour image, 3203 bytes on
+  // the wire, in 0.5 s): a radio the thesis saw does not back up before the ramp reaches it,
+  // and the ramp's step past it is at most 12 %, found within half a second.
+  double stream_start_budget_bps = 6400;
   // Wall-clock bound on the age of the newest proximity sample while the motors run: a wait
   // that outlasts it sends zero speeds (the next poll or speed command starts them again).
   // Zero: no bound. Link sets it from its max_prox_gap.
@@ -190,6 +193,10 @@ class EpuckClient {
   // True when the client found the robot's camera or stream state differs from what it set
   // (streaming: an info packet or frames that do not match): the caller calls reestablish().
   bool heal_due() const { return !heal_due_.empty(); }
+  // Ask for the set-up again on the open link (Link::heal_if_due does it), unless one is due.
+  void request_heal(const std::string& why) {
+    if (heal_due_.empty()) heal_due_ = why;
+  }
   const std::string& heal_due_reason() const { return heal_due_; }
   const std::string& heal_reason() const { return heal_reason_; }
   // Sends zero speeds now (binary, no reply) if the newest proximity is older than
@@ -281,6 +288,7 @@ class EpuckClient {
   unsigned budget_changes_ = 0, budget_raises_ = 0;
   bool ramping_ = false;  // the start: raising the budget while the link carries it
   unsigned ramp_late_ = 0;  // sensor packets in a row over 40 ms late while ramping
+  uint8_t ramp_ok_ = 0;     // the ramp's last budget the link carried on time (0: none yet)
   std::string budget_reason_;
   // Robot clock from the sensor packets: n-th packet since the stream (re)started, and the
   // smallest arrival - n x period seen (the fastest packet's transit).
@@ -291,12 +299,15 @@ class EpuckClient {
   Clock::time_point window_start_{};   // bytes received since then, for the arrival rate
   uint64_t window_bytes_ = 0;
   Clock::duration window_gap_{};       // longest wait between two sensor packets in the window
+  uint64_t window_bad_ = 0;            // counters_.bad_packets when the window started
   std::optional<Clock::time_point> last_sensor_;
   uint8_t budget_final_ = 0, budget_drain_ = 0;  // a lowering in progress: drain first
+  std::vector<uint8_t> budgets_in_flight_;        // sent before the newest, whose info may still come
   std::optional<Clock::time_point> drain_until_;
   Clock::time_point hold_until_{};     // no new lowering before (the radio is still draining)
   bool send_budget(uint8_t b);
-  void lower_budget(Clock::time_point now, double arriving, double pace, double excess_s);
+  // carried (100 B/s units, 0: none): a budget the link was seen to carry, the highest it ends at
+  void lower_budget(Clock::time_point now, double arriving, double pace, double excess_s, uint8_t carried = 0);
   void reset_window(Clock::time_point now);
   // Self-healing: what was set may have been changed by a corrupted byte.
   bool rearm_watchdog_ = false, recheck_window_ = false;  // send them again (after a resync)
