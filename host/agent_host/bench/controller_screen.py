@@ -7,6 +7,13 @@ control/README.md ("Choice by measurement") come from:
 
 Layout k of a class runs with seed k; "thesis" as a class is the thesis arena (seeds 1..runs).
 
+`--paired BASE OTHER...` (each STUDY_DIR:PARAM=VALUE, a batch study and one of its swept
+values) pairs runs by seed: mean and sd of time to complete and distance, and per OTHER the mean
+paired difference to BASE with a paired permutation test (scipy). `--chaos A B SEL...` compares
+two studies seed by seed (B: the same mission with a tiny change, e.g. start poses moved 1 mm):
+per selection the mean absolute difference of time to complete and distance, and the first
+mission second at which the explored-cells curves differ by more than 1 % of the cells.
+
 `--summarise DIR...` instead reads the runs.csv of batch studies run with
 `--controller thesis,default` (one study per robot count, time limit 3 T*) and prints, per
 family and N, completion within 3 T* and the median T*/T of each controller side by side.
@@ -94,9 +101,85 @@ def summarise(dirs: list[str]) -> int:
     return 0
 
 
+def _study_runs(sel: str) -> dict:
+    """STUDY_DIR:PARAM=VALUE -> {seed: run record} of the study's runs with that value."""
+    import glob
+    import os
+    d, _, cond = sel.rpartition(":")
+    key, _, value = cond.partition("=")
+    if not d or not key:
+        raise ValueError(f"{sel}: expected STUDY_DIR:PARAM=VALUE")
+    out = {}
+    for f in glob.glob(os.path.join(d, "runs", "*.json")):
+        with open(f, encoding="utf-8") as fh:
+            r = json.load(fh)
+        if key not in r:
+            raise ValueError(f"{sel}: the runs of {d} have no '{key}'")
+        if float(r[key]) == float(value):
+            out[int(r["seed"])] = r
+    if not out:
+        raise ValueError(f"{sel}: no runs")
+    return out
+
+
+def _time(r) -> float:
+    return float(r["time_to_complete_s"]) if r["completed"] else float("nan")
+
+
+def paired(base: str, others: list[str]) -> int:
+    import numpy as np
+    from scipy import stats
+
+    def p_paired(d):
+        d = d[np.isfinite(d)]
+        return stats.permutation_test((d,), np.mean, permutation_type="samples", n_resamples=20000,
+                                      random_state=1).pvalue
+
+    b = _study_runs(base)
+    t = np.array([_time(r) for r in b.values()])
+    dist = np.array([r["total_distance_cm"] for r in b.values()])
+    print(f"{base}: {len(b)} runs, {sum(r['completed'] for r in b.values())} complete; time {np.nanmean(t):.1f} "
+          f"sd {np.nanstd(t, ddof=1):.1f} s; distance {dist.mean():.0f} sd {dist.std(ddof=1):.0f} cm")
+    for o in others:
+        r = _study_runs(o)
+        seeds = sorted(set(b) & set(r))
+        ot = np.array([_time(r[k]) for k in seeds])
+        od = np.array([r[k]["total_distance_cm"] for k in seeds])
+        dt = ot - np.array([_time(b[k]) for k in seeds])
+        dd = od - np.array([b[k]["total_distance_cm"] for k in seeds])
+        print(f"{o}: {len(seeds)} paired runs; time {np.nanmean(ot):.1f} sd {np.nanstd(ot, ddof=1):.1f} s; distance "
+              f"{od.mean():.0f} sd {od.std(ddof=1):.0f} cm; paired difference time {np.nanmean(dt):+.1f} s "
+              f"(p = {p_paired(dt):.2f}, faster in {int((dt < 0).sum())}), distance {dd.mean():+.0f} cm "
+              f"(p = {p_paired(dd):.2f})")
+    return 0
+
+
+def chaos(a: str, b: str, selections: list[str], cells: int = 28800) -> int:
+    import numpy as np
+    for sel in selections:
+        u, p = _study_runs(f"{a}:{sel}"), _study_runs(f"{b}:{sel}")
+        seeds = sorted(set(u) & set(p))
+        dt = np.array([abs(_time(u[k]) - _time(p[k])) for k in seeds])
+        dd = np.array([abs(u[k]["total_distance_cm"] - p[k]["total_distance_cm"]) for k in seeds])
+        first = []
+        for k in seeds:
+            cu, cp = np.array(u[k]["explored_curve"]), np.array(p[k]["explored_curve"])
+            n = min(len(cu), len(cp))
+            off = np.abs(cu[:n, 1] - cp[:n, 1]) * cells > 0.01 * cells
+            first.append(cu[int(np.argmax(off)) if off.any() else n - 1, 0])
+        print(f"{sel}: {len(seeds)} seeds; mean |difference| time {np.nanmean(dt):.1f} s (sd {np.nanstd(dt, ddof=1):.1f}), "
+              f"distance {dd.mean():.0f} cm; explored curves 1 % apart from {np.median(first):.0f} s (median; "
+              f"{min(first):.0f}-{max(first):.0f})")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--summarise", nargs="+", metavar="STUDY_DIR", help="summarise batch studies instead")
+    ap.add_argument("--paired", nargs="+", metavar="STUDY_DIR:PARAM=V",
+                    help="pair batch studies' runs by seed: the first is the base")
+    ap.add_argument("--chaos", nargs="+", metavar="ARG",
+                    help="STUDY_A STUDY_B PARAM=V...: per seed, how far two studies' runs lie apart")
     ap.add_argument("--classes", default="corridors,maze", help="layout classes, or 'thesis' for the thesis arena")
     ap.add_argument("--robots", default="1,3")
     ap.add_argument("--runs", type=int, default=3, help="layouts (and seeds) per class")
@@ -108,6 +191,16 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.summarise:
         return summarise(a.summarise)
+    try:
+        if a.paired:
+            return paired(a.paired[0], a.paired[1:])
+        if a.chaos:
+            if len(a.chaos) < 3:
+                raise ValueError("--chaos STUDY_A STUDY_B PARAM=V...")
+            return chaos(a.chaos[0], a.chaos[1], a.chaos[2:])
+    except ValueError as e:
+        print(f"controller_screen: {e}", file=sys.stderr)
+        return 2
     for d in a.define:
         name, _, spec = d.partition("=")
         try:
