@@ -1,7 +1,8 @@
 """A small run of the agreement benchmark (tools/mas/bench/agreement.py): the same seeds through
 the full stack and the batch simulator, cameras on, over the bluetooth link that the batch models.
 Two seeds cannot give a statistic; what this test holds is that both ways complete on every
-seed, that the batch starts its robots as the full stack's did, and that their mean times to
+seed, that the batch starts its robots as the full stack's did and paces its camera as the agent
+hosts paced theirs, and that their mean times to
 complete lie within 25 % of each other (the benchmark's 10 seeds are for the statistic, see
 README)."""
 from __future__ import annotations
@@ -34,6 +35,10 @@ def test_full_stack_and_batch_complete_and_roughly_agree(tmp_path, mas_env):
         assert full["way"] == "full" and bat["way"] == "batch" and full["seed"] == bat["seed"]
         assert len(full["first_move_s"]) == 3 and bat["start_s"] == full["first_move_s"], (full, bat)
         assert full["pose_stale_stop_s"] >= 0 and full["link_down_stop_s"] >= 0, full
+        # Its camera comes as over the stream pace the same seed's agent hosts chose behind the
+        # bluetooth radio (logged by each; below the radio's 8000 B/s).
+        assert full["stream_pace_bps"] is not None and 5000 < full["stream_pace_bps"] < 8000, full
+        assert bat["pace_bps"] == full["stream_pace_bps"], (full, bat)
     mean = {w: sum(r["time_to_complete_s"] for r in rows if r["way"] == w) / 2 for w in ("full", "batch")}
     assert abs(mean["batch"] - mean["full"]) < 0.25 * mean["full"], mean
     assert (out / "agreement.png").stat().st_size > 10_000

@@ -6,17 +6,21 @@ difference of the means with its 95 % interval and a permutation test, and plots
     python tools/mas/bench/agreement.py [--robots 3] [--seeds 1-10] [--time-scale auto]
                                         [--link-profile bluetooth] [--out runs/agreement]
                                         [--batch-start measured|together] [--reuse]
+                                        [--batch-pace measured|none|BPS]
 
 The batch models the full stack's link: the camera rate and the frames' transfer delay follow
 the link profile (batch_sim.mission.camera_link), so both ways see what the robot can send. Each
 full-stack robot starts when its agent host is up (one after another, each after its IR
 calibration: about 2.6, 5.3 and 8.0 mission s for three); the batch starts its robots at the
-times the same seed's full-stack run measured (--batch-start together: all at 0).
+times the same seed's full-stack run measured (--batch-start together: all at 0), and its
+camera frames come as over a stream paced at the budget the same seed's agent hosts logged
+(--batch-pace: a fixed rate, or none for an unpaced stream).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import subprocess
@@ -41,6 +45,18 @@ QUANTITIES = (("time_to_complete_s", "time to complete (mission s)"),
 def seeds_arg(text: str) -> list[int]:
     lo, _, hi = text.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))
+
+
+def pace_arg(text: str) -> float | str | None:
+    if text in ("measured", "none"):
+        return None if text == "none" else text
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a byte rate, 'measured' or 'none', not {text!r}") from None
+    if not (v > 0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError("the byte rate must be > 0")
+    return v
 
 
 def run_health(run_dir: str, control_hz: float = 10.0) -> dict:
@@ -85,16 +101,22 @@ def run_health(run_dir: str, control_hz: float = 10.0) -> dict:
             stale = down = -1
         errors = sum(last.values())
     link_stale = 0
+    paces = []
     logs = os.path.join(run_dir, "logs")
     for name in sorted(os.listdir(logs)) if os.path.isdir(logs) else []:
         if not name.startswith("agent_host_"):
             continue
         with open(os.path.join(logs, name), encoding="utf-8", errors="replace") as f:
-            found = re.findall(r"stale stops (\d+)", f.read())
+            text = f.read()
+        found = re.findall(r"stale stops (\d+)", text)
         link_stale += int(found[-1]) if found else 0
+        paced = re.findall(r"pacing the robot at (\d+) B/s", text)
+        if paced:
+            paces.append(int(paced[-1]))
     first_move = [round(max(0.0, moved[r] - start), 2) for r in sorted(moved)] if start is not None else []
     return {"pose_stale_stop_s": round(stale / control_hz, 1), "link_down_stop_s": round(down / control_hz, 1),
-            "link_errors": errors, "link_stale_stops": link_stale, "first_move_s": first_move}
+            "link_errors": errors, "link_stale_stops": link_stale, "first_move_s": first_move,
+            "stream_pace_bps": round(sum(paces) / len(paces)) if paces else None}
 
 
 def full_stack(robots: int, seed: int, a, out: str) -> dict:
@@ -137,14 +159,17 @@ def reused(a, seed: int) -> dict | None:
 
 def batch(robots: int, seed: int, a, full: dict | None) -> dict:
     t0 = time.monotonic()
-    every, delay = camera_link(load_profile(a.link_profile), pace_bps=a.batch_pace)
+    pace = a.batch_pace
+    if pace == "measured":   # the budget the same seed's agent hosts paced their robots at
+        pace = (full or {}).get("stream_pace_bps")
+    every, delay = camera_link(load_profile(a.link_profile), pace_bps=pace)
     starts = tuple(full.get("first_move_s") or ()) if full and a.batch_start == "measured" else ()
     r = run_mission(MissionSpec(world=default_world(), robots=robots, seed=seed, completion=a.completion,
                                 time_limit_s=a.time_limit, camera=not a.no_camera,
                                 camera_every=every, camera_delay_steps=delay, start_s=starts))
     return {"way": "batch", "seed": seed, "rc": 0 if r.completed else 1, "wall_s": round(time.monotonic() - t0, 1),
             "world_max_lag_s": None, "time_to_complete_s": r.time_to_complete_s,
-            "total_distance_cm": r.total_distance_cm, "start_s": list(starts)}
+            "total_distance_cm": r.total_distance_cm, "start_s": list(starts), "pace_bps": pace}
 
 
 def plot(rows: list[dict], comparisons: dict, path: str, title: str) -> None:
@@ -181,9 +206,10 @@ def main() -> int:
     ap.add_argument("--batch-start", choices=("measured", "together"), default="measured",
                     help="measured: each batch robot starts when the same seed's full-stack robot first "
                          "moved (the agent hosts start one after another); together: all at 0")
-    ap.add_argument("--batch-pace", type=float, default=None, metavar="BPS",
-                    help="the batch's camera as over a stream the host paces at BPS bytes/s "
-                         "(the agent host's automatic budget, its log says which); default unpaced")
+    ap.add_argument("--batch-pace", type=pace_arg, default="measured", metavar="BPS|measured|none",
+                    help="the batch's camera as over a stream the host paces at BPS bytes/s; measured "
+                         "(default): the mean of the budgets the same seed's agent hosts logged "
+                         "('pacing the robot at N B/s'; unpaced when none did); none: unpaced")
     ap.add_argument("--reuse", action="store_true",
                     help="keep the completed full-stack runs of an earlier run into --out; run the batch again")
     ap.add_argument("--out", default="runs/agreement")
@@ -209,7 +235,8 @@ def main() -> int:
                                              f"link errors {r['link_errors']}, link stale stops "
                                              f"{r['link_stale_stops']}, first moves {r['first_move_s']} s"
                                              + (" (reused)" if r.get("reused") else "")
-                                             if way == "full" else f", robots started at {r['start_s']} s"),
+                                             if way == "full" else f", robots started at {r['start_s']} s, "
+                                             f"camera as paced at {r['pace_bps'] or 'the wire/radio'} B/s"),
                   flush=True)
     with open(os.path.join(a.out, "agreement.json"), "w", encoding="utf-8") as f:
         json.dump(rows, f, indent=2)
