@@ -9,8 +9,9 @@ the robot-to-host wire used; and what the profile's throughput allows a 40x40 co
                                          [--out runs/link_bench] [--plot docs/figures/link_bench.png]
 
 Where each figure comes from:
-- frames/s: the agent host's status lines (`frames received N` by the link at mission `t=`),
-  the rise from the end of --warmup to the last line before the stop, over that mission time;
+- frames/s: the agent host's status lines (`frames received N` by the link at mission `t=`,
+  once a second), the least-squares slope of the count from the end of --warmup to the last
+  line before the stop (the rise between the two ends alone is off by up to a frame at each);
   `used/s` the same for `images N`, the frames the control steps used (one per step at most);
 - proximity age from the robot's sample: the agent host's `from the robot's sample median M p99 P
   max X` (mission ms from when the robot sampled it, as the host reads the robot's clock off
@@ -52,6 +53,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from hil_stub.robot.profiles import load_profile  # noqa: E402
+from scipy import stats  # noqa: E402
 from mas_cli import components as C  # noqa: E402
 
 UART = 11520.0                 # 115200 8N1, bytes/s
@@ -108,13 +110,18 @@ def agent_log(run_dir: str, rid: int) -> dict:
 
 
 def rate(points: list[tuple[float, float]], t0: float, t1: float = math.inf) -> float | None:
-    """Rise per second of a cumulative count between t0 and t1. A count that falls was reset
-    (the HIL's link counters restart with a robot reset): its new value is the rise."""
+    """Rise per second of a cumulative count between t0 and t1: the least-squares slope over
+    every point (the rise between the two ends alone is off by up to one count at each end: a
+    frame over 35 s is 0.03 frames/s). A count that falls was reset (the HIL's link counters
+    restart with a robot reset): its new value is the rise."""
     pts = [p for p in points if t0 <= p[0] <= t1 and p[1] is not None]
     if len(pts) < 2 or pts[-1][0] - pts[0][0] <= 0:
         return None
-    rise = sum(b[1] - a[1] if b[1] >= a[1] else b[1] for a, b in zip(pts, pts[1:]))
-    return rise / (pts[-1][0] - pts[0][0])
+    ts, total = [pts[0][0]], [0.0]
+    for a, b in zip(pts, pts[1:]):
+        ts.append(b[0])
+        total.append(total[-1] + (b[1] - a[1] if b[1] >= a[1] else b[1]))
+    return float(stats.linregress(ts, total).slope)
 
 
 def one_run(n: int, profile: str, mode: str, a, out: str, attempt: int = 1) -> list[dict]:
