@@ -398,7 +398,7 @@ void Agent::step(double now, Clock::time_point next_wall) {
 
   const bool image_due = cfg_.camera && (cfg_.camera_rate_hz <= 0 || now >= next_image_);
   fill_rest(next_wall, image_due, r);
-  if (link_.counters().heals != logged_heals_) {  // the link found a garbage stream and set it up again
+  if (link_.counters().heals != logged_heals_) {  // the link found a garbage or silent stream and set it up again
     logged_heals_ = link_.counters().heals;
     log_warn("link: " + link_.client().heal_reason() + "; camera, watchdog and stream set up again (" +
              std::to_string(link_.counters().garbage_streams) + " garbage streams so far)");
