@@ -896,7 +896,7 @@ void EpuckClient::check_pace(Clock::time_point now) {
     // Late: the window goes on (its rate decides); on time, each half second may raise.
     if (span_s < 0.5 || (ramp_late_ > 0 && span_s < 2.0)) return;
     if (excess_s <= 0.040 && arriving >= 0.93 * pace) {
-      ramp_ok_ = budget_;  // carried: the lowest the ramp falls back to
+      ramp_ok_ = budget_;  // carried on time: the most the ramp's end may keep
       const uint8_t next = budget_units(pace * 1.12);
       ramping_ = next != 0;
       ++budget_raises_;
