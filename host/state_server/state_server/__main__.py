@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import os
 import signal
 import sys
 import time
@@ -57,18 +56,10 @@ def _report_main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="python -m state_server report")
     ap.add_argument("run_dir")
     ap.add_argument("--name", default="final", help="PNG base name (default %(default)s)")
-    ap.add_argument("--nice", type=int, default=0, metavar="N",
-                    help="lower this process's priority by N (0..19) first: the state server draws "
-                         "its live screens with 19, so the mission's processes come first")
     a = ap.parse_args(argv)
-    if not 0 <= a.nice <= 19:
-        print(f"error: --nice {a.nice}: must be 0..19", file=sys.stderr)
-        return 2
     if not Path(a.run_dir).is_dir():
         print(f"error: run folder not found: {a.run_dir}", file=sys.stderr)
         return 2
-    if a.nice:
-        os.nice(a.nice)
     from . import report
     from .records import RunFolderError, load_run_info
     try:

@@ -14,8 +14,6 @@ import json
 import logging
 import os
 import math
-import subprocess
-import sys
 import threading
 import time
 import zlib
@@ -42,8 +40,6 @@ from .records import RunRecords, build_metrics, snapshot_state, write_fallback
 
 log = logging.getLogger("state_server")
 LIVE_REPORT_MIN_WALL_S = 10.0   # wall s between live metrics screens (the final one is always drawn)
-LIVE_REPORT_NICE = 19           # the live screen's process priority: it gives way to the mission
-LIVE_REPORT_TIMEOUT_S = 120.0   # a live screen still drawing after this is killed (and logged)
 OBS_DIGESTS_KEPT = 512     # per robot: (epoch, seq) -> crc32 of the newest accepted, to know a resend
 ACK_MIN_INTERVAL_S = 0.2    # mission s between two acknowledgements of a robot (at most 5 Hz) ...
 ACK_MAX_INTERVAL_S = 1.0    # ... and at least one per second
@@ -643,40 +639,13 @@ class StateServer:
                     rejects=self.reject_counts())
 
     _last_live_report = -math.inf
-    live_reports = 0                  # live metrics screens drawn
     _stop_requested = ""
 
     def _report_async(self, name: str) -> None:
         if self._report_thread is not None and self._report_thread.is_alive():
             return   # never queue reports behind a slow one
-        self._report_thread = threading.Thread(target=self._report_process, args=(name,), daemon=True)
+        self._report_thread = threading.Thread(target=self._report, args=(name,), daemon=True)
         self._report_thread.start()
-
-    def report_command(self, name: str) -> tuple[list[str], dict[str, str]]:
-        """The live metrics screen is drawn by `python -m state_server report` in a process of
-        its own at the lowest priority: matplotlib costs about a CPU second a figure, which in
-        this process (its CPU and its interpreter) delayed the poses the server forwards to the
-        agents, and at x5 every agent stopped on stale poses while a screen was drawn."""
-        env = dict(os.environ)
-        here = [str(Path(__file__).resolve().parents[1]), str(Path(bus.__file__).resolve().parents[1])]
-        env["PYTHONPATH"] = os.pathsep.join(here + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-        return ([sys.executable, "-m", "state_server", "report", str(self.records.dir), "--name", name,
-                 "--nice", str(LIVE_REPORT_NICE)], env)
-
-    def _report_process(self, name: str) -> None:
-        argv, env = self.report_command(name)
-        try:
-            out = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=LIVE_REPORT_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            log.error("report %s not drawn within %.0f s: stopped", name, LIVE_REPORT_TIMEOUT_S)
-            return
-        except OSError as e:
-            log.error("report %s: cannot start its process: %s", name, e)
-            return
-        if out.returncode != 0:
-            log.error("report %s failed (exit %d): %s", name, out.returncode, out.stderr.strip()[-500:])
-            return
-        self.live_reports += 1
 
     def _report(self, name: str) -> None:
         try:

@@ -86,39 +86,3 @@ def test_snapshot_is_written_aside_and_renamed(tmp_path, cfg):
     assert report.latest_snapshot(rec2.dir)["p"].shape == (120, 240)
     rec.close()
     rec2.close()
-
-
-def test_cli_report_at_a_lower_priority(tmp_path, cfg):
-    """The state server draws its live screens with --nice 19: the CLI lowers its own priority
-    before matplotlib starts, and refuses what os.nice cannot mean for it."""
-    run, _ = make_run(tmp_path, cfg)
-    probe = ("import os, runpy, sys; sys.argv = ['state_server', 'report', sys.argv[1], '--name', 'low', "
-             "'--nice', '7']; base = os.nice(0)\n"
-             "try:\n    runpy.run_module('state_server', run_name='__main__')\n"
-             "except SystemExit as e:\n    print('niceness', os.nice(0) - base, 'exit', e.code)")
-    out = subprocess.run([sys.executable, "-c", probe, str(run)], capture_output=True, text=True,
-                         env=zbus.env(), timeout=60)
-    assert "niceness 7 exit 0" in out.stdout, out.stdout + out.stderr
-    assert is_png(run / "report" / "low.png")
-    bad = subprocess.run([sys.executable, "-m", "state_server", "report", str(run), "--nice", "40"],
-                         capture_output=True, text=True, env=zbus.env(), timeout=60)
-    assert bad.returncode == 2 and "0..19" in bad.stderr
-
-
-def test_live_screens_are_drawn_by_a_process_of_their_own(live_server, endpoint):
-    """matplotlib in the server's own process delayed the poses it forwards to the agents (at
-    x5 all agents stopped on stale poses while a screen was drawn): the live screen is drawn by
-    `python -m state_server report --nice 19` beside it."""
-    from state_server import config
-    cfg = config.from_dict({"records": {"report_final": False, "report_every_steps": 5}})
-    srv = live_server(cfg=cfg, robots={1}).server
-    argv, env = srv.report_command("metrics-step-000005")
-    assert argv[1:4] == ["-m", "state_server", "report"] and argv[-2:] == ["--nice", "19"]
-    c = zbus.Client(endpoint)
-    try:
-        c.pose(1, 60.5, 120.5)
-        png = srv.records.dir / "report" / "metrics-step-000005.png"
-        assert zbus.wait_for(lambda: srv.live_reports >= 1, timeout=60), "no live screen drawn"
-        assert is_png(png)
-    finally:
-        c.close()
