@@ -20,6 +20,22 @@ namespace {
 
 double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
+// The stream's first 4 robot seconds behind the radio: the steps that ran late and the largest
+// sensor-packet delay the client read off the robot's clock (the radio's peak from here on).
+struct StartRun {
+  unsigned late = 0;
+  double worst_ms = 0;
+};
+
+StartRun run_start(PtyRobot& robot, Link& link) {
+  robot.reset_radio_peak();
+  StartRun r;
+  r.late = run_steps(link, 100ms, 4s, [&](const StepResult&) {
+    r.worst_ms = std::max(r.worst_ms, ms(link.client().stream_excess()));
+  });
+  return r;
+}
+
 }  // namespace
 
 TEST(HilStreamPace, BehindASlowRadioTheRobotIsPacedAndProximityStaysFresh) {
@@ -78,11 +94,7 @@ TEST(HilStreamPace, FromTheStartProximityIsNotDelayedBehindTheRadio) {
   ASSERT_TRUE(link.client().stream_paced());
   EXPECT_TRUE(link.client().budget_ramping());
   EXPECT_EQ(link.client().stream_budget(), 6400.0);
-  robot.reset_radio_peak();
-  double worst_ms = 0;
-  const unsigned late = run_steps(link, 100ms, 4s, [&](const StepResult&) {
-    worst_ms = std::max(worst_ms, ms(link.client().stream_excess()));
-  });
+  const auto [late, worst_ms] = run_start(robot, link);
   EXPECT_FALSE(link.client().budget_ramping()) << link.client().budget_reason();
   EXPECT_EQ(link.client().budget_changes(), 1u) << link.client().budget_reason();
   EXPECT_LT(link.client().stream_budget(), 8000.0) << link.client().budget_reason();
@@ -105,11 +117,7 @@ TEST(HilStreamPace, ARadioSlowerThanTheStartIsFoundInHalfASecond) {
   Link link(opts(robot.device(), true, true));
   ASSERT_TRUE(link.start()) << link.last_error();
   EXPECT_EQ(link.client().stream_budget(), 6400.0);
-  robot.reset_radio_peak();
-  double worst_ms = 0;
-  const unsigned late = run_steps(link, 100ms, 4s, [&](const StepResult&) {
-    worst_ms = std::max(worst_ms, ms(link.client().stream_excess()));
-  });
+  const auto [late, worst_ms] = run_start(robot, link);
   EXPECT_FALSE(link.client().budget_ramping()) << link.client().budget_reason();
   EXPECT_EQ(link.client().budget_raises(), 0u) << link.client().budget_reason();
   EXPECT_LT(link.client().stream_budget(), 5000.0) << link.client().budget_reason();
