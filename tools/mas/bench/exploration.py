@@ -9,7 +9,8 @@ throughput, in one process and on a local Dask cluster.
 
     python tools/mas/bench/exploration.py [--classes open,clutter,rooms,corridors,maze,thesis]
         [--robots 1-6] [--layouts 20] [--workers 2] [--camera] [--quick] [--out runs/bench/exploration]
-    python tools/mas/bench/exploration.py --charge-sweep [--charge-robots 3] [--charge-seeds 10]
+    python tools/mas/bench/exploration.py --charge-sweep [--charge-robots 2-6] [--charge-seeds 10]
+        [--out runs/bench/exploration-charge]
 
 Layout k of a class runs once (seed 1) per N and controller; the thesis arena runs with seeds
 1..K. 75 % completion, cameras off unless --camera. Writes every run to <out>/runs.csv (and
@@ -19,8 +20,10 @@ kept in <out>/n<N>-<layouts|thesis>/runs/ (batch_sim.study's layout), so a rerun
 --charge-sweep: the thesis's cell charge sweep (section 6.2.2.3, Fig. 34: agent charge 100,
 cell charge c in 0.01..10; here planner.charge.q_max = c / 2) on the thesis arena, and the time
 saved by the tuned charges (c = 0.1 and 0.5, the thesis's best range) against the extremes
-(c = 0.01 and 10) and against every other charge, with 95 % bootstrap intervals; plot
-docs/figures/exploration_charge_gain.png.
+(c = 0.01 and 10) and against every other charge, with 95 % bootstrap intervals, per robot count
+and pooled over them (times divided by T*); plot docs/figures/exploration_charge_gain.png. It
+keeps its runs in a folder of its own (default runs/bench/exploration-charge), resumed like the
+benchmark's and redone when the presets or the code change.
 """
 from __future__ import annotations
 
@@ -494,89 +497,125 @@ def benchmark(a) -> int:
 # --- the charge sweep -------------------------------------------------------------------------
 
 def charge_sweep(a) -> int:
+    """The thesis's cell charge sweep at every robot count of --charge-robots: per N the table and
+    the tuned charges' saving, then the saving pooled over the robot counts on times divided by
+    T* = 649/N (each N weighs alike: every charge has the same seeds at every N)."""
     from batch_sim import stats
     from batch_sim.study import Study, prepare_worlds
     t_start = time.monotonic()
-    n = a.charge_robots
-    d = os.path.join(a.out, f"charge-n{n}")
-    study = Study(worlds=prepare_worlds([], [], d), robots=[n], seeds=list(range(1, a.charge_seeds + 1)),
-                  sweep={"controller": list(a.controllers), Q_KEY: [c / 2 for c in a.charges]},
-                  completion=0.75, time_limit_s=limit(n), camera=a.camera)
+    changed = forget_changed_presets(a.out, a.controllers, code_fingerprint())
+    if changed:
+        print(f"presets or code changed since the runs in {a.out} (or not recorded): {', '.join(changed)}; "
+              "their runs are redone", flush=True)
+    plan = []
+    for n in a.charge_robots:
+        d = os.path.join(a.out, f"charge-n{n}")
+        plan.append((Study(worlds=prepare_worlds([], [], d), robots=[n], seeds=list(range(1, a.charge_seeds + 1)),
+                           sweep={"controller": list(a.controllers), Q_KEY: [c / 2 for c in a.charges]},
+                           completion=0.75, time_limit_s=limit(n), camera=a.camera), d))
     with _cluster(a.workers) as cluster:
         a.throughput_runs = 0
-        rows, figures = run_all([(study, d)], a, cluster.scheduler_address)
-    write_csv(rows, os.path.join(a.out, f"charge-n{n}.csv"))
+        rows, figures = run_all(plan, a, cluster.scheduler_address)
     cell = {c / 2: c for c in a.charges}
     by = {}
     for r in rows:
-        by.setdefault((r["controller"], cell[r[Q_KEY]]), []).append(r)
-    print(f"\nCell charge sweep (thesis Fig. 34): thesis arena, {n} robots, {a.charge_seeds} seeds per charge and "
-          f"controller, 75 % completion, limit 3 T* = {limit(n):g} s, cameras {'on' if a.camera else 'off'}; "
-          "agent charge 100, q_max = c / 2. Times: restricted mean min(T, limit) +/- 95 % (a run stopped at the "
-          "limit counts the limit, which understates its time), KM median.\n")
-    print("| cell charge c | " + " | ".join(f"{c}: complete | {c}: mean min(T, 3 T*) s | {c}: KM median s"
-                                          for c in a.controllers) + " |")
-    print("|---|" + "---|---|---|" * len(a.controllers))
-    summ = {}
-    for c in a.charges:
-        cells = []
-        for ctl in a.controllers:
-            rs = by.get((ctl, c), [])
-            s = summ[(ctl, c)] = stats.survival(restricted(rs), [r["completed"] for r in rs], limit(n))
-            cells += [f"{s.completed}/{s.runs}", f"{s.rmst:.0f} +/- {_fmt(s.rmst_ci95)}", _fmt(s.km_median)]
-        print(f"| {c:g} | " + " | ".join(cells) + " |")
-    gains = {}
+        by.setdefault((r["robots"], r["controller"], cell[r[Q_KEY]]), []).append(r)
+    summ, gains = {}, {}
+    for n in a.charge_robots:
+        write_csv([r for r in rows if r["robots"] == n], os.path.join(a.out, f"charge-n{n}.csv"))
+        print(f"\nCell charge sweep (thesis Fig. 34): thesis arena, {n} robots, {a.charge_seeds} seeds per charge and "
+              f"controller, 75 % completion, limit 3 T* = {limit(n):g} s, cameras {'on' if a.camera else 'off'}; "
+              "agent charge 100, q_max = c / 2. Times: restricted mean min(T, limit) +/- 95 % (a run stopped at the "
+              "limit counts the limit, which understates its time), KM median.\n")
+        print("| cell charge c | " + " | ".join(f"{c}: complete | {c}: mean min(T, 3 T*) s | {c}: KM median s"
+                                              for c in a.controllers) + " |")
+        print("|---|" + "---|---|---|" * len(a.controllers))
+        for c in a.charges:
+            cells = []
+            for ctl in a.controllers:
+                rs = by.get((n, ctl, c), [])
+                s = summ[(n, ctl, c)] = stats.survival(restricted(rs), [r["completed"] for r in rs], limit(n))
+                cells += [f"{s.completed}/{s.runs}", f"{s.rmst:.0f} +/- {_fmt(s.rmst_ci95)}", _fmt(s.km_median)]
+            print(f"| {c:g} | " + " | ".join(cells) + " |")
     print("\nTime saved by the tuned cell charges (c = 0.1 and 0.5 pooled), 1 - mean(tuned) / mean(other), "
-          "95 % BCa bootstrap; Welch interval and permutation p of the difference (batch_sim.stats.compare):")
+          "95 % BCa bootstrap; Welch interval and permutation p of the difference (batch_sim.stats.compare); "
+          "'all N': times divided by T* = 649/N, pooled over the robot counts:")
+    groups = list(a.charge_robots) + (["all"] if len(a.charge_robots) > 1 else [])
     for ctl in a.controllers:
-        tuned = [t for c in TUNED if c in a.charges for t in restricted(by.get((ctl, c), []))]
         for label, base_c in (("extremes c = 0.01 and 10", EXTREMES),
                               ("every other charge", [c for c in a.charges if c not in TUNED])):
-            base = [t for c in base_c if c in a.charges for t in restricted(by.get((ctl, c), []))]
-            if len(tuned) < 2 or len(base) < 2:
-                continue
-            g, lo, hi = time_saving(base, tuned)
-            cmp_ = stats.compare(base, tuned)
-            gains[(ctl, label)] = (g, lo, hi)
-            print(f"- {ctl}, tuned vs {label}: {g * 100:.0f} % saved (95 % CI {_fmt(lo and lo * 100)} to "
-                  f"{_fmt(hi and hi * 100)} %); mean {cmp_.mean_a:.0f} -> {cmp_.mean_b:.0f} s, difference "
-                  f"{cmp_.diff:.0f} +/- {cmp_.diff_ci95:.0f} s, p = {cmp_.p_value:.3g} ({len(base)} vs {len(tuned)} runs)")
-    print("\nThe thesis: 25 % shorter completion times from charge tuning (abstract, section 1.5: no baseline "
-          "named), 30 % less time at c = 0.1 and 0.5 than at the extremes (p. 100, Fig. 34; five runs per charge).")
+            for n in groups:
+                ns = a.charge_robots if n == "all" else [n]
+
+                def times(cs, ns=ns):
+                    return [t / tstar(m) for m in ns for c in cs if c in a.charges
+                            for t in restricted(by.get((m, ctl, c), []))]
+                tuned, base = times(TUNED), times(base_c)
+                if len(tuned) < 2 or len(base) < 2:
+                    continue
+                g, lo, hi = time_saving(base, tuned)
+                cmp_ = stats.compare(base, tuned)
+                gains[(ctl, label, n)] = (g, lo, hi)
+                unit = "T*" if n == "all" else "s"
+                scale = 1.0 if n == "all" else tstar(n)
+                fmt = ".2f" if n == "all" else ".0f"
+                print(f"- {ctl}, N = {n}, tuned vs {label}: {g * 100:.0f} % saved (95 % CI {_fmt(lo and lo * 100)} "
+                      f"to {_fmt(hi and hi * 100)} %); mean {cmp_.mean_a * scale:{fmt}} -> {cmp_.mean_b * scale:{fmt}} "
+                      f"{unit}, difference {cmp_.diff * scale:{fmt}} +/- {cmp_.diff_ci95 * scale:{fmt}} {unit}, "
+                      f"p = {cmp_.p_value:.3g} ({len(base)} vs {len(tuned)} runs)")
+    print("\nThe thesis: 25 % shorter completion times from charge tuning, 'across the variable space' (abstract, "
+          "sections 1.5 and 7: no baseline or robot count named), 30 % less time at c = 0.1 and 0.5 than at the "
+          "extremes (p. 100, Fig. 34; five runs per charge).")
     print("\n".join(_throughput_lines(figures)))
     if a.charge_plot:
-        _charge_plot(summ, gains, a, n, a.charge_plot)
+        _charge_plot(summ, gains, a, a.charge_plot)
         print(f"\nplot: {a.charge_plot}")
     print(f"charge sweep wall time {(time.monotonic() - t_start) / 60:.1f} min")
     return 0
 
 
-def _charge_plot(summ, gains, a, n, path) -> None:
+def _charge_plot(summ, gains, a, path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [3, 2]})
-    for i, ctl in enumerate(a.controllers):
-        xs = [c / 100 * (1 + 0.08 * (i - 0.5)) for c in a.charges]
-        ys = [summ[(ctl, c)].rmst for c in a.charges]
-        es = [summ[(ctl, c)].rmst_ci95 if math.isfinite(summ[(ctl, c)].rmst_ci95) else 0 for c in a.charges]
-        ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=ctl)
-    ax.axhline(limit(n), color="grey", ls=":", lw=1)
-    ax.set(xscale="log", xlabel="cell / agent charge ratio (agent charge 100)", ylabel="mean min(T, 3 T*) s, 95 % CI",
-           title=f"time to 75 % vs cell charge, {n} robots, {a.charge_seeds} seeds")
-    ax.legend(fontsize=8)
-    labels, vals, los, his = [], [], [], []
-    for (ctl, label), (g, lo, hi) in gains.items():
-        labels.append(f"{ctl}\nvs {label.replace('extremes c = 0.01 and 10', 'extremes').replace('every other charge', 'others')}")
-        vals.append(g * 100)
-        los.append(g * 100 - (lo if lo is not None else g) * 100)
-        his.append((hi if hi is not None else g) * 100 - g * 100)
-    bx.bar(range(len(vals)), vals, yerr=[los, his], capsize=4, color="tab:green", alpha=0.7)
+    ns = list(a.charge_robots)
+    fig, axes = plt.subplots(1, len(a.controllers) + 1, figsize=(5 * len(a.controllers) + 5, 4.2),
+                             gridspec_kw={"width_ratios": [3] * len(a.controllers) + [4]})
+    for ax, ctl in zip(axes, a.controllers):
+        for i, n in enumerate(ns):
+            xs = [c / 100 * (1 + 0.05 * (i - len(ns) / 2)) for c in a.charges]
+            ys = [summ[(n, ctl, c)].rmst / tstar(n) for c in a.charges]
+            es = [summ[(n, ctl, c)].rmst_ci95 / tstar(n) if math.isfinite(summ[(n, ctl, c)].rmst_ci95) else 0
+                  for c in a.charges]
+            ax.errorbar(xs, ys, yerr=es, marker="o", ms=4, capsize=2, lw=1, label=f"N = {n}")
+        ax.axhline(3, color="grey", ls=":", lw=1)
+        ax.set(xscale="log", xlabel="cell / agent charge ratio (agent charge 100)",
+               ylabel="mean min(T, 3 T*) / T*, 95 % CI", title=f"{ctl}: time to 75 %, {a.charge_seeds} seeds")
+        ax.legend(fontsize=7)
+    bx = axes[-1]
+    groups = ns + (["all"] if len(ns) > 1 else [])
+    width = 0.8 / (2 * len(a.controllers))
+    k = 0
+    for ctl in a.controllers:
+        for label, short, hatch in (("extremes c = 0.01 and 10", "extremes", ""), ("every other charge", "others", "//")):
+            vals, err_lo, err_hi, xs = [], [], [], []
+            for i, n in enumerate(groups):
+                if (ctl, label, n) not in gains:
+                    continue
+                g, lo, hi = gains[(ctl, label, n)]
+                xs.append(i + (k - (2 * len(a.controllers) - 1) / 2) * width)
+                vals.append(g * 100)
+                err_lo.append(g * 100 - (lo if lo is not None else g) * 100)
+                err_hi.append((hi if hi is not None else g) * 100 - g * 100)
+            bx.bar(xs, vals, width, yerr=[err_lo, err_hi], capsize=2, hatch=hatch, alpha=0.75,
+                   color=f"C{a.controllers.index(ctl)}", label=f"{ctl} vs {short}")
+            k += 1
     bx.axhline(25, color="tab:red", ls="--", lw=1, label="thesis: 25 %")
+    bx.axhline(30, color="tab:red", ls=":", lw=1, label="thesis: 30 % vs extremes")
     bx.axhline(0, color="black", lw=0.5)
-    bx.set_xticks(range(len(vals)), labels, fontsize=7)
-    bx.set(ylabel="time saved by c = 0.1, 0.5 (%), 95 % CI", title="charge-tuning gain")
-    bx.legend(fontsize=8)
+    bx.set_xticks(range(len(groups)), [f"N = {n}" if n != "all" else "all N\n(T/T*)" for n in groups], fontsize=8)
+    bx.set(ylabel="time saved by c = 0.1, 0.5 (%), 95 % CI", title="charge-tuning gain per robot count")
+    bx.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -612,7 +651,8 @@ def parse(argv=None):
     ap.add_argument("--report-only", action="store_true",
                     help="run nothing: report the runs already in --out (an interrupted study), as they are")
     ap.add_argument("--charge-sweep", action="store_true", help="the cell charge sweep instead")
-    ap.add_argument("--charge-robots", type=int, default=3)
+    ap.add_argument("--charge-robots", default="2-6", help="robot counts of the charge sweep, e.g. 2-6 or 3 "
+                    "(one robot feels no agent charge)")
     ap.add_argument("--charge-seeds", type=int, default=10)
     ap.add_argument("--charges", default=",".join(f"{c:g}" for c in CELL_CHARGES), help="thesis cell charges c")
     ap.add_argument("--charge-plot", default=None, help="default docs/figures/exploration_charge_gain.png; '' for none")
@@ -621,6 +661,7 @@ def parse(argv=None):
         a.classes = [c for c in a.classes.split(",") if c]
         a.robots = _counts(a.robots)
         a.charges = [float(c) for c in a.charges.split(",") if c]
+        a.charge_robots = _counts(a.charge_robots)
     except ValueError as e:
         ap.error(f"bad list: {e}")
     a.controllers = [c for c in a.controllers.split(",") if c]
@@ -632,8 +673,9 @@ def parse(argv=None):
         ap.error(f"--classes: unknown {', '.join(bad) or '(none given)'}; choose from {', '.join(CLASSES)}")
     if not a.robots or min(a.robots) < 1 or max(a.robots) > 6 or a.layouts < 1 or a.workers < 1:
         ap.error("--robots within 1..6, --layouts >= 1, --workers >= 1")
-    if a.charge_seeds < 2 or a.charge_robots < 1 or not a.charges or min(a.charges) <= 0:
-        ap.error("--charge-seeds >= 2, --charge-robots >= 1, positive --charges")
+    if (a.charge_seeds < 2 or not a.charge_robots or min(a.charge_robots) < 1 or max(a.charge_robots) > 6
+            or not a.charges or min(a.charges) <= 0):
+        ap.error("--charge-seeds >= 2, --charge-robots within 1..6, positive --charges")
     import agent_core as ac
     for c in a.controllers:
         try:
@@ -646,9 +688,9 @@ def parse(argv=None):
         if getattr(a, k) is None:
             setattr(a, k, "" if a.quick else os.path.join(FIGURES, name))
     if a.out is None:
-        a.out = "runs/bench/exploration" + ("-quick" if a.quick else "")
+        a.out = "runs/bench/exploration" + ("-charge" if a.charge_sweep else "") + ("-quick" if a.quick else "")
     if a.quick:
-        a.robots, a.layouts, a.charge_seeds, a.charges = [3], 1, 2, [0.1, 10.0]
+        a.robots, a.layouts, a.charge_seeds, a.charges, a.charge_robots = [3], 1, 2, [0.1, 10.0], [3]
         a.throughput_runs = min(a.throughput_runs, 2)
     return a
 

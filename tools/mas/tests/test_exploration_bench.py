@@ -100,3 +100,32 @@ def test_a_kept_run_that_comes_out_differently_stops_the_benchmark(monkeypatch):
     assert bench.verify_kept([(None, "d")], ["thesis"], 3)
     monkeypatch.setattr(study, "run_job", lambda j: {"key": "k1", "controller": "thesis", "t": 2.0})
     assert not bench.verify_kept([(None, "d")], ["thesis"], 3)
+
+
+@pytest.mark.slow
+def test_charge_sweep_over_robot_counts_pools_times_over_tstar_and_resumes(tmp_path, capsys):
+    """Two robot counts, two charges (one tuned, one extreme), two seeds: a table per N, the
+    saving per N and pooled over N on T/T*, per-N CSVs and the plot; a second call runs nothing."""
+    import csv
+    out, png = str(tmp_path / "charge"), str(tmp_path / "gain.png")
+    argv = ["--charge-sweep", "--charge-robots", "4,5", "--charge-seeds", "2", "--charges", "0.5,10",
+            "--controllers", "default", "--workers", "2", "--out", out, "--charge-plot", png]
+    assert bench.main(argv) == 0
+    text = capsys.readouterr().out
+    assert "8 runs, 0 already done" in text
+    for n in (4, 5):
+        assert f"thesis arena, {n} robots, 2 seeds" in text
+    times = {}
+    for n in (4, 5):
+        with open(os.path.join(out, f"charge-n{n}.csv"), newline="") as f:
+            rows = list(csv.DictReader(f))
+        assert len(rows) == 4 and {int(r["robots"]) for r in rows} == {n}
+        for r in rows:
+            t = float(r["time_to_complete_s"] or r["mission_time_s"])
+            times.setdefault(float(r[bench.Q_KEY]) * 2, []).append(t / bench.tstar(n))
+    pooled = 1 - np.mean(times[0.5]) / np.mean(times[10.0])
+    line = next(x for x in text.splitlines() if x.startswith("- default, N = all, tuned vs extremes"))
+    assert line.split(": ")[1].startswith(f"{pooled * 100:.0f} % saved"), line
+    assert os.path.getsize(png) > 10_000
+    assert bench.main(argv) == 0
+    assert "8 runs, 8 already done (resumed), 0 to run" in capsys.readouterr().out
