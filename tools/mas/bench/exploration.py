@@ -371,6 +371,39 @@ def table(rows: list[dict], controllers) -> tuple[list[str], dict]:
     return L, figs
 
 
+def time_to(curve, fraction: float) -> float | None:
+    """First mission second at which a run's explored-cells curve [(s, fraction), ...] reaches
+    `fraction`; None when it never does."""
+    for t, f in curve or ():
+        if f >= fraction:
+            return float(t)
+    return None
+
+
+def phases(rows: list[dict], controllers) -> list[str]:
+    """Where the time goes: per class and controller, over every N, the medians of the time to
+    explore the first half of the arena and of the time from 50 % to 75 %, both in T*, and the
+    tail's share of the run (completed runs whose explored curve was recorded)."""
+    groups: dict = {}
+    for r in rows:
+        t50 = time_to(r.get("explored_curve"), 0.5)
+        if r["completed"] and r["time_to_complete_s"] and t50 is not None:
+            n, t = int(r["robots"]), float(r["time_to_complete_s"])
+            groups.setdefault((r["family"], r["controller"]), []).append((t50 / tstar(n), (t - t50) / tstar(n), (t - t50) / t))
+    if not groups:
+        return []
+    L = ["| class | " + " | ".join(f"{c}: runs | {c}: 0 to 50 %, T* | {c}: 50 to 75 %, T* | {c}: tail share"
+                                   for c in controllers) + " |",
+         "|---|" + "---|---|---|---|" * len(controllers)]
+    for fam in sorted({k[0] for k in groups}, key=_family_order):
+        cells = []
+        for c in controllers:
+            v = np.array(groups.get((fam, c), []))
+            cells += ([str(len(v))] + [f"{np.median(v[:, i]):.2f}" for i in range(3)]) if len(v) else ["0", "-", "-", "-"]
+        L.append(f"| {fam.replace('thesis_arena', 'thesis')} | " + " | ".join(cells) + " |")
+    return L
+
+
 def targets(figs: dict) -> list[str]:
     """The issue's targets for the default controller, per class over every N."""
     L = []
@@ -481,6 +514,12 @@ def benchmark(a) -> int:
     print(f"\nExploration benchmark: {size}; {len(rows)} runs. T* = 649/N s; median T*/T counts a run not "
           "complete within 3 T* as 0 (= T* / KM median); intervals 95 % (KM: lifelines; T*/T: bootstrap); n.r.: not reached within 3 T*.\n")
     print("\n".join(L))
+    ph = phases(rows, a.controllers)
+    if ph:
+        print("\nWhere the time goes (completed runs, every N; medians): the time to explore half the arena and the "
+              "time from 50 % to 75 %, in T* = 649/N s (an ideal sweep of 75 % takes 1 T*: 0.67 and 0.33), and "
+              "the share of the run the last 25 points take.\n")
+        print("\n".join(ph))
     print(f"\n{_presets(a.controllers)}")
     if "default" in a.controllers:
         print("\nTargets for the default controller:")

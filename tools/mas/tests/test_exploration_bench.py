@@ -129,3 +129,16 @@ def test_charge_sweep_over_robot_counts_pools_times_over_tstar_and_resumes(tmp_p
     assert os.path.getsize(png) > 10_000
     assert bench.main(argv) == 0
     assert "8 runs, 8 already done (resumed), 0 to run" in capsys.readouterr().out
+
+
+def test_phases_split_each_run_at_half_the_arena():
+    curve = [(0.0, 0.0), (100.0, 0.3), (200.0, 0.5), (300.0, 0.6), (400.0, 0.75)]
+    assert bench.time_to(curve, 0.5) == 200.0 and bench.time_to(curve, 0.8) is None
+    tstar = bench.tstar(2)
+    rows = [{"family": "maze", "robots": 2, "controller": "default", "completed": True, "time_to_complete_s": 400.0,
+             "explored_curve": curve},
+            {"family": "maze", "robots": 2, "controller": "default", "completed": False, "time_to_complete_s": None,
+             "explored_curve": curve}]                 # censored: not in the medians
+    lines = bench.phases(rows, ["default"])
+    assert lines[2] == f"| maze | 1 | {200 / tstar:.2f} | {200 / tstar:.2f} | 0.50 |"
+    assert bench.phases([], ["default"]) == []
