@@ -517,7 +517,8 @@ def benchmark(a) -> int:
     ph = phases(rows, a.controllers)
     if ph:
         print("\nWhere the time goes (completed runs, every N; medians): the time to explore half the arena and the "
-              "time from 50 % to 75 %, in T* = 649/N s (an ideal sweep of 75 % takes 1 T*: 0.67 and 0.33), and "
+              "time from 50 % to 75 %, in T* = 649/N s (N footprints of 13 cm at 2.58 cm/s sweep 75 % of the cells in "
+              "T* with no overlap: an ideal run spends 0.67 and 0.33 T*), and "
               "the share of the run the last 25 points take.\n")
         print("\n".join(ph))
     print(f"\n{_presets(a.controllers)}")
