@@ -61,6 +61,9 @@ class MissionSpec:
     # after the mission clock started; until then it stands at its start pose, seen by the
     # others and by the map. Measure a run's with tools/mas/bench/agreement.py.
     start_s: tuple = ()
+    # Keep the final occupancy plane in the result (MissionResult.final_p; batch_sim.map_accuracy
+    # scores it against the world). Off by default: studies keep rows, not planes.
+    keep_map: bool = False
 
 
 @dataclass
@@ -81,6 +84,7 @@ class MissionResult:
     escapes: list[int] = field(default_factory=list)            # escapes started, per robot
     escape_events: list[dict] = field(default_factory=list)     # {"t", "robot_id", "start", "reason"}
     camera_frames: list[int] = field(default_factory=list)      # frames taken, per robot
+    final_p: np.ndarray | None = None                           # occupancy at the end (MissionSpec.keep_map)
 
     @property
     def total_escapes(self) -> int:
@@ -359,4 +363,5 @@ def run_mission(spec: MissionSpec) -> MissionResult:
         mission_time_s=step * dt, explored_fraction=engine.explored_fraction, steps=step,
         robots=n, seed=spec.seed, dist_left_cm=dist_l, dist_right_cm=dist_r,
         prox_detections=int(prox), image_detections=int(img), explored_curve=curve, trajectories=traj,
-        escapes=[int(c.escapes) for c in ctrls], escape_events=escape_events, camera_frames=frames)
+        escapes=[int(c.escapes) for c in ctrls], escape_events=escape_events, camera_frames=frames,
+        final_p=engine.grid.p.copy() if spec.keep_map else None)
