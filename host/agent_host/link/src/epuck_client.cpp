@@ -103,7 +103,10 @@ bool EpuckClient::reestablish(const std::string& why) {
   heal_reason_ = why;
   heal_due_.clear();
   if (streaming_) {  // stop it first: the drain in resync then ends as soon as the stream does
-    const auto stop = ser::stream::stop_command();
+    ser::Bytes stop;
+    if (lease_mode()) stop = ser::encode(ser::BinRequest().set_watchdog(1));  // (as write_stop)
+    const auto s = ser::stream::stop_command();
+    stop.insert(stop.end(), s.begin(), s.end());
     const Io w = port_.write_all(stop, Clock::now() + opt_.reply_timeout);
     if (w != Io::Ok) {
       on_hangup(w);
@@ -125,8 +128,12 @@ bool EpuckClient::reestablish(const std::string& why) {
 bool EpuckClient::write_stop() {
   // The zeros end a batch that lost bytes (and fill a pending argument), '\r' ends a line, so
   // the -'D' 0 0 that follows is parsed as a command whatever state the parser was left in.
+  // With leases, -'x' 1 ends the lease too: if the -'D' is lost, the robot stops 1 ms later,
+  // and a later command does not restart the old lease's count.
   static const uint8_t seq[] = {0, 0, 0, 0, 0, '\r', 0xbc, 0, 0, 0, 0, 0};
-  const Io w = port_.write_all(seq, sizeof seq, Clock::now() + opt_.reply_timeout);
+  static const uint8_t leased[] = {0, 0, 0, 0, 0, '\r', 0x88, 1, 0, 0xbc, 0, 0, 0, 0, 0};
+  const bool l = lease_mode();
+  const Io w = port_.write_all(l ? leased : seq, l ? sizeof leased : sizeof seq, Clock::now() + opt_.reply_timeout);
   if (w != Io::Ok) {
     on_hangup(w);
     return false;
@@ -208,11 +215,20 @@ void EpuckClient::on_hangup(Io st) {
   port_.close();
 }
 
+// A drain is a wait like any other: proximity that turns stale meanwhile stops the motors, and
+// the stop is resent while it stays stale (the resync's own stop can be lost on a noisy line).
+std::size_t EpuckClient::drain(Clock::duration quiet, Clock::duration limit) {
+  return port_.drain(quiet, limit, [this] {
+    stop_if_stale();
+    return guarded(Clock::time_point::max());
+  });
+}
+
 void EpuckClient::resync() {
   ++counters_.resyncs;
   // A streaming robot never goes quiet: the first drain is short, the stop below ends it.
-  counters_.garbage_bytes += port_.drain(std::min<Clock::duration>(opt_.drain_quiet, milliseconds(20)),
-                                         std::min<Clock::duration>(opt_.drain_limit, milliseconds(300)));
+  counters_.garbage_bytes += drain(std::min<Clock::duration>(opt_.drain_quiet, milliseconds(20)),
+                                   std::min<Clock::duration>(opt_.drain_limit, milliseconds(300)));
   // Five zeros: up to four can be swallowed as the arguments of a pending D/P, the fifth ends
   // the batch; in ASCII mode a leading 0x00 is ignored. '\r' then ends any partial line. Then
   // -'s' 0 0 stops a stream our firmware may still send (a host that died while streaming);
@@ -230,7 +246,7 @@ void EpuckClient::resync() {
   sent_ = {};
   // Lost bytes may have reached the robot as commands: send the window and watchdog again.
   rearm_watchdog_ = recheck_window_ = true;
-  counters_.garbage_bytes += port_.drain(opt_.drain_quiet, opt_.drain_limit);
+  counters_.garbage_bytes += drain(opt_.drain_quiet, opt_.drain_limit);
 }
 
 bool EpuckClient::ascii(const ser::AsciiCommand& cmd, std::string* reply) {
@@ -692,7 +708,8 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
     const bool moving = step_cmd_.left != 0 || step_cmd_.right != 0;
     bool stale = stop_at && Clock::now() + milliseconds(1) >= *stop_at;
     if (!stale && moving && !add_lease(req)) stale = true;  // (the deadline passed just now)
-    if (rearm_watchdog_ && fw_.has_watchdog() && opt_.watchdog_ms > 0) req.set_watchdog(opt_.watchdog_ms);
+    if (stale && lease_mode()) req.set_watchdog(1);  // (as write_stop: the lease ends with the stop)
+    else if (rearm_watchdog_ && fw_.has_watchdog() && opt_.watchdog_ms > 0) req.set_watchdog(opt_.watchdog_ms);
     rearm_watchdog_ = false;
     if (stale || !moving) lease_end_.reset();
     if (stale) req.set_speeds(0, 0);
@@ -935,12 +952,16 @@ void EpuckClient::lower_budget(Clock::time_point now, double arriving, double pa
                            std::chrono::duration<double>((2.0 * excess_s + 0.1) / opt_.time_scale));
 }
 
+bool EpuckClient::lease_mode() const {
+  return opt_.speed_lease && streaming_ && fw_.has_watchdog() && opt_.watchdog_ms > 0;
+}
+
 bool EpuckClient::add_lease(ser::BinRequest& req) {
-  if (!opt_.speed_lease || !streaming_ || !fw_.has_watchdog() || opt_.watchdog_ms == 0) return true;
+  if (!lease_mode()) return true;
   const auto now = Clock::now();
   double ms = opt_.watchdog_ms;
-  if (drive_deadline_) {
-    const double left = std::chrono::duration<double, std::milli>(*drive_deadline_ - now).count() * opt_.time_scale;
+  if (const auto stop_at = stop_deadline()) {
+    const double left = std::chrono::duration<double, std::milli>(*stop_at - now).count() * opt_.time_scale;
     if (!(left >= 1.0)) return false;
     ms = std::min(ms, std::floor(left));
   }
@@ -952,11 +973,13 @@ bool EpuckClient::add_lease(ser::BinRequest& req) {
   return true;
 }
 
-// A lease shorter than the time to the next speed command (a slow control rate, a short
-// safety.max_pose_age_s) would stop the robot between commands: once half of it has run and a
-// newer pose moved the deadline past its end, a lease alone (-'x', 3 bytes) renews it.
+// A lease shorter than the time to the next speed command (the proximity bound, a slow control
+// rate, a short safety.max_pose_age_s) would stop the robot between commands: once half of it
+// has run and a fresher sensor packet or pose moved the deadline past its end, a lease alone
+// (-'x', 3 bytes) renews it.
 bool EpuckClient::lease_outdated() const {
-  return lease_end_ && !motors_stopped_ && drive_deadline_ && *drive_deadline_ > *lease_end_ + milliseconds(1);
+  const auto stop_at = stop_deadline();
+  return lease_end_ && !motors_stopped_ && stop_at && *stop_at > *lease_end_ + milliseconds(1);
 }
 
 bool EpuckClient::renew_lease() {
@@ -977,6 +1000,9 @@ bool EpuckClient::stop() {
   if (!port_.is_open()) return false;
   if (streaming_) {  // zero speeds, stop the stream, then the stock stop below
     ser::BinRequest zero;
+    // The last lease may have left the watchdog at a few ms: back to link.watchdog_ms, the
+    // timeout our host arms (a client that comes next finds what serial.md 5.3 describes).
+    if (lease_mode()) zero.set_watchdog(opt_.watchdog_ms);
     zero.set_speeds(0, 0);
     ser::Bytes b = ser::encode(zero);
     const auto s = ser::stream::stop_command();
@@ -988,7 +1014,7 @@ bool EpuckClient::stop() {
       on_hangup(w);
       return false;
     }
-    counters_.garbage_bytes += port_.drain(opt_.drain_quiet, opt_.drain_limit);
+    counters_.garbage_bytes += drain(opt_.drain_quiet, opt_.drain_limit);
     rx_.clear();
   }
   ser::BinRequest req;

@@ -206,20 +206,32 @@ std::size_t SerialPort::available() {
   return buf_.size() - head_;
 }
 
-std::size_t SerialPort::drain(Clock::duration quiet, Clock::duration limit) {
+std::size_t SerialPort::drain(Clock::duration quiet, Clock::duration limit,
+                              const std::function<Clock::time_point()>& wake) {
   std::size_t dropped = buf_.size() - head_;
   buf_.clear();
   head_ = 0;
   const auto end = Clock::now() + limit;
+  auto quiet_end = Clock::now() + quiet;
   while (fd_ >= 0) {
     const auto now = Clock::now();
-    if (now >= end) break;
-    const auto until = now + quiet < end ? now + quiet : end;
+    const auto stop = quiet_end < end ? quiet_end : end;
+    if (now >= stop) break;
+    auto until = stop;
+    if (wake) {
+      const auto w = wake();
+      if (fd_ < 0) break;
+      if (w < until) until = w > now ? w : now + std::chrono::milliseconds(1);
+    }
     const Io st = fill(until);
-    if (st != Io::Ok) break;
-    dropped += buf_.size();
-    buf_.clear();
-    head_ = 0;
+    if (st == Io::Ok) {
+      dropped += buf_.size();
+      buf_.clear();
+      head_ = 0;
+      quiet_end = Clock::now() + quiet;
+      continue;
+    }
+    if (st != Io::Timeout) break;
   }
   return dropped;
 }

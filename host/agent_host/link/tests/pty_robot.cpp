@@ -150,7 +150,8 @@ void PtyRobot::run() {
         pending_in.insert(pending_in.end(), buf, buf + r);
         apply_faults(pending_in, from, true);
         for (auto it = pending_in.begin(); rewrite_times_ > 0;) {
-          it = std::search(it, pending_in.end(), rewrite_from_.begin(), rewrite_from_.end());
+          it = std::search(it, pending_in.end(), rewrite_from_.begin(), rewrite_from_.end(),
+                           [](uint8_t a, char b) { return a == static_cast<uint8_t>(b); });  // (bytes >= 0x80 too)
           if (it == pending_in.end()) break;
           std::copy(rewrite_to_.begin(), rewrite_to_.end(), it);
           --rewrite_times_;

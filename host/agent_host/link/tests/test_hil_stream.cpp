@@ -1,9 +1,12 @@
 // Streaming against the real firmware core behind a pty (protocol/serial.md 9): our firmware
 // is detected and streams, frames arrive with no poll in the loop, a dead host's robot stops
 // (the watchdog our host arms), a stock-style client keeps driving, a stale stream is stopped
-// by the next host's resync.
+// by the next host's resync, and the speeds' lease stops the robot at the proximity bound when
+// every stop is lost.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <iostream>
 #include <string>
 #include <thread>
 
@@ -164,4 +167,50 @@ TEST(HilStream, TheDriveDeadlineStopsTheMotorsWithinTheStep) {
   link.set_drive_deadline(std::nullopt);
   link.step({100, 100}, Clock::now() + 300ms);
   EXPECT_EQ(robot.motor_speed(0), 100);
+}
+
+// While streaming, every speed command carries a lease (serial.md 5.3) that ends when the
+// proximity it was computed on turns older than the bound. Sensor packets stop coming and every
+// zero speed the host sends is lost on the way, yet the robot stops by itself at the bound plus
+// the bytes' transit, not when the 500 ms watchdog runs out.
+TEST(HilStream, TheRobotStopsItselfAtTheProximityBoundWhenEveryStopIsLost) {
+  PtyRobot robot;
+  const LinkOptions o = opts(robot.device(), false, true);
+  Link link(o);
+  ASSERT_TRUE(link.start()) << link.last_error();
+  ASSERT_TRUE(link.streaming());
+  run_steps(link, 100ms, 600ms, [](const StepResult&) {});
+  ASSERT_EQ(robot.motor_speed(0), 100);
+  ASSERT_TRUE(link.client().last_sample());
+  // The stop (the lease ended, zero speeds: -'x' 1, -'D' 0 0) arrives as zero bytes.
+  robot.rewrite_to_robot(std::string("\x88\x01\x00\xbc\x00\x00\x00\x00", 8), std::string(8, '\0'), 1000);
+  robot.set_faults(0, 1.0, false, true);  // every robot -> host byte lost
+  std::atomic<bool> watching{true};
+  std::atomic<int64_t> stopped_at{0};  // steady clock ns
+  std::thread watch([&] {
+    while (watching && stopped_at == 0) {
+      if (robot.motor_speed(0) == 0 && robot.motor_speed(1) == 0)
+        stopped_at = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+      std::this_thread::sleep_for(1ms);
+    }
+  });
+  run_steps(link, 100ms, 800ms, [](const StepResult&) {});
+  watching = false;
+  watch.join();
+  robot.set_faults(0, 0);
+  EXPECT_GE(link.client().counters().stale_stops, 1u) << "the host never tried to stop";
+  EXPECT_LT(robot.rewrites_left(), 1000u) << "no zero speeds were sent";
+  ASSERT_NE(stopped_at.load(), 0) << "the motors never stopped";
+  // (Packets on their way when the faults began still arrive: the last one read is the last.)
+  const auto sampled = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      link.client().last_sample()->time.time_since_epoch()).count();
+  const double stopped_ms = (stopped_at.load() - sampled) * 1e-6;
+  const double bound_ms = std::chrono::duration<double, std::milli>(o.max_prox_gap).count();
+  std::cout << "  the robot stopped itself " << stopped_ms << " ms after the last sample (bound " << bound_ms
+            << " ms, stalls " << robot.stalls() << ", zero speeds lost " << 1000 - robot.rewrites_left() << ")\n";
+  EXPECT_LE(stopped_ms, robot.stalls() ? 400.0 : bound_ms + 20.0);
+  EXPECT_GE(robot.with([](epuck_host* h) { return epuck_host_watchdog_trips(h); }), 1u) << "stopped by a command";
+  // Shutdown leaves the watchdog at link.watchdog_ms, not at the last lease's few ms.
+  ASSERT_TRUE(link.shutdown()) << link.last_error();
+  EXPECT_EQ(robot.with([](epuck_host* h) { return epuck_host_watchdog_ms(h); }), o.client.watchdog_ms);
 }

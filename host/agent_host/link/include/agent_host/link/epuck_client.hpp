@@ -74,10 +74,12 @@ struct ClientOptions {
   // Our firmware's command watchdog (stops the motors if no command arrives): period in ms, 0 off.
   uint16_t watchdog_ms = 500;
   // Streaming with our firmware and a watchdog: every command that leaves the motors running
-  // also sets the watchdog to the time left until the caller's drive deadline (robot ms, at most
-  // watchdog_ms), a lease: the robot stops by itself at the deadline when nothing newer comes,
-  // even if this host is descheduled or its stop is late (serial.md 5.3). Polling sends the
-  // watchdog as set (its getters and strips would each renew a lease).
+  // also sets the watchdog to the time left until the motors must stop (the newest proximity
+  // turning older than max_prox_age, or the caller's drive deadline, whichever comes first;
+  // robot ms, at most watchdog_ms), a lease: the robot stops by itself at that moment when
+  // nothing newer comes, even if this host is descheduled or its stop is lost or late on the
+  // radio (serial.md 5.3). Polling sends the watchdog as set (its getters and strips would
+  // each renew a lease).
   bool speed_lease = true;
   // Streaming with our firmware (protocol/serial.md 9): sensor packets per robot second
   // (20..100); 0 polls as with stock firmware.
@@ -186,6 +188,7 @@ class EpuckClient {
   // Sends the resynchronisation sequence: drain, 0x00 x5 (ends any binary batch, covers a
   // pending argument), '\r' (ends any ASCII line), stop stream, zero speeds, drain again.
   void resync();
+  std::size_t drain(Clock::duration quiet, Clock::duration limit);  // resends stale stops
   // Sets up again what connect() set (watchdog, camera window checked with I, stream) on the
   // open link, after a resync; counted in heals, `why` kept as heal_reason(). False (port
   // closed) when the robot does not take it: the caller reconnects.
@@ -212,7 +215,7 @@ class EpuckClient {
   bool write_stop();
   // When the robot stops by itself if no command comes (the last lease sent: its send time
   // plus the lease, wall clock; the command's transit to the robot comes on top). nullopt: no
-  // lease runs (not streaming, stopped, no deadline, stock firmware, or speed_lease off).
+  // lease runs (not streaming, stopped, stock firmware, or speed_lease off).
   std::optional<Clock::time_point> lease_end() const { return motors_stopped_ ? std::nullopt : lease_end_; }
   // Shortest wall round trip of an ASCII command and its reply seen on this link: an upper
   // bound on a command's transit to the robot (zero before the first).
@@ -243,11 +246,14 @@ class EpuckClient {
                    std::optional<mas::serial::Image>* image);
   Clock::time_point robot_clock(Clock::time_point arrival);  // a sensor packet's sampling time
   void check_pace(Clock::time_point now);  // auto budget: lower it when the radio backs up
-  // Streaming: adds the lease (the watchdog set to the time left to the drive deadline) to a
+  // Speeds carry leases: streaming with our firmware's watchdog and speed_lease on.
+  bool lease_mode() const;
+  // Streaming: adds the lease (the watchdog set to the time left to stop_deadline()) to a
   // request that leaves the motors running; false if the deadline has passed (send zero).
   bool add_lease(mas::serial::BinRequest& req);
   bool renew_lease();  // false when the link failed
-  bool lease_outdated() const;  // a lease runs and a newer pose moved the deadline past its end
+  // A lease runs and a fresher sensor packet or pose moved the deadline past its end.
+  bool lease_outdated() const;
   std::optional<Clock::time_point> lease_end_;
   WheelSpeeds sent_{};  // the speeds last written (zero after a stop)
   Clock::time_point lease_renew_at_{};

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -51,8 +52,10 @@ class SerialPort {
   // Bytes that are already waiting (buffered plus what the OS has), without blocking.
   std::size_t available();
   // Reads and discards until `quiet` passes with no byte or `limit` is reached; returns the
-  // number of bytes discarded.
-  std::size_t drain(Clock::duration quiet, Clock::duration limit);
+  // number of bytes discarded. `wake`, if set, is called before every wait and returns the
+  // latest moment to call it again (it may write: the client resends its stop while it drains).
+  std::size_t drain(Clock::duration quiet, Clock::duration limit,
+                    const std::function<Clock::time_point()>& wake = nullptr);
 
  private:
   // Waits until readable or the deadline; fills buf_. Returns Ok when bytes were added.
