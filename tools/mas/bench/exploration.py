@@ -404,6 +404,34 @@ def phases(rows: list[dict], controllers) -> list[str]:
     return L
 
 
+CRUISE_CM_S = 200 * math.pi * 4.1 / 1000   # 200 steps/s on 4.1 cm wheels: the speed T* assumes
+
+
+def distance_split(rows: list[dict], controllers) -> list[str]:
+    """T*/T of each completed run is its mean speed as a share of the cruise speed divided by
+    the distance all its robots drove over the ideal sweep's (T1 x cruise: 13 cm lanes with no
+    overlap cover 75 % of the cells). Medians of both per class and controller, over every N."""
+    groups: dict = {}
+    for r in rows:
+        d = r.get("total_distance_cm")
+        if r["completed"] and r["time_to_complete_s"] and d:
+            n, t, d = int(r["robots"]), float(r["time_to_complete_s"]), float(d)
+            groups.setdefault((r["family"], r["controller"]), []).append(
+                (d / (n * t * CRUISE_CM_S), d / (T1 * CRUISE_CM_S), efficiency(r)))
+    if not groups:
+        return []
+    L = ["| class | " + " | ".join(f"{c}: runs | {c}: mean speed / cruise | {c}: distance / ideal | {c}: T*/T"
+                                   for c in controllers) + " |",
+         "|---|" + "---|---|---|---|" * len(controllers)]
+    for fam in sorted({k[0] for k in groups}, key=_family_order):
+        cells = []
+        for c in controllers:
+            v = np.array(groups.get((fam, c), []))
+            cells += ([str(len(v))] + [f"{np.median(v[:, i]):.2f}" for i in range(3)]) if len(v) else ["0", "-", "-", "-"]
+        L.append(f"| {fam.replace('thesis_arena', 'thesis')} | " + " | ".join(cells) + " |")
+    return L
+
+
 def targets(figs: dict) -> list[str]:
     """The issue's targets for the default controller, per class over every N."""
     L = []
@@ -521,6 +549,12 @@ def benchmark(a) -> int:
               "T* with no overlap: an ideal run spends 0.67 and 0.33 T*), and "
               "the share of the run the last 25 points take.\n")
         print("\n".join(ph))
+    ds = distance_split(rows, a.controllers)
+    if ds:
+        print("\nSpeed or path (completed runs, every N; medians): a run's T*/T is its robots' mean speed as a share "
+              f"of the {CRUISE_CM_S:.2f} cm/s cruise divided by the distance they drove over the ideal sweep's "
+              f"({T1:.0f} s x {CRUISE_CM_S:.2f} cm/s, whatever N).\n")
+        print("\n".join(ds))
     print(f"\n{_presets(a.controllers)}")
     if "default" in a.controllers:
         print("\nTargets for the default controller:")

@@ -142,3 +142,19 @@ def test_phases_split_each_run_at_half_the_arena():
     lines = bench.phases(rows, ["default"])
     assert lines[2] == f"| maze | 1 | {200 / tstar:.2f} | {200 / tstar:.2f} | 0.50 |"
     assert bench.phases([], ["default"]) == []
+
+
+def test_distance_split_factors_each_run_into_speed_over_path():
+    v = bench.CRUISE_CM_S
+    # N = 2, 400 s: driving at 90 % of cruise the whole time, 2 x 400 x 0.9 v; ideal path T1 x v.
+    d = 2 * 400.0 * 0.9 * v
+    rows = [{"family": "corridors", "robots": 2, "controller": "default", "completed": True,
+             "time_to_complete_s": 400.0, "total_distance_cm": d},
+            {"family": "corridors", "robots": 2, "controller": "default", "completed": False,
+             "time_to_complete_s": None, "total_distance_cm": 5000.0}]     # censored: left out
+    lines = bench.distance_split(rows, ["default"])
+    speed, path, eff = 0.9, d / (bench.T1 * v), bench.tstar(2) / 400.0
+    assert abs(speed / path - eff) < 1e-12                                  # the identity it prints
+    assert lines[2] == f"| corridors | 1 | {speed:.2f} | {path:.2f} | {eff:.2f} |"
+    assert abs(v - 2.576) < 0.001
+    assert bench.distance_split([], ["default"]) == []
