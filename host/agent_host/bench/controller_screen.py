@@ -14,6 +14,9 @@ two studies seed by seed (B: the same mission with a tiny change, e.g. start pos
 per selection the mean absolute difference of time to complete and distance, and the first
 mission second at which the explored-cells curves differ by more than 1 % of the cells.
 
+With more than one of --variants, each is also paired run by run with the first: the mean paired
+difference of T*/T, the runs faster and slower, and a Wilcoxon signed-rank p (scipy).
+
 `--summarise DIR...` instead reads the runs.csv of batch studies run with
 `--controller thesis,default` (one study per robot count, time limit 3 T*) and prints, per
 family and N, completion within 3 T* and the median T*/T of each controller side by side.
@@ -173,6 +176,31 @@ def chaos(a: str, b: str, selections: list[str], cells: int = 28800) -> int:
     return 0
 
 
+def pair_lines(rows: list[dict], base: str) -> list[str]:
+    """Each other variant against `base`, run by run (same class, layout and N): per class and
+    over all, the pairs, the mean paired difference of T*/T (an incomplete run counts 0), how
+    many runs were faster, and scipy's Wilcoxon signed-rank p (None below 6 pairs or when every
+    difference is 0)."""
+    from scipy import stats
+    by = {(r["cls"], r["k"], r["n"], r["var"]): r for r in rows}
+    L = []
+    for var in sorted({r["var"] for r in rows} - {base}):
+        diffs: dict = {}
+        for (c, k, n, v), r in sorted(by.items()):
+            o = by.get((c, k, n, var))
+            if v == base and o is not None:
+                diffs.setdefault(c, []).append(o["eff"] - r["eff"])
+        if not diffs:
+            continue
+        diffs["all"] = [d for c in list(diffs) for d in diffs[c]]
+        for c, d in diffs.items():
+            p = stats.wilcoxon(d).pvalue if len(d) >= 6 and any(d) else None
+            L.append(f"{var} - {base} {c:10s} pairs {len(d):3d}; mean T*/T difference {statistics.mean(d):+.3f}; "
+                     f"faster in {sum(x > 0 for x in d)}, slower in {sum(x < 0 for x in d)}; Wilcoxon p "
+                     + ("-" if p is None else f"{p:.3g}"))
+    return L
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--summarise", nargs="+", metavar="STUDY_DIR", help="summarise batch studies instead")
@@ -230,6 +258,9 @@ def main(argv=None) -> int:
         print(f"{cls:10s} N={n} {var:12s} complete within 3 T*: {len(done)}/{len(rs)}; median T*/T {eff:.2f} "
               f"(incomplete runs count 0); mean explored {statistics.mean(r['explored'] for r in rs):.2f}; "
               f"escapes per run {statistics.mean(r['escapes'] for r in rs):.1f}")
+    if len(variants) > 1:
+        print(f"\nPaired by class, layout and N against {variants[0]} (the first of --variants):")
+        print("\n".join(pair_lines(rows, variants[0])))
     return 0
 
 

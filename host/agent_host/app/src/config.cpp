@@ -251,7 +251,7 @@ std::vector<ConfigKey> config_keys(AgentConfig& c) {
       string("bus.mode", "Zenoh session mode: client or peer", c.zenoh_mode),
       string_list("bus.connect", "Zenoh endpoints to connect to, e.g. tcp/127.0.0.1:7447", c.connect),
       string_list("bus.listen", "Zenoh endpoints to listen on (peer mode)", c.listen),
-      preset("control.controller", "named controller configuration the [planner]..[escape] keys modify: default (thesis plus head-on turn, stuck detection and escapes) or thesis (Appendix C as printed); applied before every other key", c),
+      preset("control.controller", "named controller configuration the [planner]..[escape] keys modify: default (thesis plus head-on turn, stuck detection and escapes, the frontier goal and turns that keep the cruise speed) or thesis (Appendix C as printed); applied before every other key", c),
       real("control.rate_hz", "control steps per mission second", c.rate_hz, 0.1, 100),
       real("control.time_scale", "mission seconds per wall second (the environment's MAS_TIME_SCALE wins over the file)", c.time_scale, 0.01, 1000),
       real("control.peer_charge", "charge Q_j of every peer robot (eq. 4-9; thesis 100)", c.peer_charge, 0, 1e9),

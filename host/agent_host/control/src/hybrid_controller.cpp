@@ -43,6 +43,7 @@ std::optional<ControllerParams> controller_preset(const std::string& name) {
     p.stuck.enabled = false;
     p.planner.charge.visit_gating = false;  // Appendix C: charge from occupancy alone
     p.planner.geodesic = GeodesicParams{};  // the straight-line sum of eq. 4-9 only
+    p.heading = HeadingControlParams{};     // Appendix C's 200/150 turn
     return p;
   }
   return std::nullopt;

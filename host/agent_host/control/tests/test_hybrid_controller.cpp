@@ -86,7 +86,9 @@ TEST(HybridController, PlannerSteersTowardUnknownAndReportsTargets) {
   const auto out = c.step(in);
   EXPECT_EQ(out.mode, Mode::kPlanner);
   EXPECT_NEAR(out.heading_cmd, kPi / 2, 0.05);       // toward +z
-  EXPECT_EQ(out.speeds, (WheelSpeeds{150, 200}));    // left turn from heading 0
+  EXPECT_EQ(out.speeds, (WheelSpeeds{175, 225}));    // left turn from heading 0, at the cruise speed
+  HybridController th(*controller_preset("thesis"));
+  EXPECT_EQ(th.step(in).speeds, (WheelSpeeds{150, 200}));  // the thesis's 200/150 turn
   ASSERT_EQ(out.camera_targets.size(), 1u);
   EXPECT_NEAR(out.camera_targets[0].x, 110, 1e-9);
   EXPECT_EQ(out.observations.back().sensor, 2);

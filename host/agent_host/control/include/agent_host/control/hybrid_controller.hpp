@@ -2,7 +2,8 @@
 // avoidance while an IR reading is above threshold, otherwise the potential-field planner and
 // heading control; camera detections become target observations. Beyond the thesis (on in the
 // default configuration, off in controller_preset("thesis")): lack-of-progress detection and
-// escapes (stuck_detector.hpp, escape.hpp), and a turn on the spot at walls met head-on.
+// escapes (stuck_detector.hpp, escape.hpp), a turn on the spot at walls met head-on, the
+// frontier goal around known walls, and turns that keep the cruise speed.
 #pragma once
 
 #include <cstdint>
@@ -44,10 +45,22 @@ inline PlannerParams default_planner_params() {
   return p;
 }
 
+// The default configuration's heading control: the thesis's bang-bang rule with its wheel
+// difference of 50 steps/s (the same turn rate), shifted up so the centre keeps the 200 steps/s
+// cruise while it turns (225/175; the thesis's 200/150 runs it at 175, and its robots turn in
+// most planner steps). The forward speed never exceeds the cruise T* is defined at; the outer
+// wheel's 225 steps/s is well inside the e-puck's 1000. control/README.md has the screen.
+inline HeadingControlParams default_heading_params() {
+  HeadingControlParams h;
+  h.turn_outer = 225;
+  h.turn_inner = 175;
+  return h;
+}
+
 struct ControllerParams {
   BraitenbergParams avoidance;
   PlannerParams planner = default_planner_params();
-  HeadingControlParams heading;
+  HeadingControlParams heading = default_heading_params();
   double max_pose_age_s = 0.3;  // own pose older than this stops the robot
   // Mitigation of the wall oscillation the thesis reports (off by default = thesis behaviour):
   // stay in avoidance until every reading is below release_ratio * threshold (hysteresis,
