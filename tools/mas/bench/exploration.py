@@ -231,7 +231,10 @@ def _save(d: str, row: dict) -> None:
 
 
 def _plain(rows):
-    return sorted(({k: v for k, v in r.items() if k != "wall_s"} for r in rows), key=lambda r: r["key"])
+    """Rows as they are stored (a JSON round trip: a fresh run's tuples are the file's lists),
+    without their wall time."""
+    return sorted((json.loads(json.dumps({k: v for k, v in r.items() if k != "wall_s"})) for r in rows),
+                  key=lambda r: r["key"])
 
 
 def run_all(plan, a, cluster_address: str) -> tuple[list[dict], list[tuple[str, int, float]]]:

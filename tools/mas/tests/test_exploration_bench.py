@@ -98,6 +98,12 @@ def test_a_kept_run_that_comes_out_differently_stops_the_benchmark(monkeypatch):
     monkeypatch.setattr(study, "jobs", lambda s, d: [job])
     monkeypatch.setattr(study, "run_job", lambda j: {"key": "k1", "controller": "thesis", "t": 1.0, "wall_s": 3})
     assert bench.verify_kept([(None, "d")], ["thesis"], 3)
+    # A fresh run's explored curve holds tuples, the stored one (JSON) lists: the same run.
+    monkeypatch.setattr(study, "finished_runs", lambda d: {"k1": {"key": "k1", "controller": "thesis", "t": 1.0,
+                                                                   "explored_curve": [[0.0, 0.0], [1.0, 0.5]]}})
+    monkeypatch.setattr(study, "run_job", lambda j: {"key": "k1", "controller": "thesis", "t": 1.0,
+                                                     "explored_curve": [(0.0, 0.0), (1.0, 0.5)]})
+    assert bench.verify_kept([(None, "d")], ["thesis"], 3)
     monkeypatch.setattr(study, "run_job", lambda j: {"key": "k1", "controller": "thesis", "t": 2.0})
     assert not bench.verify_kept([(None, "d")], ["thesis"], 3)
 
