@@ -580,7 +580,7 @@ def charge_sweep(a) -> int:
     from batch_sim import stats
     from batch_sim.study import Study, prepare_worlds
     t_start = time.monotonic()
-    changed = forget_changed_presets(a.out, a.controllers, code_fingerprint())
+    changed = forget_changed_presets(a.out, a.controllers, code_fingerprint(), a.keep_runs)
     if changed:
         print(f"presets or code changed since the runs in {a.out} (or not recorded): {', '.join(changed)}; "
               "their runs are redone", flush=True)
@@ -590,6 +590,10 @@ def charge_sweep(a) -> int:
         plan.append((Study(worlds=prepare_worlds([], [], d), robots=[n], seeds=list(range(1, a.charge_seeds + 1)),
                            sweep={"controller": list(a.controllers), Q_KEY: [c / 2 for c in a.charges]},
                            completion=0.75, time_limit_s=limit(n), camera=a.camera), d))
+    kept = [c for c in a.keep_runs if c not in changed]
+    if kept and not verify_kept(plan, kept, a.verify_kept):
+        unrecord_presets(a.out, kept)     # the next run redoes them
+        return 2
     with _cluster(a.workers) as cluster:
         a.throughput_runs = 0
         rows, figures = run_all(plan, a, cluster.scheduler_address)
