@@ -70,7 +70,7 @@ def efficiency(row: dict) -> float:
 
 def median_ci(values, seed: int = 0) -> tuple[float, float | None, float | None]:
     """Median and its 95 % percentile-bootstrap interval (None when the values cannot vary)."""
-    x = np.asarray(values, dtype=float)
+    x = np.sort(np.asarray(values, dtype=float))      # (the interval must not hang on the runs' order)
     if len(x) == 0:
         raise ValueError("median_ci needs at least one value")
     med = float(np.median(x))
@@ -85,7 +85,7 @@ def time_saving(base, tuned, seed: int = 0) -> tuple[float, float | None, float 
     """Share of the mean time saved by `tuned` against `base`, 1 - mean(tuned) / mean(base), with
     its 95 % BCa bootstrap interval (independent resampling of the two samples; None when either
     sample has fewer than five values, too few for a bootstrap, or neither varies)."""
-    a, b = np.asarray(base, dtype=float), np.asarray(tuned, dtype=float)
+    a, b = np.sort(np.asarray(base, dtype=float)), np.sort(np.asarray(tuned, dtype=float))   # (order-free)
     if len(a) == 0 or len(b) == 0 or a.mean() <= 0:
         raise ValueError("time_saving needs positive base times and at least one tuned time")
     g = float(1 - b.mean() / a.mean())

@@ -164,3 +164,10 @@ def test_distance_split_factors_each_run_into_speed_over_path():
     assert lines[2] == f"| corridors | 1 | {speed:.2f} | {path:.2f} | {eff:.2f} |"
     assert abs(v - 2.576) < 0.001
     assert bench.distance_split([], ["default"]) == []
+
+
+def test_intervals_do_not_depend_on_the_order_the_runs_finished_in():
+    rng = np.random.default_rng(3)
+    base, tuned = rng.normal(400, 40, 20), rng.normal(320, 30, 20)
+    assert bench.time_saving(base, tuned) == bench.time_saving(base[::-1], rng.permutation(tuned))
+    assert bench.median_ci(base) == bench.median_ci(rng.permutation(base))
