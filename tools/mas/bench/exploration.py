@@ -383,6 +383,23 @@ def time_to(curve, fraction: float) -> float | None:
     return None
 
 
+def _median_table(groups: dict, controllers, heads) -> list[str]:
+    """A markdown table: per class (rows) and controller, the runs and the median of each of the
+    values in `groups[(family, controller)]` (tuples, one column per head); [] for no groups."""
+    if not groups:
+        return []
+    L = ["| class | " + " | ".join(f"{c}: runs | " + " | ".join(f"{c}: {h}" for h in heads) for c in controllers) + " |",
+         "|---|" + ("---|" * (len(heads) + 1)) * len(controllers)]
+    for fam in sorted({k[0] for k in groups}, key=_family_order):
+        cells = []
+        for c in controllers:
+            v = np.array(groups.get((fam, c), []))
+            cells += ([str(len(v))] + [f"{np.median(v[:, i]):.2f}" for i in range(len(heads))]) if len(v) \
+                else ["0"] + ["-"] * len(heads)
+        L.append(f"| {fam.replace('thesis_arena', 'thesis')} | " + " | ".join(cells) + " |")
+    return L
+
+
 def phases(rows: list[dict], controllers) -> list[str]:
     """Where the time goes: per class and controller, over every N, the medians of the time to
     explore the first half of the arena and of the time from 50 % to 75 %, both in T*, and the
@@ -393,18 +410,7 @@ def phases(rows: list[dict], controllers) -> list[str]:
         if r["completed"] and r["time_to_complete_s"] and t50 is not None:
             n, t = int(r["robots"]), float(r["time_to_complete_s"])
             groups.setdefault((r["family"], r["controller"]), []).append((t50 / tstar(n), (t - t50) / tstar(n), (t - t50) / t))
-    if not groups:
-        return []
-    L = ["| class | " + " | ".join(f"{c}: runs | {c}: 0 to 50 %, T* | {c}: 50 to 75 %, T* | {c}: tail share"
-                                   for c in controllers) + " |",
-         "|---|" + "---|---|---|---|" * len(controllers)]
-    for fam in sorted({k[0] for k in groups}, key=_family_order):
-        cells = []
-        for c in controllers:
-            v = np.array(groups.get((fam, c), []))
-            cells += ([str(len(v))] + [f"{np.median(v[:, i]):.2f}" for i in range(3)]) if len(v) else ["0", "-", "-", "-"]
-        L.append(f"| {fam.replace('thesis_arena', 'thesis')} | " + " | ".join(cells) + " |")
-    return L
+    return _median_table(groups, controllers, ("0 to 50 %, T*", "50 to 75 %, T*", "tail share"))
 
 
 CRUISE_CM_S = 200 * math.pi * 4.1 / 1000   # 200 steps/s on 4.1 cm wheels: the speed T* assumes
@@ -421,18 +427,7 @@ def distance_split(rows: list[dict], controllers) -> list[str]:
             n, t, d = int(r["robots"]), float(r["time_to_complete_s"]), float(d)
             groups.setdefault((r["family"], r["controller"]), []).append(
                 (d / (n * t * CRUISE_CM_S), d / (T1 * CRUISE_CM_S), efficiency(r)))
-    if not groups:
-        return []
-    L = ["| class | " + " | ".join(f"{c}: runs | {c}: mean speed / cruise | {c}: distance / ideal | {c}: T*/T"
-                                   for c in controllers) + " |",
-         "|---|" + "---|---|---|---|" * len(controllers)]
-    for fam in sorted({k[0] for k in groups}, key=_family_order):
-        cells = []
-        for c in controllers:
-            v = np.array(groups.get((fam, c), []))
-            cells += ([str(len(v))] + [f"{np.median(v[:, i]):.2f}" for i in range(3)]) if len(v) else ["0", "-", "-", "-"]
-        L.append(f"| {fam.replace('thesis_arena', 'thesis')} | " + " | ".join(cells) + " |")
-    return L
+    return _median_table(groups, controllers, ("mean speed / cruise", "distance / ideal", "T*/T"))
 
 
 def targets(figs: dict) -> list[str]:
