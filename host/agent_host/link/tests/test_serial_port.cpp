@@ -1,4 +1,4 @@
-// SerialPort on a real pty: raw bytes both ways, deadlines, line reads, hang-up detection,
+// SerialPort on a real pty: raw bytes both ways, deadlines, line reads, drains, hang-up detection,
 // exclusive use, and clear errors for paths that are not serial devices.
 #include <gtest/gtest.h>
 #include <pty.h>
@@ -75,6 +75,30 @@ TEST(SerialPort, DeadlinesAndLines) {
   pty.send("1,2");
   EXPECT_EQ(port.drain(30ms, 1s), 3u);
   EXPECT_EQ(port.available(), 0u);
+}
+
+// A drain's wake callback runs before every wait, again by the time it asks for, while the
+// drain still ends only when the line has been quiet for `quiet` (the client resends its stop
+// there while proximity is stale).
+TEST(SerialPort, DrainCallsItsWakeWhileItWaitsForQuiet) {
+  Pty pty;
+  SerialPort port;
+  ASSERT_TRUE(port.open(pty.path)) << port.last_error();
+  pty.send("noise");
+  unsigned wakes = 0;
+  const auto t0 = Clock::now();
+  const std::size_t dropped = port.drain(80ms, 2s, [&] {
+    ++wakes;
+    return Clock::now() + 10ms;
+  });
+  const auto took = Clock::now() - t0;
+  EXPECT_EQ(dropped, 5u);
+  EXPECT_GE(took, 80ms);           // quiet for 80 ms, not the first 10 ms wake
+  EXPECT_LT(took, 1500ms);         // and not the limit
+  EXPECT_GE(wakes, 3u) << "the wake ran only " << wakes << " times in " << took.count() << " ns";
+  // A wake far off changes nothing: quiet ends the drain.
+  pty.send("ab");
+  EXPECT_EQ(port.drain(30ms, 1s, [] { return Clock::time_point::max(); }), 2u);
 }
 
 TEST(SerialPort, ReportsAHangUpWhenTheOtherEndCloses) {
