@@ -15,6 +15,10 @@ using std::chrono::milliseconds;
 
 namespace {
 
+// The watchdog a stop sets while speeds carry leases: the lease ends with the stop (if the
+// zero speeds are lost, the robot stops itself 1 ms later; a later command restarts only that).
+constexpr uint16_t kLeaseEndMs = 1;
+
 Clock::duration wire_time(std::size_t bytes) {
   return microseconds(static_cast<int64_t>(bytes * ser::kSecondsPerByte * 1e6));
 }
@@ -104,7 +108,7 @@ bool EpuckClient::reestablish(const std::string& why) {
   heal_due_.clear();
   if (streaming_) {  // stop it first: the drain in resync then ends as soon as the stream does
     ser::Bytes stop;
-    if (lease_mode()) stop = ser::encode(ser::BinRequest().set_watchdog(1));  // (as write_stop)
+    if (lease_mode()) stop = ser::encode(ser::BinRequest().set_watchdog(kLeaseEndMs));  // (as write_stop)
     const auto s = ser::stream::stop_command();
     stop.insert(stop.end(), s.begin(), s.end());
     const Io w = port_.write_all(stop, Clock::now() + opt_.reply_timeout);
@@ -130,10 +134,12 @@ bool EpuckClient::write_stop() {
   // the -'D' 0 0 that follows is parsed as a command whatever state the parser was left in.
   // With leases, -'x' 1 ends the lease too: if the -'D' is lost, the robot stops 1 ms later,
   // and a later command does not restart the old lease's count.
-  static const uint8_t seq[] = {0, 0, 0, 0, 0, '\r', 0xbc, 0, 0, 0, 0, 0};
-  static const uint8_t leased[] = {0, 0, 0, 0, 0, '\r', 0x88, 1, 0, 0xbc, 0, 0, 0, 0, 0};
-  const bool l = lease_mode();
-  const Io w = port_.write_all(l ? leased : seq, l ? sizeof leased : sizeof seq, Clock::now() + opt_.reply_timeout);
+  ser::Bytes seq{0, 0, 0, 0, 0, '\r'};
+  ser::BinRequest stop;
+  if (lease_mode()) stop.set_watchdog(kLeaseEndMs);
+  const ser::Bytes cmd = ser::encode(stop.set_speeds(0, 0));
+  seq.insert(seq.end(), cmd.begin(), cmd.end());
+  const Io w = port_.write_all(seq, Clock::now() + opt_.reply_timeout);
   if (w != Io::Ok) {
     on_hangup(w);
     return false;
@@ -708,7 +714,7 @@ bool EpuckClient::stream_io(WheelSpeeds cmd, Clock::time_point until, std::optio
     const bool moving = step_cmd_.left != 0 || step_cmd_.right != 0;
     bool stale = stop_at && Clock::now() + milliseconds(1) >= *stop_at;
     if (!stale && moving && !add_lease(req)) stale = true;  // (the deadline passed just now)
-    if (stale && lease_mode()) req.set_watchdog(1);  // (as write_stop: the lease ends with the stop)
+    if (stale && lease_mode()) req.set_watchdog(kLeaseEndMs);  // (as write_stop: the lease ends with the stop)
     else if (rearm_watchdog_ && fw_.has_watchdog() && opt_.watchdog_ms > 0) req.set_watchdog(opt_.watchdog_ms);
     rearm_watchdog_ = false;
     if (stale || !moving) lease_end_.reset();

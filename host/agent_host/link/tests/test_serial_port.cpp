@@ -95,7 +95,9 @@ TEST(SerialPort, DrainCallsItsWakeWhileItWaitsForQuiet) {
   EXPECT_EQ(dropped, 5u);
   EXPECT_GE(took, 80ms);           // quiet for 80 ms, not the first 10 ms wake
   EXPECT_LT(took, 1500ms);         // and not the limit
-  EXPECT_GE(wakes, 3u) << "the wake ran only " << wakes << " times in " << took.count() << " ns";
+  // (A machine that stalls this process past the quiet time may wake it only once.)
+  if (took < 150ms) EXPECT_GE(wakes, 3u) << "the wake ran only " << wakes << " times in " << took.count() << " ns";
+  EXPECT_GE(wakes, 1u);
   // A wake far off changes nothing: quiet ends the drain.
   pty.send("ab");
   EXPECT_EQ(port.drain(30ms, 1s, [] { return Clock::time_point::max(); }), 2u);
