@@ -413,7 +413,12 @@ def phases(rows: list[dict], controllers) -> list[str]:
     return _median_table(groups, controllers, ("0 to 50 %, T*", "50 to 75 %, T*", "tail share"))
 
 
-CRUISE_CM_S = 200 * math.pi * 4.1 / 1000   # 200 steps/s on 4.1 cm wheels: the speed T* assumes
+def _cruise_cm_s() -> float:
+    from hil_stub.physics.drive import CM_PER_STEP
+    return 200 * CM_PER_STEP
+
+
+CRUISE_CM_S = _cruise_cm_s()   # the 200 steps/s cruise on the simulator's wheels: the speed T* assumes
 
 
 def distance_split(rows: list[dict], controllers) -> list[str]:
