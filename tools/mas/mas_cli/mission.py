@@ -149,16 +149,28 @@ class Progress:
         self.session.close()
 
 
+class Interrupt:
+    """Ctrl-C and SIGTERM once every component is up: the handler only flags them (it takes no
+    lock and raises nothing), and the mission loop stops the mission at its next look. Armed as
+    the last step of a start-up, so no signal falls between start-up (where it raises
+    KeyboardInterrupt) and the loop, such as while the loop opens its bus session."""
+
+    def __init__(self):
+        self._hits: list[int] = []
+        self.old = signal.signal(signal.SIGINT, lambda *_: self._hits.append(1))
+        signal.signal(signal.SIGTERM, lambda *_: self._hits.append(1))
+
+    def __bool__(self) -> bool:
+        return bool(self._hits)
+
+
 def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[int, Component],
-         endpoint: str, clock, hil_control: str | None = None) -> int:
+         endpoint: str, clock, interrupted: Interrupt, hil_control: str | None = None) -> int:
     """Common mission loop once every component is up."""
-    prog = Progress(endpoint, args.prefix, secure.config_for(args.zenoh_config, secure.TOOL))
     max_lag = 0.0
     warned_lag = False
     next_lag_check = time.monotonic() + 2.0
-    interrupted: list[int] = []         # a handler only appends: it takes no lock
-    old = signal.signal(signal.SIGINT, lambda *_: interrupted.append(1))
-    signal.signal(signal.SIGTERM, lambda *_: interrupted.append(1))
+    old = interrupted.old
     dropped: dict[int, str] = {}
     links = LinkWatch(robots, clock.now())
     # A dead state server comes back from its journal; a dead tracking bridge or agent host
@@ -166,8 +178,16 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
     restarter = Restarter(sup, names=("state_server", "tracking_bridge", *(c.name for c in agents.values())))
     wall0 = time.monotonic()
     reason = "completed"
+    prog = None
     try:
-        while True:
+        # A bus that cannot be joined ends the mission like any other abort: the finally stops
+        # what runs.
+        try:
+            prog = Progress(endpoint, args.prefix, secure.config_for(args.zenoh_config, secure.TOOL))
+        except Exception as e:
+            reason = f"aborted: the mission tool could not join the bus: {e}"
+            print(f"epuck-mas: {reason}", file=sys.stderr)
+        while prog is not None:
             if prog.completed.wait(0.5):
                 reason = "completed" if prog.event.event == prog.bus.EVENT_COMPLETE else f"aborted: {prog.event.reason}"
                 break
@@ -254,7 +274,8 @@ def _run(args, sup: Supervisor, run_dir: str, robots: list[int], agents: dict[in
         mission_s = max(clock.now() - clock.origin, 1e-6)
         cpu = _component_cpu(sup)
         try:
-            prog.close()
+            if prog is not None:
+                prog.close()
         except Exception as e:
             print(f"warning: closing the progress session: {e}")
         order = list(agents.values()) + [c for c in reversed(sup.components) if c not in agents.values()]
@@ -431,6 +452,7 @@ def run_sim(args) -> int:
             robot_settings.apply(comp, run_dir, rid, args.agent_config, robot_over.get(rid, {}))
             sup.start(comp, ready_timeout=30)
             agents[rid] = comp
+        interrupted = Interrupt()
     except (ComponentError, KeyError, OSError, ValueError, KeyboardInterrupt) as e:
         return _start_failed("sim", run_dir, sup, e)
     _write_pids(run_dir, sup)
@@ -439,7 +461,7 @@ def run_sim(args) -> int:
     if gap and not args.prox_gap_ms:
         print(f"note: at x{args.time_scale:g} proximity may be up to {gap} ms old while images stream "
               f"(90 ms at x2 and below; --prox-gap-ms to change)", flush=True)
-    return _run(args, sup, run_dir, robots, agents, endpoint, clock, hil_control)
+    return _run(args, sup, run_dir, robots, agents, endpoint, clock, interrupted, hil_control)
 
 
 class CameraOff(ValueError):
@@ -578,6 +600,7 @@ def run_lab(args) -> int:
             agents[r["id"]] = comp
             if guard:
                 guard.check_started(run_dir, r["id"])
+        interrupted = Interrupt()
     except (ComponentError, OSError, ValueError, KeyboardInterrupt) as e:
         if guard:
             guard.close()
@@ -590,7 +613,7 @@ def run_lab(args) -> int:
                 guard._act(rid)
                 break
     try:
-        return _run(args, sup, run_dir, robots, agents, endpoint, clock)
+        return _run(args, sup, run_dir, robots, agents, endpoint, clock, interrupted)
     finally:
         if guard:
             guard.close()
