@@ -82,7 +82,9 @@ class MissionResult:
     explored_curve: list[tuple[float, float]]    # (mission s, explored fraction)
     trajectories: dict[int, list[tuple[float, float]]]
     escapes: list[int] = field(default_factory=list)            # escapes started, per robot
-    escape_events: list[dict] = field(default_factory=list)     # {"t", "robot_id", "start", "reason"}
+    # {"t", "robot_id", "start", "x_cm", "z_cm" (where it started or ended), "trigger" (StuckTrigger
+    # bits), "side" (wall following: +1 wall on the right), "reason"}
+    escape_events: list[dict] = field(default_factory=list)
     camera_frames: list[int] = field(default_factory=list)      # frames taken, per robot
     final_p: np.ndarray | None = None                           # occupancy at the end (MissionSpec.keep_map)
 
@@ -337,7 +339,8 @@ def run_mission(spec: MissionSpec) -> MissionResult:
             ev = out.escape_event
             if ev is not None:
                 escape_events.append({"t": round((step - 1) * dt, 3), "robot_id": rid, "start": ev.start,
-                                      "reason": ev.reason})
+                                      "x_cm": round(ev.x, 1), "z_cm": round(ev.z, 1), "trigger": int(ev.trigger),
+                                      "side": int(ev.side), "reason": ev.reason})
             entries = [(o.sensor, o.x, o.z) for o in out.observations]
             for s, _x, _z in entries:
                 prox += s == 1

@@ -181,7 +181,8 @@ def run_job(job: Job) -> dict:
             "mission_time_s": r.mission_time_s, "explored_fraction": r.explored_fraction,
             "total_distance_cm": r.total_distance_cm, "wheel_ratio": r.wheel_ratio,
             "prox_detections": r.prox_detections, "image_detections": r.image_detections, "escapes": r.total_escapes,
-            "wall_s": round(time.monotonic() - t0, 3), "key": job.key, "explored_curve": r.explored_curve}
+            "wall_s": round(time.monotonic() - t0, 3), "key": job.key, "explored_curve": r.explored_curve,
+            "escape_events": r.escape_events}
 
 
 def finished_runs(out_dir: str) -> dict[str, dict]:
@@ -396,8 +397,8 @@ def controller_settings(study: Study) -> list[dict]:
 
 
 def write_outputs(study: Study, rows: list[dict], out_dir: str, prov: dict | None = None) -> None:
-    cols = list(dict.fromkeys(k for r in rows for k in r if k != "explored_curve"))   # rows resumed from an
-                                                                                      # older study may lack some
+    # (the curves and event lists stay in runs/; rows resumed from an older study may lack some columns)
+    cols = list(dict.fromkeys(k for r in rows for k in r if k not in ("explored_curve", "escape_events")))
     with open(os.path.join(out_dir, "runs.csv"), "w", newline="", encoding="utf-8") as f:
         w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
         w.writeheader()

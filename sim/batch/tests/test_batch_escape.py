@@ -85,3 +85,35 @@ def test_single_robot_completes_a_corridor_arena_where_the_thesis_controller_doe
     assert default.total_escapes >= 1
     starts = [e for e in default.escape_events if e["start"]]
     assert len(starts) == default.total_escapes and "stuck" in starts[0]["reason"]
+
+
+def test_a_studys_run_files_hold_every_escape_with_its_place(tmp_path):
+    """`epuck-mas batch` keeps each run's escapes in runs/<key>.json (not only their count), so a
+    run that did not complete can be read back: where each robot was stuck, by which criterion,
+    and when its escape ended."""
+    import argparse
+    import json
+
+    from batch_sim.__main__ import add_arguments, run
+    ap = argparse.ArgumentParser()
+    add_arguments(ap)
+    out = tmp_path / "s"
+    assert run(ap.parse_args(["--layouts", "corridors:5", "--robots", "4", "--seeds", "1", "--time-limit", "80",
+                              "--no-camera", "--workers", "1", "--out", str(out)])) == 0
+    rows = [json.loads(p.read_text()) for p in (out / "runs").glob("*.json")]
+    assert len(rows) == 5
+    for row in rows:
+        events = row["escape_events"]
+        starts = [e for e in events if e["start"]]
+        assert len(starts) == row["escapes"]
+        for e in events:
+            assert 0 <= e["x_cm"] <= 120 and 0 <= e["z_cm"] <= 240 and 1 <= e["robot_id"] <= 4
+            assert 0 <= e["t"] <= 80
+        for e in starts:
+            assert e["trigger"] != 0 and e["side"] in (-1, 1) and "stuck" in e["reason"]
+        for rid in {e["robot_id"] for e in events}:       # a robot's events alternate start, end
+            mine = [e["start"] for e in sorted(events, key=lambda e: e["t"]) if e["robot_id"] == rid]
+            assert mine[::2] == [True] * len(mine[::2]) and not any(mine[1::2])
+    assert sum(r["escapes"] for r in rows) >= 2, "no escape in 80 s: pick other layouts"
+    with open(out / "runs.csv", encoding="utf-8") as f:
+        assert "escape_events" not in f.readline()              # the table keeps the count only
