@@ -60,6 +60,12 @@ def test_switch_hysteresis_settings_pass_through():
         controller_params({"planner.geodesic.release_cm": 10.0}, 120, 240, 1.0)  # below switch_cm 20
     with pytest.raises(KeyError, match="hold_secs"):
         controller_params({"planner.geodesic.hold_secs": 1.0}, 120, 240, 1.0)
+    # ... and so are giving up goal areas and the straight pull when no goal is reachable.
+    g = controller_params({"planner.geodesic.give_up_s": 20.0, "planner.geodesic.ban_s": 90.0,
+                           "planner.geodesic.no_goal_sum": True}, 120, 240, 1.0).planner.geodesic
+    assert (g.give_up_s, g.ban_s, g.no_goal_sum) == (20.0, 90.0, True)
+    with pytest.raises(ValueError, match="give_up_radius_cm"):
+        controller_params({"planner.geodesic.give_up_radius_cm": 0.0}, 120, 240, 1.0)
 
 
 def test_detector_overrides_are_honoured_and_checked():

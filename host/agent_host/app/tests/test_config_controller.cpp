@@ -67,7 +67,8 @@ TEST(ConfigController, GeodesicGoalAndSpinKeysLoadAndUnknownOnesAreRejected) {
   const auto e = load_toml(c,
                            "[geodesic]\nenabled = true\nmin_fill = 0.3\nfill_radius = 2\ngoal_force = 80.0\n"
                            "sum_weight = 0.5\ngoal_min_charge = 0.25\ngoal_turn_cm = 5.0\ngoal_spread_cm = 30.0\n"
-                           "switch_cm = 15.0\nhold_s = 2.5\nrelease_cm = 30.0\n[heading]\nspin_above_deg = 90.0\nspin_speed = 300\n",
+                           "switch_cm = 15.0\nhold_s = 2.5\nrelease_cm = 30.0\ngive_up_s = 25.0\ngive_up_radius_cm = 15.0\n"
+                           "ban_s = 90.0\nno_goal_sum = true\n[heading]\nspin_above_deg = 90.0\nspin_speed = 300\n",
                            "g.toml");
   ASSERT_TRUE(e.empty()) << joined(e);
   const auto& g = c.controller.planner.geodesic;
@@ -82,6 +83,10 @@ TEST(ConfigController, GeodesicGoalAndSpinKeysLoadAndUnknownOnesAreRejected) {
   EXPECT_DOUBLE_EQ(g.switch_cm, 15.0);
   EXPECT_DOUBLE_EQ(g.hold_s, 2.5);
   EXPECT_DOUBLE_EQ(g.release_cm, 30.0);
+  EXPECT_DOUBLE_EQ(g.give_up_s, 25.0);
+  EXPECT_DOUBLE_EQ(g.give_up_radius_cm, 15.0);
+  EXPECT_DOUBLE_EQ(g.ban_s, 90.0);
+  EXPECT_TRUE(g.no_goal_sum);
   EXPECT_NEAR(c.controller.heading.spin_above, 3.14159265358979 / 2, 1e-9);
   EXPECT_EQ(c.controller.heading.spin_speed, 300);
   // The round trip keeps them.
@@ -90,6 +95,8 @@ TEST(ConfigController, GeodesicGoalAndSpinKeysLoadAndUnknownOnesAreRejected) {
   EXPECT_DOUBLE_EQ(back.controller.planner.geodesic.goal_force, 80.0);
   EXPECT_DOUBLE_EQ(back.controller.planner.geodesic.hold_s, 2.5);
   EXPECT_DOUBLE_EQ(back.controller.planner.geodesic.release_cm, 30.0);
+  EXPECT_DOUBLE_EQ(back.controller.planner.geodesic.give_up_s, 25.0);
+  EXPECT_TRUE(back.controller.planner.geodesic.no_goal_sum);
   EXPECT_NEAR(back.controller.heading.spin_above, c.controller.heading.spin_above, 1e-9);
   // Unknown keys and values out of range are errors naming the key.
   AgentConfig d;

@@ -27,6 +27,10 @@ std::string validate(const GeodesicParams& p) {
   if (!(p.hold_s >= 0) || !std::isfinite(p.hold_s)) return "geodesic.hold_s must be >= 0";
   if (!std::isfinite(p.release_cm) || !(p.release_cm == 0 || p.release_cm >= p.switch_cm))
     return "geodesic.release_cm must be 0 or >= geodesic.switch_cm";
+  if (!(p.give_up_s >= 0) || !std::isfinite(p.give_up_s)) return "geodesic.give_up_s must be >= 0";
+  if (!(p.give_up_radius_cm > 0) || !std::isfinite(p.give_up_radius_cm))
+    return "geodesic.give_up_radius_cm must be > 0";
+  if (!(p.ban_s > 0) || !std::isfinite(p.ban_s)) return "geodesic.ban_s must be > 0";
   return {};
 }
 
@@ -209,7 +213,8 @@ bool GeodesicField::blocked(const Pose2& self, Vec2 dir, double length_cm) const
   return false;
 }
 
-FrontierGoal GeodesicField::goal(const Pose2& self, const std::vector<Peer>& peers) const {
+FrontierGoal GeodesicField::goal(const Pose2& self, const std::vector<Peer>& peers,
+                                 const std::vector<Vec2>& banned) const {
   FrontierGoal none;
   if (!ready() || p_.goal_force <= 0 || !std::isfinite(self.x) || !std::isfinite(self.z)) return none;
   thread_local std::vector<Pose2> robots;
@@ -232,8 +237,16 @@ FrontierGoal GeodesicField::goal(const Pose2& self, const std::vector<Peer>& pee
     search(block_of(at.x, at.z), dist[r], &via[r]);
     cost[r].assign(n, -1.0f);
     const double phi = std::isfinite(at.heading) ? at.heading : 0.0;
+    const double ban2 = p_.give_up_radius_cm * p_.give_up_radius_cm;
     for (std::size_t b = 0; b < n; ++b) {
       if (!goal_ok_[b] || dist[r][b] < 0.0f) continue;
+      if (r == 0 && !banned.empty()) {
+        const Vec2 c = centre(static_cast<int>(b));
+        if (std::any_of(banned.begin(), banned.end(), [&](const Vec2& v) {
+              return (c.x - v.x) * (c.x - v.x) + (c.z - v.z) * (c.z - v.z) <= ban2;
+            }))
+          continue;
+      }
       const Vec2 w = centre(via[r][b]);
       double turn = std::atan2(w.z - at.z, w.x - at.x) - phi;
       turn = std::fabs(std::remainder(turn, 2.0 * M_PI));

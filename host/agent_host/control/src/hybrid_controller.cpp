@@ -2,6 +2,7 @@
 // and, beyond the thesis, lack-of-progress detection with an escape behaviour.
 #include "agent_host/control/hybrid_controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -95,7 +96,15 @@ std::string HybridController::set_params(const ControllerParams& params) {
   escape_.reseed(params_.escape.seed);
   was_geodesic_ = false;
   hold_until_ = -std::numeric_limits<double>::infinity();
+  forget_goal_areas();
   return {};
+}
+
+void HybridController::forget_goal_areas() {
+  areas_.clear();
+  bans_.clear();
+  banned_.clear();
+  goals_given_up_ = 0;
 }
 
 void HybridController::reset() {
@@ -112,15 +121,52 @@ void HybridController::reset() {
   repeats_ = 0;
   was_geodesic_ = false;
   hold_until_ = -std::numeric_limits<double>::infinity();
+  forget_goal_areas();
 }
 
 PlannerResult HybridController::plan(double t, const ControllerInputs& in) {
   SwitchMemory memory;
   memory.was_geodesic = was_geodesic_;
   memory.hold = t < hold_until_;
+  const GeodesicParams& gp = params_.planner.geodesic;
+  if (gp.give_up_s > 0) {
+    bans_.erase(std::remove_if(bans_.begin(), bans_.end(), [t](const auto& b) { return b.second <= t; }),
+                bans_.end());
+    banned_.clear();
+    for (const auto& b : bans_) banned_.push_back(b.first);
+    memory.banned = &banned_;
+  }
   PlannerResult r = planner_.plan_with_memory(in.pose, in.peers, in.payload_forces, memory);
-  if (r.blocked) hold_until_ = t + params_.planner.geodesic.hold_s;
+  if (r.blocked) hold_until_ = t + gp.hold_s;
   was_geodesic_ = r.geodesic;
+  if (gp.give_up_s > 0 && r.goal_found) {
+    // Time on goal steps is counted per area (within give_up_radius_cm of where it was first
+    // the goal), gaps of the thesis's sum up to kGoalGapS included, over every visit: a robot
+    // that loops away and comes back to the same sliver adds up. An area not the goal for
+    // ban_s is forgotten.
+    constexpr double kGoalGapS = 5.0;
+    areas_.erase(std::remove_if(areas_.begin(), areas_.end(),
+                                [&](const GoalArea& a) { return !(t - a.last >= 0 && t - a.last <= gp.ban_s); }),
+                 areas_.end());
+    GoalArea* near = nullptr;
+    double best = gp.give_up_radius_cm;
+    for (GoalArea& a : areas_) {
+      const double d = std::hypot(r.goal.x - a.at.x, r.goal.z - a.at.z);
+      if (d <= best) best = d, near = &a;
+    }
+    if (near == nullptr) {
+      areas_.push_back({r.goal, 0.0, t});
+    } else {
+      if (t - near->last <= kGoalGapS) near->time += t - near->last;
+      near->last = t;
+      if (near->time >= gp.give_up_s) {
+        bans_.push_back({near->at, t + gp.ban_s});
+        ++goals_given_up_;
+        *near = areas_.back();
+        areas_.pop_back();
+      }
+    }
+  }
   return r;
 }
 

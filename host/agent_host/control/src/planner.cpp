@@ -224,12 +224,20 @@ PlannerResult PotentialPlanner::plan_with_memory(const Pose2& self, const std::v
       r.cell_force = {scale * g.x, scale * g.z};
     }
     if (gp.goal_force > 0) {
-      const FrontierGoal goal = geodesic_.goal(self, peers);
+      const FrontierGoal goal =
+          memory.banned ? geodesic_.goal(self, peers, *memory.banned) : geodesic_.goal(self, peers);
       const double wx = goal.waypoint.x - self.x, wz = goal.waypoint.z - self.z;
       const double len = std::hypot(wx, wz);
+      r.goal_found = goal.found;
+      r.goal = goal.at;
       if (goal.found && len > 1e-9) {
         r.cell_force.x += gp.goal_force * wx / len;
         r.cell_force.z += gp.goal_force * wz / len;
+      } else if (!goal.found && gp.no_goal_sum && gp.sum_weight <= 0) {
+        // No goal the known map lets this robot reach (the fill can close a passage): the
+        // thesis's straight pull, not the peers' push alone.
+        r.geodesic = false;
+        r.cell_force = cell_sum(self);
       }
     }
   }

@@ -451,3 +451,148 @@ TEST(GeodesicSwitch, BadHysteresisSettingsAreRefused) {
   EXPECT_THROW(HybridController{c}, std::invalid_argument);
   EXPECT_NE(validate(c).find("hold_s"), std::string::npos);
 }
+
+namespace {
+
+// Two unexplored patches, one near the low-z end and one at the high-z end of an otherwise
+// explored arena: a robot at z 60 has the low one as its goal.
+Map two_patches() {
+  Map m;
+  m.fill(45, 75, 0, 30, kOccupancyUnknown);
+  m.fill(45, 75, 210, 240, kOccupancyUnknown);
+  return m;
+}
+
+// Two small unexplored patches (16 x 12 cm: the goal blocks of each lie within 15 cm of one
+// another, one goal area), one near a robot at z 60, one at the high-z end.
+Map small_and_far_patches() {
+  Map m;
+  m.fill(52, 68, 18, 30, kOccupancyUnknown);
+  m.fill(52, 68, 214, 226, kOccupancyUnknown);
+  return m;
+}
+
+ControllerParams give_up_controller(double give_up_s) {
+  ControllerParams c;
+  c.planner = goal_params();  // switch_cm 0: the goal every step
+  c.planner.geodesic.give_up_s = give_up_s;
+  c.planner.geodesic.give_up_radius_cm = 20.0;
+  c.planner.geodesic.ban_s = 60.0;
+  c.stuck.enabled = false;
+  return c;
+}
+
+}  // namespace
+
+TEST(GeodesicGoal, BannedPlacesAreNotThisRobotsGoals) {
+  Map m = two_patches();
+  PotentialPlanner planner(goal_params());
+  ASSERT_EQ(planner.set_map(m.view()), "");
+  GeodesicField field;
+  field.set_map(m.view(), planner.charges(), planner.params().geodesic);
+  const Pose2 a{60, 60, 0};
+  const FrontierGoal near = field.goal(a);
+  ASSERT_TRUE(near.found);
+  EXPECT_LE(near.at.z, 30.0);
+  // Every goal block of the low patch lies within 20 cm of one of these places: none is left.
+  const std::vector<Vec2> banned{{50, 20}, {70, 20}, {50, 5}, {70, 5}};
+  const FrontierGoal other = field.goal(a, {}, banned);
+  ASSERT_TRUE(other.found);
+  EXPECT_GE(other.at.z, 210.0);
+  // A ban 20 cm away from every goal block leaves the choice alone.
+  EXPECT_EQ(field.goal(a, {}, {Vec2{10, 120}}).at.z, near.at.z);
+}
+
+TEST(GeodesicGoal, NoGoalSumPullsLikeTheThesisWhenTheMapLeavesNoGoalReachable) {
+  Map m;
+  m.fill(0, 120, 124, 240, kOccupancyUnknown);
+  m.fill(0, 120, 110, 114, kOccupancyMax);  // a found wall across the whole arena: no path
+  PlannerParams p = goal_params();
+  p.geodesic.switch_cm = 20.0;
+  PotentialPlanner euclid, none(p);
+  p.geodesic.no_goal_sum = true;
+  PotentialPlanner sum(p);
+  for (PotentialPlanner* q : {&euclid, &none, &sum}) ASSERT_EQ(q->set_map(m.view()), "");
+  const Pose2 at{30, 100, M_PI / 2};
+  const PlannerResult e = euclid.plan(at, {}), n = none.plan(at, {}), s = sum.plan(at, {});
+  EXPECT_TRUE(n.blocked && n.geodesic && !n.goal_found);
+  EXPECT_FALSE(n.has_force) << "no goal, no sum: nothing pulls";
+  EXPECT_TRUE(s.blocked && !s.geodesic && !s.goal_found);
+  EXPECT_EQ(s.cell_force.x, e.cell_force.x);
+  EXPECT_EQ(s.cell_force.z, e.cell_force.z);
+  // With a goal reachable the option changes nothing.
+  m.fill(100, 120, 110, 114, 0);  // a gap at x > 100
+  ASSERT_EQ(none.set_map(m.view()), "");
+  ASSERT_EQ(sum.set_map(m.view()), "");
+  const PlannerResult n2 = none.plan(at, {}), s2 = sum.plan(at, {});
+  EXPECT_TRUE(s2.goal_found);
+  EXPECT_EQ(s2.cell_force.x, n2.cell_force.x);
+  EXPECT_EQ(s2.cell_force.z, n2.cell_force.z);
+}
+
+TEST(GeodesicGiveUp, AGoalAreaPursuedForGiveUpSecondsIsLeftForBanSeconds) {
+  Map m = small_and_far_patches();
+  const MapView v = m.view();
+  HybridController c(give_up_controller(10.0));
+  const Pose2 at{60, 60, -M_PI / 2};   // facing the low patch; held there (a robot that never gets in)
+  double t = 0.0;
+  for (; t < 9.9; t += 0.5) {
+    const PlannerResult r = step_at(c, at, t, t == 0.0 ? &v : nullptr);
+    ASSERT_TRUE(r.goal_found);
+    EXPECT_LE(r.goal.z, 30.0) << t;
+  }
+  EXPECT_EQ(c.goals_given_up(), 0u);
+  step_at(c, at, t);                  // 10 s on it: given up
+  EXPECT_EQ(c.goals_given_up(), 1u);
+  const double banned_at = t;
+  for (t += 0.5; t < banned_at + 9.9; t += 0.5) {
+    const PlannerResult r = step_at(c, at, t);
+    ASSERT_TRUE(r.goal_found);
+    ASSERT_GE(r.goal.z, 210.0) << "the far patch while the near one is banned, t " << t;
+  }
+  // Held in place, it gives the far one up too after its 10 s; then nothing is left to it ...
+  for (; t < banned_at + 11.0; t += 0.5) step_at(c, at, t);
+  EXPECT_EQ(c.goals_given_up(), 2u);
+  for (; t < banned_at + 59.9; t += 0.5) ASSERT_FALSE(step_at(c, at, t).goal_found) << t;
+  // ... until the first ban ends: the near patch is the goal again, its clock afresh.
+  const PlannerResult back = step_at(c, at, banned_at + 60.5);
+  ASSERT_TRUE(back.goal_found);
+  EXPECT_LE(back.goal.z, 30.0);
+  EXPECT_EQ(c.goals_given_up(), 2u);
+  // reset() forgets bans and areas.
+  c.reset();
+  EXPECT_EQ(c.goals_given_up(), 0u);
+}
+
+TEST(GeodesicGiveUp, VisitsAddUpButTheTimeAwayDoesNot) {
+  Map m = small_and_far_patches();
+  const MapView v = m.view();
+  HybridController c(give_up_controller(10.0));
+  const Pose2 at{60, 60, -M_PI / 2};
+  // Four visits of 3 s, 30 s apart (the robot loops away between them): 4 x 3 = 12 s >= 10.
+  double t = 0.0;
+  bool first = true;
+  for (int visit = 0; visit < 4; ++visit, t += 30.0) {
+    EXPECT_EQ(c.goals_given_up(), 0u) << "visit " << visit;
+    for (double s = 0.0; s <= 3.0; s += 0.5) {
+      step_at(c, at, t + s, first ? &v : nullptr);
+      first = false;
+    }
+  }
+  EXPECT_EQ(c.goals_given_up(), 1u);
+  // Off by default: the same visits give nothing up.
+  HybridController off(give_up_controller(0.0));
+  for (double s = 0.0; s < 100.0; s += 0.5) step_at(off, at, s, s == 0.0 ? &v : nullptr);
+  EXPECT_EQ(off.goals_given_up(), 0u);
+}
+
+TEST(GeodesicGiveUp, BadSettingsAreRefused) {
+  for (auto set : std::vector<void (*)(GeodesicParams&)>{
+           [](GeodesicParams& g) { g.give_up_s = -1; }, [](GeodesicParams& g) { g.give_up_s = NAN; },
+           [](GeodesicParams& g) { g.give_up_radius_cm = 0; }, [](GeodesicParams& g) { g.ban_s = 0; },
+           [](GeodesicParams& g) { g.ban_s = INFINITY; }}) {
+    GeodesicParams g;
+    set(g);
+    EXPECT_NE(validate(g), "");
+  }
+}

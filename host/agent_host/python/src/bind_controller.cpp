@@ -141,6 +141,7 @@ void bind_controller(py::module_& m) {
       .def_property_readonly("done", &HybridController::done)
       .def_property_readonly("escapes", &HybridController::escapes)
       .def_property_readonly("escaping", &HybridController::escaping)
+      .def_property_readonly("goals_given_up", &HybridController::goals_given_up)
       .def("reset", &HybridController::reset);
 }
 

@@ -94,7 +94,11 @@ void bind_params(py::module_& m) {
       .def_readwrite("goal_spread_cm", &GeodesicParams::goal_spread_cm)
       .def_readwrite("switch_cm", &GeodesicParams::switch_cm)
       .def_readwrite("hold_s", &GeodesicParams::hold_s)
-      .def_readwrite("release_cm", &GeodesicParams::release_cm);
+      .def_readwrite("release_cm", &GeodesicParams::release_cm)
+      .def_readwrite("give_up_s", &GeodesicParams::give_up_s)
+      .def_readwrite("give_up_radius_cm", &GeodesicParams::give_up_radius_cm)
+      .def_readwrite("ban_s", &GeodesicParams::ban_s)
+      .def_readwrite("no_goal_sum", &GeodesicParams::no_goal_sum);
 
   py::class_<PlannerParams> pp(m, "PlannerParams", "Potential-field planner coefficients (eq. 4-9).");
   kwargs_init(pp);

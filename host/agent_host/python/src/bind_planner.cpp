@@ -28,7 +28,9 @@ void bind_planner(py::module_& m) {
       .def_readonly("payload_force", &PlannerResult::payload_force)
       .def_readonly("heading", &PlannerResult::heading)
       .def_readonly("has_force", &PlannerResult::has_force)
-      .def_readonly("geodesic", &PlannerResult::geodesic);
+      .def_readonly("geodesic", &PlannerResult::geodesic)
+      .def_readonly("goal_found", &PlannerResult::goal_found)
+      .def_readonly("goal", &PlannerResult::goal);
 
   py::class_<PotentialPlanner>(m, "PotentialPlanner",
                                "Potential-field planner. set_map() once per new map, plan() per step.")

@@ -69,6 +69,17 @@ struct GeodesicParams {
   // within release_cm (instead of switch_cm) along the straight pull keeps them on.
   double hold_s = 0.0;           // s, >= 0
   double release_cm = 0.0;       // cm, 0 (= switch_cm) or >= switch_cm
+  // Giving up a goal area (give_up_s 0 = never; HybridController keeps the state). A robot
+  // whose frontier goal has stayed within give_up_radius_cm of one place for give_up_s mission
+  // seconds of steps on the goal (a sliver by a wall or in a corner its reflexes keep it out
+  // of) leaves every block within give_up_radius_cm of that place out of its own goals for
+  // ban_s. Its peers' goals, in the allocation it computes, are unchanged.
+  double give_up_s = 0.0;          // s, >= 0
+  double give_up_radius_cm = 20.0; // cm, > 0
+  double ban_s = 120.0;            // s, > 0
+  // With sum_weight 0: when no goal is reachable on the known map (the object fill, taken for
+  // walls, can close a passage), the cell term is the thesis's straight sum instead of nothing.
+  bool no_goal_sum = false;
 };
 
 // A robot's frontier goal (GeodesicField::goal).
@@ -95,7 +106,9 @@ class GeodesicField {
   // This robot's goal under the implicit allocation among `self` and `peers` (geodesic.hpp);
   // found = false when no reachable block qualifies. Deterministic: robots that share a map
   // and the poses compute the same assignment.
-  FrontierGoal goal(const Pose2& self, const std::vector<Peer>& peers = {}) const;
+  // `banned`: places whose blocks within give_up_radius_cm are not this robot's goals.
+  FrontierGoal goal(const Pose2& self, const std::vector<Peer>& peers = {},
+                    const std::vector<Vec2>& banned = {}) const;
 
   // True when the segment from `self` along `dir` for `length_cm` crosses a block holding a
   // known wall (the robot's own block left out).

@@ -10,6 +10,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "agent_host/control/braitenberg.hpp"
@@ -145,6 +146,8 @@ class HybridController {
   bool done() const { return done_; }
   std::uint32_t escapes() const { return escapes_; }  // escapes started since construction/reset
   bool escaping() const { return escape_.active(); }
+  // Goal areas given up since construction/reset (geodesic.give_up_s).
+  std::uint32_t goals_given_up() const { return goals_given_up_; }
   void reset();
 
  private:
@@ -168,6 +171,18 @@ class HybridController {
   // the mission time until which the geodesic terms are held.
   bool was_geodesic_ = false;
   double hold_until_ = -std::numeric_limits<double>::infinity();
+  // Giving up goal areas (geodesic.give_up_s): the recent goal areas (where each was first the
+  // goal, the time on it so far, its last goal step), and the areas given up with the mission
+  // time their ban ends.
+  struct GoalArea {
+    Vec2 at;
+    double time = 0.0, last = 0.0;
+  };
+  std::vector<GoalArea> areas_;
+  std::vector<std::pair<Vec2, double>> bans_;
+  std::vector<Vec2> banned_;        // bans_' places this step (scratch)
+  std::uint32_t goals_given_up_ = 0;
+  void forget_goal_areas();
 };
 
 }  // namespace agent_host::control

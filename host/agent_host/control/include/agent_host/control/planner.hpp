@@ -47,12 +47,15 @@ struct PlannerResult {
   bool has_force = false;  // false when F is exactly zero (heading then meaningless)
   bool geodesic = false;   // the cell term came from the geodesic field (a known wall lay across the straight one)
   bool blocked = false;    // with switch_cm > 0: a known wall lay across the straight pull this step
+  bool goal_found = false; // the geodesic cell term pulled toward a frontier goal this step ...
+  Vec2 goal;               // ... the centre of that goal's block, arena frame (for logs and views)
 };
 
 // The switch's previous choice (geodesic.hold_s, release_cm), kept by the caller per robot.
 struct SwitchMemory {
   bool was_geodesic = false;  // the previous plan's cell term came from the geodesic field
   bool hold = false;          // keep the geodesic terms even with the straight pull clear
+  const std::vector<Vec2>* banned = nullptr;  // goal areas this robot gave up (geodesic.give_up_s)
 };
 
 class PotentialPlanner {
