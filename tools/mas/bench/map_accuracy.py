@@ -3,12 +3,15 @@ against the world's geometry (batch_sim.map_accuracy), per layout class, with th
 fill (Appendix B) on and off, and what the fill does to the time to complete.
 
     python tools/mas/bench/map_accuracy.py [--classes thesis,open,clutter,rooms,corridors,maze]
-        [--robots 3] [--layouts 5] [--workers 2] [--margin 3]
+        [--robots 3] [--layouts 5] [--workers 2] [--scheduler HOST:PORT] [--margin 3]
 
 Layout k of a class runs with seed 1 (the exploration benchmark's choice); the thesis arena with
 seeds 1..K. Default controller, 75 % completion, limit 3 T* (T* = 649/N s), no camera. Per run:
 the share of the explored cells that are floor marked occupied (farther than --margin cm from
-every wall, box, cylinder and the arena edge), and free cells inside an obstacle.
+every wall, box, cylinder and the arena edge), and free cells inside an obstacle. The runs go
+to a local Dask cluster of --workers processes, or to the Dask scheduler at --scheduler (its
+workers need this repository's Python packages and the agent_core bindings: source
+scripts/env.sh before `dask worker`), like `epuck-mas batch`.
 """
 from __future__ import annotations
 
@@ -16,7 +19,6 @@ import argparse
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -43,12 +45,38 @@ def _one(job):
             "t": r.time_to_complete_s if r.completed else r.mission_time_s, **acc.as_dict()}
 
 
+def _spread(jobs: list, workers: int, scheduler: str | None):
+    """Each job's row as it finishes, from the Dask scheduler at `scheduler` or a local cluster
+    of `workers` processes (ValueError when the scheduler cannot be reached)."""
+    import dask
+    from distributed import Client, LocalCluster, as_completed
+    cluster = None
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as e:
+            raise ValueError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
+    else:
+        # The workers' sampling profiler costs about a third of this Python-heavy loop (sim/batch/README.md).
+        with dask.config.set({"distributed.worker.profile.enabled": False}):
+            cluster = LocalCluster(n_workers=workers, processes=True, threads_per_worker=1, dashboard_address=None)
+        client = Client(cluster)
+    try:
+        for f in as_completed([client.submit(_one, j, pure=False) for j in jobs]):
+            yield f.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--classes", default=",".join(CLASSES))
     ap.add_argument("--robots", type=int, default=3)
     ap.add_argument("--layouts", type=int, default=5, help="layouts per class (thesis arena: seeds)")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local Dask worker processes")
+    ap.add_argument("--scheduler", metavar="HOST:PORT", help="run on this Dask scheduler instead")
     ap.add_argument("--margin", type=float, default=3.0, help="cm from an obstacle a hit may land")
     a = ap.parse_args(argv)
     classes = [c for c in a.classes.split(",") if c]
@@ -57,11 +85,14 @@ def main(argv=None) -> int:
         ap.error(f"--classes from {', '.join(CLASSES)}; --robots 1..6, --layouts >= 1, --workers >= 1, --margin >= 0")
     jobs = [(c, k, a.robots, fill, a.margin) for c in classes for k in range(1, a.layouts + 1) for fill in (True, False)]
     t0, rows = time.monotonic(), []
-    with ProcessPoolExecutor(a.workers) as ex:
-        for i, r in enumerate(ex.map(_one, jobs), 1):
+    try:
+        for i, r in enumerate(_spread(jobs, a.workers, a.scheduler), 1):
             rows.append(r)
             if i % 10 == 0 or i == len(jobs):
                 print(f"  {i}/{len(jobs)} runs, {(time.monotonic() - t0) / 60:.1f} wall min", flush=True)
+    except ValueError as e:
+        print(f"map_accuracy: {e}", file=sys.stderr)
+        return 2
     print(f"\nMap accuracy: default controller, N = {a.robots}, {a.layouts} layouts per class (thesis arena: seeds), "
           f"75 %, limit 3 T*, no camera; floor marked occupied = farther than {a.margin:g} cm from every obstacle. "
           "Medians over the runs; time: mean min(T, 3 T*).\n")
