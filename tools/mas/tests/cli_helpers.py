@@ -8,6 +8,8 @@ import time
 from mas_cli import components
 
 PKG = os.path.dirname(os.path.dirname(components.__file__))
+REPO = os.path.dirname(os.path.dirname(PKG))
+SMALL_WORLD = os.path.join(REPO, "tests", "e2e", "small_world.toml")   # the end-to-end tests' 60 x 90 cm arena
 
 
 def cli_env(**overrides: str) -> dict[str, str]:

@@ -2,7 +2,6 @@
 and is opening its own bus session) stops the mission: the run folder says it was interrupted,
 and nothing is left running."""
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -10,11 +9,8 @@ import time
 
 import pytest
 
-from cli_helpers import PKG, cli_env
+from cli_helpers import REPO, SMALL_WORLD, cli_env
 from procs import wait_none_with
-
-REPO = os.path.dirname(os.path.dirname(PKG))
-SMALL_WORLD = os.path.join(REPO, "tests", "e2e", "small_world.toml")
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])

@@ -20,12 +20,10 @@ import pytest
 from google.protobuf import descriptor_pb2, descriptor_pool, json_format, message_factory
 from websockets.sync.client import connect
 
-from cli_helpers import PKG, cli_env, run_cli
+from cli_helpers import REPO, SMALL_WORLD, cli_env, run_cli
 from mas_cli import view
 from mas_protocol import bus, zsession
 
-REPO = os.path.dirname(os.path.dirname(PKG))
-SMALL_WORLD = os.path.join(REPO, "tests", "e2e", "small_world.toml")
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]   # what the Foxglove app offers
 
 
