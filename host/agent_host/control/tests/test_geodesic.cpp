@@ -209,6 +209,18 @@ TEST(Geodesic, MinFillAndFillRadiusAreValidated) {
 
 namespace {
 
+// Two unexplored patches across x i0..i1 of an otherwise explored arena, at z lo0..lo1 and
+// hi0..hi1.
+Map patches(int i0, int i1, int lo0, int lo1, int hi0, int hi1) {
+  Map m;
+  m.fill(i0, i1, lo0, lo1, kOccupancyUnknown);
+  m.fill(i0, i1, hi0, hi1, kOccupancyUnknown);
+  return m;
+}
+
+// One near the low-z end and one at the high-z end: a robot at z 60 has the low one as its goal.
+Map two_patches() { return patches(45, 75, 0, 30, 210, 240); }
+
 PlannerParams goal_params() {
   PlannerParams p;
   p.geodesic.enabled = true;
@@ -239,9 +251,7 @@ TEST(GeodesicGoal, GoesAroundAWallThatBlocksTheStraightLine) {
 }
 
 TEST(GeodesicGoal, TwoRobotsFacingTwoFrontiersGetDifferentOnesAndAgree) {
-  Map m;
-  m.fill(45, 75, 0, 30, kOccupancyUnknown);     // an unexplored patch at the low-z end
-  m.fill(45, 75, 210, 240, kOccupancyUnknown);  // and one at the high-z end
+  Map m = two_patches();
   PlannerParams p = goal_params();
   PotentialPlanner planner(p);
   ASSERT_EQ(planner.set_map(m.view()), "");
@@ -454,23 +464,9 @@ TEST(GeodesicSwitch, BadHysteresisSettingsAreRefused) {
 
 namespace {
 
-// Two unexplored patches, one near the low-z end and one at the high-z end of an otherwise
-// explored arena: a robot at z 60 has the low one as its goal.
-Map two_patches() {
-  Map m;
-  m.fill(45, 75, 0, 30, kOccupancyUnknown);
-  m.fill(45, 75, 210, 240, kOccupancyUnknown);
-  return m;
-}
-
 // Two small unexplored patches (16 x 12 cm: the goal blocks of each lie within 15 cm of one
 // another, one goal area), one near a robot at z 60, one at the high-z end.
-Map small_and_far_patches() {
-  Map m;
-  m.fill(52, 68, 18, 30, kOccupancyUnknown);
-  m.fill(52, 68, 214, 226, kOccupancyUnknown);
-  return m;
-}
+Map small_and_far_patches() { return patches(52, 68, 18, 30, 214, 226); }
 
 ControllerParams give_up_controller(double give_up_s) {
   ControllerParams c;
